@@ -1,0 +1,187 @@
+"""The feature-set contract: moments (+ plane) -> value ``s``, interaction matrix ``L_s``.
+
+A feature set is a frozen dataclass of options. :meth:`FeatureSet.bind` fixes what depends
+on the desired image (the desired area ``a*`` and depth ``Z*`` of ``a_n``, and any choice
+resolved automatically from the desired moments) and returns a bound copy;
+:meth:`FeatureSet.evaluate` then maps a moment table and the plane ``(A, B, C)`` to a
+:class:`FeatureValue`. Every ``L_s`` is obtained by the chain rule through
+:mod:`legvs.features.jet`, never from a hand-copied closed form.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+import numpy.typing as npt
+
+from legvs.errors import DegenerateError, InputError
+from legvs.features.jet import Jet, atan2, sqrt
+from legvs.features.moment_jet import about, moment_jet
+from legvs.moments.geometric import Moments
+
+
+@dataclass(frozen=True)
+class FeatureValue:
+    """Features and their interaction matrix at one configuration.
+
+    Attributes:
+        names: ASCII names of the features (``xn``, ``an``, ``beta``, ...).
+        s: ``(k,)`` feature values.
+        L: ``(k, 6)`` interaction matrix, ``ds/dt = L v``.
+        angles: ``(k,)`` booleans, True for angular features (errors are wrapped).
+    """
+
+    names: tuple[str, ...]
+    s: np.ndarray
+    L: np.ndarray
+    angles: tuple[bool, ...]
+
+    def error(self, s_star: npt.ArrayLike) -> np.ndarray:
+        """``s - s*``, angular components wrapped to ``(-pi, pi]``."""
+        e = self.s - np.asarray(s_star, dtype=float)
+        ang = np.asarray(self.angles, dtype=bool)
+        e[ang] = wrap_angle(e[ang])
+        return e
+
+
+def wrap_angle(a: npt.ArrayLike) -> np.ndarray:
+    """Wrap angles [rad] to ``(-pi, pi]``."""
+    a = np.asarray(a, dtype=float)
+    return -((-a + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+@dataclass(frozen=True)
+class FeatureSet(ABC):
+    """Base class of feature sets. Subclasses are frozen dataclasses of their options.
+
+    Attributes:
+        z_star: Desired depth ``Z*`` [m] used by ``a_n`` (set by :meth:`bind`).
+        a_star: Desired "area" ``a*`` (set by :meth:`bind`); ``m00`` for regions and
+            ``mu20 + mu02`` for point sets.
+    """
+
+    name: ClassVar[str]
+    z_star: float | None = None
+    a_star: float | None = None
+
+    @abstractmethod
+    def names(self) -> tuple[str, ...]:
+        """Feature names, in the order of ``s``."""
+
+    @abstractmethod
+    def moment_order(self) -> int:
+        """Order of the raw moment table :meth:`evaluate` needs (one more than the features)."""
+
+    @abstractmethod
+    def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
+        """Feature jets from the moment jet (the value formulas)."""
+
+    def _resolve(self, desired: Moments) -> FeatureSet:
+        """Resolve automatic options at the desired moments (default: nothing to resolve)."""
+        return self
+
+    def angles(self) -> tuple[bool, ...]:
+        """Which features are angles (default: the last one)."""
+        k = len(self.names())
+        return tuple(i == k - 1 for i in range(k))
+
+    def options(self) -> dict[str, object]:
+        """The set's options as a plain dict (without the bound reference)."""
+        return {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if f.name not in ("z_star", "a_star")
+        }
+
+    def bind(self, desired: Moments, z_star: float) -> FeatureSet:
+        """Fix ``a*``, ``Z*`` and automatic options from the desired moments.
+
+        Args:
+            desired: Moment table at the desired pose.
+            z_star: Desired depth of the target [m] (``C* = 1/Z*`` at a parallel pose).
+        """
+        if not (isinstance(z_star, int | float) and z_star > 0 and math.isfinite(z_star)):
+            raise InputError(f"z_star: expected a positive depth in metres, got {z_star!r}")
+        bound = dataclasses.replace(self, z_star=float(z_star), a_star=1.0)
+        resolved = bound._resolve(desired)
+        a = float(area(moment_jet(desired, (0.0, 0.0, 1.0)), desired.kind).v)
+        return dataclasses.replace(resolved, a_star=a)
+
+    def evaluate(self, moments: Moments, plane: npt.ArrayLike) -> FeatureValue:
+        """Features and interaction matrix of a moment table.
+
+        Args:
+            moments: Moment table of order :meth:`moment_order` or more.
+            plane: ``(A, B, C)`` of the target plane in the camera frame [1/m].
+        """
+        if self.z_star is None or self.a_star is None:
+            raise InputError(f"feature set {self.name!r}: call bind(desired, z_star) first")
+        if moments.order < self.moment_order():
+            raise InputError(
+                f"feature set {self.name!r}: expected moments of order >= "
+                f"{self.moment_order()}, got order {moments.order}"
+            )
+        m = Moments(moments.m[: self.moment_order() + 1, : self.moment_order() + 1], moments.kind)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            jets = self._features(moment_jet(m, plane), moments.kind, self.a_star, self.z_star)
+        s = np.array([float(j.v) for j in jets])
+        L = np.array([j.d for j in jets], dtype=float)
+        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(L))):
+            bad = [n for n, v, r in zip(self.names(), s, L, strict=True)
+                   if not (np.isfinite(v) and np.all(np.isfinite(r)))]
+            raise DegenerateError(
+                f"feature set {self.name!r}: features {bad} are undefined at this "
+                "configuration (degenerate moments)"
+            )
+        return FeatureValue(self.names(), s, L, self.angles())
+
+
+# -- building blocks shared by all sets ------------------------------------------------------
+
+
+def area(mj: Jet, kind: str) -> Jet:
+    """The "area" ``a``: ``m00`` for regions, ``mu20 + mu02`` for point sets."""
+    if kind == "region":
+        return mj[0, 0]
+    mu = centred(mj)
+    return mu[2, 0] + mu[0, 2]
+
+
+def centroid(mj: Jet) -> tuple[Jet, Jet]:
+    """Centre of gravity ``(xg, yg) = (m10 / m00, m01 / m00)``."""
+    return mj[1, 0] / mj[0, 0], mj[0, 1] / mj[0, 0]
+
+
+def centred(mj: Jet) -> Jet:
+    """Centred moments ``mu_pq`` (about the centroid)."""
+    xg, yg = centroid(mj)
+    return about(mj, xg, yg)
+
+
+def normalized_position(
+    mj: Jet, kind: str, a_star: float, z_star: float
+) -> tuple[Jet, Jet, Jet]:
+    """``(xn, yn, an)`` of Tahri & Chaumette 2005: ``an = Z* sqrt(a*/a)``, ``xn = an xg``.
+
+    At a parallel pose ``an`` equals the depth ``Z``, so these three features behave like a 3-D
+    point and control the translations.
+    """
+    xg, yg = centroid(mj)
+    a = area(mj, kind)
+    an = z_star * sqrt(a_star / a)
+    return an * xg, an * yg, an
+
+
+def orientation_alpha(mu: Jet) -> Jet:
+    """``alpha = 1/2 atan2(2 mu11, mu20 - mu02)``: principal-axis angle [rad] (eq. 2)."""
+    return 0.5 * atan2(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2])
+
+
+def degenerate(name: str, why: str) -> DegenerateError:
+    """A uniform error for undefined features."""
+    return DegenerateError(f"feature set {name!r}: {why}")

@@ -1,0 +1,224 @@
+"""Legendre-moment feature sets: the paper's literal ``s_lambda`` and the package's set.
+
+Both use the *shifted* central Legendre moments of Tamtsia et al. 2012 (eqs. 9, 28): the
+Legendre moments about the point ``(xg - xs, yg - ys)``, i.e. of ``P_p(x - xg + xs)
+P_q(y - yg + ys)``, with ``xs = rho sqrt(7.5 mu20 / m00)`` and ``ys = sigma sqrt(7.5 mu02 /
+m00)`` (eq. 28 simplified, see ``docs/paper-errata.md``). The shift makes odd-order moments
+non-zero for symmetric targets.
+
+``legendre-paper`` takes eqs. (23), (28), (29) as literally as the text allows, on the raw
+normalized coordinates. Legendre polynomials mix orders, so these features are not
+invariant to depth (the ``vz`` entries of ``L_r1``, ``L_r2`` are large at the goal) and the
+scheme loses the decoupling that eq. (30) shows.
+
+``legendre`` (the package's set) realizes the paper's intent: the shifted coordinates are
+normalized by the target's size, ``xi = (x - xg + xs) / s``, ``eta = (y - yg + ys) / s``,
+``s = sqrt((mu20 + mu02) / m00)``, and the moments are divided by ``m00`` (Chong, Raveendran
+& Mukundan 2004 normalize Legendre moments the same way). Every feature built from them is
+invariant to 2-D translation and scale, hence to ``vx, vy, vz`` at fronto-parallel poses.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from legvs.errors import expect
+from legvs.features.base import (
+    FeatureSet,
+    area,
+    centred,
+    centroid,
+    normalized_position,
+)
+from legvs.features.jet import Jet, atan2, sqrt
+from legvs.features.moment_jet import about, legendre, moment_jet, rotated, scaled
+from legvs.moments.geometric import Moments
+
+ORIENTATIONS: tuple[str, ...] = ("auto", "alpha", "theta4")
+
+
+def shifted_moments(mj: Jet, rho: float, sigma: float) -> Jet:
+    """Geometric moments about ``(xg - xs, yg - ys)`` (eq. 28), with their derivatives."""
+    mu = centred(mj)
+    m00 = mj[0, 0]
+    xs = rho * sqrt(7.5 * mu[2, 0] / m00)
+    ys = sigma * sqrt(7.5 * mu[0, 2] / m00)
+    xg, yg = centroid(mj)
+    return about(mj, xg - xs, yg - ys)
+
+
+def relative_angle(y: Jet, x: Jet, ref: float, fold: int = 1) -> Jet:
+    """``atan2(y, x) / fold`` taken on the branch centred on ``ref`` [rad].
+
+    Rotating ``(x, y)`` by ``-fold * ref`` first puts the atan2 cut half a period away from the
+    reference, so the feature is continuous around the goal.
+    """
+    c, s = np.cos(fold * ref), np.sin(fold * ref)
+    return ref + atan2(y * c - x * s, x * c + y * s) / float(fold)
+
+
+def beta_terms(phi: Jet) -> tuple[Jet, Jet]:
+    """Numerator and denominator of ``beta`` (eq. 23): ``phi21 + phi03``, ``phi12 + phi30``."""
+    return phi[2, 1] + phi[0, 3], phi[1, 2] + phi[3, 0]
+
+
+def ratio_invariants(phi: Jet, a: Jet | float, power: float) -> tuple[Jet, Jet]:
+    """``r1 = Delta^3 / (a I3^2)``, ``r2 = (phi20 phi02 - phi11^2)^3 / (a^2 Delta1^2)`` (eq. 29).
+
+    ``Delta = (phi20 - phi02)^2 + 4 phi11^2`` and ``Delta1 = (phi12 + phi30)^2 + (phi21 +
+    phi03)^2`` (eq. 25); ``I3 = (phi03 - 3 phi21)^2 + (phi30 - 3 phi12)^2`` (the text's
+    ``phi22`` in eq. 29 is read ``phi12``). ``a`` enters as ``a^power`` and ``a^(2 power)``.
+    """
+    delta = (phi[2, 0] - phi[0, 2]) ** 2 + 4.0 * phi[1, 1] ** 2
+    num, den = beta_terms(phi)
+    delta1 = den * den + num * num
+    i3 = (phi[0, 3] - 3.0 * phi[2, 1]) ** 2 + (phi[3, 0] - 3.0 * phi[1, 2]) ** 2
+    det = phi[2, 0] * phi[0, 2] - phi[1, 1] * phi[1, 1]
+    return delta**3 / (a**power * i3 * i3), det**3 / (a ** (2 * power) * delta1 * delta1)
+
+
+def theta4(mu: Jet, ref: float) -> Jet:
+    """Order-4 orientation ``1/4 atan2(4 (mu31 - mu13), mu40 - 6 mu22 + mu04)`` [rad].
+
+    The argument of the complex moment ``sum (x + i y)^4``: defined for 4-fold symmetric
+    targets (the square), for which every moment of order <= 3 is rotation invariant.
+    Period ``pi / 2``.
+    """
+    return relative_angle(4.0 * (mu[3, 1] - mu[1, 3]), mu[4, 0] - 6.0 * mu[2, 2] + mu[0, 4], ref, 4)
+
+
+@dataclass(frozen=True)
+class LegendrePaperFeatures(FeatureSet):
+    """``s_lambda = [xn, yn, an, r1, r2, beta]`` of Tamtsia et al. 2012, taken literally.
+
+    Attributes:
+        rho: Shift factor along x (eq. 28), non-zero.
+        sigma: Shift factor along y (eq. 28), non-zero.
+        beta_ref: ``beta`` at the goal (set by :meth:`bind`), centres the atan2 branch.
+    """
+
+    name: ClassVar[str] = "legendre-paper"
+    rho: float = 1.0
+    sigma: float = 1.0
+    beta_ref: float = 0.0
+
+    def __post_init__(self) -> None:
+        expect(self.rho != 0 and self.sigma != 0, "options.rho/sigma", "non-zero shift factors",
+               (self.rho, self.sigma))
+
+    def names(self) -> tuple[str, ...]:
+        return ("xn", "yn", "an", "r1", "r2", "beta")
+
+    def moment_order(self) -> int:
+        return 4
+
+    def options(self) -> dict[str, object]:
+        return {"rho": self.rho, "sigma": self.sigma}
+
+    def _phi(self, mj: Jet) -> Jet:
+        return legendre(shifted_moments(mj, self.rho, self.sigma))
+
+    def _resolve(self, desired: Moments) -> FeatureSet:
+        num, den = beta_terms(self._phi(moment_jet(desired, (0.0, 0.0, 1.0))))
+        return dataclasses.replace(self, beta_ref=float(np.arctan2(num.v, den.v)))
+
+    def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
+        xn, yn, an = normalized_position(mj, kind, a_star, z_star)
+        phi = self._phi(mj)
+        r1, r2 = ratio_invariants(phi, area(mj, kind), 1.0)
+        num, den = beta_terms(phi)
+        return [xn, yn, an, r1, r2, relative_angle(num, den, self.beta_ref)]
+
+
+@dataclass(frozen=True)
+class LegendreFeatures(FeatureSet):
+    """The package's Legendre set ``[xn, yn, an, r1, r2, theta]``.
+
+    ``theta`` is the target's orientation: ``alpha`` (eq. 2, principal axis) for targets with
+    an anisotropic second-order tensor, ``theta4`` (argument of ``sum (x + iy)^4`` over 4) for
+    4-fold symmetric targets such as the square, whose moments of order <= 3 are all
+    rotation invariant. ``r1``, ``r2`` come from the Legendre moments ``Lambda_pq`` of the
+    centred coordinates expressed in the target's own frame (rotated by ``-theta``), shifted
+    by ``(xs, ys)`` (eq. 28) and divided by the size ``s = sqrt((mu20 + mu02) / m00)``::
+
+        xi + i eta = ((x - xg) + i (y - yg)) e^(-i theta) / s + (xs + i ys) / s
+        r1 = Lambda21 + Lambda03,   r2 = Lambda12 + Lambda30
+
+    (the two terms of the paper's ``beta``). They are invariant to 2-D translation, rotation
+    and scale, so their ``vx, vy, vz, wz`` entries vanish at fronto-parallel poses, and the
+    shift makes these odd-order moments non-zero and sensitive to ``wx, wy`` for symmetric
+    targets too. See ``docs/features.md`` for the derivation and the degenerate cases.
+
+    Attributes:
+        rho: Shift factor along the target's first axis (eq. 28), non-zero.
+        sigma: Shift factor along its second axis, non-zero.
+        orientation: ``auto`` | ``alpha`` | ``theta4``. ``auto`` picks ``theta4`` when the
+            desired second-order tensor is isotropic (relative anisotropy below
+            ``symmetry_tol``), ``alpha`` otherwise.
+        symmetry_tol: Relative anisotropy under which a target counts as isotropic.
+        angle_ref: Orientation at the goal (set by :meth:`bind`); the angle is taken on the
+            branch centred on it.
+    """
+
+    name: ClassVar[str] = "legendre"
+    rho: float = 0.1
+    sigma: float = 0.1
+    orientation: str = "auto"
+    symmetry_tol: float = 1e-3
+    angle_ref: float = 0.0
+
+    def __post_init__(self) -> None:
+        expect(self.rho != 0 and self.sigma != 0, "options.rho/sigma", "non-zero shift factors",
+               (self.rho, self.sigma))
+        expect(self.orientation in ORIENTATIONS, "options.orientation", f"one of {ORIENTATIONS}",
+               self.orientation)
+        expect(self.symmetry_tol > 0, "options.symmetry_tol", "a positive tolerance",
+               self.symmetry_tol)
+
+    def names(self) -> tuple[str, ...]:
+        return ("xn", "yn", "an", "r1", "r2", "alpha" if self.orientation == "auto"
+                else self.orientation)
+
+    def moment_order(self) -> int:
+        return 5
+
+    def options(self) -> dict[str, object]:
+        return {"rho": self.rho, "sigma": self.sigma, "orientation": self.orientation,
+                "symmetry_tol": self.symmetry_tol}
+
+    def _theta(self, mu: Jet, orientation: str, ref: float) -> Jet:
+        if orientation == "theta4":
+            return theta4(mu, ref)
+        return relative_angle(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2], ref, 2)
+
+    def normalized_legendre(self, mj: Jet, theta: Jet) -> Jet:
+        """``Lambda_pq``: Legendre moments of ``(xi, eta)`` per unit ``m00`` (class docstring)."""
+        mu = rotated(centred(mj), theta)
+        m00 = mj[0, 0]
+        xs = self.rho * sqrt(7.5 * mu[2, 0] / m00)
+        ys = self.sigma * sqrt(7.5 * mu[0, 2] / m00)
+        s = sqrt((mu[2, 0] + mu[0, 2]) / m00)
+        return legendre(scaled(about(mu, -xs, -ys), s, s, m00))
+
+    def _resolve(self, desired: Moments) -> FeatureSet:
+        mu = centred(moment_jet(desired, (0.0, 0.0, 1.0)))
+        orientation = self.orientation
+        if orientation == "auto":
+            v = mu.v
+            aniso = np.hypot(v[2, 0] - v[0, 2], 2 * v[1, 1]) / (v[2, 0] + v[0, 2])
+            orientation = "theta4" if aniso < self.symmetry_tol else "alpha"
+        ref = float(self._theta(mu, orientation, 0.0).v)
+        return dataclasses.replace(self, orientation=orientation, angle_ref=ref)
+
+    def angles(self) -> tuple[bool, ...]:
+        return (False,) * 5 + (True,)
+
+    def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
+        xn, yn, an = normalized_position(mj, kind, a_star, z_star)
+        theta = self._theta(centred(mj), self.orientation, self.angle_ref)
+        r1, r2 = beta_terms(self.normalized_legendre(mj, theta))
+        return [xn, yn, an, r1, r2, theta]

@@ -1,0 +1,220 @@
+"""Geometric moments ``m_pq`` of point sets, polygons and images, and centred moments.
+
+All moments are taken in normalized image coordinates (see :mod:`legvs.camera`). A moment
+table of order ``n`` is a ``(n + 1, n + 1)`` array ``M`` with ``M[p, q] = m_pq`` for
+``p + q <= n`` and zeros elsewhere.
+
+References:
+    Chaumette, "Image moments: a general and useful set of features for visual servoing",
+    IEEE T-RO 20(4), 2004. Steger, "On the calculation of arbitrary moments of polygons",
+    TR FGBV-96-05, TU Munich, 1996.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from math import comb
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from legvs.camera import Intrinsics
+from legvs.errors import InputError, expect
+
+Kind = Literal["points", "region"]
+KINDS: tuple[str, ...] = ("points", "region")
+
+
+@dataclass(frozen=True)
+class Moments:
+    """A table of geometric moments of one target.
+
+    Attributes:
+        m: ``(n + 1, n + 1)`` array, ``m[p, q] = m_pq`` for ``p + q <= n``.
+        kind: ``"points"`` (discrete sums, ``m00 = N``) or ``"region"`` (integrals, ``m00`` =
+            area in normalized units).
+    """
+
+    m: np.ndarray
+    kind: Kind
+
+    @property
+    def order(self) -> int:
+        """Highest total order ``p + q`` present in the table."""
+        return self.m.shape[0] - 1
+
+    @property
+    def dense(self) -> bool:
+        """True for region (integral) moments."""
+        return self.kind == "region"
+
+
+def _check_order(order: int) -> int:
+    expect(isinstance(order, int | np.integer) and order >= 0, "order", "an integer >= 0", order)
+    return int(order)
+
+
+def triangle_mask(order: int) -> np.ndarray:
+    """Boolean ``(n + 1, n + 1)`` mask of the entries with ``p + q <= n``."""
+    p, q = np.indices((order + 1, order + 1))
+    return p + q <= order
+
+
+def points_moments(xy: npt.ArrayLike, order: int) -> Moments:
+    """Discrete moments ``m_pq = sum_k x_k^p y_k^q`` of a point set.
+
+    Args:
+        xy: ``(N, 2)`` normalized image coordinates.
+        order: Highest total order ``p + q``.
+    """
+    order = _check_order(order)
+    xy = np.asarray(xy, dtype=float)
+    if xy.ndim != 2 or xy.shape[1] != 2 or len(xy) == 0:
+        raise InputError(f"points: expected an (N, 2) array with N >= 1, got shape {xy.shape}")
+    X = np.vander(xy[:, 0], order + 1, increasing=True)  # (N, n+1): x^p
+    Y = np.vander(xy[:, 1], order + 1, increasing=True)
+    return Moments(np.where(triangle_mask(order), X.T @ Y, 0.0), "points")
+
+
+@lru_cache(maxsize=16)
+def _green_weights(order: int) -> np.ndarray:
+    """``W[p, q, k, l] = C(k+l, l) C(p+q-k-l, q-l) / ((p+q+2)(p+q+1) C(p+q, p))``."""
+    n = order + 1
+    W = np.zeros((n, n, n, n))
+    for p in range(n):
+        for q in range(n - p):
+            norm = (p + q + 2) * (p + q + 1) * comb(p + q, p)
+            for k in range(p + 1):
+                for l in range(q + 1):
+                    W[p, q, k, l] = comb(k + l, l) * comb(p + q - k - l, q - l) / norm
+    return W
+
+
+def _power_pairs(a1: np.ndarray, a0: np.ndarray, order: int) -> np.ndarray:
+    """``G[e, p, k] = a1[e]^k a0[e]^(p-k)`` for ``k <= p`` (0 otherwise)."""
+    P1 = np.vander(a1, order + 1, increasing=True)
+    P0 = np.vander(a0, order + 1, increasing=True)
+    p, k = np.indices((order + 1, order + 1))
+    G = P1[:, None, :] * P0[:, np.clip(p - k, 0, None)]
+    return np.where(k <= p, G, 0.0)
+
+
+def polygon_moments(vertices: npt.ArrayLike, order: int) -> Moments:
+    """Exact moments of a simple polygon's interior (Green's theorem, Steger 1996).
+
+    ``m_pq = sum_i (x_{i-1} y_i - x_i y_{i-1}) sum_{k,l} W_pqkl x_i^k x_{i-1}^{p-k}
+    y_i^l y_{i-1}^{q-l}``. Green's theorem gives a signed area; the result is multiplied
+    by the sign of ``m00``, so either vertex orientation gives the same (positive-area)
+    moments.
+
+    Args:
+        vertices: ``(N, 2)`` polygon vertices in normalized coordinates, N >= 3, not closed.
+        order: Highest total order.
+    """
+    order = _check_order(order)
+    v = np.asarray(vertices, dtype=float)
+    if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3:
+        raise InputError(f"polygon: expected an (N, 2) array with N >= 3, got shape {v.shape}")
+    x1, y1 = v[:, 0], v[:, 1]
+    x0, y0 = np.roll(x1, 1), np.roll(y1, 1)
+    cross = x0 * y1 - x1 * y0
+    Gx = _power_pairs(x1, x0, order)
+    Gy = _power_pairs(y1, y0, order)
+    m = np.einsum("e,epk,eql,pqkl->pq", cross, Gx, Gy, _green_weights(order), optimize=True)
+    if abs(m[0, 0]) < 1e-300:
+        raise InputError("polygon: expected a polygon with non-zero area, got a degenerate one")
+    m = m * np.sign(m[0, 0])
+    return Moments(np.where(triangle_mask(order), m, 0.0), "region")
+
+
+def image_moments(image: npt.ArrayLike, intrinsics: Intrinsics, order: int) -> Moments:
+    """Moments of a binary or grey image, integrated exactly over each pixel's footprint.
+
+    Pixel ``(i, j)`` covers ``x in [(i - 0.5 - u0)/px, (i + 0.5 - u0)/px]`` (likewise in y),
+    so ``m_pq = sum_ij I_ji int x^p dx int y^q dy``: the moments of the pixelated shape,
+    not of pixel centres. Any order (``cv2.moments`` stops at 3).
+
+    Args:
+        image: ``(H, W)`` array; boolean masks count 1 per pixel, grey levels weight it.
+        intrinsics: Camera intrinsics (gives the normalized coordinates of each pixel).
+        order: Highest total order.
+    """
+    order = _check_order(order)
+    img = np.asarray(image)
+    expect(img.ndim == 2, "image", "a 2-D (H, W) array", img.shape)
+    img = img.astype(float)
+    H, W = img.shape
+
+    def edge_integrals(n_pix: int, c0: float, f: float) -> np.ndarray:
+        edges = (np.arange(n_pix + 1) - 0.5 - c0) / f
+        P = np.vander(edges, order + 2, increasing=True)[:, 1:]  # e^(p+1)
+        return (P[1:] - P[:-1]) / np.arange(1, order + 2)  # (n_pix, n+1)
+
+    Xi = edge_integrals(W, intrinsics.u0, intrinsics.px)
+    Yi = edge_integrals(H, intrinsics.v0, intrinsics.py)
+    m = Xi.T @ img.T @ Yi
+    return Moments(np.where(triangle_mask(order), m, 0.0), "region")
+
+
+def shift_matrix(c: float, order: int) -> np.ndarray:
+    """``S[p, i] = C(p, i) (-c)^(p-i)``, so ``sum_i S[p, i] x^i = (x - c)^p``."""
+    p, i = np.indices((order + 1, order + 1))
+    binom = np.array([[comb(a, b) for b in range(order + 1)] for a in range(order + 1)], float)
+    return np.where(i <= p, binom * (-c) ** np.clip(p - i, 0, None), 0.0)
+
+
+def central_moments(moments: Moments, center: tuple[float, float] | None = None) -> np.ndarray:
+    """Moments about a point: ``mu_pq = sum (x - cx)^p (y - cy)^q`` (the centroid by default).
+
+    Returns:
+        ``(n + 1, n + 1)`` table of the same order as ``moments``.
+    """
+    m = moments.m
+    if center is None:
+        center = (m[1, 0] / m[0, 0], m[0, 1] / m[0, 0])
+    n = moments.order
+    mu = shift_matrix(center[0], n) @ m @ shift_matrix(center[1], n).T
+    return np.where(triangle_mask(n), mu, 0.0)
+
+
+@lru_cache(maxsize=16)
+def _complex_bases(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Linear maps between flattened geometric tables and complex moments ``sum z^p conj(z)^q``.
+
+    Returns ``(F, B)`` with ``c = F mu`` and ``mu = B c`` on flattened ``(n+1)^2`` tables.
+    """
+    n1 = order + 1
+
+    def expand(fa: tuple[complex, complex], fb: tuple[complex, complex]) -> np.ndarray:
+        # T[(p, q), (i, j)]: coefficient of u^i v^j in (fa . (u, v))^p (fb . (u, v))^q
+        T = np.zeros((n1, n1, n1, n1), dtype=complex)
+        for p in range(n1):
+            for q in range(n1 - p):
+                poly = np.ones((1, 1), dtype=complex)
+                for f, k in ((fa, p), (fb, q)):
+                    lin = np.array([[0, f[1]], [f[0], 0]], dtype=complex)  # f0 u + f1 v
+                    for _ in range(k):
+                        out = np.zeros((poly.shape[0] + 1, poly.shape[1] + 1), dtype=complex)
+                        for (i, j), c in np.ndenumerate(poly):
+                            out[i : i + 2, j : j + 2] += c * lin
+                        poly = out
+                T[p, q, : poly.shape[0], : poly.shape[1]] = poly[:n1, :n1]
+        return T.reshape(n1 * n1, n1 * n1)
+
+    F = expand((1, 1j), (1, -1j))  # z = x + i y, conj(z) = x - i y
+    B = expand((0.5, 0.5), (-0.5j, 0.5j))  # x = (z + zb)/2, y = (z - zb)/(2i)
+    return F, B
+
+
+def rotation_matrix(theta: float, order: int) -> np.ndarray:
+    """Map of flattened tables: moments of ``R(-theta) (x, y)``, i.e. of ``z e^(-i theta)``.
+
+    ``c_pq`` of the rotated coordinates is ``c_pq e^(-i (p - q) theta)``, diagonal in the
+    complex basis, so ``R = Re(B diag(e^(-i (p-q) theta)) F)``.
+    """
+    F, B = _complex_bases(order)
+    p, q = np.indices((order + 1, order + 1))
+    phase = np.exp(-1j * (p - q).ravel() * theta)
+    return np.real(B @ (phase[:, None] * F))

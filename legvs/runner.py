@@ -1,0 +1,277 @@
+"""The closed servo loop and its record (:class:`Trajectory`).
+
+The loop is backend-agnostic: a backend observes (``Observation``: image points, plane,
+moments) and applies a camera twist for one period. Each iteration evaluates the bound
+feature set, the servo law and the backend step, and records everything.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from legvs.camera import Intrinsics
+from legvs.control import ServoLaw, servo
+from legvs.errors import DegenerateError, expect
+from legvs.features.base import FeatureSet
+from legvs.geometry import pose_error
+from legvs.sim.kinematic import FreeFlyingCamera, Observation, Target, TargetLost, desired_pose
+
+#: 640x480, 75 deg vertical field of view: the paper's quadrilateral spans y in [-0.6, 0.5]
+#: (normalized) at the desired pose, outside a 60 deg field of view.
+DEFAULT_INTRINSICS = Intrinsics.from_fovy(640, 480, 75.0)
+
+STATUSES: tuple[str, ...] = (
+    "converged", "max_iterations", "target_lost", "diverged", "unreachable", "interrupted"
+)
+
+
+class Backend(Protocol):
+    """What the loop needs from a simulator."""
+
+    T_wc: pin.SE3
+
+    def observe(self) -> Observation: ...
+
+    def step(self, v_c: npt.ArrayLike, dt: float) -> None: ...
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Loop settings.
+
+    Attributes:
+        dt: Control period [s].
+        max_iterations: Iteration budget.
+        feature_tol: Converged when ``|s - s*| <`` this.
+        translation_tol: Also converged when the pose is within this [m] ...
+        rotation_tol: ... and this [deg] (both must be set to be used).
+        divergence: Diverged when ``|e|`` exceeds this multiple of the initial ``|e|``.
+    """
+
+    dt: float = 0.04
+    max_iterations: int = 2000
+    feature_tol: float = 1e-7
+    translation_tol: float | None = None
+    rotation_tol: float | None = None
+    divergence: float = 100.0
+
+    def __post_init__(self) -> None:
+        expect(self.dt > 0, "run.dt", "a positive period in seconds", self.dt)
+        expect(self.max_iterations >= 1, "run.max_iterations", "an integer >= 1",
+               self.max_iterations)
+        expect(self.feature_tol > 0, "run.feature_tol", "a positive tolerance", self.feature_tol)
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Everything a run recorded (one row per iteration).
+
+    Attributes:
+        names: Feature names.
+        s_star: ``(k,)`` desired features; ``L_star``: ``(k, 6)`` their interaction matrix.
+        t: ``(n,)`` time [s]; ``s``, ``error``: ``(n, k)``; ``v_c``: ``(n, 6)`` [m/s, rad/s];
+        T_wc: ``(n, 4, 4)`` camera poses; ``xy``: ``(n, N, 2)`` image points;
+        condition: ``(n,)`` condition number of ``L^``; translation_error [m] and
+        rotation_error [deg]: ``(n,)`` pose errors to the desired pose.
+        status: One of :data:`STATUSES`; message: why the run stopped.
+    """
+
+    names: tuple[str, ...]
+    s_star: np.ndarray
+    L_star: np.ndarray
+    t: np.ndarray
+    s: np.ndarray
+    error: np.ndarray
+    v_c: np.ndarray
+    T_wc: np.ndarray
+    xy: np.ndarray
+    condition: np.ndarray
+    translation_error: np.ndarray
+    rotation_error: np.ndarray
+    status: str
+    message: str = ""
+    wall_time_s: float = 0.0
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def iterations(self) -> int:
+        return len(self.t)
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+    def summary(self) -> dict[str, object]:
+        """Scalar results (JSON-ready)."""
+
+        def last(a: np.ndarray) -> float | None:
+            return float(a[-1]) if len(a) else None
+
+        cond = self.condition[np.isfinite(self.condition)]
+        return {
+            "status": self.status,
+            "converged": self.converged,
+            "message": self.message,
+            "iterations": self.iterations,
+            "sim_time_s": float(self.t[-1]) if len(self.t) else 0.0,
+            "wall_time_s": self.wall_time_s,
+            "final_feature_error": float(np.linalg.norm(self.error[-1])) if len(self.t) else None,
+            "final_translation_error_m": last(self.translation_error),
+            "final_rotation_error_deg": last(self.rotation_error),
+            "min_condition_number": float(cond.min()) if len(cond) else None,
+            "max_condition_number": float(cond.max()) if len(cond) else None,
+        }
+
+    def save_npz(self, path: str) -> None:
+        """Write every array (and the status) to an ``.npz`` file."""
+        np.savez_compressed(
+            path, names=np.array(self.names), s_star=self.s_star, L_star=self.L_star, t=self.t,
+            s=self.s, error=self.error, v_c=self.v_c, T_wc=self.T_wc, xy=self.xy,
+            condition=self.condition, translation_error=self.translation_error,
+            rotation_error=self.rotation_error, status=np.array(self.status), **self.extra,
+        )
+
+
+def condition_number(L: np.ndarray) -> float:
+    """``s_max / s_min`` of ``L`` (inf when rank deficient)."""
+    sv = np.linalg.svd(L, compute_uv=False)
+    return float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+
+
+def run_loop(
+    backend: Backend,
+    features: FeatureSet,
+    s_star: np.ndarray,
+    L_star: np.ndarray,
+    law: ServoLaw,
+    config: RunConfig,
+    T_wc_star: pin.SE3,
+) -> Trajectory:
+    """Run the servo loop until convergence, loss, divergence or the iteration budget.
+
+    Args:
+        backend: The simulator (observes, steps).
+        features: A *bound* feature set.
+        s_star, L_star: Desired features and their interaction matrix.
+        law: Servo law.
+        config: Loop settings.
+        T_wc_star: Desired camera pose (for the recorded pose errors).
+    """
+    rec: dict[str, list] = {k: [] for k in ("t", "s", "e", "v", "T", "xy", "c", "et", "er")}
+    status, message = "max_iterations", f"{config.max_iterations} iterations without converging"
+    pose_tol = config.translation_tol is not None and config.rotation_tol is not None
+    e0 = None
+    start = time.perf_counter()
+    try:
+        for k in range(config.max_iterations):
+            try:
+                obs = backend.observe()
+                fv = features.evaluate(obs.moments, obs.plane)
+            except TargetLost as exc:
+                status, message = "target_lost", str(exc)
+                break
+            except DegenerateError as exc:
+                status, message = "diverged", str(exc)
+                break
+            e = fv.error(s_star)
+            ctrl = servo(e, fv.L, L_star, law)
+            et, er = pose_error(backend.T_wc, T_wc_star)
+            norm_e = float(np.linalg.norm(e))
+            e0 = norm_e if e0 is None else e0
+            rec["t"].append(k * config.dt)
+            rec["s"].append(fv.s)
+            rec["e"].append(e)
+            rec["v"].append(ctrl.v_c)
+            rec["T"].append(backend.T_wc.homogeneous)
+            rec["xy"].append(obs.xy)
+            rec["c"].append(condition_number(fv.L if law.interaction == "current" else
+                                             0.5 * (fv.L + L_star) if law.interaction == "mean"
+                                             else L_star))
+            rec["et"].append(et)
+            rec["er"].append(er)
+            if norm_e < config.feature_tol or (
+                pose_tol and et < config.translation_tol and er < config.rotation_tol  # type: ignore[operator]
+            ):
+                status, message = "converged", f"converged after {k + 1} iterations"
+                break
+            if not math.isfinite(norm_e) or norm_e > config.divergence * max(e0, 1e-12):
+                status, message = "diverged", f"feature error grew to {norm_e:.3g}"
+                break
+            backend.step(ctrl.v_c, config.dt)
+    except KeyboardInterrupt:
+        status, message = "interrupted", "interrupted by the user"
+    wall = time.perf_counter() - start
+    k = len(features.names())
+
+    def arr(key: str, shape: tuple[int, ...]) -> np.ndarray:
+        return np.array(rec[key]) if rec[key] else np.zeros((0, *shape))
+
+    n_pts = len(rec["xy"][0]) if rec["xy"] else 0
+    return Trajectory(
+        names=features.names(), s_star=np.asarray(s_star), L_star=np.asarray(L_star),
+        t=arr("t", ()), s=arr("s", (k,)), error=arr("e", (k,)), v_c=arr("v", (6,)),
+        T_wc=arr("T", (4, 4)), xy=arr("xy", (n_pts, 2)), condition=arr("c", ()),
+        translation_error=arr("et", ()), rotation_error=arr("er", ()),
+        status=status, message=message, wall_time_s=wall,
+    )
+
+
+@dataclass(frozen=True)
+class DesiredState:
+    """The goal of a run: the bound features, ``s*``, ``L*`` and the desired pose."""
+
+    features: FeatureSet
+    s_star: np.ndarray
+    L_star: np.ndarray
+    T_wc_star: pin.SE3
+
+
+def desired_state(
+    features: FeatureSet, target: Target, intrinsics: Intrinsics, depth: float = 0.5,
+    T_wc_star: pin.SE3 | None = None,
+) -> DesiredState:
+    """Bind ``features`` at the desired pose (default: parallel at ``depth``, centred)."""
+    T_star = desired_pose(target, depth) if T_wc_star is None else T_wc_star
+    cam = FreeFlyingCamera(target, T_star, intrinsics, features.moment_order())
+    obs = cam.observe(noisy=False)
+    z_star = 1.0 / float(obs.plane[2])  # C* = 1/Z* at a parallel pose
+    bound = features.bind(obs.moments, z_star)
+    fv = bound.evaluate(obs.moments, obs.plane)
+    return DesiredState(bound, fv.s, fv.L, T_star)
+
+
+def simulate_kinematic(
+    features: FeatureSet,
+    target: Target,
+    T_wc0: pin.SE3,
+    law: ServoLaw | None = None,
+    config: RunConfig | None = None,
+    intrinsics: Intrinsics | None = None,
+    depth: float = 0.5,
+    noise_px: float = 0.0,
+    seed: int = 0,
+) -> Trajectory:
+    """Servo a free-flying camera from ``T_wc0`` to the desired pose of ``target``.
+
+    Args:
+        features: An unbound feature set (bound here at the desired pose).
+        target: The planar target.
+        T_wc0: Initial camera pose in the world (target) frame.
+        law: Servo law (default: gain 0.5, ``L^`` at the current pose).
+        config: Loop settings.
+        intrinsics: Camera (default :data:`DEFAULT_INTRINSICS`).
+        depth: Desired depth ``Z*`` [m].
+        noise_px: Image noise [pixel]; seed: its seed.
+    """
+    intr = intrinsics or DEFAULT_INTRINSICS
+    goal = desired_state(features, target, intr, depth)
+    cam = FreeFlyingCamera(target, T_wc0, intr, goal.features.moment_order(), noise_px, seed)
+    return run_loop(cam, goal.features, goal.s_star, goal.L_star, law or ServoLaw(),
+                    config or RunConfig(), goal.T_wc_star)

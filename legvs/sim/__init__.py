@@ -1,0 +1,1 @@
+"""Simulation backends: a free-flying camera (kinematic) and a MuJoCo eye-in-hand arm."""

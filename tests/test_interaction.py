@@ -1,0 +1,119 @@
+"""Every interaction matrix against central finite differences of the real geometry.
+
+The reference moves the camera by ``exp6(+-h e_j)``, re-projects the 3-D points with plain
+numpy (not legvs.geometry) and differentiates the feature values numerically (Richardson
+extrapolation of central differences). Poses are generic: tilted planes (A, B != 0) and
+rotations up to 40 degrees.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import generic_pose, random_polygon
+
+from legvs.features import FEATURE_SETS, make_feature_set, wrap_angle
+from legvs.moments import moment_interaction, points_moments, polygon_moments
+from legvs.targets import QUADRILATERAL
+
+N_POSES = 20
+
+CASES = [
+    ("legendre", {}),
+    ("legendre", {"orientation": "theta4", "rho": 0.2, "sigma": -0.7}),
+    ("legendre-paper", {}),
+    ("geometric", {"invariants": "pxpy"}),
+    ("geometric", {"invariants": "sxsy"}),
+    ("geometric", {"invariants": "points5"}),
+]
+
+
+def observe(T_wc: pin.SE3, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Independent projection: normalized points and plane (A, B, C) of z_w = 0."""
+    R, t = T_wc.rotation, T_wc.translation
+    P = np.c_[pts, np.zeros(len(pts))]
+    Pc = (P - t) @ R  # R^T (P - t)
+    xy = Pc[:, :2] / Pc[:, 2:]
+    n = R.T @ np.array([0.0, 0.0, 1.0])
+    d = n @ (-(R.T @ t))
+    return xy, n / d
+
+
+def moments_of(xy: np.ndarray, kind: str, order: int):
+    return points_moments(xy, order) if kind == "points" else polygon_moments(xy, order)
+
+
+def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
+    """d value(T_wc exp6(t e_j)) / dt at t = 0, Richardson-extrapolated central differences."""
+
+    def central(step: float) -> np.ndarray:
+        cols = []
+        for j in range(6):
+            e = np.zeros(6)
+            e[j] = step
+            fp = value(T_wc * pin.exp6(pin.Motion(e)))
+            fm = value(T_wc * pin.exp6(pin.Motion(-e)))
+            cols.append((fp - fm) / (2 * step))
+        return np.array(cols).T
+
+    return (4 * central(h / 2) - central(h)) / 3
+
+
+def assert_close(L: np.ndarray, L_fd: np.ndarray, label: str) -> None:
+    err = np.abs(L - L_fd)
+    bound = 1e-5 * np.abs(L_fd) + 1e-8
+    assert np.all(err <= bound), f"{label}: max excess {np.max(err - bound):.3g}\n{L}\n{L_fd}"
+
+
+@pytest.mark.parametrize("kind", ["points", "region"])
+def test_raw_moment_interaction(kind, rng):
+    pts = random_polygon(rng, 6)
+    for _ in range(N_POSES):
+        T = generic_pose(rng, pts.mean(0))
+        xy, plane = observe(T, pts)
+        n = 6
+        L = moment_interaction(moments_of(xy, kind, n), plane)
+        idx = [(p, q) for p in range(n) for q in range(n - p)]
+        L = np.array([L[p, q] for p, q in idx])
+
+        def value(Tm, idx=idx):
+            m = moments_of(observe(Tm, pts)[0], kind, n).m
+            return np.array([m[p, q] for p, q in idx])
+
+        L_fd = fd_jacobian(value, T)
+        scale = np.abs(value(T))[:, None] + 1e-300
+        # raw moments span decades: compare relative to each moment's own size
+        assert np.all(np.abs(L - L_fd) <= 1e-6 * np.abs(L_fd) + 1e-9 * scale), kind
+
+
+@pytest.mark.parametrize("name,options", CASES)
+@pytest.mark.parametrize("kind", ["points", "region"])
+def test_feature_interaction_matrices(name, options, kind, rng):
+    pts = QUADRILATERAL if kind == "region" else np.r_[QUADRILATERAL, [[0.05, 0.02]]]
+    fs = make_feature_set(name, options)
+    T_star = pin.SE3(np.eye(3), np.r_[pts.mean(0), -0.5])
+    xy_star, plane_star = observe(T_star, pts)
+    bound = fs.bind(moments_of(xy_star, kind, fs.moment_order()), 0.5)
+    checked = 0
+    for _ in range(N_POSES):
+        T = generic_pose(rng, pts.mean(0))
+        xy, plane = observe(T, pts)
+        assert abs(plane[0]) > 1e-3 or abs(plane[1]) > 1e-3  # tilted
+        fv = bound.evaluate(moments_of(xy, kind, bound.moment_order()), plane)
+        ang = np.asarray(fv.angles)
+
+        def value(Tm, fv=fv, ang=ang):
+            s = bound.evaluate(moments_of(observe(Tm, pts)[0], kind, bound.moment_order()),
+                               plane).s
+            d = s - fv.s
+            d[ang] = wrap_angle(d[ang])
+            return fv.s + d
+
+        assert_close(fv.L, fd_jacobian(value, T), f"{name} {options} {kind}")
+        checked += 1
+    assert checked == N_POSES
+
+
+def test_every_registered_set_is_checked():
+    assert {name for name, _ in CASES} == set(FEATURE_SETS)
