@@ -109,7 +109,8 @@ class FeatureSet(ABC):
             raise InputError(f"z_star: expected a positive depth in metres, got {z_star!r}")
         bound = dataclasses.replace(self, z_star=float(z_star), a_star=1.0)
         resolved = bound._resolve(desired)
-        a = float(area(moment_jet(desired, (0.0, 0.0, 1.0)), desired.kind).v)
+        mj = moment_jet(desired, (0.0, 0.0, 1.0))
+        a = float(area(mj, centred(mj), desired.kind).v)
         return dataclasses.replace(resolved, a_star=a)
 
     def evaluate(self, moments: Moments, plane: npt.ArrayLike) -> FeatureValue:
@@ -144,11 +145,10 @@ class FeatureSet(ABC):
 # -- building blocks shared by all sets ------------------------------------------------------
 
 
-def area(mj: Jet, kind: str) -> Jet:
-    """The "area" ``a``: ``m00`` for regions, ``mu20 + mu02`` for point sets."""
+def area(mj: Jet, mu: Jet, kind: str) -> Jet:
+    """The "area" ``a``: ``m00`` for regions, ``mu20 + mu02`` (centred ``mu``) for point sets."""
     if kind == "region":
         return mj[0, 0]
-    mu = centred(mj)
     return mu[2, 0] + mu[0, 2]
 
 
@@ -164,7 +164,7 @@ def centred(mj: Jet) -> Jet:
 
 
 def normalized_position(
-    mj: Jet, kind: str, a_star: float, z_star: float
+    mj: Jet, mu: Jet, kind: str, a_star: float, z_star: float
 ) -> tuple[Jet, Jet, Jet]:
     """``(xn, yn, an)`` of Tahri & Chaumette 2005: ``an = Z* sqrt(a*/a)``, ``xn = an xg``.
 
@@ -172,7 +172,7 @@ def normalized_position(
     point and control the translations.
     """
     xg, yg = centroid(mj)
-    a = area(mj, kind)
+    a = area(mj, mu, kind)
     an = z_star * sqrt(a_star / a)
     return an * xg, an * yg, an
 

@@ -9,9 +9,13 @@ Chaumette 2004) controls ``wz``. Invariant pairs (option ``invariants``), with
 
 - ``pxpy`` (Tahri & Chaumette 2005, non-symmetric objects): ``Px = H1 / H3^2``,
   ``Py = m00 H2 / H3^3``.
-- ``sxsy`` (Tahri & Chaumette 2005, centrally symmetric objects, for which ``c2 = s2 = 0`` only
-  at the goal): ``sx = (c2 c3 + s2 s3) / K``, ``sy = (s2 c3 - c2 s3) / K``,
-  ``K = H1 H3^(3/2) / sqrt(m00)``.
+- ``sxsy`` (centrally symmetric objects, as transcribed in Tamtsia et al. 2012 from
+  Chaumette 2004 / Tahri & Chaumette 2005): ``sx = (c2 c3 + s2 s3) / K``,
+  ``sy = (s2 c3 - c2 s3) / K``, ``K = H1 H3^(3/2) / sqrt(m00)``. Measured: with these
+  definitions ``sx + i sy = (c2 + i s2) conj(c3 + i s3) / K`` has phase ``e^(-i theta)``
+  under an image rotation ``theta``, so the pair is invariant to translation and scale but
+  *not* to rotation (its ``wz`` entries are non-zero); kept as written, see
+  ``docs/features.md``.
 - ``points5`` (the point-set choice of Tahri & Chaumette 2005: order-5 moments, whose
   interaction matrix is better conditioned for a few points): with the complex moments
   ``c_pq = sum z^p conj(z)^q``, ``In1 = |c32|^2``, ``In2 = |c41|^2``, ``In3 = |c50|^2``,
@@ -113,8 +117,8 @@ class GeometricFeatures(FeatureSet):
         return dataclasses.replace(self, invariants=inv, alpha_ref=alpha)
 
     def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
-        xn, yn, an = normalized_position(mj, kind, a_star, z_star)
         mu = centred(mj)
+        xn, yn, an = normalized_position(mj, mu, kind, a_star, z_star)
         i1, i2 = invariant_pair(mu, mj[0, 0], self.invariants)
         return [xn, yn, an, i1, i2, disambiguated_alpha(mu, self.alpha_ref)]
 

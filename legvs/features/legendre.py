@@ -41,9 +41,8 @@ from legvs.moments.geometric import Moments
 ORIENTATIONS: tuple[str, ...] = ("auto", "alpha", "theta4")
 
 
-def shifted_moments(mj: Jet, rho: float, sigma: float) -> Jet:
-    """Geometric moments about ``(xg - xs, yg - ys)`` (eq. 28), with their derivatives."""
-    mu = centred(mj)
+def shifted_moments(mj: Jet, mu: Jet, rho: float, sigma: float) -> Jet:
+    """Geometric moments about ``(xg - xs, yg - ys)`` (eq. 28); ``mu``: the centred moments."""
     m00 = mj[0, 0]
     xs = rho * sqrt(7.5 * mu[2, 0] / m00)
     ys = sigma * sqrt(7.5 * mu[0, 2] / m00)
@@ -119,17 +118,19 @@ class LegendrePaperFeatures(FeatureSet):
     def options(self) -> dict[str, object]:
         return {"rho": self.rho, "sigma": self.sigma}
 
-    def _phi(self, mj: Jet) -> Jet:
-        return legendre(shifted_moments(mj, self.rho, self.sigma))
+    def _phi(self, mj: Jet, mu: Jet) -> Jet:
+        return legendre(shifted_moments(mj, mu, self.rho, self.sigma))
 
     def _resolve(self, desired: Moments) -> FeatureSet:
-        num, den = beta_terms(self._phi(moment_jet(desired, (0.0, 0.0, 1.0))))
+        mj = moment_jet(desired, (0.0, 0.0, 1.0))
+        num, den = beta_terms(self._phi(mj, centred(mj)))
         return dataclasses.replace(self, beta_ref=float(np.arctan2(num.v, den.v)))
 
     def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
-        xn, yn, an = normalized_position(mj, kind, a_star, z_star)
-        phi = self._phi(mj)
-        r1, r2 = ratio_invariants(phi, area(mj, kind), 1.0)
+        mu = centred(mj)
+        xn, yn, an = normalized_position(mj, mu, kind, a_star, z_star)
+        phi = self._phi(mj, mu)
+        r1, r2 = ratio_invariants(phi, area(mj, mu, kind), 1.0)
         num, den = beta_terms(phi)
         return [xn, yn, an, r1, r2, relative_angle(num, den, self.beta_ref)]
 
@@ -195,9 +196,9 @@ class LegendreFeatures(FeatureSet):
             return theta4(mu, ref)
         return relative_angle(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2], ref, 2)
 
-    def normalized_legendre(self, mj: Jet, theta: Jet) -> Jet:
-        """``Lambda_pq``: Legendre moments of ``(xi, eta)`` per unit ``m00`` (class docstring)."""
-        mu = rotated(centred(mj), theta)
+    def normalized_legendre(self, mj: Jet, mu: Jet, theta: Jet) -> Jet:
+        """``Lambda_pq`` of ``(xi, eta)`` per unit ``m00`` (class docstring); ``mu`` centred."""
+        mu = rotated(mu, theta)
         m00 = mj[0, 0]
         xs = self.rho * sqrt(7.5 * mu[2, 0] / m00)
         ys = self.sigma * sqrt(7.5 * mu[0, 2] / m00)
@@ -218,7 +219,8 @@ class LegendreFeatures(FeatureSet):
         return (False,) * 5 + (True,)
 
     def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
-        xn, yn, an = normalized_position(mj, kind, a_star, z_star)
-        theta = self._theta(centred(mj), self.orientation, self.angle_ref)
-        r1, r2 = beta_terms(self.normalized_legendre(mj, theta))
+        mu = centred(mj)
+        xn, yn, an = normalized_position(mj, mu, kind, a_star, z_star)
+        theta = self._theta(mu, self.orientation, self.angle_ref)
+        r1, r2 = beta_terms(self.normalized_legendre(mj, mu, theta))
         return [xn, yn, an, r1, r2, theta]

@@ -12,7 +12,13 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.features.jet import Jet
-from legvs.moments.geometric import Moments, rotation_matrix, shift_matrix, triangle_mask
+from legvs.moments.geometric import (
+    Moments,
+    rotation_matrix,
+    shift_matrix,
+    table_indices,
+    triangle_mask,
+)
 from legvs.moments.interaction import moment_interaction
 from legvs.moments.legendre import legendre_from_geometric
 
@@ -44,8 +50,8 @@ def about(mj: Jet, cx: Jet, cy: Jet) -> Jet:
     Sx, Sy = shift_matrix(float(cx.v), n), shift_matrix(float(cy.v), n)
     mask = triangle_mask(n)
     mu = np.where(mask, Sx @ mj.v @ Sy.T, 0.0)
-    d = np.einsum("pi,ijk,qj->pqk", Sx, mj.d, Sy)
-    p, q = np.indices((n + 1, n + 1))
+    d = np.matmul(Sx, np.matmul(mj.d.transpose(2, 0, 1), Sy.T)).transpose(1, 2, 0)
+    p, q = table_indices(n)
     mu_pm = np.zeros_like(mu)
     mu_pm[1:, :] = mu[:-1, :]  # mu_{p-1, q}
     mu_qm = np.zeros_like(mu)
@@ -56,9 +62,8 @@ def about(mj: Jet, cx: Jet, cy: Jet) -> Jet:
 
 def scaled(mu: Jet, sx: Jet, sy: Jet, m00: Jet) -> Jet:
     """Moments of the coordinates ``(x / sx, y / sy)`` per unit ``m00``: ``mu_pq / (m00 sx^p sy^q)``."""
-    n = mu.v.shape[0] - 1
-    p, q = np.indices((n + 1, n + 1))
-    return mu / ((sx ** p.astype(float)) * (sy ** q.astype(float)) * m00)
+    p, q = table_indices(mu.v.shape[0] - 1)
+    return mu / ((sx**p) * (sy**q) * m00)
 
 
 def legendre(mu: Jet) -> Jet:
@@ -81,7 +86,7 @@ def rotated(mu: Jet, theta: Jet) -> Jet:
     d = (R @ mu.d.reshape(n1 * n1, 6)).reshape(n1, n1, 6)
     P = np.zeros((n + 3, n + 3))
     P[1:-1, 1:-1] = v
-    p, q = np.indices((n1, n1))
+    p, q = table_indices(n)
     dtheta = p * P[0:n1, 2 : n1 + 2] - q * P[2 : n1 + 2, 0:n1]
     d = d + dtheta[..., None] * theta.d
     return Jet(v, np.where(mask[..., None], d, 0.0))

@@ -56,10 +56,22 @@ def _check_order(order: int) -> int:
     return int(order)
 
 
-def triangle_mask(order: int) -> np.ndarray:
-    """Boolean ``(n + 1, n + 1)`` mask of the entries with ``p + q <= n``."""
+@lru_cache(maxsize=32)
+def table_indices(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(p, q)`` index grids of an order-``n`` table (read-only, cached)."""
     p, q = np.indices((order + 1, order + 1))
-    return p + q <= order
+    p.flags.writeable = False
+    q.flags.writeable = False
+    return p, q
+
+
+@lru_cache(maxsize=32)
+def triangle_mask(order: int) -> np.ndarray:
+    """Boolean ``(n + 1, n + 1)`` mask of the entries with ``p + q <= n`` (read-only, cached)."""
+    p, q = table_indices(order)
+    mask = p + q <= order
+    mask.flags.writeable = False
+    return mask
 
 
 def points_moments(xy: npt.ArrayLike, order: int) -> Moments:
@@ -158,11 +170,19 @@ def image_moments(image: npt.ArrayLike, intrinsics: Intrinsics, order: int) -> M
     return Moments(np.where(triangle_mask(order), m, 0.0), "region")
 
 
+@lru_cache(maxsize=32)
+def _binomials(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """``C(p, i)`` (zero for ``i > p``) and the clipped exponent ``max(p - i, 0)``."""
+    n1 = order + 1
+    binom = np.array([[comb(a, b) for b in range(n1)] for a in range(n1)], float)
+    p, i = table_indices(order)
+    return binom, np.clip(p - i, 0, None)
+
+
 def shift_matrix(c: float, order: int) -> np.ndarray:
     """``S[p, i] = C(p, i) (-c)^(p-i)``, so ``sum_i S[p, i] x^i = (x - c)^p``."""
-    p, i = np.indices((order + 1, order + 1))
-    binom = np.array([[comb(a, b) for b in range(order + 1)] for a in range(order + 1)], float)
-    return np.where(i <= p, binom * (-c) ** np.clip(p - i, 0, None), 0.0)
+    binom, expo = _binomials(order)
+    return binom * ((-c) ** np.arange(order + 1))[expo]
 
 
 def central_moments(moments: Moments, center: tuple[float, float] | None = None) -> np.ndarray:

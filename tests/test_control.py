@@ -1,0 +1,62 @@
+"""The servo law."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from legvs.control import AdaptiveGain, ServoLaw, servo
+from legvs.errors import InputError
+
+
+def test_adaptive_gain_limits_and_slope():
+    g = AdaptiveGain(l0=4.0, linf=0.4, l0_slope=30.0)
+    assert g(0.0) == pytest.approx(4.0)
+    assert g(1e6) == pytest.approx(0.4)
+    h = 1e-7
+    assert (g(h) - g(0.0)) / h == pytest.approx(-30.0, rel=1e-4)
+
+
+def test_square_full_rank_law_gives_exponential_decrease():
+    rng = np.random.default_rng(0)
+    L = rng.normal(size=(6, 6))
+    e = rng.normal(size=6)
+    r = servo(e, L, L, ServoLaw(gain=0.7, interaction="current"))
+    assert np.allclose(L @ r.v_c, -0.7 * e)  # de/dt = L v = -lambda e
+
+
+def test_interaction_choices():
+    L, Ls = np.eye(6) * 2.0, np.eye(6)
+    e = np.ones(6)
+    v = {w: servo(e, L, Ls, ServoLaw(gain=1.0, interaction=w)).v_c[0]
+         for w in ("current", "desired", "mean")}
+    assert v == pytest.approx({"current": -0.5, "desired": -1.0, "mean": -1 / 1.5})
+
+
+def test_truncated_and_damped_inverses_handle_rank_deficiency():
+    L = np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 0.0])
+    e = np.ones(6)
+    v = servo(e, L, L, ServoLaw(gain=1.0, interaction="current", pseudo_inverse="truncated")).v_c
+    assert np.allclose(v, [-1, -1, -1, -1, -1, 0])
+    vd = servo(e, L, L, ServoLaw(gain=1.0, interaction="current", damping=0.1)).v_c
+    assert np.all(np.isfinite(vd)) and abs(vd[5]) < 1e-12
+
+
+def test_saturation_keeps_direction():
+    L = np.eye(6)
+    e = np.array([10.0, 0, 0, 0, 0, 1.0])
+    r = servo(e, L, L, ServoLaw(gain=1.0, max_linear=0.1, max_angular=1.0))
+    assert r.saturated
+    assert np.linalg.norm(r.v_c[:3]) == pytest.approx(0.1)
+    assert r.v_c[5] / r.v_c[0] == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"gain": -1.0}, "control.gain"),
+    ({"interaction": "best"}, "one of"),
+    ({"pseudo_inverse": "magic"}, "one of"),
+    ({"max_linear": 0.0}, "max_linear"),
+])
+def test_invalid_law(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        ServoLaw(**kwargs)

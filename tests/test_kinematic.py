@@ -1,0 +1,89 @@
+"""Free-flying camera and closed-loop convergence (acceptance 3 of the core issue)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from legvs.control import ServoLaw
+from legvs.features import make_feature_set
+from legvs.geometry import integrate, plane_parameters, transform_points
+from legvs.runner import RunConfig, simulate_kinematic
+from legvs.sim.kinematic import Target, desired_pose, offset_pose
+from legvs.targets import QUADRILATERAL, SQUARE
+
+TOL_T, TOL_R = 5e-4, 0.05  # [m], [deg]
+
+
+def test_integration_is_exact_for_a_constant_twist():
+    T0 = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.array([0.1, 0.2, -0.5]))
+    v = np.array([0.1, -0.05, 0.2, 0.3, -0.1, 0.2])
+    T = T0
+    for _ in range(100):
+        T = integrate(T, v, 0.01)
+    assert np.allclose(T.homogeneous, integrate(T0, v, 1.0).homogeneous, atol=1e-12)
+
+
+def test_plane_parameters_give_point_depths():
+    T_wc = pin.SE3(pin.rpy.rpyToMatrix(0.3, -0.2, 0.5), np.array([0.05, -0.1, -0.7]))
+    T_cw = T_wc.inverse()
+    p = transform_points(T_cw, np.c_[QUADRILATERAL, np.zeros(4)])
+    A, B, C = plane_parameters(T_cw)
+    x, y = p[:, 0] / p[:, 2], p[:, 1] / p[:, 2]
+    assert np.allclose(1 / p[:, 2], A * x + B * y + C)
+
+
+def run(name, pts, kind, T0, **law):
+    tg = Target(pts, kind)
+    return simulate_kinematic(make_feature_set(name), tg, T0, ServoLaw(**law),
+                              RunConfig(dt=0.05, max_iterations=1500))
+
+
+def starts(pts, kind):
+    tg = Target(pts, kind)
+    Ts = desired_pose(tg, 0.5)
+    return {
+        "ER1": offset_pose(tg, Ts, [0.0, 0.0, -0.5]),
+        "ER2": offset_pose(tg, Ts, [0.1, -0.1, -0.3], [15.0, -10.0, 30.0]),
+    }
+
+
+@pytest.mark.parametrize("target", ["square", "quadrilateral"])
+@pytest.mark.parametrize("start", ["ER1", "ER2"])
+def test_legendre_converges_in_pose(target, start):
+    pts = SQUARE if target == "square" else QUADRILATERAL
+    tr = run("legendre", pts, "points", starts(pts, "points")[start], gain=0.5)
+    assert tr.status == "converged", tr.message
+    assert tr.translation_error[-1] < TOL_T and tr.rotation_error[-1] < TOL_R
+
+
+@pytest.mark.parametrize("start", ["ER1", "ER2"])
+def test_geometric_converges_for_the_quadrilateral(start):
+    tr = run("geometric", QUADRILATERAL, "points", starts(QUADRILATERAL, "points")[start],
+             gain=0.5)
+    assert tr.status == "converged", tr.message
+    assert tr.translation_error[-1] < TOL_T and tr.rotation_error[-1] < TOL_R
+
+
+def test_legendre_region_converges():
+    tr = run("legendre", QUADRILATERAL, "region", starts(QUADRILATERAL, "region")["ER2"],
+             gain=0.5)
+    assert tr.converged and tr.translation_error[-1] < TOL_T
+
+
+def test_target_lost_is_a_status():
+    tg = Target(QUADRILATERAL)
+    T0 = offset_pose(tg, desired_pose(tg), [0.6, 0.0, 0.0])
+    tr = simulate_kinematic(make_feature_set("legendre"), tg, T0)
+    assert tr.status == "target_lost" and tr.iterations == 0 and "field of view" in tr.message
+
+
+def test_noise_is_seeded():
+    pts = QUADRILATERAL
+    T0 = starts(pts, "points")["ER2"]
+    kw = dict(config=RunConfig(dt=0.05, max_iterations=50), noise_px=0.5)
+    a = simulate_kinematic(make_feature_set("legendre"), Target(pts), T0, seed=3, **kw)
+    b = simulate_kinematic(make_feature_set("legendre"), Target(pts), T0, seed=3, **kw)
+    c = simulate_kinematic(make_feature_set("legendre"), Target(pts), T0, seed=4, **kw)
+    assert np.array_equal(a.v_c, b.v_c) and not np.array_equal(a.v_c, c.v_c)
