@@ -44,10 +44,18 @@ class Intrinsics:
     height: int
 
     def __post_init__(self) -> None:
-        expect(self.px > 0 and self.py > 0, "intrinsics.px/py", "positive focal lengths",
-               (self.px, self.py))
-        expect(self.width > 0 and self.height > 0, "intrinsics.width/height",
-               "a positive resolution", (self.width, self.height))
+        expect(
+            self.px > 0 and self.py > 0,
+            "intrinsics.px/py",
+            "positive focal lengths",
+            (self.px, self.py),
+        )
+        expect(
+            self.width > 0 and self.height > 0,
+            "intrinsics.width/height",
+            "a positive resolution",
+            (self.width, self.height),
+        )
 
     @classmethod
     def from_fovy(cls, width: int, height: int, fovy_deg: float) -> Intrinsics:
@@ -56,8 +64,7 @@ class Intrinsics:
         The principal point is the image centre, ``((W - 1)/2, (H - 1)/2)`` in the pixel-centre
         convention of this module (MuJoCo renders a symmetric frustum).
         """
-        expect(0.0 < fovy_deg < 180.0, "fovy", "a vertical field of view in (0, 180) deg",
-               fovy_deg)
+        expect(0.0 < fovy_deg < 180.0, "fovy", "a vertical field of view in (0, 180) deg", fovy_deg)
         f = 0.5 * height / math.tan(math.radians(fovy_deg) / 2.0)
         return cls(f, f, (width - 1) / 2.0, (height - 1) / 2.0, int(width), int(height))
 
@@ -76,6 +83,8 @@ class Intrinsics:
         uv = self.to_pixels(xy)
         lo = -0.5 + margin_px
         return bool(
-            np.all(uv[..., 0] >= lo) and np.all(uv[..., 0] <= self.width - 0.5 - margin_px)
-            and np.all(uv[..., 1] >= lo) and np.all(uv[..., 1] <= self.height - 0.5 - margin_px)
+            np.all(uv[..., 0] >= lo)
+            and np.all(uv[..., 0] <= self.width - 0.5 - margin_px)
+            and np.all(uv[..., 1] >= lo)
+            and np.all(uv[..., 1] <= self.height - 0.5 - margin_px)
         )

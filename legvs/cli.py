@@ -131,16 +131,20 @@ def cmd_features(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="legvs", description="Image-moment visual servoing with Legendre and geometric "
-        "moments.")
+        prog="legvs",
+        description="Image-moment visual servoing with Legendre and geometric moments.",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser(
-        "features", help="evaluate feature sets (s, s*, L, L*) on JSON requests",
+        "features",
+        help="evaluate feature sets (s, s*, L, L*) on JSON requests",
         description="Read one JSON request object (or an array of them) on stdin and print "
         "the response(s) on stdout. Request: {set, kind, points, plane, desired: {points, "
-        "plane, z}, options}. See docs/features-cli.md.")
-    p.add_argument("--json", action="store_true", required=True,
-                   help="JSON in, JSON out (the only format)")
+        "plane, z}, options}. See docs/features-cli.md.",
+    )
+    p.add_argument(
+        "--json", action="store_true", required=True, help="JSON in, JSON out (the only format)"
+    )
     p.set_defaults(func=cmd_features)
     return parser
 

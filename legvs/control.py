@@ -69,10 +69,18 @@ class ServoLaw:
     def __post_init__(self) -> None:
         if not isinstance(self.gain, AdaptiveGain):
             expect(self.gain > 0, "control.gain", "a positive gain", self.gain)
-        expect(self.interaction in INTERACTIONS, "control.interaction", f"one of {INTERACTIONS}",
-               self.interaction)
-        expect(self.pseudo_inverse in PSEUDO_INVERSES, "control.pseudo_inverse",
-               f"one of {PSEUDO_INVERSES}", self.pseudo_inverse)
+        expect(
+            self.interaction in INTERACTIONS,
+            "control.interaction",
+            f"one of {INTERACTIONS}",
+            self.interaction,
+        )
+        expect(
+            self.pseudo_inverse in PSEUDO_INVERSES,
+            "control.pseudo_inverse",
+            f"one of {PSEUDO_INVERSES}",
+            self.pseudo_inverse,
+        )
         expect(self.damping >= 0, "control.damping", "a damping >= 0", self.damping)
         for key in ("max_linear", "max_angular"):
             lim = getattr(self, key)
@@ -116,9 +124,7 @@ def interaction_estimate(L: np.ndarray, L_star: np.ndarray, which: str) -> np.nd
     return 0.5 * (L + L_star)
 
 
-def servo(
-    error: npt.ArrayLike, L: np.ndarray, L_star: np.ndarray, law: ServoLaw
-) -> ControlResult:
+def servo(error: npt.ArrayLike, L: np.ndarray, L_star: np.ndarray, law: ServoLaw) -> ControlResult:
     """``v_c = -lambda L^+ e`` with saturation.
 
     Args:

@@ -56,8 +56,10 @@ def project(p_c: npt.ArrayLike) -> np.ndarray:
     """
     p = np.asarray(p_c, dtype=float)
     if np.any(p[:, 2] <= 1e-9):
-        raise InputError("project: expected points in front of the camera (Z > 0), "
-                         f"got min Z = {p[:, 2].min():.3g} m")
+        raise InputError(
+            "project: expected points in front of the camera (Z > 0), "
+            f"got min Z = {p[:, 2].min():.3g} m"
+        )
     return p[:, :2] / p[:, 2:3]
 
 

@@ -28,7 +28,12 @@ from legvs.sim.kinematic import FreeFlyingCamera, Observation, Target, TargetLos
 DEFAULT_INTRINSICS = Intrinsics.from_fovy(640, 480, 75.0)
 
 STATUSES: tuple[str, ...] = (
-    "converged", "max_iterations", "target_lost", "diverged", "unreachable", "interrupted"
+    "converged",
+    "max_iterations",
+    "target_lost",
+    "diverged",
+    "unreachable",
+    "interrupted",
 )
 
 
@@ -64,8 +69,9 @@ class RunConfig:
 
     def __post_init__(self) -> None:
         expect(self.dt > 0, "run.dt", "a positive period in seconds", self.dt)
-        expect(self.max_iterations >= 1, "run.max_iterations", "an integer >= 1",
-               self.max_iterations)
+        expect(
+            self.max_iterations >= 1, "run.max_iterations", "an integer >= 1", self.max_iterations
+        )
         expect(self.feature_tol > 0, "run.feature_tol", "a positive tolerance", self.feature_tol)
 
 
@@ -132,10 +138,21 @@ class Trajectory:
     def save_npz(self, path: str) -> None:
         """Write every array (and the status) to an ``.npz`` file."""
         np.savez_compressed(
-            path, names=np.array(self.names), s_star=self.s_star, L_star=self.L_star, t=self.t,
-            s=self.s, error=self.error, v_c=self.v_c, T_wc=self.T_wc, xy=self.xy,
-            condition=self.condition, translation_error=self.translation_error,
-            rotation_error=self.rotation_error, status=np.array(self.status), **self.extra,
+            path,
+            names=np.array(self.names),
+            s_star=self.s_star,
+            L_star=self.L_star,
+            t=self.t,
+            s=self.s,
+            error=self.error,
+            v_c=self.v_c,
+            T_wc=self.T_wc,
+            xy=self.xy,
+            condition=self.condition,
+            translation_error=self.translation_error,
+            rotation_error=self.rotation_error,
+            status=np.array(self.status),
+            **self.extra,
         )
 
 
@@ -191,9 +208,15 @@ def run_loop(
             rec["v"].append(ctrl.v_c)
             rec["T"].append(backend.T_wc.homogeneous)
             rec["xy"].append(obs.xy)
-            rec["c"].append(condition_number(fv.L if law.interaction == "current" else
-                                             0.5 * (fv.L + L_star) if law.interaction == "mean"
-                                             else L_star))
+            rec["c"].append(
+                condition_number(
+                    fv.L
+                    if law.interaction == "current"
+                    else 0.5 * (fv.L + L_star)
+                    if law.interaction == "mean"
+                    else L_star
+                )
+            )
             rec["et"].append(et)
             rec["er"].append(er)
             if norm_e < config.feature_tol or (
@@ -215,11 +238,21 @@ def run_loop(
 
     n_pts = len(rec["xy"][0]) if rec["xy"] else 0
     return Trajectory(
-        names=features.names(), s_star=np.asarray(s_star), L_star=np.asarray(L_star),
-        t=arr("t", ()), s=arr("s", (k,)), error=arr("e", (k,)), v_c=arr("v", (6,)),
-        T_wc=arr("T", (4, 4)), xy=arr("xy", (n_pts, 2)), condition=arr("c", ()),
-        translation_error=arr("et", ()), rotation_error=arr("er", ()),
-        status=status, message=message, wall_time_s=wall,
+        names=features.names(),
+        s_star=np.asarray(s_star),
+        L_star=np.asarray(L_star),
+        t=arr("t", ()),
+        s=arr("s", (k,)),
+        error=arr("e", (k,)),
+        v_c=arr("v", (6,)),
+        T_wc=arr("T", (4, 4)),
+        xy=arr("xy", (n_pts, 2)),
+        condition=arr("c", ()),
+        translation_error=arr("et", ()),
+        rotation_error=arr("er", ()),
+        status=status,
+        message=message,
+        wall_time_s=wall,
     )
 
 
@@ -234,7 +267,10 @@ class DesiredState:
 
 
 def desired_state(
-    features: FeatureSet, target: Target, intrinsics: Intrinsics, depth: float = 0.5,
+    features: FeatureSet,
+    target: Target,
+    intrinsics: Intrinsics,
+    depth: float = 0.5,
     T_wc_star: pin.SE3 | None = None,
 ) -> DesiredState:
     """Bind ``features`` at the desired pose (default: parallel at ``depth``, centred)."""
@@ -273,5 +309,12 @@ def simulate_kinematic(
     intr = intrinsics or DEFAULT_INTRINSICS
     goal = desired_state(features, target, intr, depth)
     cam = FreeFlyingCamera(target, T_wc0, intr, goal.features.moment_order(), noise_px, seed)
-    return run_loop(cam, goal.features, goal.s_star, goal.L_star, law or ServoLaw(),
-                    config or RunConfig(), goal.T_wc_star)
+    return run_loop(
+        cam,
+        goal.features,
+        goal.s_star,
+        goal.L_star,
+        law or ServoLaw(),
+        config or RunConfig(),
+        goal.T_wc_star,
+    )

@@ -15,14 +15,24 @@ QUAD = [[-0.37, 0.5], [0.03, 0.3], [0.53, -0.6], [-0.19, -0.2]]
 
 def call(payload, raw: bool = False):
     text = payload if raw else json.dumps(payload)
-    p = subprocess.run([sys.executable, "-m", "legvs.cli", "features", "--json"], input=text,
-                       capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [sys.executable, "-m", "legvs.cli", "features", "--json"],
+        input=text,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     return p.returncode, p.stdout, p.stderr
 
 
 def request(**kw):
-    req = {"set": "legendre", "kind": "points", "points": QUAD, "plane": [0.1, -0.2, 2.0],
-           "desired": {"points": QUAD, "plane": [0, 0, 2.0], "z": 0.5}}
+    req = {
+        "set": "legendre",
+        "kind": "points",
+        "points": QUAD,
+        "plane": [0.1, -0.2, 2.0],
+        "desired": {"points": QUAD, "plane": [0, 0, 2.0], "z": 0.5},
+    }
     req.update(kw)
     return req
 
@@ -37,10 +47,16 @@ def test_single_request():
 
 
 def test_array_of_requests_in_order_with_warnings():
-    reqs = [request(set=s, kind=k) for s in ("legendre", "legendre-paper", "geometric")
-            for k in ("points", "polygon")]
-    reqs.append(request(set="legendre-paper", points=SQ, desired={"points": SQ,
-                        "plane": [0, 0, 2.0], "z": 0.5}))
+    reqs = [
+        request(set=s, kind=k)
+        for s in ("legendre", "legendre-paper", "geometric")
+        for k in ("points", "polygon")
+    ]
+    reqs.append(
+        request(
+            set="legendre-paper", points=SQ, desired={"points": SQ, "plane": [0, 0, 2.0], "z": 0.5}
+        )
+    )
     rc, out, err = call(reqs)
     assert rc == 0, err
     res = json.loads(out)
@@ -49,15 +65,18 @@ def test_array_of_requests_in_order_with_warnings():
     assert any("near-singular" in w for w in res[-1]["warnings"])
 
 
-@pytest.mark.parametrize("bad,field", [
-    (request(set="zernike"), "set"),
-    (request(kind="blob"), "kind"),
-    (request(points=[[0, 0, 1]]), "points"),
-    (request(plane=[0, 2]), "plane"),
-    (request(desired={"points": QUAD, "plane": [0, 0, 2]}), "desired.z"),
-    (request(options={"orientation": "x"}), "options.orientation"),
-    (request(color=1), "color"),
-])
+@pytest.mark.parametrize(
+    "bad,field",
+    [
+        (request(set="zernike"), "set"),
+        (request(kind="blob"), "kind"),
+        (request(points=[[0, 0, 1]]), "points"),
+        (request(plane=[0, 2]), "plane"),
+        (request(desired={"points": QUAD, "plane": [0, 0, 2]}), "desired.z"),
+        (request(options={"orientation": "x"}), "options.orientation"),
+        (request(color=1), "color"),
+    ],
+)
 def test_invalid_requests_exit_2_naming_the_field(bad, field):
     rc, out, err = call(bad)
     assert rc == 2 and out == ""

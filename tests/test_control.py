@@ -28,8 +28,10 @@ def test_square_full_rank_law_gives_exponential_decrease():
 def test_interaction_choices():
     L, Ls = np.eye(6) * 2.0, np.eye(6)
     e = np.ones(6)
-    v = {w: servo(e, L, Ls, ServoLaw(gain=1.0, interaction=w)).v_c[0]
-         for w in ("current", "desired", "mean")}
+    v = {
+        w: servo(e, L, Ls, ServoLaw(gain=1.0, interaction=w)).v_c[0]
+        for w in ("current", "desired", "mean")
+    }
     assert v == pytest.approx({"current": -0.5, "desired": -1.0, "mean": -1 / 1.5})
 
 
@@ -51,12 +53,15 @@ def test_saturation_keeps_direction():
     assert r.v_c[5] / r.v_c[0] == pytest.approx(0.1)
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    ({"gain": -1.0}, "control.gain"),
-    ({"interaction": "best"}, "one of"),
-    ({"pseudo_inverse": "magic"}, "one of"),
-    ({"max_linear": 0.0}, "max_linear"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"gain": -1.0}, "control.gain"),
+        ({"interaction": "best"}, "one of"),
+        ({"pseudo_inverse": "magic"}, "one of"),
+        ({"max_linear": 0.0}, "max_linear"),
+    ],
+)
 def test_invalid_law(kwargs, match):
     with pytest.raises(InputError, match=match):
         ServoLaw(**kwargs)

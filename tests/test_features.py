@@ -88,9 +88,9 @@ def test_no_warning_for_a_well_conditioned_goal():
 
 @pytest.mark.parametrize("inv", ["pxpy", "points5"])
 def test_geometric_invariants_are_invariant_to_similarities(inv):
+    from legvs.features.base import centred
     from legvs.features.geometric import invariant_pair
     from legvs.features.moment_jet import moment_jet
-    from legvs.features.base import centred
 
     rng = np.random.default_rng(7)
     xy = rng.normal(size=(6, 2)) * 0.1
@@ -105,7 +105,7 @@ def test_geometric_invariants_are_invariant_to_similarities(inv):
 
 
 def test_angle_error_is_wrapped():
-    b, fv = bound_at_goal("geometric", QUADRILATERAL, "points")
+    _, fv = bound_at_goal("geometric", QUADRILATERAL, "points")
     s = fv.s.copy()
     s[5] += 2 * np.pi - 0.1
     from dataclasses import replace
@@ -114,9 +114,9 @@ def test_angle_error_is_wrapped():
 
 
 def test_options_are_validated():
-    with pytest.raises(InputError, match="orientation.*one of"):
+    with pytest.raises(InputError, match=r"orientation.*one of"):
         make_feature_set("legendre", {"orientation": "gamma"})
-    with pytest.raises(InputError, match="options.tau"):
+    with pytest.raises(InputError, match=r"options\.tau"):
         make_feature_set("legendre", {"tau": 1})
     with pytest.raises(InputError, match="expected float"):
         make_feature_set("legendre", {"rho": "big"})

@@ -77,7 +77,7 @@ def test_raw_moment_interaction(kind, rng):
         idx = [(p, q) for p in range(n) for q in range(n - p)]
         L = np.array([L[p, q] for p, q in idx])
 
-        def value(Tm, idx=idx):
+        def value(Tm, idx=idx, n=n):
             m = moments_of(observe(Tm, pts)[0], kind, n).m
             return np.array([m[p, q] for p, q in idx])
 
@@ -93,7 +93,7 @@ def test_feature_interaction_matrices(name, options, kind, rng):
     pts = QUADRILATERAL if kind == "region" else np.r_[QUADRILATERAL, [[0.05, 0.02]]]
     fs = make_feature_set(name, options)
     T_star = pin.SE3(np.eye(3), np.r_[pts.mean(0), -0.5])
-    xy_star, plane_star = observe(T_star, pts)
+    xy_star, _ = observe(T_star, pts)
     bound = fs.bind(moments_of(xy_star, kind, fs.moment_order()), 0.5)
     checked = 0
     for _ in range(N_POSES):
@@ -103,9 +103,8 @@ def test_feature_interaction_matrices(name, options, kind, rng):
         fv = bound.evaluate(moments_of(xy, kind, bound.moment_order()), plane)
         ang = np.asarray(fv.angles)
 
-        def value(Tm, fv=fv, ang=ang):
-            s = bound.evaluate(moments_of(observe(Tm, pts)[0], kind, bound.moment_order()),
-                               plane).s
+        def value(Tm, fv=fv, ang=ang, plane=plane):
+            s = bound.evaluate(moments_of(observe(Tm, pts)[0], kind, bound.moment_order()), plane).s
             d = s - fv.s
             d[ang] = wrap_angle(d[ang])
             return fv.s + d

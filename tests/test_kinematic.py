@@ -36,8 +36,9 @@ def test_plane_parameters_give_point_depths():
 
 def run(name, pts, kind, T0, **law):
     tg = Target(pts, kind)
-    return simulate_kinematic(make_feature_set(name), tg, T0, ServoLaw(**law),
-                              RunConfig(dt=0.05, max_iterations=1500))
+    return simulate_kinematic(
+        make_feature_set(name), tg, T0, ServoLaw(**law), RunConfig(dt=0.05, max_iterations=1500)
+    )
 
 
 def starts(pts, kind):
@@ -60,15 +61,13 @@ def test_legendre_converges_in_pose(target, start):
 
 @pytest.mark.parametrize("start", ["ER1", "ER2"])
 def test_geometric_converges_for_the_quadrilateral(start):
-    tr = run("geometric", QUADRILATERAL, "points", starts(QUADRILATERAL, "points")[start],
-             gain=0.5)
+    tr = run("geometric", QUADRILATERAL, "points", starts(QUADRILATERAL, "points")[start], gain=0.5)
     assert tr.status == "converged", tr.message
     assert tr.translation_error[-1] < TOL_T and tr.rotation_error[-1] < TOL_R
 
 
 def test_legendre_region_converges():
-    tr = run("legendre", QUADRILATERAL, "region", starts(QUADRILATERAL, "region")["ER2"],
-             gain=0.5)
+    tr = run("legendre", QUADRILATERAL, "region", starts(QUADRILATERAL, "region")["ER2"], gain=0.5)
     assert tr.converged and tr.translation_error[-1] < TOL_T
 
 

@@ -133,8 +133,11 @@ class FeatureSet(ABC):
         s = np.array([float(j.v) for j in jets])
         L = np.array([j.d for j in jets], dtype=float)
         if not (np.all(np.isfinite(s)) and np.all(np.isfinite(L))):
-            bad = [n for n, v, r in zip(self.names(), s, L, strict=True)
-                   if not (np.isfinite(v) and np.all(np.isfinite(r)))]
+            bad = [
+                n
+                for n, v, r in zip(self.names(), s, L, strict=True)
+                if not (np.isfinite(v) and np.all(np.isfinite(r)))
+            ]
             raise DegenerateError(
                 f"feature set {self.name!r}: features {bad} are undefined at this "
                 "configuration (degenerate moments)"

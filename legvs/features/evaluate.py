@@ -61,8 +61,10 @@ def conditioning(fv: FeatureValue, label: str = "L*") -> str | None:
     U, _, _ = np.linalg.svd(fv.L / np.where(norms > 0, norms, 1.0))
     u = np.abs(U[:, -1])
     names = [n for n, w in zip(fv.names, u, strict=True) if w > 0.3 * u.max()]
-    return (f"{label} is near-singular (condition number {cond:.3g} > {CONDITION_LIMIT:.0e}): "
-            f"features {names} are (nearly) uncontrollable at the desired pose")
+    return (
+        f"{label} is near-singular (condition number {cond:.3g} > {CONDITION_LIMIT:.0e}): "
+        f"features {names} are (nearly) uncontrollable at the desired pose"
+    )
 
 
 def evaluate_pair(

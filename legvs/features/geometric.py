@@ -51,7 +51,9 @@ def _third_along(mu: Jet, alpha: float) -> float:
     """Third-order moment along the axis at angle ``alpha`` (decides the +-pi ambiguity)."""
     c, s = np.cos(alpha), np.sin(alpha)
     v = mu.v
-    return float(c**3 * v[3, 0] + 3 * c * c * s * v[2, 1] + 3 * c * s * s * v[1, 2] + s**3 * v[0, 3])
+    return float(
+        c**3 * v[3, 0] + 3 * c * c * s * v[2, 1] + 3 * c * s * s * v[1, 2] + s**3 * v[0, 3]
+    )
 
 
 def invariant_pair(mu: Jet, m00: Jet, which: str) -> tuple[Jet, Jet]:
@@ -96,8 +98,12 @@ class GeometricFeatures(FeatureSet):
     alpha_ref: float | None = None
 
     def __post_init__(self) -> None:
-        expect(self.invariants in INVARIANTS, "options.invariants", f"one of {INVARIANTS}",
-               self.invariants)
+        expect(
+            self.invariants in INVARIANTS,
+            "options.invariants",
+            f"one of {INVARIANTS}",
+            self.invariants,
+        )
 
     def names(self) -> tuple[str, ...]:
         return ("xn", "yn", "an", *_NAMES.get(self.invariants, ("i1", "i2")), "alpha")

@@ -10,11 +10,9 @@ value formula. This realizes DESIGN.md's "write L_m once, each feature's gradien
 
 from __future__ import annotations
 
-from typing import Union
-
 import numpy as np
 
-Number = Union[float, int, np.ndarray]
+Number = float | int | np.ndarray
 
 
 class Jet:
@@ -43,7 +41,7 @@ class Jet:
         if isinstance(o, Jet):
             return Jet(self.v + o.v, self.d + o.d)
         v = self.v + o
-        return Jet(v, np.broadcast_to(self.d, np.shape(v) + (6,)))
+        return Jet(v, np.broadcast_to(self.d, (*np.shape(v), 6)))
 
     __radd__ = __add__
 

@@ -106,8 +106,12 @@ class LegendrePaperFeatures(FeatureSet):
     beta_ref: float = 0.0
 
     def __post_init__(self) -> None:
-        expect(self.rho != 0 and self.sigma != 0, "options.rho/sigma", "non-zero shift factors",
-               (self.rho, self.sigma))
+        expect(
+            self.rho != 0 and self.sigma != 0,
+            "options.rho/sigma",
+            "non-zero shift factors",
+            (self.rho, self.sigma),
+        )
 
     def names(self) -> tuple[str, ...]:
         return ("xn", "yn", "an", "r1", "r2", "beta")
@@ -173,23 +177,42 @@ class LegendreFeatures(FeatureSet):
     angle_ref: float = 0.0
 
     def __post_init__(self) -> None:
-        expect(self.rho != 0 and self.sigma != 0, "options.rho/sigma", "non-zero shift factors",
-               (self.rho, self.sigma))
-        expect(self.orientation in ORIENTATIONS, "options.orientation", f"one of {ORIENTATIONS}",
-               self.orientation)
-        expect(self.symmetry_tol > 0, "options.symmetry_tol", "a positive tolerance",
-               self.symmetry_tol)
+        expect(
+            self.rho != 0 and self.sigma != 0,
+            "options.rho/sigma",
+            "non-zero shift factors",
+            (self.rho, self.sigma),
+        )
+        expect(
+            self.orientation in ORIENTATIONS,
+            "options.orientation",
+            f"one of {ORIENTATIONS}",
+            self.orientation,
+        )
+        expect(
+            self.symmetry_tol > 0, "options.symmetry_tol", "a positive tolerance", self.symmetry_tol
+        )
 
     def names(self) -> tuple[str, ...]:
-        return ("xn", "yn", "an", "r1", "r2", "alpha" if self.orientation == "auto"
-                else self.orientation)
+        return (
+            "xn",
+            "yn",
+            "an",
+            "r1",
+            "r2",
+            "alpha" if self.orientation == "auto" else self.orientation,
+        )
 
     def moment_order(self) -> int:
         return 5
 
     def options(self) -> dict[str, object]:
-        return {"rho": self.rho, "sigma": self.sigma, "orientation": self.orientation,
-                "symmetry_tol": self.symmetry_tol}
+        return {
+            "rho": self.rho,
+            "sigma": self.sigma,
+            "orientation": self.orientation,
+            "symmetry_tol": self.symmetry_tol,
+        }
 
     def _theta(self, mu: Jet, orientation: str, ref: float) -> Jet:
         if orientation == "theta4":

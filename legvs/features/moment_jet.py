@@ -61,7 +61,7 @@ def about(mj: Jet, cx: Jet, cy: Jet) -> Jet:
 
 
 def scaled(mu: Jet, sx: Jet, sy: Jet, m00: Jet) -> Jet:
-    """Moments of the coordinates ``(x / sx, y / sy)`` per unit ``m00``: ``mu_pq / (m00 sx^p sy^q)``."""
+    """Moments of ``(x / sx, y / sy)`` per unit ``m00``: ``mu_pq / (m00 sx^p sy^q)``."""
     p, q = table_indices(mu.v.shape[0] - 1)
     return mu / ((sx**p) * (sy**q) * m00)
 

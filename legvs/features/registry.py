@@ -44,8 +44,6 @@ def make_feature_set(name: str, options: Mapping[str, object] | None = None) -> 
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         if type(value) is not type(default):
-            raise InputError(
-                f"options.{key}: expected {type(default).__name__}, got {value!r}"
-            )
+            raise InputError(f"options.{key}: expected {type(default).__name__}, got {value!r}")
         kwargs[key] = value
     return cls(**kwargs)  # type: ignore[arg-type]

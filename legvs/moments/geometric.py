@@ -99,8 +99,8 @@ def _green_weights(order: int) -> np.ndarray:
         for q in range(n - p):
             norm = (p + q + 2) * (p + q + 1) * comb(p + q, p)
             for k in range(p + 1):
-                for l in range(q + 1):
-                    W[p, q, k, l] = comb(k + l, l) * comb(p + q - k - l, q - l) / norm
+                for j in range(q + 1):
+                    W[p, q, k, j] = comb(k + j, j) * comb(p + q - k - j, q - j) / norm
     return W
 
 

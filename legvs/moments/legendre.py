@@ -28,8 +28,10 @@ def legendre_coefficients(order: int) -> np.ndarray:
     for n in range(order + 1):
         for k in range(n % 2, n + 1, 2):
             h = (n - k) // 2
-            a[n, k] = (-1) ** h * factorial(n + k) / (
-                2**n * factorial(h) * factorial((n + k) // 2) * factorial(k)
+            a[n, k] = (
+                (-1) ** h
+                * factorial(n + k)
+                / (2**n * factorial(h) * factorial((n + k) // 2) * factorial(k))
             )
     return a
 

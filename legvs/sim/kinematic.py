@@ -37,8 +37,12 @@ class Target:
         expect(self.kind in KINDS, "target.kind", f"one of {KINDS}", self.kind)
         pts = np.asarray(self.points, dtype=float)
         n_min = 3 if self.kind == "region" else 1
-        expect(pts.ndim == 2 and pts.shape[1] == 2 and len(pts) >= n_min, "target.points",
-               f"an (N, 2) array with N >= {n_min}", pts.shape)
+        expect(
+            pts.ndim == 2 and pts.shape[1] == 2 and len(pts) >= n_min,
+            "target.points",
+            f"an (N, 2) array with N >= {n_min}",
+            pts.shape,
+        )
         object.__setattr__(self, "points", pts)
 
     @property
@@ -58,7 +62,7 @@ class Target:
 
 
 def desired_pose(target: Target, depth: float = 0.5) -> pin.SE3:
-    """Camera parallel to the target plane at ``depth`` [m], its optical axis through the centroid."""
+    """Camera parallel to the target plane at ``depth`` [m], optical axis through the centroid."""
     expect(depth > 0, "desired depth", "a positive distance in metres", depth)
     c = target.centroid()
     return pin.SE3(np.eye(3), np.array([c[0], c[1], -depth]))

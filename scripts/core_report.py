@@ -1,0 +1,161 @@
+"""Regenerate docs/core-results.md: L* at the desired pose and the convergence table.
+
+    python scripts/core_report.py [--runs 20] [--out docs/core-results.md]
+
+Every number in the output is computed here: L* (with rank and condition number) of each
+feature set at the paper's desired pose (parallel, Z* = 0.5 m, target centred) for both
+targets, and the free-flying convergence of each (set, target) pair from the ER1-like start,
+the ER2-like start and N random starts within the ER2 bounds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+
+import numpy as np
+
+from legvs.control import ServoLaw
+from legvs.errors import LegvsError
+from legvs.features import FeatureValue, make_feature_set
+from legvs.features.evaluate import conditioning
+from legvs.runner import DEFAULT_INTRINSICS, RunConfig, desired_state, simulate_kinematic
+from legvs.sim.kinematic import Target, desired_pose, offset_pose
+from legvs.targets import TARGETS
+
+SETS = ["legendre", "geometric", "legendre-paper"]
+TOL_T, TOL_R = 5e-4, 0.05
+
+
+def fmt_matrix(L: np.ndarray) -> str:
+    return "\n".join("    " + " ".join(f"{v:9.4f}" for v in row) for row in L)
+
+
+def lstar_section() -> list[str]:
+    out = [
+        "## L* at the desired pose",
+        "",
+        "Parallel, Z* = 0.5 m, target centred; discrete (point) moments. Columns: "
+        "vx vy vz wx wy wz.",
+        "",
+    ]
+    for tname, pts in TARGETS.items():
+        for name in SETS:
+            try:
+                goal = desired_state(make_feature_set(name), Target(pts), DEFAULT_INTRINSICS)
+            except LegvsError as exc:
+                out += [f"### {name}, {tname}", "", f"undefined: {exc}", ""]
+                continue
+            sv = np.linalg.svd(goal.L_star, compute_uv=False)
+            rank = int(np.sum(sv > 1e-8 * sv[0]))
+            cond = sv[0] / sv[-1] if sv[-1] > 0 else np.inf
+            note = conditioning(
+                FeatureValue(
+                    goal.features.names(), goal.s_star, goal.L_star, goal.features.angles()
+                )
+            )
+            out += [
+                f"### {name}, {tname}",
+                "",
+                f"features {list(goal.features.names())}, rank {rank}, condition number {cond:.3g}",
+                "",
+                "```",
+                fmt_matrix(goal.L_star),
+                "```",
+                "",
+            ]
+            if note:
+                out += [f"warning: {note}", ""]
+    return out
+
+
+def random_starts(n: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
+    rng = np.random.default_rng(seed)
+    return [
+        (
+            rng.uniform([-0.1, -0.1, -0.3], [0.1, 0.1, 0.0]),
+            rng.uniform(-1, 1, 3) * [15.0, 10.0, 30.0],
+        )
+        for _ in range(n)
+    ]
+
+
+def convergence_section(n_random: int) -> list[str]:
+    out = [
+        "## Free-flying convergence",
+        "",
+        f"Gain 0.5, L^ = mean of current and desired, dt = 0.05 s, at most 1500 iterations; "
+        f"success = converged with translation error < {TOL_T * 1e3:.1f} mm and rotation "
+        f"error < {TOL_R} deg. ER1: pure translation from 1.0 m to 0.5 m. ER2: "
+        f"translation (0.1, -0.1, -0.3) m and rotation (15, -10, 30) deg about the target "
+        f"centre. Random: {n_random} starts, translation in [-0.1, 0.1]^2 x [-0.3, 0] m, "
+        f"rotation within +-(15, 10, 30) deg (seed 0).",
+        "",
+        "| set | target | ER1 | ER2 | random | failures (status: count) |",
+        "|---|---|---|---|---|---|",
+    ]
+    starts = random_starts(n_random)
+    for name in SETS:
+        for tname, pts in TARGETS.items():
+            tg = Target(pts)
+            Ts = desired_pose(tg, 0.5)
+            cells, failures = [], {}
+            named = [
+                ("ER1", [([0, 0, -0.5], [0, 0, 0])]),
+                ("ER2", [([0.1, -0.1, -0.3], [15, -10, 30])]),
+                ("random", starts),
+            ]
+            for _, group in named:
+                ok = 0
+                for t, r in group:
+                    try:
+                        with warnings.catch_warnings():
+                            warnings.simplefilter("ignore")
+                            tr = simulate_kinematic(
+                                make_feature_set(name),
+                                tg,
+                                offset_pose(tg, Ts, t, r),
+                                ServoLaw(gain=0.5),
+                                RunConfig(dt=0.05, max_iterations=1500),
+                            )
+                        good = (
+                            tr.converged
+                            and tr.translation_error[-1] < TOL_T
+                            and tr.rotation_error[-1] < TOL_R
+                        )
+                        why = tr.status if not tr.converged else "wrong pose (s = s*)"
+                    except LegvsError as exc:
+                        good, why = False, f"undefined: {str(exc)[:60]}"
+                    ok += good
+                    if not good:
+                        failures[why] = failures.get(why, 0) + 1
+                cells.append(f"{ok}/{len(group)}")
+            fail = ", ".join(f"{k}: {v}" for k, v in failures.items()) or "-"
+            out.append(f"| {name} | {tname} | {' | '.join(cells)} | {fail} |")
+            print(out[-1], flush=True)
+    return [*out, ""]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--runs", type=int, default=20)
+    ap.add_argument("--out", default="docs/core-results.md")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    lines = [
+        "# Core results (generated)",
+        "",
+        "Written by `python scripts/core_report.py`; do not edit by hand.",
+        "",
+    ]
+    lines += lstar_section()
+    lines += convergence_section(args.runs)
+    lines += [f"Generated in {time.perf_counter() - t0:.0f} s."]
+    with open(args.out, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
