@@ -17,7 +17,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.camera import Intrinsics
-from legvs.control import ServoLaw, servo
+from legvs.control import ServoLaw, interaction_estimate, servo
 from legvs.errors import DegenerateError, expect
 from legvs.features.base import FeatureSet
 from legvs.geometry import pose_error
@@ -208,15 +208,7 @@ def run_loop(
             rec["v"].append(ctrl.v_c)
             rec["T"].append(backend.T_wc.homogeneous)
             rec["xy"].append(obs.xy)
-            rec["c"].append(
-                condition_number(
-                    fv.L
-                    if law.interaction == "current"
-                    else 0.5 * (fv.L + L_star)
-                    if law.interaction == "mean"
-                    else L_star
-                )
-            )
+            rec["c"].append(condition_number(interaction_estimate(fv.L, L_star, law.interaction)))
             rec["et"].append(et)
             rec["er"].append(er)
             if norm_e < config.feature_tol or (
