@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.features.base import FeatureSet, FeatureValue
-from legvs.moments.geometric import Moments, points_moments, polygon_moments
+from legvs.moments.geometric import shape_moments
 
 #: ``L*`` with a condition number above this is reported as near-singular.
 CONDITION_LIMIT = 1e6
@@ -38,11 +38,6 @@ class Evaluation:
     desired: FeatureValue
     error: np.ndarray
     warnings: tuple[str, ...]
-
-
-def moments_from(xy: npt.ArrayLike, kind: str, order: int) -> Moments:
-    """Discrete (``points``) or polygon (``polygon``/``region``) moments of image points."""
-    return points_moments(xy, order) if kind == "points" else polygon_moments(xy, order)
 
 
 def conditioning(fv: FeatureValue, label: str = "L*") -> str | None:
@@ -82,10 +77,10 @@ def evaluate_pair(
     near-singular.
     """
     order = features.moment_order()
-    m_star = moments_from(xy_star, kind, order)
+    m_star = shape_moments(xy_star, kind, order)
     bound = features.bind(m_star, z_star)
     desired = bound.evaluate(m_star, plane_star)
-    current = bound.evaluate(moments_from(xy, kind, order), plane)
+    current = bound.evaluate(shape_moments(xy, kind, order), plane)
     notes = []
     msg = conditioning(desired)
     if msg is not None:

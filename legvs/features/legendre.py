@@ -238,9 +238,6 @@ class LegendreFeatures(FeatureSet):
         ref = float(self._theta(mu, orientation, 0.0).v)
         return dataclasses.replace(self, orientation=orientation, angle_ref=ref)
 
-    def angles(self) -> tuple[bool, ...]:
-        return (False,) * 5 + (True,)
-
     def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
         mu = centred(mj)
         xn, yn, an = normalized_position(mj, mu, kind, a_star, z_star)

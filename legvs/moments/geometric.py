@@ -238,3 +238,11 @@ def rotation_matrix(theta: float, order: int) -> np.ndarray:
     p, q = np.indices((order + 1, order + 1))
     phase = np.exp(-1j * (p - q).ravel() * theta)
     return np.real(B @ (phase[:, None] * F))
+
+
+def shape_moments(xy: npt.ArrayLike, kind: str, order: int) -> Moments:
+    """Moments of image points: discrete (``points``) or of the polygon they bound (otherwise).
+
+    ``kind`` is ``points`` or ``region`` (``polygon`` is accepted as a synonym of ``region``).
+    """
+    return points_moments(xy, order) if kind == "points" else polygon_moments(xy, order)

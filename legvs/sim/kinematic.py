@@ -18,7 +18,7 @@ import pinocchio as pin
 from legvs.camera import Intrinsics
 from legvs.errors import InputError, expect
 from legvs.geometry import integrate, plane_parameters, project, transform_points
-from legvs.moments.geometric import KINDS, Moments, points_moments, polygon_moments
+from legvs.moments.geometric import KINDS, Moments, shape_moments
 
 
 @dataclass(frozen=True)
@@ -52,8 +52,7 @@ class Target:
 
     def moments(self, xy: npt.ArrayLike, order: int) -> Moments:
         """Moments of the projected target (discrete or polygon)."""
-        fn = points_moments if self.kind == "points" else polygon_moments
-        return fn(xy, order)
+        return shape_moments(xy, self.kind, order)
 
     def centroid(self) -> np.ndarray:
         """Centre of gravity on the plane (mean of points, or polygon area centroid) [m]."""
