@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.errors import expect
+from legvs.linalg import damped_solve, truncated_solve
 
 INTERACTIONS: tuple[str, ...] = ("current", "desired", "mean")
 PSEUDO_INVERSES: tuple[str, ...] = ("damped", "truncated")
@@ -105,14 +106,8 @@ class ControlResult:
 def pseudo_inverse_solve(L: np.ndarray, e: np.ndarray, law: ServoLaw) -> np.ndarray:
     """``L^+ e`` by the configured pseudo-inverse."""
     if law.pseudo_inverse == "truncated":
-        return np.linalg.pinv(L, rcond=law.rcond) @ e
-    LtL = L.T @ L
-    if law.damping > 0:
-        LtL = LtL + law.damping**2 * np.eye(L.shape[1])
-    try:
-        return np.linalg.solve(LtL, L.T @ e)
-    except np.linalg.LinAlgError:
-        return np.linalg.pinv(L, rcond=law.rcond) @ e
+        return truncated_solve(L, e, law.rcond)
+    return damped_solve(L, e, law.damping, law.rcond)
 
 
 def interaction_estimate(L: np.ndarray, L_star: np.ndarray, which: str) -> np.ndarray:

@@ -20,6 +20,14 @@ class DegenerateError(LegvsError, ArithmeticError):
     """A feature is undefined at this configuration (zero area, isotropic tensor, ...)."""
 
 
+class TargetLost(LegvsError):
+    """The target is not (fully) seen: out of view, behind the camera, or wrongly segmented."""
+
+
+class UnreachableError(InputError):
+    """A requested pose is outside the robot's workspace or joint limits."""
+
+
 def expect(condition: bool, what: str, expected: str, got: object) -> None:
     """Raise :class:`InputError` with a uniform message unless ``condition`` holds.
 

@@ -18,10 +18,12 @@ import pinocchio as pin
 
 from legvs.camera import Intrinsics
 from legvs.control import ServoLaw, interaction_estimate, servo
-from legvs.errors import DegenerateError, expect
+from legvs.errors import DegenerateError, TargetLost, expect
 from legvs.features.base import FeatureSet
 from legvs.geometry import pose_error
-from legvs.sim.kinematic import FreeFlyingCamera, Observation, Target, TargetLost, desired_pose
+from legvs.sim.kinematic import FreeFlyingCamera
+from legvs.sim.observation import Observation
+from legvs.targets import Target, desired_pose
 
 #: 640x480, 75 deg vertical field of view: the paper's quadrilateral spans y in [-0.6, 0.5]
 #: (normalized) at the desired pose, outside a 60 deg field of view.

@@ -18,8 +18,7 @@ import time
 from legvs.control import ServoLaw
 from legvs.features import make_feature_set
 from legvs.runner import RunConfig, simulate_kinematic
-from legvs.sim.kinematic import Target, desired_pose, offset_pose
-from legvs.targets import QUADRILATERAL
+from legvs.targets import QUADRILATERAL, Target, desired_pose, offset_pose
 
 
 def kinematic_rate(features: str, iterations: int) -> float:

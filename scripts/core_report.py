@@ -21,8 +21,7 @@ from legvs.errors import LegvsError
 from legvs.features import FeatureValue, make_feature_set
 from legvs.features.evaluate import conditioning
 from legvs.runner import DEFAULT_INTRINSICS, RunConfig, desired_state, simulate_kinematic
-from legvs.sim.kinematic import Target, desired_pose, offset_pose
-from legvs.targets import TARGETS
+from legvs.targets import TARGETS, Target, desired_pose, offset_pose
 
 SETS = ["legendre", "geometric", "legendre-paper"]
 TOL_T, TOL_R = 5e-4, 0.05

@@ -10,8 +10,7 @@ from legvs.control import ServoLaw
 from legvs.features import make_feature_set
 from legvs.geometry import integrate, plane_parameters, transform_points
 from legvs.runner import RunConfig, simulate_kinematic
-from legvs.sim.kinematic import Target, desired_pose, offset_pose
-from legvs.targets import QUADRILATERAL, SQUARE
+from legvs.targets import QUADRILATERAL, SQUARE, Target, desired_pose, offset_pose
 
 TOL_T, TOL_R = 5e-4, 0.05  # [m], [deg]
 

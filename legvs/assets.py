@@ -1,0 +1,106 @@
+"""Robot descriptions from the installed ``example-robot-data`` package.
+
+``example-robot-data`` ships URDF and meshes only (no Python loader); its files live under
+``<site-packages>/cmeel.prefix/share/example-robot-data/robots/``. They are found through the
+installed distribution, never through a copied tree. The same URDF feeds Pinocchio (the
+kinematics) and MuJoCo (the simulation); :func:`urdf_for_mujoco` adapts it for MuJoCo's
+compiler: visual (DAE) elements dropped, ``package://`` paths resolved, fixed links kept.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from legvs.errors import InputError, expect
+
+
+@lru_cache(maxsize=1)
+def share_dir() -> Path:
+    """``.../cmeel.prefix/share`` of the installed ``example-robot-data`` distribution."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise InputError(
+            "robot: expected the package 'example-robot-data' to be installed, got none "
+            "(pip install example-robot-data)"
+        ) from exc
+    path = Path(str(dist.locate_file("cmeel.prefix/share")))
+    if not (path / "example-robot-data" / "robots").is_dir():
+        raise InputError(f"robot: expected example-robot-data's robots under {path}, got none")
+    return path
+
+
+def robots_dir() -> Path:
+    """Folder holding every ``<name>_description`` of example-robot-data."""
+    return share_dir() / "example-robot-data" / "robots"
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """An arm of example-robot-data and what legvs needs to know about it.
+
+    Attributes:
+        name: Short name used in scenarios (``ur5``).
+        urdf: URDF path relative to :func:`robots_dir`.
+        tool_frame: Name of the flange frame the camera is mounted on.
+        base_link: Name of the first moving body's parent link (attached to the scene).
+        q_home: ``(nq,)`` a configuration with the tool pointing down, used to seed IK [rad].
+        kv: Velocity-servo gain of each actuator [N m s/rad].
+    """
+
+    name: str
+    urdf: str
+    tool_frame: str
+    base_link: str
+    q_home: tuple[float, ...]
+    kv: tuple[float, ...]
+
+    @property
+    def urdf_path(self) -> Path:
+        path = robots_dir() / self.urdf
+        if not path.is_file():
+            raise InputError(f"robot.urdf: expected a file under {robots_dir()}, got {self.urdf}")
+        return path
+
+
+#: Arms known by name; any other example-robot-data arm can be described the same way.
+ROBOTS: dict[str, RobotDescription] = {
+    "ur5": RobotDescription(
+        name="ur5",
+        urdf="ur_description/urdf/ur5_robot.urdf",
+        tool_frame="tool0",
+        base_link="base_link",
+        q_home=(0.0, -1.9, 1.9, -1.571, -1.571, 0.0),
+        kv=(400.0, 400.0, 300.0, 60.0, 60.0, 40.0),
+    ),
+}
+
+
+def robot_description(name: str) -> RobotDescription:
+    """Look up a :data:`ROBOTS` entry."""
+    expect(name in ROBOTS, "robot.name", f"one of {sorted(ROBOTS)}", name)
+    return ROBOTS[name]
+
+
+def urdf_for_mujoco(path: Path) -> str:
+    """The URDF text, ready for ``mujoco.MjSpec.from_string``.
+
+    MuJoCo cannot read the DAE visual meshes, so ``<visual>`` elements are removed and the
+    STL collision meshes are displayed instead; ``package://`` URIs become absolute paths;
+    ``fusestatic="false"`` keeps fixed links such as ``tool0`` as bodies.
+    """
+    text = path.read_text()
+    text = re.sub(r"<visual\b.*?</visual>", "", text, flags=re.S)
+    text = text.replace("package://", f"{share_dir()}/")
+    extension = (
+        '<mujoco><compiler fusestatic="false" discardvisual="false" '
+        'balanceinertia="true" strippath="false"/></mujoco>'
+    )
+    text, n = re.subn(r"(<robot\b[^>]*>)", r"\1" + extension, text, count=1)
+    if n != 1:
+        raise InputError(f"{path}: expected a <robot> element, got none")
+    return text
