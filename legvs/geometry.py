@@ -85,3 +85,49 @@ def pose_error(T_wc: pin.SE3, T_wc_star: pin.SE3) -> tuple[float, float]:
     dt = float(np.linalg.norm(T_wc.translation - T_wc_star.translation))
     cos = (np.trace(T_err.rotation) - 1.0) / 2.0
     return dt, math.degrees(math.acos(min(1.0, max(-1.0, cos))))
+
+
+def triangulate_polygon(xy: npt.ArrayLike) -> np.ndarray:
+    """Ear-clipping triangulation of a simple polygon (convex or not, either orientation).
+
+    Args:
+        xy: ``(N, 2)`` vertices in order, N >= 3, no self-intersection.
+
+    Returns:
+        ``(N - 2, 3)`` vertex indices of counter-clockwise triangles.
+
+    Raises:
+        InputError: if no ear can be found (self-intersecting or degenerate polygon).
+    """
+    p = np.asarray(xy, dtype=float)
+    idx = list(range(len(p)))
+    x, y = p[:, 0], p[:, 1]
+    if float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)) < 0:
+        idx.reverse()  # counter-clockwise from here on
+
+    def cross(a: int, b: int, c: int) -> float:
+        return float(
+            (p[b, 0] - p[a, 0]) * (p[c, 1] - p[a, 1]) - (p[b, 1] - p[a, 1]) * (p[c, 0] - p[a, 0])
+        )
+
+    triangles: list[tuple[int, int, int]] = []
+    while len(idx) > 3:
+        for k in range(len(idx)):
+            a, b, c = idx[k - 1], idx[k], idx[(k + 1) % len(idx)]
+            if cross(a, b, c) <= 1e-15:
+                continue  # reflex or flat corner: not an ear
+            inside = any(
+                cross(a, b, j) >= 0 and cross(b, c, j) >= 0 and cross(c, a, j) >= 0
+                for j in idx
+                if j not in (a, b, c)
+            )
+            if not inside:
+                triangles.append((a, b, c))
+                del idx[k]
+                break
+        else:
+            raise InputError(
+                "polygon: expected a simple (non self-intersecting) polygon, got one with no ear"
+            )
+    triangles.append((idx[0], idx[1], idx[2]))
+    return np.array(triangles, dtype=int)

@@ -22,6 +22,7 @@ from legvs.errors import DegenerateError, TargetLost, expect
 from legvs.features.base import FeatureSet
 from legvs.geometry import pose_error
 from legvs.sim.kinematic import FreeFlyingCamera
+from legvs.sim.mujoco import EyeInHand
 from legvs.sim.observation import Observation
 from legvs.targets import Target, desired_pose
 
@@ -47,6 +48,10 @@ class Backend(Protocol):
     def observe(self) -> Observation: ...
 
     def step(self, v_c: npt.ArrayLike, dt: float) -> None: ...
+
+    def record(self) -> dict[str, np.ndarray]:
+        """Backend-specific values recorded each iteration (e.g. joint positions)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -187,6 +192,7 @@ def run_loop(
     status, message = "max_iterations", f"{config.max_iterations} iterations without converging"
     pose_tol = config.translation_tol is not None and config.rotation_tol is not None
     e0 = None
+    extras: dict[str, list[np.ndarray]] = {}
     start = time.perf_counter()
     try:
         for k in range(config.max_iterations):
@@ -213,6 +219,8 @@ def run_loop(
             rec["c"].append(condition_number(interaction_estimate(fv.L, L_star, law.interaction)))
             rec["et"].append(et)
             rec["er"].append(er)
+            for key, value in backend.record().items():
+                extras.setdefault(key, []).append(value)
             if norm_e < config.feature_tol or (
                 pose_tol and et < config.translation_tol and er < config.rotation_tol  # type: ignore[operator]
             ):
@@ -247,6 +255,7 @@ def run_loop(
         status=status,
         message=message,
         wall_time_s=wall,
+        extra={key: np.array(values) for key, values in extras.items()},
     )
 
 
@@ -260,6 +269,17 @@ class DesiredState:
     T_wc_star: pin.SE3
 
 
+def bind_goal(features: FeatureSet, observation: Observation, T_wc_star: pin.SE3) -> DesiredState:
+    """Bind ``features`` to what the camera sees at the desired pose (teach by showing).
+
+    ``Z*`` is ``1 / C*`` of the observed plane (the desired pose is parallel to the target).
+    """
+    z_star = 1.0 / float(observation.plane[2])
+    bound = features.bind(observation.moments, z_star)
+    fv = bound.evaluate(observation.moments, observation.plane)
+    return DesiredState(bound, fv.s, fv.L, T_wc_star)
+
+
 def desired_state(
     features: FeatureSet,
     target: Target,
@@ -270,11 +290,7 @@ def desired_state(
     """Bind ``features`` at the desired pose (default: parallel at ``depth``, centred)."""
     T_star = desired_pose(target, depth) if T_wc_star is None else T_wc_star
     cam = FreeFlyingCamera(target, T_star, intrinsics, features.moment_order())
-    obs = cam.observe(noisy=False)
-    z_star = 1.0 / float(obs.plane[2])  # C* = 1/Z* at a parallel pose
-    bound = features.bind(obs.moments, z_star)
-    fv = bound.evaluate(obs.moments, obs.plane)
-    return DesiredState(bound, fv.s, fv.L, T_star)
+    return bind_goal(features, cam.observe(noisy=False), T_star)
 
 
 def simulate_kinematic(
@@ -310,5 +326,57 @@ def simulate_kinematic(
         goal.L_star,
         law or ServoLaw(),
         config or RunConfig(),
+        goal.T_wc_star,
+    )
+
+
+def simulate_arm(
+    features: FeatureSet,
+    sim: EyeInHand,
+    T_oc_star: pin.SE3,
+    start: pin.SE3 | npt.ArrayLike,
+    law: ServoLaw | None = None,
+    config: RunConfig | None = None,
+) -> Trajectory:
+    """Servo the eye-in-hand camera of ``sim`` to ``T_oc_star``.
+
+    The goal is taught by showing: the arm is placed (IK) at the desired camera pose, the
+    target is rendered and segmented without noise, and ``s*``, ``L*`` come from that
+    image. The arm then starts from ``start`` (a camera pose in the target frame, solved by
+    IK, or a joint configuration) at rest.
+
+    Args:
+        features: An unbound feature set.
+        sim: The eye-in-hand backend (:func:`legvs.sim.mujoco.make_eye_in_hand`).
+        T_oc_star: Desired camera pose in the target frame.
+        start: Start camera pose in the target frame, or ``(nq,)`` joint angles [rad].
+        law: Servo law (default :class:`ServoLaw`).
+        config: Loop settings (default: ``dt = 1/30 s``).
+
+    Raises:
+        UnreachableError: if the desired or start pose has no IK solution in the limits.
+    """
+    T_wo = sim.target.T_wo
+    q_star = sim.arm.inverse_kinematics(T_wo * T_oc_star)
+    sim.reset(q_star)
+    goal = bind_goal(features, sim.observe(noisy=False), sim.T_wc)
+    if isinstance(start, pin.SE3):
+        q0 = sim.arm.inverse_kinematics(T_wo * start, seeds=[q_star, sim.arm.description.q_home])
+    else:
+        q0 = np.asarray(start, dtype=float)
+        expect(
+            q0.shape == (sim.arm.model.nq,) and sim.arm.within_limits(q0),
+            "start.joints",
+            f"{sim.arm.model.nq} joint angles inside the limits",
+            q0.tolist(),
+        )
+    sim.reset(q0)
+    return run_loop(
+        sim,
+        goal.features,
+        goal.s_star,
+        goal.L_star,
+        law or ServoLaw(),
+        config or RunConfig(dt=1.0 / 30.0),
         goal.T_wc_star,
     )

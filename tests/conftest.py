@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before any test module imports mujoco
+
 import numpy as np
 import pinocchio as pin
 import pytest

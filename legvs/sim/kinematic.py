@@ -66,3 +66,7 @@ class FreeFlyingCamera:
     def step(self, v_c: npt.ArrayLike, dt: float) -> None:
         """Apply the body twist ``v_c`` [m/s, rad/s] during ``dt`` [s] (exact integration)."""
         self.T_wc = integrate(self.T_wc, v_c, dt)
+
+    def record(self) -> dict[str, np.ndarray]:
+        """Nothing beyond the pose, already recorded by the loop."""
+        return {}

@@ -1,0 +1,287 @@
+"""The MuJoCo eye-in-hand scene: ``models/scene.xml`` + the URDF arm + camera + target.
+
+Built with MuJoCo's model-editing API (:class:`mujoco.MjSpec`):
+
+1. ``models/scene.xml`` (floor, lights, pedestal, ``robot_mount`` site, fast visuals);
+2. the arm compiled from example-robot-data's URDF (:func:`legvs.assets.urdf_for_mujoco`),
+   attached at ``robot_mount``, with armature, damping, gravity compensation and one
+   velocity actuator per joint set explicitly (:class:`ArmDynamics`);
+3. ``models/camera.xml`` attached to the tool frame through the hand-eye transform, its
+   MuJoCo frame turned by :data:`legvs.camera.R_MUJOCO_VISION` so that the vision frame is
+   ``T_tool_c``;
+4. the target (:class:`TargetModel`): a white plate with black dots or a black polygon.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from legvs.assets import RobotDescription, urdf_for_mujoco
+from legvs.camera import R_MUJOCO_VISION, Intrinsics
+from legvs.errors import expect
+from legvs.geometry import triangulate_polygon
+from legvs.targets import Target
+
+#: Folder of the MJCF files shipped with legvs.
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+
+#: Half-thickness of the ink (dots, polygon) [m]: its top face is the plane z_o = 0.
+INK_HALF_THICKNESS = 1e-4
+
+#: Default target pose: on a plate 2 cm above the floor, 0.45 m in front of the arm, its
+#: frame turned so that the desired camera (parallel, looking down) has the UR5's
+#: tool-down orientation: ``x_o = -y_w``, ``y_o = -x_w``, ``z_o = -z_w`` (into the plate).
+T_WO_DEFAULT = pin.SE3(
+    np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]), np.array([0.45, 0.0, 0.02])
+)
+
+ROBOT_PREFIX = "robot/"
+CAMERA_NAME = "camera/eye"
+
+
+def _quat_wxyz(R: np.ndarray) -> list[float]:
+    q = pin.Quaternion(np.asarray(R, dtype=float))
+    return [q.w, q.x, q.y, q.z]
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """The eye-in-hand camera.
+
+    Attributes:
+        width, height: Resolution [pixel].
+        fovy_deg: Vertical field of view [deg].
+        T_tool_c: Hand-eye transform, the camera's vision frame in the tool frame.
+    """
+
+    width: int = 640
+    height: int = 480
+    fovy_deg: float = 75.0
+    T_tool_c: pin.SE3 = field(
+        default_factory=lambda: pin.SE3(np.eye(3), np.array([0.0, 0.05, 0.02]))
+    )
+
+    def __post_init__(self) -> None:
+        expect(
+            self.width > 0 and self.height > 0,
+            "camera.resolution",
+            "positive [width, height]",
+            (self.width, self.height),
+        )
+        expect(
+            self.width <= 4096 and self.height <= 4096,
+            "camera.resolution",
+            "<= 4096 px",
+            (self.width, self.height),
+        )
+
+    @property
+    def intrinsics(self) -> Intrinsics:
+        """Pinhole intrinsics of the rendered images."""
+        return Intrinsics.from_fovy(self.width, self.height, self.fovy_deg)
+
+
+@dataclass(frozen=True)
+class TargetModel:
+    """A planar target in the scene.
+
+    Attributes:
+        target: Points (dots) or polygon (region) on the plane ``z_o = 0`` [m].
+        T_wo: Pose of the target frame in the world (``z_o`` into the plate).
+        dot_radius: Radius of the dots [m] (``points`` targets).
+        plate_margin: Plate border around the target's bounding box [m].
+        plate_thickness: [m].
+    """
+
+    target: Target
+    T_wo: pin.SE3
+    dot_radius: float = 0.02
+    plate_margin: float = 0.25
+    plate_thickness: float = 0.01
+
+    def __post_init__(self) -> None:
+        expect(
+            self.dot_radius > 0, "target.dot_radius", "a positive radius in metres", self.dot_radius
+        )
+        expect(self.plate_margin >= 0, "target.plate_margin", "a margin >= 0 m", self.plate_margin)
+
+
+@dataclass(frozen=True)
+class ArmDynamics:
+    """How the arm is simulated.
+
+    Attributes:
+        armature: Rotor inertia added to each joint [kg m^2].
+        damping: Viscous joint damping [N m s/rad].
+        gravity_compensation: Cancel gravity on the arm's bodies (as the arm's controller would).
+        kv_scale: Factor on the description's velocity-servo gains ``kv``.
+        timestep: Physics step [s].
+    """
+
+    armature: float = 0.1
+    damping: float = 0.5
+    gravity_compensation: bool = True
+    kv_scale: float = 1.0
+    timestep: float = 0.002
+
+    def __post_init__(self) -> None:
+        expect(self.armature >= 0, "robot.armature", "a value >= 0 kg m^2", self.armature)
+        expect(self.damping >= 0, "robot.damping", "a value >= 0 N m s/rad", self.damping)
+        expect(self.kv_scale > 0, "robot.kv_scale", "a positive factor", self.kv_scale)
+        expect(0 < self.timestep <= 0.01, "robot.timestep", "a step in (0, 0.01] s", self.timestep)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled scene and the names and addresses the simulation needs.
+
+    Attributes:
+        model: The compiled MuJoCo model.
+        joint_names: The arm's joints in the robot description's order (unprefixed).
+        qpos_adr, dof_adr: Their addresses in ``qpos`` and ``qvel``.
+        actuator_ids: Velocity actuator of each joint.
+        camera_id: Id of the eye-in-hand camera.
+        T_w_base: Pose of the robot's root (the mount site) in the world.
+    """
+
+    model: mujoco.MjModel
+    joint_names: tuple[str, ...]
+    qpos_adr: np.ndarray
+    dof_adr: np.ndarray
+    actuator_ids: np.ndarray
+    camera_id: int
+    T_w_base: pin.SE3
+
+
+def _add_target(spec: mujoco.MjSpec, tm: TargetModel) -> None:
+    """The target body: plate below ``z_o = 0`` (``z_o`` points into it), ink on top."""
+    h = INK_HALF_THICKNESS
+    body = spec.worldbody.add_body(
+        name="target", pos=tm.T_wo.translation.tolist(), quat=_quat_wxyz(tm.T_wo.rotation)
+    )
+    pts = tm.target.points
+    pad = tm.plate_margin + (tm.dot_radius if tm.target.kind == "points" else 0.0)
+    lo, hi = pts.min(0) - pad, pts.max(0) + pad
+    centre, half = (lo + hi) / 2, (hi - lo) / 2
+    t = tm.plate_thickness / 2
+    body.add_geom(
+        name="plate",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        material="plate",
+        pos=[centre[0], centre[1], h + t],
+        size=[half[0], half[1], t],
+        contype=0,
+        conaffinity=0,
+    )
+    if tm.target.kind == "points":
+        for k, (x, y) in enumerate(pts):
+            body.add_geom(
+                name=f"dot{k}",
+                type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                material="ink",
+                pos=[x, y, h],
+                size=[tm.dot_radius, h, 0],
+                contype=0,
+                conaffinity=0,
+            )
+        return
+    # A filled polygon: one thin prism per ear-clipping triangle (convex, so MuJoCo's
+    # convex-hull meshes are exact).
+    for k, tri in enumerate(triangulate_polygon(pts)):
+        v = np.vstack([np.c_[pts[tri], np.zeros(3)], np.c_[pts[tri], np.full(3, 2 * h)]])
+        spec.add_mesh(name=f"region{k}", uservert=v.ravel().tolist())
+        body.add_geom(
+            name=f"region{k}",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"region{k}",
+            material="ink",
+            contype=0,
+            conaffinity=0,
+        )
+
+
+def build_scene(
+    robot: RobotDescription,
+    camera: CameraModel,
+    target: TargetModel,
+    dynamics: ArmDynamics,
+    effort_limits: np.ndarray,
+    velocity_limits: np.ndarray,
+) -> Scene:
+    """Compile the complete scene.
+
+    Args:
+        robot: The arm's description.
+        camera: Camera and hand-eye transform.
+        target: The target and its pose.
+        dynamics: Joint and actuator settings.
+        effort_limits, velocity_limits: Per joint, from the URDF (actuator force and control
+            ranges) [N m], [rad/s].
+    """
+    spec = mujoco.MjSpec.from_file(str(MODELS_DIR / "scene.xml"))
+    spec.option.timestep = dynamics.timestep
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT  # nothing collides here
+    spec.visual.global_.offwidth = max(camera.width, 640)
+    spec.visual.global_.offheight = max(camera.height, 480)
+
+    arm = mujoco.MjSpec.from_string(urdf_for_mujoco(robot.urdf_path))
+    joint_names = tuple(j.name for j in arm.joints)
+    for j in arm.joints:
+        j.armature = dynamics.armature
+        j.damping = [dynamics.damping, 0.0, 0.0]  # linear term only
+    for b in arm.bodies:
+        b.gravcomp = 1.0 if dynamics.gravity_compensation else 0.0
+    for g in arm.geoms:
+        g.rgba = [0.72, 0.75, 0.8, 1.0]  # light, so the arm never passes the dark threshold
+        g.contype = g.conaffinity = 0
+    spec.site("robot_mount").attach_body(arm.body(robot.base_link), ROBOT_PREFIX, "")
+
+    cam = mujoco.MjSpec.from_file(str(MODELS_DIR / "camera.xml"))
+    cam.camera("eye").fovy = camera.fovy_deg
+    for b in cam.bodies:  # the camera's weight is the arm's payload: compensate it too
+        b.gravcomp = 1.0 if dynamics.gravity_compensation else 0.0
+    T_tool_mj = camera.T_tool_c * pin.SE3(R_MUJOCO_VISION, np.zeros(3))
+    mount = spec.body(ROBOT_PREFIX + robot.tool_frame).add_frame(
+        pos=T_tool_mj.translation.tolist(), quat=_quat_wxyz(T_tool_mj.rotation)
+    )
+    mount.attach_body(cam.body("camera_mount"), "camera/", "")
+
+    _add_target(spec, target)
+
+    for k, name in enumerate(joint_names):
+        act = spec.add_actuator(
+            name=f"v_{name}", target=ROBOT_PREFIX + name, trntype=mujoco.mjtTrn.mjTRN_JOINT
+        )
+        act.set_to_velocity(kv=robot.kv[k] * dynamics.kv_scale)
+        act.ctrlrange = [-velocity_limits[k], velocity_limits[k]]
+        act.ctrllimited = True
+        act.forcerange = [-effort_limits[k], effort_limits[k]]
+        act.forcelimited = True
+
+    model = spec.compile()
+    ids = [model.joint(ROBOT_PREFIX + n).id for n in joint_names]
+    site = model.site("robot_mount")
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    T_w_base = pin.SE3(data.site_xmat[site.id].reshape(3, 3).copy(), data.site_xpos[site.id].copy())
+    return Scene(
+        model=model,
+        joint_names=joint_names,
+        qpos_adr=np.array([model.jnt_qposadr[i] for i in ids]),
+        dof_adr=np.array([model.jnt_dofadr[i] for i in ids]),
+        actuator_ids=np.array([model.actuator(f"v_{n}").id for n in joint_names]),
+        camera_id=model.camera(CAMERA_NAME).id,
+        T_w_base=T_w_base,
+    )
+
+
+def camera_pose(scene: Scene, data: mujoco.MjData) -> pin.SE3:
+    """``T_wc``: the eye-in-hand camera's vision frame in the world, from MuJoCo's state."""
+    i = scene.camera_id
+    R_w_mj = data.cam_xmat[i].reshape(3, 3)
+    return pin.SE3(R_w_mj @ R_MUJOCO_VISION, data.cam_xpos[i].copy())

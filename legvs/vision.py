@@ -1,0 +1,159 @@
+"""Segmentation of the target in a rendered (or real) frame, with OpenCV.
+
+Pipeline: grey level -> dark-ink threshold (fixed or Otsu) -> connected components (8-way)
+-> components touching the image border or smaller than ``min_area_px`` dropped -> either
+the dots' sub-pixel centroids (mean of their pixel centres) or the region's mask, whose
+moments are integrated exactly in normalized coordinates up to any order
+(:func:`legvs.moments.image_moments`; ``cv2.moments`` stops at order 3).
+
+Moments need no correspondence between the dots of two frames: ``m_pq = sum_k x_k^p y_k^q``
+is the same for any order of the dots, so detections are never matched to the target's
+points for control. (The backend orders them by proximity to the previous frame only to
+draw image trajectories.) A wrong number of dots, no region, or a region touching the
+border raises :class:`legvs.errors.TargetLost`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from legvs.camera import Intrinsics
+from legvs.errors import TargetLost, expect
+from legvs.moments.geometric import Moments, image_moments, points_moments
+
+
+@dataclass(frozen=True)
+class VisionConfig:
+    """Segmentation and noise settings.
+
+    Attributes:
+        threshold: Grey level in ``[0, 255]`` below which a pixel is ink, or ``"otsu"``.
+        min_area_px: Smallest component kept [pixel].
+        frame_noise: Standard deviation of Gaussian noise added to the grey frame [grey levels].
+        centroid_noise_px: Standard deviation of Gaussian noise on dot centroids [pixel].
+    """
+
+    threshold: float | str = 128.0
+    min_area_px: int = 4
+    frame_noise: float = 0.0
+    centroid_noise_px: float = 0.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.threshold, str):
+            expect(self.threshold == "otsu", "vision.threshold", "0..255 or 'otsu'", self.threshold)
+        else:
+            expect(0 < self.threshold < 255, "vision.threshold", "0..255 or 'otsu'", self.threshold)
+        expect(self.min_area_px >= 1, "vision.min_area_px", "an integer >= 1", self.min_area_px)
+        expect(self.frame_noise >= 0, "noise.frame", "a standard deviation >= 0", self.frame_noise)
+        expect(
+            self.centroid_noise_px >= 0,
+            "noise.pixel_sigma",
+            "a standard deviation >= 0 px",
+            self.centroid_noise_px,
+        )
+
+
+@dataclass(frozen=True)
+class Detection:
+    """The target found in one frame.
+
+    Attributes:
+        uv: ``(N, 2)`` dot centroids, or ``(1, 2)`` the region's centroid [pixel].
+        xy: The same in normalized coordinates.
+        moments: Moments of the detected target (discrete for dots, dense for a region).
+        mask: The ink mask (``(H, W)`` bool).
+    """
+
+    uv: np.ndarray
+    xy: np.ndarray
+    moments: Moments
+    mask: np.ndarray
+
+
+def ink_mask(
+    rgb: npt.ArrayLike, config: VisionConfig, rng: np.random.Generator | None = None
+) -> np.ndarray:
+    """Boolean ``(H, W)`` mask of the dark pixels of an RGB (or grey) frame."""
+    img = np.asarray(rgb)
+    grey = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY) if img.ndim == 3 else img
+    if config.frame_noise > 0:
+        rng = rng or np.random.default_rng(0)
+        noisy = grey.astype(np.float32) + rng.normal(0.0, config.frame_noise, grey.shape)
+        grey = np.clip(noisy, 0, 255).astype(np.uint8)
+    if config.threshold == "otsu":
+        _, binary = cv2.threshold(grey, 0, 1, cv2.THRESH_BINARY_INV + cv2.THRESH_OTSU)
+    else:
+        _, binary = cv2.threshold(grey, float(config.threshold), 1, cv2.THRESH_BINARY_INV)
+    return binary.astype(bool)
+
+
+def components(mask: np.ndarray, min_area_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Connected components not touching the border and of at least ``min_area_px``.
+
+    Returns:
+        ``labels`` (``(H, W)`` int), ``ids`` of the kept components, ``centroids`` ``(K, 2)``
+        of the kept components [pixel] (column, row).
+    """
+    _, labels, stats, centroids = cv2.connectedComponentsWithStats(
+        mask.astype(np.uint8), connectivity=8
+    )
+    H, W = mask.shape
+    x, y, w, h, area = (stats[1:, i] for i in range(5))
+    inner = (x > 0) & (y > 0) & (x + w < W) & (y + h < H) & (area >= min_area_px)
+    ids = np.flatnonzero(inner) + 1
+    return labels, ids, centroids[ids]
+
+
+def detect_dots(
+    rgb: npt.ArrayLike,
+    n_dots: int,
+    intrinsics: Intrinsics,
+    order: int,
+    config: VisionConfig,
+    rng: np.random.Generator | None = None,
+) -> Detection:
+    """Find ``n_dots`` dark dots; their centroids' discrete moments up to ``order``.
+
+    Raises:
+        TargetLost: when the number of dots found differs from ``n_dots``.
+    """
+    rng = rng or np.random.default_rng(0)
+    mask = ink_mask(rgb, config, rng)
+    _, ids, uv = components(mask, config.min_area_px)
+    if len(ids) != n_dots:
+        raise TargetLost(f"expected {n_dots} dots inside the image, found {len(ids)}")
+    if config.centroid_noise_px > 0:
+        uv = uv + rng.normal(0.0, config.centroid_noise_px, uv.shape)
+    xy = intrinsics.to_normalized(uv)
+    return Detection(uv, xy, points_moments(xy, order), mask)
+
+
+def detect_region(
+    rgb: npt.ArrayLike,
+    intrinsics: Intrinsics,
+    order: int,
+    config: VisionConfig,
+    rng: np.random.Generator | None = None,
+) -> Detection:
+    """Find the one dark region; the exact moments of its pixels up to ``order``.
+
+    Raises:
+        TargetLost: when no region (or more than one) lies fully inside the image.
+    """
+    mask = ink_mask(rgb, config, rng)
+    labels, ids, uv = components(mask, config.min_area_px)
+    if len(ids) != 1:
+        raise TargetLost(f"expected 1 region inside the image, found {len(ids)}")
+    region = labels == ids[0]
+    rows, cols = np.flatnonzero(region.any(1)), np.flatnonzero(region.any(0))
+    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    # Integrate over the bounding box only: shift the principal point into the crop.
+    crop = Intrinsics(
+        intrinsics.px, intrinsics.py, intrinsics.u0 - c0, intrinsics.v0 - r0, c1 - c0, r1 - r0
+    )
+    m = image_moments(region[r0:r1, c0:c1], crop, order)
+    return Detection(uv, intrinsics.to_normalized(uv), m, region)

@@ -1,0 +1,100 @@
+"""Arm kinematics: MuJoCo/Pinocchio consistency, J_c by finite differences, IK, limits."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from legvs.assets import robot_description
+from legvs.errors import UnreachableError
+from legvs.robot import Arm
+from legvs.sim.scene import (
+    T_WO_DEFAULT,
+    ArmDynamics,
+    CameraModel,
+    TargetModel,
+    build_scene,
+    camera_pose,
+)
+from legvs.targets import QUADRILATERAL, Target, desired_pose
+
+HAND_EYE = pin.SE3(pin.rpy.rpyToMatrix(0.05, -0.1, 0.2), np.array([0.01, 0.05, 0.03]))
+
+
+@pytest.fixture(scope="module")
+def world():
+    desc = robot_description("ur5")
+    cam = CameraModel(320, 240, 75.0, HAND_EYE)
+    arm = Arm(desc, HAND_EYE)
+    tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
+    scene = build_scene(
+        desc, cam, tm, ArmDynamics(), arm.model.effortLimit, arm.model.velocityLimit
+    )
+    arm.T_w_base = scene.T_w_base
+    return scene, arm, tm
+
+
+def test_mujoco_camera_equals_pinocchio_camera(world):
+    scene, arm, _ = world
+    data = mujoco.MjData(scene.model)
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for _ in range(50):
+        q = rng.uniform(arm.lower, arm.upper)
+        data.qpos[scene.qpos_adr] = q
+        mujoco.mj_kinematics(scene.model, data)
+        mujoco.mj_camlight(scene.model, data)
+        diff = camera_pose(scene, data).homogeneous - arm.camera_pose(q).homogeneous
+        worst = max(worst, float(np.abs(diff).max()))
+    assert worst < 1e-9
+
+
+def test_camera_jacobian_matches_finite_differences(world):
+    _, arm, _ = world
+    rng = np.random.default_rng(1)
+    h = 1e-6
+    for _ in range(5):
+        q = rng.uniform(-2.5, 2.5, arm.model.nq)
+        J = arm.camera_jacobian(q)
+        T0 = arm.camera_pose(q)
+        for j in range(arm.model.nq):
+            dq = np.zeros(arm.model.nq)
+            dq[j] = h
+            col = (
+                pin.log6(T0.actInv(arm.camera_pose(q + dq))).vector
+                - pin.log6(T0.actInv(arm.camera_pose(q - dq))).vector
+            ) / (2 * h)
+            assert np.allclose(J[:, j], col, atol=1e-7)
+
+
+def test_inverse_kinematics_round_trip_and_unreachable(world):
+    _, arm, tm = world
+    T = tm.T_wo * desired_pose(tm.target, 0.5)
+    q = arm.inverse_kinematics(T)
+    assert arm.within_limits(q)
+    assert np.allclose(arm.camera_pose(q).homogeneous, T.homogeneous, atol=1e-9)
+    far = pin.SE3(T.rotation, T.translation + np.array([3.0, 0.0, 0.0]))
+    with pytest.raises(UnreachableError, match="reach"):
+        arm.inverse_kinematics(far)
+
+
+def test_joint_velocities_realize_the_twist_and_respect_limits(world):
+    _, arm, tm = world
+    q = arm.inverse_kinematics(tm.T_wo * desired_pose(tm.target, 0.5))
+    v = np.array([0.02, -0.01, 0.03, 0.05, -0.02, 0.1])
+    cmd = arm.joint_velocities(q, v, 0.01)
+    assert cmd.scale == 1.0 and not cmd.frozen.any()
+    assert np.allclose(arm.camera_jacobian(q) @ cmd.q_dot, v, atol=1e-5)
+    # A twist far too fast: scaled down, direction kept.
+    fast = arm.joint_velocities(q, 100 * v, 0.01)
+    assert fast.scale < 1.0
+    assert np.all(np.abs(fast.q_dot) <= arm.velocity_limit + 1e-12)
+    assert np.allclose(fast.q_dot / fast.scale, 100 * cmd.q_dot, rtol=1e-6)
+    # A joint at its upper limit moving up is frozen; the others still move.
+    q_lim = q.copy()
+    j = int(np.argmax(np.abs(cmd.q_dot)))
+    q_lim[j] = arm.upper[j] if cmd.q_dot[j] > 0 else arm.lower[j]
+    stop = arm.joint_velocities(q_lim, v, 0.01)
+    assert stop.frozen[j] and stop.q_dot[j] == 0.0 and np.abs(stop.q_dot).max() > 0
