@@ -1,8 +1,13 @@
 """The ``legvs`` command line.
 
-``legvs features --json`` evaluates feature sets on JSON requests (stdin -> stdout); see
-``docs/features-cli.md`` for the stable request/response format. User errors print one line
-on stderr and exit with status 2, without a traceback.
+* ``legvs run FILE``: run a scenario, print a summary, write ``summary.json``, the time
+  series, the resolved scenario and plots (and videos) into the output directory.
+* ``legvs compare FILE``: the same scenario with several feature sets, overlaid.
+* ``legvs validate FILE...``: check scenarios (schema, reachability) without running them.
+* ``legvs features --json``: feature sets on JSON requests (``docs/features-cli.md``).
+
+Exit status: 0 converged (or valid), 1 ran but did not converge, 2 invalid input. User
+errors print one line on stderr, without a traceback.
 """
 
 from __future__ import annotations
@@ -10,15 +15,22 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+import time
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
+from legvs import experiment, scenario
 from legvs.errors import LegvsError
 from legvs.features.evaluate import SingularInteractionWarning, evaluate_pair
 from legvs.features.registry import FEATURE_SETS, make_feature_set
+from legvs.plots import plot_comparison
+from legvs.runner import Trajectory
+from legvs.scenario import Scenario
 
 REQUEST_KINDS = ("points", "polygon")
 
@@ -129,6 +141,186 @@ def cmd_features(args: argparse.Namespace) -> int:
     return 0
 
 
+def _load(
+    path: str,
+    overrides: Sequence[str],
+    features: str | None = None,
+    backend: str | None = None,
+    out: str | None = None,
+) -> Scenario:
+    extra = list(overrides)
+    if features:
+        extra.append(f"features.set={features}")
+    if backend:
+        extra.append(f"backend={backend}")
+    if out:
+        extra.append(f"output.directory={out}")
+    return scenario.load(path, extra)
+
+
+class Progress:
+    """A one-line progress bar on a terminal (silent when stderr is not a TTY)."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self.enabled = sys.stderr.isatty()
+        self.last = 0.0
+
+    def __call__(self, k: int, total: int, _: float) -> None:
+        now = time.monotonic()
+        if not self.enabled or now - self.last < 0.1:
+            return
+        self.last = now
+        n = int(30 * (k + 1) / total)
+        sys.stderr.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {k + 1}/{total}")
+        sys.stderr.flush()
+
+    def done(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\r" + " " * (len(self.label) + 50) + "\r")
+
+
+def _print_summary(summary: dict[str, object], directory: Path) -> None:
+    def fmt(v: object, unit: str = "", scale: float = 1.0, digits: str = ".3g") -> str:
+        return "n/a" if v is None else f"{float(v) * scale:{digits}}{unit}"  # type: ignore[arg-type]
+
+    print(f"scenario   {summary['scenario']} ({summary['backend']}, {summary['features']})")
+    print(f"status     {summary['status']}: {summary['message']}")
+    print(
+        f"iterations {summary['iterations']}   simulated {fmt(summary['sim_time_s'], ' s')}"
+        f"   wall {fmt(summary['wall_time_s'], ' s')}"
+    )
+    print(
+        f"final      |s - s*| = {fmt(summary['final_feature_error'])}   "
+        f"translation {fmt(summary['final_translation_error_m'], ' mm', 1e3)}   "
+        f"rotation {fmt(summary['final_rotation_error_deg'], ' deg')}"
+    )
+    print(
+        f"cond(L^)   {fmt(summary['min_condition_number'])} .. "
+        f"{fmt(summary['max_condition_number'])}"
+    )
+    print(f"written    {directory}/")
+
+
+def _run_one(sc: Scenario, source: str, directory: Path, video: bool) -> experiment.RunResult:
+    prep = experiment.prepare(sc, source)
+    bar = Progress(f"{sc.name}/{sc.features.set}")
+    try:
+        return experiment.execute(prep, directory, bar, video)
+    finally:
+        bar.done()
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``legvs run FILE``."""
+    sc = _load(args.file, args.set, args.features, args.backend, args.out)
+    if args.view:
+        return _view(sc, args.file)
+    directory = experiment.default_directory(sc)
+    res = _run_one(sc, args.file, directory, args.video or sc.output.video)
+    _print_summary(res.summary, directory)
+    return 0 if res.summary["converged"] else 1
+
+
+def _view(sc: Scenario, source: str) -> int:
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        print(
+            "legvs run --view: no display available (DISPLAY is not set); run without "
+            "--view to record plots and videos instead",
+            file=sys.stderr,
+        )
+        return 2
+    if sc.backend != "mujoco":
+        print("legvs run --view: expected backend mujoco, got kinematic", file=sys.stderr)
+        return 2
+    prep = experiment.prepare(sc, source)
+    import mujoco.viewer
+
+    from legvs.sim.mujoco import make_eye_in_hand
+    from legvs.sim.scene import CameraModel, TargetModel
+
+    camera = CameraModel(*sc.camera.resolution, sc.camera.fovy_deg, sc.camera.hand_eye.se3())
+    sim = make_eye_in_hand(
+        prep.robot,
+        camera,
+        TargetModel(prep.target, sc.target.pose.se3(), sc.target.dot_radius),
+        prep.features.moment_order(),
+    )
+    with mujoco.viewer.launch_passive(sim.scene.model, sim.data) as viewer:
+        from legvs.runner import simulate_arm
+
+        start = prep.T_oc0 if prep.T_oc0 is not None else np.array(sc.start.joints)
+        simulate_arm(
+            prep.features,
+            sim,
+            prep.T_oc_star,
+            start,
+            prep.law,
+            prep.config,
+            lambda k, obs: viewer.sync(),
+        )
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``legvs compare FILE``."""
+    names = [n.strip() for n in args.features.split(",") if n.strip()]
+    base = _load(args.file, args.set)
+    root = (
+        Path(args.out)
+        if args.out
+        else Path("runs") / f"{base.name}-compare-{time.strftime('%Y%m%d-%H%M%S')}"
+    )
+    runs: dict[str, Trajectory] = {}
+    rows = []
+    for name in names:
+        sc = _load(args.file, args.set, features=name)
+        res = _run_one(sc, args.file, root / name, False)
+        runs[name] = res.trajectory
+        rows.append(res.summary)
+    plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
+    (root / "comparison.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (root / "comparison.md").write_text(comparison_table(rows))
+    print(comparison_table(rows))
+    print(f"written    {root}/")
+    return 0 if all(r["converged"] for r in rows) else 1
+
+
+def comparison_table(rows: list[dict[str, object]]) -> str:
+    """Markdown table of run summaries, one row per feature set."""
+
+    def f(v: object, scale: float = 1.0) -> str:
+        return "n/a" if v is None else f"{float(v) * scale:.3g}"  # type: ignore[arg-type]
+
+    out = [
+        "| features | status | iterations | sim time [s] | final |e| | translation [mm] "
+        "| rotation [deg] | cond(L^) min..max |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r['features']} | {r['status']} | {r['iterations']} | "
+            f"{f(r['sim_time_s'])} | {f(r['final_feature_error'])} | "
+            f"{f(r['final_translation_error_m'], 1e3)} | {f(r['final_rotation_error_deg'])} | "
+            f"{f(r['min_condition_number'])}..{f(r['max_condition_number'])} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    """``legvs validate FILE...``: exit 0 when every file is valid, else 2."""
+    status = 0
+    for path in args.files:
+        try:
+            sc = scenario.load(path)
+            experiment.prepare(sc, path)
+            print(f"{path}: ok ({sc.backend}, {sc.features.set})")
+        except LegvsError as exc:
+            print(f"legvs: {exc}", file=sys.stderr)
+            status = 2
+    return status
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="legvs",
@@ -146,6 +338,54 @@ def build_parser() -> argparse.ArgumentParser:
         "--json", action="store_true", required=True, help="JSON in, JSON out (the only format)"
     )
     p.set_defaults(func=cmd_features)
+
+    overrides = dict(
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a scenario value (YAML syntax), e.g. control.gain=0.3",
+    )
+    p = sub.add_parser(
+        "run",
+        help="run a scenario and record it",
+        description="Run a scenario headless; print a summary; write "
+        "summary.json, trajectory.npz/.csv, scenario.yaml, plots (and videos) "
+        "into the output directory (default runs/<scenario>-<features>-<time>/). "
+        "Exit 0 converged, 1 not converged, 2 invalid input.",
+    )
+    p.add_argument("file", help="scenario YAML file (docs/scenarios.md)")
+    p.add_argument("--features", help=f"feature set, one of {sorted(FEATURE_SETS)}")
+    p.add_argument("--backend", help="kinematic or mujoco")
+    p.add_argument("--out", help="output directory")
+    p.add_argument("--set", **overrides)
+    p.add_argument("--video", action="store_true", help="write camera.mp4 and arm.mp4 (mujoco)")
+    p.add_argument("--view", action="store_true", help="open MuJoCo's interactive viewer")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "compare",
+        help="run a scenario with several feature sets, overlaid",
+        description="Run the same scenario (same noise seed) with each feature "
+        "set; write comparison.png/.pdf, comparison.md and comparison.json.",
+    )
+    p.add_argument("file")
+    p.add_argument(
+        "--features",
+        default="legendre,geometric",
+        help="comma-separated sets (default legendre,geometric)",
+    )
+    p.add_argument("--out", help="output directory")
+    p.add_argument("--set", **overrides)
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser(
+        "validate",
+        help="check scenario files without running them",
+        description="Parse and check each file (schema, ranges, reachability "
+        "of the desired and start poses). Exit 0 if all are valid, else 2.",
+    )
+    p.add_argument("files", nargs="+")
+    p.set_defaults(func=cmd_validate)
     return parser
 
 

@@ -7,8 +7,10 @@ feature set, the servo law and the backend step, and records everything.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -37,6 +39,7 @@ STATUSES: tuple[str, ...] = (
     "diverged",
     "unreachable",
     "interrupted",
+    "failed",
 )
 
 
@@ -94,6 +97,8 @@ class Trajectory:
         condition: ``(n,)`` condition number of ``L^``; translation_error [m] and
         rotation_error [deg]: ``(n,)`` pose errors to the desired pose.
         status: One of :data:`STATUSES`; message: why the run stopped.
+        extra: Backend-specific ``(n, ...)`` series (joint positions for the arm).
+        xy_star: ``(N, 2)`` image points seen at the desired pose.
     """
 
     names: tuple[str, ...]
@@ -112,6 +117,7 @@ class Trajectory:
     message: str = ""
     wall_time_s: float = 0.0
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    xy_star: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     @property
     def iterations(self) -> int:
@@ -159,6 +165,7 @@ class Trajectory:
             translation_error=self.translation_error,
             rotation_error=self.rotation_error,
             status=np.array(self.status),
+            xy_star=self.xy_star,
             **self.extra,
         )
 
@@ -177,8 +184,12 @@ def run_loop(
     law: ServoLaw,
     config: RunConfig,
     T_wc_star: pin.SE3,
+    on_iteration: Callable[[int, Observation], None] | None = None,
 ) -> Trajectory:
     """Run the servo loop until convergence, loss, divergence or the iteration budget.
+
+    Never raises from inside the loop: Ctrl-C gives the status ``interrupted`` and an
+    exception the status ``failed`` (with its message), and the record is returned.
 
     Args:
         backend: The simulator (observes, steps).
@@ -187,6 +198,8 @@ def run_loop(
         law: Servo law.
         config: Loop settings.
         T_wc_star: Desired camera pose (for the recorded pose errors).
+        on_iteration: Called with the iteration index and observation after each record
+            (progress bars, video frames).
     """
     rec: dict[str, list] = {k: [] for k in ("t", "s", "e", "v", "T", "xy", "c", "et", "er")}
     status, message = "max_iterations", f"{config.max_iterations} iterations without converging"
@@ -221,6 +234,8 @@ def run_loop(
             rec["er"].append(er)
             for key, value in backend.record().items():
                 extras.setdefault(key, []).append(value)
+            if on_iteration is not None:
+                on_iteration(k, obs)
             if norm_e < config.feature_tol or (
                 pose_tol and et < config.translation_tol and er < config.rotation_tol  # type: ignore[operator]
             ):
@@ -232,6 +247,8 @@ def run_loop(
             backend.step(ctrl.v_c, config.dt)
     except KeyboardInterrupt:
         status, message = "interrupted", "interrupted by the user"
+    except Exception as exc:  # keep what was recorded; the caller reports the failure
+        status, message = "failed", f"{type(exc).__name__}: {exc}"
     wall = time.perf_counter() - start
     k = len(features.names())
 
@@ -267,6 +284,7 @@ class DesiredState:
     s_star: np.ndarray
     L_star: np.ndarray
     T_wc_star: pin.SE3
+    xy_star: np.ndarray
 
 
 def bind_goal(features: FeatureSet, observation: Observation, T_wc_star: pin.SE3) -> DesiredState:
@@ -277,7 +295,7 @@ def bind_goal(features: FeatureSet, observation: Observation, T_wc_star: pin.SE3
     z_star = 1.0 / float(observation.plane[2])
     bound = features.bind(observation.moments, z_star)
     fv = bound.evaluate(observation.moments, observation.plane)
-    return DesiredState(bound, fv.s, fv.L, T_wc_star)
+    return DesiredState(bound, fv.s, fv.L, T_wc_star, observation.xy)
 
 
 def desired_state(
@@ -303,6 +321,8 @@ def simulate_kinematic(
     depth: float = 0.5,
     noise_px: float = 0.0,
     seed: int = 0,
+    T_wc_star: pin.SE3 | None = None,
+    on_iteration: Callable[[int, Observation], None] | None = None,
 ) -> Trajectory:
     """Servo a free-flying camera from ``T_wc0`` to the desired pose of ``target``.
 
@@ -315,11 +335,13 @@ def simulate_kinematic(
         intrinsics: Camera (default :data:`DEFAULT_INTRINSICS`).
         depth: Desired depth ``Z*`` [m].
         noise_px: Image noise [pixel]; seed: its seed.
+        T_wc_star: Desired pose (default: parallel at ``depth``, centred).
+        on_iteration: See :func:`run_loop`.
     """
     intr = intrinsics or DEFAULT_INTRINSICS
-    goal = desired_state(features, target, intr, depth)
+    goal = desired_state(features, target, intr, depth, T_wc_star)
     cam = FreeFlyingCamera(target, T_wc0, intr, goal.features.moment_order(), noise_px, seed)
-    return run_loop(
+    tr = run_loop(
         cam,
         goal.features,
         goal.s_star,
@@ -327,7 +349,9 @@ def simulate_kinematic(
         law or ServoLaw(),
         config or RunConfig(),
         goal.T_wc_star,
+        on_iteration,
     )
+    return dataclasses.replace(tr, xy_star=goal.xy_star)
 
 
 def simulate_arm(
@@ -337,6 +361,7 @@ def simulate_arm(
     start: pin.SE3 | npt.ArrayLike,
     law: ServoLaw | None = None,
     config: RunConfig | None = None,
+    on_iteration: Callable[[int, Observation], None] | None = None,
 ) -> Trajectory:
     """Servo the eye-in-hand camera of ``sim`` to ``T_oc_star``.
 
@@ -352,6 +377,7 @@ def simulate_arm(
         start: Start camera pose in the target frame, or ``(nq,)`` joint angles [rad].
         law: Servo law (default :class:`ServoLaw`).
         config: Loop settings (default: ``dt = 1/30 s``).
+        on_iteration: See :func:`run_loop`.
 
     Raises:
         UnreachableError: if the desired or start pose has no IK solution in the limits.
@@ -360,6 +386,7 @@ def simulate_arm(
     q_star = sim.arm.inverse_kinematics(T_wo * T_oc_star)
     sim.reset(q_star)
     goal = bind_goal(features, sim.observe(noisy=False), sim.T_wc)
+    sim.goal_xy = goal.xy_star
     if isinstance(start, pin.SE3):
         q0 = sim.arm.inverse_kinematics(T_wo * start, seeds=[q_star, sim.arm.description.q_home])
     else:
@@ -371,7 +398,7 @@ def simulate_arm(
             q0.tolist(),
         )
     sim.reset(q0)
-    return run_loop(
+    tr = run_loop(
         sim,
         goal.features,
         goal.s_star,
@@ -379,4 +406,6 @@ def simulate_arm(
         law or ServoLaw(),
         config or RunConfig(dt=1.0 / 30.0),
         goal.T_wc_star,
+        on_iteration,
     )
+    return dataclasses.replace(tr, xy_star=goal.xy_star)

@@ -6,6 +6,11 @@
 (projection, moments, ``legendre`` features with their exact interaction matrix, servo law,
 ``exp6`` integration and the per-iteration record), median of ``--repeats`` runs.
 The issue's target is >= 12,000 it/s on the 2-core CI machine.
+
+``mujoco_640x480_it_per_s`` and ``mujoco_320x240_it_per_s``: the eye-in-hand closed loop in
+wall-clock time (render, segmentation, moments, features, servo law, Pinocchio's damped
+least squares, 1/30 s of MuJoCo physics), from the ER2-like start. ``mujoco_*_ms`` break one
+iteration down by stage at the start pose (target >= 150 it/s at 640x480).
 """
 
 from __future__ import annotations
@@ -15,9 +20,14 @@ import json
 import statistics
 import time
 
-from legvs.control import ServoLaw
+import numpy as np
+
+from legvs.assets import robot_description
+from legvs.control import ServoLaw, servo
 from legvs.features import make_feature_set
-from legvs.runner import RunConfig, simulate_kinematic
+from legvs.runner import RunConfig, bind_goal, run_loop, simulate_kinematic
+from legvs.sim.mujoco import make_eye_in_hand
+from legvs.sim.scene import T_WO_DEFAULT, CameraModel, TargetModel
 from legvs.targets import QUADRILATERAL, Target, desired_pose, offset_pose
 
 
@@ -31,11 +41,63 @@ def kinematic_rate(features: str, iterations: int) -> float:
     return tr.iterations / (time.perf_counter() - t)
 
 
+def mujoco_rate(width: int, height: int, iterations: int, repeats: int) -> dict[str, float]:
+    tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
+    features = make_feature_set("legendre")
+    sim = make_eye_in_hand(
+        robot_description("ur5"), CameraModel(width, height), tm, features.moment_order()
+    )
+    Ts = desired_pose(tm.target)
+    T0 = offset_pose(tm.target, Ts, [0.1, -0.1, -0.3], [15, -10, 30])
+    q_star = sim.arm.inverse_kinematics(tm.T_wo * Ts)
+    sim.reset(q_star)
+    goal = bind_goal(features, sim.observe(noisy=False), sim.T_wc)
+    q0 = sim.arm.inverse_kinematics(tm.T_wo * T0, seeds=[q_star])
+    cfg = RunConfig(dt=1 / 30, max_iterations=iterations, feature_tol=1e-300)
+    rates = []
+    for _ in range(repeats):
+        sim.reset(q0)
+        t = time.perf_counter()
+        tr = run_loop(sim, goal.features, goal.s_star, goal.L_star, ServoLaw(), cfg, Ts)
+        rates.append(tr.iterations / (time.perf_counter() - t))
+
+    def stage_ms(fn) -> float:  # median of 50 calls
+        times = []
+        for _ in range(50):
+            t = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t)
+        return 1e3 * statistics.median(times)
+
+    sim.reset(q0)
+    rgb = sim.render()
+    obs = sim.observe()
+    fv = goal.features.evaluate(obs.moments, obs.plane)
+    v = servo(fv.error(goal.s_star), fv.L, goal.L_star, ServoLaw()).v_c
+    key = f"mujoco_{width}x{height}"
+
+    def features_control() -> None:
+        f = goal.features.evaluate(obs.moments, obs.plane)
+        servo(f.error(goal.s_star), f.L, goal.L_star, ServoLaw())
+
+    res = {
+        f"{key}_it_per_s": statistics.median(rates),
+        f"{key}_render_ms": stage_ms(sim.render),
+        f"{key}_segment_ms": stage_ms(lambda: sim.detect(rgb)),
+        f"{key}_features_control_ms": stage_ms(features_control),
+        f"{key}_robot_ms": stage_ms(lambda: sim.arm.joint_velocities(sim.q, v, 1 / 30)),
+        f"{key}_robot_physics_ms": stage_ms(lambda: sim.step(np.zeros(6), 1 / 30)),
+    }
+    sim.close()
+    return res
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--iterations", type=int, default=400)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--skip-mujoco", action="store_true", help="only the free-flying loop")
     args = ap.parse_args()
     res = {}
     for name in ("legendre", "geometric"):
@@ -43,11 +105,15 @@ def main() -> None:
         rates = [kinematic_rate(name, args.iterations) for _ in range(args.repeats)]
         key = "kinematic_it_per_s" if name == "legendre" else f"kinematic_{name}_it_per_s"
         res[key] = statistics.median(rates)
+    if not args.skip_mujoco:
+        for w, h in ((640, 480), (320, 240)):
+            res.update(mujoco_rate(w, h, 150, args.repeats))
     if args.json:
         print(json.dumps(res))
     else:
         for k, v in res.items():
-            print(f"{k}: {v:,.0f} (median of {args.repeats})")
+            unit = "ms" if k.endswith("_ms") else "it/s"
+            print(f"{k}: {v:,.2f} {unit} (median)")
 
 
 if __name__ == "__main__":

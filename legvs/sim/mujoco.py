@@ -69,6 +69,8 @@ class EyeInHand:
         self.renderer = mujoco.Renderer(scene.model, camera.height, camera.width)
         self._rng = np.random.default_rng(seed)
         self._last_uv: np.ndarray | None = None
+        self.last_frame: np.ndarray | None = None  # the frame of the latest observe()
+        self.goal_xy: np.ndarray | None = None  # image points at the desired pose (display)
         self._last_q_dot = np.zeros(len(scene.joint_names))
 
     # -- state ---------------------------------------------------------------------------
@@ -118,7 +120,8 @@ class EyeInHand:
 
     def observe(self, noisy: bool = True) -> Observation:
         """Render, segment, and return the moments and the (simulated) plane parameters."""
-        det = self.detect(self.render(), noisy)
+        self.last_frame = self.render()
+        det = self.detect(self.last_frame, noisy)
         T_co = self.T_wc.actInv(self.target.T_wo)
         xy = det.xy
         if self.target.target.kind == "points":

@@ -15,6 +15,7 @@ Built with MuJoCo's model-editing API (:class:`mujoco.MjSpec`):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import mujoco
@@ -285,3 +286,13 @@ def camera_pose(scene: Scene, data: mujoco.MjData) -> pin.SE3:
     i = scene.camera_id
     R_w_mj = data.cam_xmat[i].reshape(3, 3)
     return pin.SE3(R_w_mj @ R_MUJOCO_VISION, data.cam_xpos[i].copy())
+
+
+@lru_cache(maxsize=1)
+def mount_pose() -> pin.SE3:
+    """Pose of ``models/scene.xml``'s ``robot_mount`` site: the robot's base in the world."""
+    model = mujoco.MjSpec.from_file(str(MODELS_DIR / "scene.xml")).compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    i = model.site("robot_mount").id
+    return pin.SE3(data.site_xmat[i].reshape(3, 3).copy(), data.site_xpos[i].copy())
