@@ -266,7 +266,7 @@ def _type_name(tp: Any) -> str:
     if origin is tuple:
         if len(args) == 2 and args[1] is Ellipsis:
             return f"a list of {_type_name(args[0])}"
-        return f"a list of {len(args)} {_type_name(args[0])}"
+        return f"a list of {len(args)} {_type_name(args[0])}s"
     if origin is dict:
         return "a mapping"
     if dataclasses.is_dataclass(tp):
