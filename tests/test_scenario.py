@@ -173,3 +173,10 @@ def test_compare_and_arm_video_at_320(tmp_path):
     assert (cmp_dir / "comparison.png").exists() and "| legendre |" in (
         cmp_dir / "comparison.md"
     ).read_text()
+
+
+def test_view_without_a_display_says_so(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert cli.main(["run", str(ROOT / "scenarios" / "er2.yaml"), "--view"]) == 2
+    assert "no display" in capsys.readouterr().err

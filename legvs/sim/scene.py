@@ -24,7 +24,7 @@ import pinocchio as pin
 
 from legvs.assets import RobotDescription, urdf_for_mujoco
 from legvs.camera import R_MUJOCO_VISION, Intrinsics
-from legvs.errors import expect
+from legvs.errors import InputError, expect
 from legvs.geometry import triangulate_polygon
 from legvs.targets import Target
 
@@ -43,6 +43,17 @@ T_WO_DEFAULT = pin.SE3(
 
 ROBOT_PREFIX = "robot/"
 CAMERA_NAME = "camera/eye"
+
+
+def scene_file() -> Path:
+    """``models/scene.xml`` of the source tree (legvs is installed with ``pip install -e .``)."""
+    path = MODELS_DIR / "scene.xml"
+    if not path.is_file():
+        raise InputError(
+            f"models: expected the scene at {path}, got no file (install legvs from its "
+            "source tree with pip install -e .)"
+        )
+    return path
 
 
 def _quat_wxyz(R: np.ndarray) -> list[float]:
@@ -224,7 +235,7 @@ def build_scene(
         effort_limits, velocity_limits: Per joint, from the URDF (actuator force and control
             ranges) [N m], [rad/s].
     """
-    spec = mujoco.MjSpec.from_file(str(MODELS_DIR / "scene.xml"))
+    spec = mujoco.MjSpec.from_file(str(scene_file()))
     spec.option.timestep = dynamics.timestep
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT  # nothing collides here
     spec.visual.global_.offwidth = max(camera.width, 640)
@@ -291,7 +302,7 @@ def camera_pose(scene: Scene, data: mujoco.MjData) -> pin.SE3:
 @lru_cache(maxsize=1)
 def mount_pose() -> pin.SE3:
     """Pose of ``models/scene.xml``'s ``robot_mount`` site: the robot's base in the world."""
-    model = mujoco.MjSpec.from_file(str(MODELS_DIR / "scene.xml")).compile()
+    model = mujoco.MjSpec.from_file(str(scene_file())).compile()
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     i = model.site("robot_mount").id
