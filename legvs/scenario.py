@@ -27,6 +27,7 @@ import yaml
 
 from legvs.errors import InputError
 from legvs.features.registry import FEATURE_SETS
+from legvs.sim.scene import HAND_EYE_DEFAULT, T_WO_DEFAULT
 
 BACKENDS: tuple[str, ...] = ("kinematic", "mujoco")
 SHAPES: tuple[str, ...] = ("square", "quadrilateral", "custom")
@@ -61,6 +62,12 @@ class PoseSpec:
 
     translation: tuple[float, float, float] = opt((0.0, 0.0, 0.0), "translation [m]")
     rpy_deg: tuple[float, float, float] = opt((0.0, 0.0, 0.0), "roll, pitch, yaw [deg]")
+
+    @classmethod
+    def of(cls, T: pin.SE3) -> PoseSpec:
+        """The spec of a pose (rpy rounded to 1e-9 deg)."""
+        rpy = np.round(np.degrees(pin.rpy.matrixToRpy(T.rotation)), 9) + 0.0
+        return cls(tuple(float(x) for x in T.translation), tuple(float(x) for x in rpy))
 
     def se3(self) -> pin.SE3:
         R = pin.rpy.rpyToMatrix(*np.radians(self.rpy_deg))
@@ -114,7 +121,9 @@ class CameraSpec:
         check=lambda v: 1 <= v <= 1000,
         expected="a rate in [1, 1000] Hz",
     )
-    hand_eye: PoseSpec = opt(PoseSpec((0.0, 0.05, 0.02)), "camera (vision frame) in the tool frame")
+    hand_eye: PoseSpec = opt(
+        PoseSpec.of(HAND_EYE_DEFAULT), "camera (vision frame) in the tool frame"
+    )
 
 
 @dataclass(frozen=True)
@@ -131,9 +140,7 @@ class TargetSpec:
     dot_radius: float = opt(
         0.02, "dot radius [m] (mujoco)", check=positive, expected="a positive radius"
     )
-    pose: PoseSpec = opt(
-        PoseSpec((0.45, 0.0, 0.02), (-180.0, 0.0, -90.0)), "target frame in the world (mujoco)"
-    )
+    pose: PoseSpec = opt(PoseSpec.of(T_WO_DEFAULT), "target frame in the world (mujoco)")
 
 
 @dataclass(frozen=True)

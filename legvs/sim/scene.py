@@ -41,6 +41,9 @@ T_WO_DEFAULT = pin.SE3(
     np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]), np.array([0.45, 0.0, 0.02])
 )
 
+#: Default hand-eye transform: camera axes parallel to tool0's, 5 cm off the flange axis.
+HAND_EYE_DEFAULT = pin.SE3(np.eye(3), np.array([0.0, 0.05, 0.02]))
+
 ROBOT_PREFIX = "robot/"
 CAMERA_NAME = "camera/eye"
 
@@ -74,17 +77,10 @@ class CameraModel:
     width: int = 640
     height: int = 480
     fovy_deg: float = 75.0
-    T_tool_c: pin.SE3 = field(
-        default_factory=lambda: pin.SE3(np.eye(3), np.array([0.0, 0.05, 0.02]))
-    )
+    T_tool_c: pin.SE3 = field(default_factory=lambda: HAND_EYE_DEFAULT)
 
     def __post_init__(self) -> None:
-        expect(
-            self.width > 0 and self.height > 0,
-            "camera.resolution",
-            "positive [width, height]",
-            (self.width, self.height),
-        )
+        self.intrinsics  # noqa: B018  (validates the resolution and the field of view)
         expect(
             self.width <= 4096 and self.height <= 4096,
             "camera.resolution",
