@@ -26,7 +26,7 @@
 
   <worldbody>
     <light name="key" pos="0.6 -0.6 2.5" dir="-0.2 0.2 -1" diffuse="0.4 0.4 0.4" castshadow="false"/>
-    <geom name="floor" type="plane" size="3 3 0.05" material="floor" contype="0" conaffinity="0"/>
+    <geom name="floor" type="box" pos="0 0 -0.01" size="3 3 0.01" material="floor" contype="0" conaffinity="0"/>
     <geom name="pedestal" type="cylinder" pos="0 0 0.3" size="0.09 0.3" material="pedestal"
           contype="0" conaffinity="0"/>
     <!-- The arm's base link is attached here (top of the pedestal). -->

@@ -47,17 +47,21 @@ def about(mj: Jet, cx: Jet, cy: Jet) -> Jet:
     ``L_m``, exactly, for any centre (centroid or not).
     """
     n = mj.v.shape[0] - 1
-    Sx, Sy = shift_matrix(float(cx.v), n), shift_matrix(float(cy.v), n)
+    n1 = n + 1
     mask = triangle_mask(n)
-    mu = np.where(mask, Sx @ mj.v @ Sy.T, 0.0)
-    d = np.matmul(Sx, np.matmul(mj.d.transpose(2, 0, 1), Sy.T)).transpose(1, 2, 0)
+    # vec(Sx M Sy^T) = (Sx kron Sy) vec(M): value and the 6 derivatives in one product.
+    Sx, Sy = shift_matrix(float(cx.v), n), shift_matrix(float(cy.v), n)
+    K = (Sx[:, None, :, None] * Sy[None, :, None, :]).reshape(n1 * n1, n1 * n1)
+    vd = K @ np.concatenate([mj.v.reshape(n1 * n1, 1), mj.d.reshape(n1 * n1, 6)], axis=1)
+    mu = vd[:, 0].reshape(n1, n1) * mask
+    d = vd[:, 1:].reshape(n1, n1, 6)
     p, q = table_indices(n)
     mu_pm = np.zeros_like(mu)
     mu_pm[1:, :] = mu[:-1, :]  # mu_{p-1, q}
     mu_qm = np.zeros_like(mu)
     mu_qm[:, 1:] = mu[:, :-1]  # mu_{p, q-1}
     d = d - (p * mu_pm)[..., None] * cx.d - (q * mu_qm)[..., None] * cy.d
-    return Jet(mu, np.where(mask[..., None], d, 0.0))
+    return Jet(mu, d * mask[..., None])
 
 
 def scaled(mu: Jet, sx: Jet, sy: Jet, m00: Jet) -> Jet:

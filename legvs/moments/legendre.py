@@ -48,6 +48,17 @@ def legendre_polynomial(n: int, x: npt.ArrayLike) -> np.ndarray:
     return np.polynomial.polynomial.polyval(np.asarray(x, float), legendre_coefficients(n)[n])
 
 
+@lru_cache(maxsize=32)
+def _legendre_map(n1: int, order: int) -> np.ndarray:
+    """Eq. (17) as one ``(n1^2, n1^2)`` matrix on flattened tables (cached)."""
+    a = legendre_coefficients(n1 - 1)
+    p, q = np.indices((n1, n1))
+    c = np.where(p + q <= order, normalization(n1 - 1), 0.0)
+    M = (c[:, :, None, None] * np.einsum("pi,qj->pqij", a, a)).reshape(n1 * n1, n1 * n1)
+    M.flags.writeable = False
+    return M
+
+
 def legendre_from_geometric(mu: np.ndarray, order: int | None = None) -> np.ndarray:
     """``lambda_pq = c_pq sum_{i<=p, j<=q} a_pi a_qj mu_ij`` (eq. 17) for ``p + q <= order``.
 
@@ -59,10 +70,6 @@ def legendre_from_geometric(mu: np.ndarray, order: int | None = None) -> np.ndar
     Returns:
         Array of the same shape; entries with ``p + q > order`` are zero.
     """
-    n = mu.shape[0] - 1 if order is None else order
-    a = legendre_coefficients(mu.shape[0] - 1)
-    lam = np.einsum("pi,qj,ij...->pq...", a, a, mu)
-    p, q = np.indices(mu.shape[:2])
-    keep = (p + q <= n).reshape(mu.shape[:2] + (1,) * (mu.ndim - 2))
-    c = normalization(mu.shape[0] - 1).reshape(mu.shape[:2] + (1,) * (mu.ndim - 2))
-    return np.where(keep, c * lam, 0.0)
+    n1 = mu.shape[0]
+    M = _legendre_map(n1, n1 - 1 if order is None else order)
+    return (M @ mu.reshape(n1 * n1, -1)).reshape(mu.shape)

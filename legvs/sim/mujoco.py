@@ -14,6 +14,7 @@ reused). Each control period it
 from __future__ import annotations
 
 import itertools
+from functools import lru_cache
 
 import mujoco
 import numpy as np
@@ -29,6 +30,11 @@ from legvs.sim.scene import ArmDynamics, CameraModel, Scene, TargetModel, build_
 from legvs.vision import Detection, VisionConfig, detect_dots, detect_region
 
 MODES: tuple[str, ...] = ("dynamic", "kinematic")
+
+
+@lru_cache(maxsize=8)
+def _permutations(n: int) -> np.ndarray:
+    return np.array(list(itertools.permutations(range(n))), dtype=int)
 
 
 class EyeInHand:
@@ -130,15 +136,14 @@ class EyeInHand:
 
     def _consistent_order(self, uv: np.ndarray, xy: np.ndarray) -> np.ndarray:
         """Order the dots like the previous frame's (for image trajectories only)."""
-        if self._last_uv is None or len(uv) > 8:
+        if self._last_uv is None or len(uv) > 8 or len(uv) != len(self._last_uv):
             self._last_uv = uv
             return xy
-        best = min(
-            itertools.permutations(range(len(uv))),
-            key=lambda p: float(np.sum((uv[list(p)] - self._last_uv) ** 2)),
-        )
-        self._last_uv = uv[list(best)]
-        return xy[list(best)]
+        perms = _permutations(len(uv))  # (n!, n): every assignment, scored at once
+        cost = ((uv[perms] - self._last_uv) ** 2).sum(axis=(1, 2))
+        best = perms[int(np.argmin(cost))]
+        self._last_uv = uv[best]
+        return xy[best]
 
     # -- acting --------------------------------------------------------------------------
     def step(self, v_c: npt.ArrayLike, dt: float) -> None:
