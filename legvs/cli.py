@@ -307,6 +307,48 @@ def comparison_table(rows: list[dict[str, object]]) -> str:
     return "\n".join(out) + "\n"
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``legvs sweep FILE --runs N``."""
+    from legvs import sweep
+
+    sc = _load(args.file, args.set)
+    experiment.prepare(sc, args.file)  # reject a bad scenario before any worker starts
+    names = [n.strip() for n in args.features.split(",") if n.strip()]
+    for n in names:
+        make_feature_set(n)
+    try:
+        noises = [float(x) for x in args.noise.split(",")]
+    except ValueError:
+        raise LegvsError(f"--noise: expected comma-separated numbers, got {args.noise!r}") from None
+    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-sweep-{args.seed}"
+    bar = Progress(f"sweep {sc.name}")
+    try:
+        rows = sweep.run_sweep(
+            sc,
+            out,
+            args.runs,
+            names,
+            noises,
+            args.seed,
+            args.workers,
+            args.executor,
+            args.scheduler,
+            lambda k, n: bar(k - 1, max(n, 1), 0.0),
+        )
+    except KeyboardInterrupt:
+        bar.done()
+        print(
+            f"legvs sweep: interrupted; the finished rows are in {out}/sweep.csv; run the "
+            "same command again to resume",
+            file=sys.stderr,
+        )
+        return 1
+    bar.done()
+    print(sweep.summary_markdown(sweep.summarize(rows)))
+    print(f"written    {out}/ (sweep.csv, summary.md, summary.json)")
+    return 0
+
+
 def cmd_validate(args: argparse.Namespace) -> int:
     """``legvs validate FILE...``: exit 0 when every file is valid, else 2."""
     status = 0
@@ -377,6 +419,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output directory")
     p.add_argument("--set", **overrides)
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser(
+        "sweep",
+        help="many random starts x feature sets x noise levels",
+        description="Run the scenario from --runs random starts (within its sweep ranges) for "
+        "each feature set and noise level, in parallel; write sweep.csv (one row a run), "
+        "summary.md and summary.json. Rerunning the same command resumes an interrupted sweep.",
+    )
+    p.add_argument("file")
+    p.add_argument("--runs", type=int, required=True, help="random starts")
+    p.add_argument("--features", default="legendre,geometric", help="comma-separated sets")
+    p.add_argument("--noise", default="0", help="comma-separated pixel sigmas, e.g. 0,0.5,1")
+    p.add_argument("--seed", type=int, default=0, help="base seed (run i: SeedSequence([S, i]))")
+    p.add_argument("--workers", type=int, default=2, help="parallel workers")
+    p.add_argument("--executor", default="processes", choices=["processes", "dask"])
+    p.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
+    p.add_argument("--out", help="output directory (default runs/<scenario>-sweep-<seed>)")
+    p.add_argument("--set", **overrides)
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser(
         "validate",

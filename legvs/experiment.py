@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -31,6 +32,10 @@ from legvs.runner import RunConfig, Trajectory, simulate_arm, simulate_kinematic
 from legvs.scenario import Scenario, to_mapping
 from legvs.sim.observation import Observation
 from legvs.targets import TARGETS, Target, desired_pose, offset_pose
+
+if TYPE_CHECKING:
+    from legvs.sim.mujoco import EyeInHand
+    from legvs.video import Recorder
 
 
 @dataclass(frozen=True)
@@ -162,24 +167,13 @@ def default_directory(sc: Scenario) -> Path:
     return Path("runs") / f"{sc.name}-{sc.features.set}-{stamp}"
 
 
-def execute(
+def simulate(
     prep: Prepared,
-    directory: Path,
-    progress: Callable[[int, int, float], None] | None = None,
-    video: bool = False,
-) -> RunResult:
-    """Run a prepared scenario and write its outputs into ``directory``."""
+    on_iteration: Callable[[int, Observation], None] | None = None,
+    recorder_factory: Callable[[EyeInHand], Recorder] | None = None,
+) -> tuple[Trajectory, tuple[np.ndarray, np.ndarray] | None]:
+    """Run a prepared scenario; returns the trajectory and the arm's joint limits (or None)."""
     sc = prep.scenario
-    directory.mkdir(parents=True, exist_ok=True)
-    recorder = None
-    limits = None
-
-    def on_iteration(k: int, obs: Observation) -> None:
-        if progress is not None:
-            progress(k, prep.config.max_iterations, 0.0)
-        if recorder is not None:
-            recorder.add(k, obs)
-
     if sc.backend == "kinematic":
         tr = simulate_kinematic(
             prep.features,
@@ -194,44 +188,71 @@ def execute(
             prep.T_oc_star,
             on_iteration,
         )
-    else:
-        from legvs.sim.mujoco import make_eye_in_hand
-        from legvs.sim.scene import ArmDynamics, CameraModel, TargetModel
-        from legvs.vision import VisionConfig
+        return tr, None
+    from legvs.sim.mujoco import make_eye_in_hand
+    from legvs.sim.scene import ArmDynamics, CameraModel, TargetModel
+    from legvs.vision import VisionConfig
 
-        r = sc.robot
-        camera = CameraModel(*sc.camera.resolution, sc.camera.fovy_deg, sc.camera.hand_eye.se3())
-        tm = TargetModel(prep.target, sc.target.pose.se3(), sc.target.dot_radius)
-        sim = make_eye_in_hand(
-            prep.robot,
-            camera,
-            tm,
-            prep.features.moment_order(),
-            ArmDynamics(r.armature, r.damping, r.gravity_compensation, r.kv_scale, r.timestep),
-            VisionConfig(frame_noise=sc.noise.frame_sigma, centroid_noise_px=sc.noise.pixel_sigma),
-            r.mode,
-            sc.noise.seed,
-        )
-        limits = (sim.arm.lower, sim.arm.upper)
-        if video:
-            from legvs.video import Recorder
+    r = sc.robot
+    camera = CameraModel(*sc.camera.resolution, sc.camera.fovy_deg, sc.camera.hand_eye.se3())
+    tm = TargetModel(prep.target, sc.target.pose.se3(), sc.target.dot_radius)
+    sim = make_eye_in_hand(
+        prep.robot,
+        camera,
+        tm,
+        prep.features.moment_order(),
+        ArmDynamics(r.armature, r.damping, r.gravity_compensation, r.kv_scale, r.timestep),
+        VisionConfig(frame_noise=sc.noise.frame_sigma, centroid_noise_px=sc.noise.pixel_sigma),
+        r.mode,
+        sc.noise.seed,
+    )
+    recorder = recorder_factory(sim) if recorder_factory is not None else None
 
-            recorder = Recorder(sim, directory, sc.camera.rate_hz)
+    def step(k: int, obs: Observation) -> None:
+        if on_iteration is not None:
+            on_iteration(k, obs)
+        if recorder is not None:
+            recorder.add(k, obs)
+
+    try:
+        start = prep.T_oc0 if prep.T_oc0 is not None else np.array(sc.start.joints)
         try:
-            start = prep.T_oc0 if prep.T_oc0 is not None else np.array(sc.start.joints)
-            try:
-                tr = simulate_arm(
-                    prep.features, sim, prep.T_oc_star, start, prep.law, prep.config, on_iteration
-                )
-            except TargetLost as exc:  # not even the goal image could be segmented
-                raise InputError(
-                    f"desired: expected the target segmented at the desired pose, got: {exc}"
-                ) from None
-        finally:
-            if recorder is not None:
-                recorder.close()
-            sim.close()
-    summary = write_outputs(sc, tr, directory, limits)
+            tr = simulate_arm(
+                prep.features, sim, prep.T_oc_star, start, prep.law, prep.config, step
+            )
+        except TargetLost as exc:  # not even the goal image could be segmented
+            raise InputError(
+                f"desired: expected the target segmented at the desired pose, got: {exc}"
+            ) from None
+        return tr, (sim.arm.lower, sim.arm.upper)
+    finally:
+        if recorder is not None:
+            recorder.close()
+        sim.close()
+
+
+def execute(
+    prep: Prepared,
+    directory: Path,
+    progress: Callable[[int, int, float], None] | None = None,
+    video: bool = False,
+) -> RunResult:
+    """Run a prepared scenario and write its outputs into ``directory``."""
+    directory.mkdir(parents=True, exist_ok=True)
+
+    def on_iteration(k: int, obs: Observation) -> None:
+        if progress is not None:
+            progress(k, prep.config.max_iterations, 0.0)
+
+    factory = None
+    if video and prep.scenario.backend == "mujoco":
+        from legvs.video import Recorder
+
+        def factory(sim: EyeInHand) -> Recorder:
+            return Recorder(sim, directory, prep.scenario.camera.rate_hz)
+
+    tr, limits = simulate(prep, on_iteration, factory)
+    summary = write_outputs(prep.scenario, tr, directory, limits)
     return RunResult(tr, directory, summary, limits)
 
 

@@ -248,6 +248,33 @@ class OutputSpec:
 
 
 @dataclass(frozen=True)
+class SweepSpec:
+    """Random starts for ``legvs sweep``: the start pose plus uniform offsets in +-range."""
+
+    translation_range: tuple[float, float, float] = opt(
+        (0.1, 0.1, 0.3),
+        "+- offset of start.translation per axis [m]",
+        check=lambda v: min(v) >= 0,
+        expected="ranges >= 0",
+    )
+    rotation_range_deg: tuple[float, float, float] = opt(
+        (15.0, 15.0, 30.0),
+        "+- offset of start.rpy_deg per axis [deg]",
+        check=lambda v: min(v) >= 0,
+        expected="ranges >= 0",
+    )
+    success_translation_m: float = opt(
+        0.005,
+        "a run counts as converged within this final distance [m] ...",
+        check=positive,
+        expected="a positive distance",
+    )
+    success_rotation_deg: float = opt(
+        0.5, "... and this final rotation [deg]", check=positive, expected="a positive angle"
+    )
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A complete run description."""
 
@@ -263,6 +290,7 @@ class Scenario:
     control: ControlSpec = opt(ControlSpec(), "the control law")
     noise: NoiseSpec = opt(NoiseSpec(), "image noise")
     output: OutputSpec = opt(OutputSpec(), "outputs")
+    sweep: SweepSpec = opt(SweepSpec(), "random starts for legvs sweep")
 
 
 # -- parsing ------------------------------------------------------------------------------

@@ -1,0 +1,101 @@
+"""legvs sweep: reproducible tables, resume after interruption, Dask = processes."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from legvs import cli, sweep
+from legvs.scenario import from_mapping
+
+SCENARIO = {
+    "backend": "kinematic",
+    "target": {"shape": "quadrilateral"},
+    "control": {"max_iterations": 60},
+    "sweep": {"translation_range": [0.05, 0.05, 0.1], "rotation_range_deg": [10, 10, 20]},
+}
+
+
+def scenario():
+    return from_mapping(SCENARIO, "tiny")
+
+
+def table(path):
+    return (path / "sweep.csv").read_text()
+
+
+def test_same_seed_gives_the_same_table_and_rows_replay(tmp_path):
+    sc = scenario()
+    rows = sweep.run_sweep(sc, tmp_path / "a", 3, ("legendre", "geometric"), (0.0, 1.0), seed=7)
+    sweep.run_sweep(sc, tmp_path / "b", 3, ("legendre", "geometric"), (0.0, 1.0), seed=7)
+    sweep.run_sweep(sc, tmp_path / "c", 3, ("legendre", "geometric"), (0.0, 1.0), seed=8)
+    assert len(rows) == 3 * 2 * 2
+    assert table(tmp_path / "a") == table(tmp_path / "b")
+    assert table(tmp_path / "a") != table(tmp_path / "c")
+    # The same start is shared by every set and noise level of a run.
+    starts = {(r["run"], r["tx_m"], r["yaw_deg"]) for r in rows}
+    assert len(starts) == 3
+    # A row replays alone with legvs run and the printed overrides.
+    row = next(r for r in rows if r["noise_px"] == 1.0 and r["features"] == "legendre")
+    job = sweep.Job(
+        sweep.to_mapping(sc),
+        row["run"],
+        row["seed"],
+        "legendre",
+        1.0,
+        (row["tx_m"], row["ty_m"], row["tz_m"]),
+        (row["roll_deg"], row["pitch_deg"], row["yaw_deg"]),
+    )
+    again = sweep.run_job(job)
+    assert again["final_translation_error_m"] == row["final_translation_error_m"]
+
+
+def test_resume_runs_only_the_missing_rows(tmp_path, monkeypatch):
+    sc = scenario()
+    full = tmp_path / "full"
+    sweep.run_sweep(sc, full, 3, ("legendre",), (0.0, 0.5), seed=1, workers=1)
+    part = tmp_path / "part"
+    part.mkdir()
+    lines = table(full).splitlines(keepends=True)
+    (part / "sweep.csv").write_text("".join(lines[:4]))  # header + 3 of 6 rows: interrupted
+    (part / "sweep.json").write_text((full / "sweep.json").read_text())
+    calls = []
+    real = sweep.run_job
+    monkeypatch.setattr(sweep, "run_job", lambda job: calls.append(job.key) or real(job))
+    sweep.run_sweep(sc, part, 3, ("legendre",), (0.0, 0.5), seed=1, workers=1)
+    assert len(calls) == 3
+    assert table(part) == table(full)
+    with pytest.raises(sweep.InputError, match="same sweep"):
+        sweep.run_sweep(sc, part, 3, ("legendre",), (0.0, 0.5), seed=2, workers=1)
+
+
+def test_dask_local_cluster_gives_the_same_rows(tmp_path):
+    pytest.importorskip("dask.distributed")
+    sc = scenario()
+    sweep.run_sweep(sc, tmp_path / "p", 2, ("legendre",), (0.0, 1.0), seed=3, workers=2)
+    sweep.run_sweep(
+        sc, tmp_path / "d", 2, ("legendre",), (0.0, 1.0), seed=3, workers=2, executor="dask"
+    )
+    assert table(tmp_path / "p") == table(tmp_path / "d")
+
+
+def test_cli_sweep_and_undefined_rows(tmp_path, capsys):
+    import yaml
+
+    path = tmp_path / "sq.yaml"
+    path.write_text(yaml.safe_dump({**SCENARIO, "target": {"shape": "square"}}))
+    out = tmp_path / "out"
+    assert (
+        cli.main(
+            ["sweep", str(path), "--runs", "2", "--noise", "0", "--out", str(out), "--workers", "1"]
+        )
+        == 0
+    )
+    with (out / "sweep.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    geo = [r for r in rows if r["features"] == "geometric"]
+    assert geo and all(r["status"] == "undefined" for r in geo)  # alpha: isotropic square
+    assert "| legendre | 0 | 2 |" in capsys.readouterr().out
+    assert (out / "summary.md").exists() and (out / "summary.json").exists()
+    assert cli.main(["sweep", str(path), "--runs", "1", "--noise", "a"]) == 2
