@@ -1,0 +1,425 @@
+"""Reproduce Tamtsia et al. (2012) and measure its three claims -> docs/RESULTS.md.
+
+    python scripts/reproduce_paper.py [--quick] [--runs 100] [--workers 2] [--out docs]
+
+1. Figs. 2-5: free-flying camera, square and quadrilateral, s_lambda vs s_m, 0.5 px noise.
+2. Figs. 6-9: ER1 and ER2 on the MuJoCo UR5 (rendered images), both sets.
+3. Eq. (30): L* of each set at the desired pose for both targets, next to the paper's.
+4. Noise robustness: sigma in {0, 0.25, 0.5, 1, 2} px x N random starts per cell
+   (``legvs sweep`` machinery), convergence rate, final pose errors, velocity noise.
+5. A verdict for each claim, from fixed rules stated in the report.
+
+Every number in docs/RESULTS.md is computed by this script in the same run. ``--quick``
+uses 8 random starts per cell (same code path) and finishes in a few minutes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from legvs import sweep
+from legvs.errors import LegvsError
+from legvs.experiment import prepare, simulate
+from legvs.features import make_feature_set
+from legvs.plots import plot_comparison, plot_run
+from legvs.runner import DEFAULT_INTRINSICS, Trajectory, desired_state
+from legvs.scenario import from_mapping, load
+from legvs.targets import TARGETS, Target
+
+ROOT = Path(__file__).resolve().parents[1]
+SETS = ("legendre", "geometric")
+#: The noise sweep also runs the paper's formulas taken literally, for the record.
+SWEEP_SETS = ("legendre", "geometric", "legendre-paper")
+NOISES = (0.0, 0.25, 0.5, 1.0, 2.0)
+#: The paper's eq. (30) (its numbers, as printed), for the comparison table.
+PAPER_EQ30 = {
+    "legendre": np.array([
+        [-1, 0, 0, 0, -0.5, 0], [0, -1, 0, 0.5, 0, 0], [0, 0, -1, 0, 0, 0],
+        [0, 0, 0, 0.10, -0.10, 0], [0, 0, 0, -0.02, 0.02, 0], [0, 0, 0, 0.23, 0.24, -2],
+    ]),
+    "geometric": np.array([
+        [-1, 0, 0, 0, -0.5, 0], [0, -1, 0, 0.5, 0, 0], [0, 0, -1, 0, 0, 0],
+        [0, 0, 0, 0.10, 0, 0], [0, 0, 0, 0, 0.10, 0], [0, 0, 0, 0, 0, -1],
+    ]),
+}  # fmt: skip
+
+
+def matrix_block(L: np.ndarray) -> list[str]:
+    return ["```", *("  ".join(f"{v:8.3f}" for v in row) for row in L), "```"]
+
+
+def run_pair(
+    scenario: Path, sets: tuple[str, ...], figures: Path, stem: str, overrides: tuple[str, ...] = ()
+) -> tuple[dict[str, Trajectory], list[str]]:
+    """Run one scenario with each set; per-run and comparison figures; summary rows."""
+    runs: dict[str, Trajectory] = {}
+    rows = []
+    for name in sets:
+        sc = load(scenario, [*overrides, f"features.set={name}"])
+        try:
+            tr, limits = simulate(prepare(sc, str(scenario)))
+        except LegvsError as exc:
+            rows.append(f"| {stem} | {name} | undefined | - | - | - | - | {str(exc)[:90]} |")
+            continue
+        runs[name] = tr
+        plot_run(tr, figures / f"{stem}-{name}", f"{stem}: {name}", limits)
+        s = tr.summary()
+        rows.append(
+            f"| {stem} | {name} | {s['status']} | {s['iterations']} | "
+            f"{s['final_translation_error_m'] * 1e3:.3g} | {s['final_rotation_error_deg']:.3g} | "
+            f"{s['min_condition_number']:.3g}..{s['max_condition_number']:.3g} | "
+            f"{exponential_deviation(tr, sc.control.gain):.3f} |"
+        )
+        print(rows[-1], flush=True)
+    if len(runs) > 1:
+        plot_comparison(runs, figures / f"{stem}-comparison", f"{stem}: " + " vs ".join(runs))
+    return runs, rows
+
+
+def exponential_deviation(tr: Trajectory, gain: Any) -> float:
+    """``max_t |e(t) - e(0) exp(-lambda t)|_inf / |e(0)|_inf`` (0: the ideal decoupled decay)."""
+    if not isinstance(gain, float) or not len(tr.t):
+        return float("nan")
+    ideal = tr.error[0] * np.exp(-gain * tr.t)[:, None]
+    return float(np.abs(tr.error - ideal).max() / np.abs(tr.error[0]).max())
+
+
+def section_simulations(figures: Path) -> tuple[list[str], dict[str, float]]:
+    out = [
+        "## 1. Simulations (Figs. 2-5): free-flying camera, 0.5 px image noise",
+        "",
+        "`scenarios/sim_square.yaml` and `scenarios/sim_quad.yaml` (ER2-like start, gain 0.5, "
+        "L^ mean, stop within 2 mm / 0.2 deg of the goal). `dev` is the largest deviation of "
+        "the feature errors from the ideal decoupled exponential `e(0) exp(-0.5 t)`, relative "
+        "to `|e(0)|` (0 = ideal).",
+        "",
+        "| run | set | status | iterations | final translation [mm] | final rotation [deg] "
+        "| cond(L^) | dev |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    devs: dict[str, float] = {}
+    for stem, f in (("sim-square", "sim_square.yaml"), ("sim-quad", "sim_quad.yaml")):
+        runs, rows = run_pair(ROOT / "scenarios" / f, SETS, figures, stem)
+        out += rows
+        for name, tr in runs.items():
+            devs[f"{stem}/{name}"] = exponential_deviation(tr, 0.5)
+    # The same without noise, for claim 1 (the shape of the decrease).
+    for stem, f in (("sim-quad-noise-free", "sim_quad.yaml"),):
+        runs, rows = run_pair(ROOT / "scenarios" / f, SETS, figures, stem, ("noise.pixel_sigma=0",))
+        out += rows
+        for name, tr in runs.items():
+            devs[f"{stem}/{name}"] = exponential_deviation(tr, 0.5)
+    out += [
+        "",
+        "Figures: `figures/sim-*-comparison.png` (overlays), `figures/sim-*-<set>.png` "
+        "(velocities, feature errors, image trajectories).",
+        "",
+    ]
+    return out, devs
+
+
+def section_arm(figures: Path) -> tuple[list[str], dict[str, float]]:
+    out = [
+        "## 2. Experiments ER1, ER2 (Figs. 6-9): MuJoCo UR5, rendered 640x480 images",
+        "",
+        "`scenarios/er1.yaml`, `scenarios/er2.yaml`: quadrilateral of four 2 cm dots, gain 0.5, "
+        "L^ mean, OpenCV centroids, Pinocchio joint velocities, simulated arm dynamics.",
+        "",
+        "| run | set | status | iterations | final translation [mm] | final rotation [deg] "
+        "| cond(L^) | dev |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    devs: dict[str, float] = {}
+    for stem in ("er1", "er2"):
+        runs, rows = run_pair(ROOT / "scenarios" / f"{stem}.yaml", SETS, figures, stem)
+        out += rows
+        for name, tr in runs.items():
+            devs[f"{stem}/{name}"] = exponential_deviation(tr, 0.5)
+    out += [
+        "",
+        "Figures: `figures/er1-comparison.png`, `figures/er2-comparison.png` and the "
+        "per-set figures (with image trajectories and joints against their limits).",
+        "",
+    ]
+    return out, devs
+
+
+def section_eq30() -> list[str]:
+    out = [
+        "## 3. Eq. (30): L* at the desired pose",
+        "",
+        "Parallel, Z* = 0.5 m, target centred, discrete moments; columns vx vy vz wx wy wz. "
+        "The paper prints one matrix per set without saying which target.",
+        "",
+    ]
+    for tname, pts in TARGETS.items():
+        for name in SETS:
+            try:
+                goal = desired_state(make_feature_set(name), Target(pts), DEFAULT_INTRINSICS)
+            except LegvsError as exc:
+                out += [f"### {name}, {tname}: undefined", "", f"{exc}", ""]
+                continue
+            sv = np.linalg.svd(goal.L_star, compute_uv=False)
+            rank = int(np.sum(sv > 1e-8 * sv[0]))
+            out += [
+                f"### {name}, {tname}: features {list(goal.features.names())}, rank {rank}, "
+                f"condition number {sv[0] / sv[-1]:.3g}",
+                "",
+                "computed:",
+                *matrix_block(goal.L_star),
+                "",
+                "paper:",
+                *matrix_block(PAPER_EQ30[name]),
+                "",
+            ]
+    out += [
+        "Differences, and why:",
+        "- Rows xn, yn, an agree (-1 on the diagonal, +-Z* = 0.5 coupling to the rotations "
+        "for a centred target) up to the coupling terms the paper rounds away.",
+        "- `r1`, `r2` (legendre): zero in vx, vy, vz, wz as in the paper (translation, scale "
+        "and rotation invariance); their wx, wy entries differ in value because the paper's "
+        "normalization is not recoverable from its text (docs/paper-errata.md), and the "
+        "package's own shifted, scale-normalized definition gives other magnitudes.",
+        "- Orientation row: the paper's -2 in wz for beta matches neither alpha (-1) nor, for "
+        "the square, theta4 (-1): the package takes an angle of the target, whose wz entry "
+        "is -1 by construction.",
+        "- geometric on the square: alpha is undefined (isotropic second-order tensor), so "
+        "no L* exists; the paper's s_m with sx, sy gives a matrix only if its angle is taken "
+        "from elsewhere.",
+        "",
+    ]
+    return out
+
+
+def noise_scenario(target: str, max_iterations: int) -> dict[str, Any]:
+    return {
+        "name": f"noise-{target}", "backend": "kinematic", "target": {"shape": target},
+        "start": {"translation": [0.0, 0.0, -0.1]},
+        "control": {"gain": 0.5, "max_iterations": max_iterations, "feature_tol": 1e-12},
+        "sweep": {"translation_range": [0.1, 0.1, 0.2], "rotation_range_deg": [15, 10, 30],
+                  "success_translation_m": 0.005, "success_rotation_deg": 0.5},
+    }  # fmt: skip
+
+
+def section_noise(
+    runs: int, workers: int, data_dir: Path, figures: Path
+) -> tuple[list[str], dict[str, list[dict[str, Any]]]]:
+    out = [
+        "## 4. Noise robustness (free-flying camera)",
+        "",
+        f"{runs} random starts per cell (start: 0.1 m back from the goal, plus uniform offsets "
+        "within +-(0.1, 0.1, 0.2) m and +-(15, 10, 30) deg; the same starts for every set and "
+        "noise level), 600 iterations (20 s at 30 Hz, gain 0.5, L^ mean) with no early stop. "
+        "Converged: final error < 5 mm and < 0.5 deg. Velocity noise: norm of the standard "
+        "deviation of the commanded v and w over the last 20% of the run. Table rows: "
+        "`sweep.csv` in the data folder, one per run.",
+        "",
+    ]
+    summaries = {}
+    for target in ("square", "quadrilateral"):
+        sc = from_mapping(noise_scenario(target, 600), f"noise-{target}")
+        rows = sweep.run_sweep(
+            sc, data_dir / f"noise-{target}", runs, SETS, NOISES, seed=2012, workers=workers
+        )
+        summaries[target] = sweep.summarize(rows)
+        out += [f"### {target}", "", sweep.summary_markdown(summaries[target])]
+        print(f"noise sweep {target}: {len(rows)} rows", flush=True)
+    fig, axs = plt.subplots(1, 4, figsize=(11, 2.8))
+    for k, (target, summ) in enumerate(summaries.items()):
+        for j, name in enumerate(SWEEP_SETS):
+            cells = [s for s in summ if s["features"] == name]
+            if not cells or all(s["median_translation_error_m"] is None for s in cells):
+                continue
+            x = [s["noise_px"] for s in cells]
+            style = dict(
+                color=f"C{j}", ls="-" if k else "--", marker="o", ms=3, label=f"{name}, {target}"
+            )
+            axs[0].plot(x, [100 * s["convergence_rate"] for s in cells], **style)
+            axs[1].plot(
+                x, [1e3 * (s["median_translation_error_m"] or np.nan) for s in cells], **style
+            )
+            axs[2].plot(
+                x, [1e3 * (s["median_velocity_noise_linear_m_s"] or np.nan) for s in cells], **style
+            )
+            axs[3].plot(
+                x,
+                [1e3 * (s["median_velocity_noise_angular_rad_s"] or np.nan) for s in cells],
+                **style,
+            )
+    for ax, lab in zip(
+        axs,
+        (
+            "converged [%]",
+            "median final translation [mm]",
+            "velocity noise |sd v| [mm/s]",
+            "velocity noise |sd w| [mrad/s]",
+        ),
+        strict=True,
+    ):
+        ax.set(xlabel="pixel noise sigma [px]", ylabel=lab)
+    for ax in axs[1:]:
+        ax.set_yscale("log")
+    axs[0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(figures / "noise-robustness.png", dpi=150)
+    fig.savefig(figures / "noise-robustness.pdf")
+    plt.close(fig)
+    out += ["![noise robustness](figures/noise-robustness.png)", ""]
+    return out, summaries
+
+
+def paper_literal(noise: dict[str, list[dict[str, Any]]]) -> str:
+    parts = []
+    for target, summ in noise.items():
+        c = next(
+            (s for s in summ if s["features"] == "legendre-paper" and s["noise_px"] == 0), None
+        )
+        if c is not None:
+            parts.append(
+                f"{100 * c['convergence_rate']:.0f}% converged on the {target} without "
+                f"noise (statuses {c['statuses']})"
+            )
+    return "; ".join(parts) or "not run"
+
+
+def verdicts(devs: dict[str, float], noise: dict[str, list[dict[str, Any]]]) -> list[str]:
+    def cell(target: str, name: str, sigma: float) -> dict[str, Any] | None:
+        return next(
+            (s for s in noise[target] if s["features"] == name and s["noise_px"] == sigma), None
+        )
+
+    out = [
+        "## Verdicts",
+        "",
+        "`s_lambda` below is the package's `legendre` set: the paper's features with its "
+        "formulas corrected (docs/paper-errata.md, docs/features.md). The paper's formulas "
+        "taken literally (`legendre-paper`) are in the noise tables: " + paper_literal(noise) + ".",
+        "",
+    ]
+    # Claim 1: same exponential, decoupled decrease.
+    keys = [k for k in devs if "noise-free" in k or k.startswith("er")]
+    lines = ", ".join(f"{k} {devs[k]:.3f}" for k in sorted(keys))
+    leg = [devs[k] for k in keys if k.endswith("/legendre")]
+    geo = [devs[k] for k in keys if k.endswith("/geometric")]
+    both = all(d < 0.1 for d in leg + geo)
+    c1 = (
+        "supported"
+        if both and leg
+        else "supported only for legendre"
+        if leg and all(d < 0.1 for d in leg)
+        else "not supported"
+    )
+    out += [
+        f"**Claim 1 — s_lambda gives the same exponential, decoupled decrease as s_m: "
+        f"{c1}.** Rule: every noise-free run (sections 1-2) of both sets deviates from "
+        f"`e(0) exp(-lambda t)` by less than 10% of |e(0)|. Measured dev: {lines}.",
+        "",
+    ]
+    # Claim 2: works for symmetric targets where geometric invariants fail.
+    leg0, geo0 = cell("square", "legendre", 0.0), cell("square", "geometric", 0.0)
+    lr = leg0["convergence_rate"] if leg0 else 0.0
+    gr = geo0["convergence_rate"] if geo0 else 0.0
+    gstat = geo0["statuses"] if geo0 else {}
+    c2 = "supported" if lr >= 0.95 and gr < lr else "not supported"
+    out += [
+        f"**Claim 2 — s_lambda works for the symmetric square where the geometric set "
+        f"fails: {c2}.** Rule: legendre converges from >= 95% of the noise-free random "
+        f"starts on the square and geometric from fewer. Measured (section 4, square, "
+        f"sigma 0): legendre {100 * lr:.0f}%, geometric {100 * gr:.0f}% (statuses "
+        f"{gstat}). The package's legendre set needs an order-4 angle (theta4) for this; "
+        f"the paper's own beta cannot orient the square (docs/features.md).",
+        "",
+    ]
+    # Claim 3: more robust to image noise (quadrilateral, where both sets are defined).
+    better, worse = [], []
+    for sigma in NOISES[1:]:
+        lq, gq = cell("quadrilateral", "legendre", sigma), cell("quadrilateral", "geometric", sigma)
+        if lq is None or gq is None:
+            continue
+        metrics = (
+            "median_translation_error_m",
+            "median_rotation_error_deg",
+            "median_velocity_noise_linear_m_s",
+            "median_velocity_noise_angular_rad_s",
+        )
+        wins = [lq[m] is not None and gq[m] is not None and lq[m] < gq[m] for m in metrics]
+        (better if all(wins) else worse).append(
+            f"sigma {sigma:g}: "
+            + ", ".join(f"{m.replace('median_', '')} {lq[m]:.3g} vs {gq[m]:.3g}" for m in metrics)
+        )
+        if lq["convergence_rate"] < gq["convergence_rate"]:
+            worse.append(
+                f"sigma {sigma:g}: convergence {lq['convergence_rate']:.2f} vs "
+                f"{gq['convergence_rate']:.2f}"
+            )
+    c3 = (
+        "supported"
+        if better and not worse
+        else "not supported"
+        if worse and not better
+        else "supported only under the conditions listed"
+    )
+    out += [
+        f"**Claim 3 — s_lambda is more robust to image noise than s_m: {c3}.** Rule: on "
+        "the quadrilateral (the target where both sets are defined), at every sigma > 0, "
+        "legendre has lower median final translation and rotation errors and lower "
+        "velocity noise (linear and angular) than geometric, and a convergence rate at "
+        "least as high. Legendre better (legendre vs geometric): "
+        + ("; ".join(better) or "none")
+        + ". Not better: "
+        + ("; ".join(worse) or "none")
+        + ".",
+        "",
+    ]
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="8 random starts per cell")
+    ap.add_argument("--runs", type=int, default=100, help="random starts per noise cell")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default=str(ROOT / "docs"), help="folder of RESULTS.md")
+    args = ap.parse_args()
+    runs = 8 if args.quick else args.runs
+    out_dir = Path(args.out)
+    figures = out_dir / "figures"
+    data_dir = out_dir / "results-data"
+    figures.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    warnings.simplefilter("ignore")
+    sims, devs1 = section_simulations(figures)
+    arm, devs2 = section_arm(figures)
+    eq30 = section_eq30()
+    noise, summaries = section_noise(runs, args.workers, data_dir, figures)
+    text = [
+        "# Reproducing Tamtsia et al. (2012): results",
+        "",
+        f"Generated by `python scripts/reproduce_paper.py{' --quick' if args.quick else ''}"
+        f"{'' if args.quick or args.runs == 100 else f' --runs {args.runs}'}` in "
+        f"{{elapsed}} on a 2-core CPU; every number below was printed by that run. "
+        "The paper's claims are hypotheses; the verdicts follow fixed rules stated with them.",
+        "",
+        *verdicts({**devs1, **devs2}, summaries),
+        *sims,
+        *arm,
+        *eq30,
+        *noise,
+    ]
+    elapsed = f"{time.perf_counter() - t0:.0f} s"
+    (out_dir / "RESULTS.md").write_text("\n".join(text).replace("{elapsed}", elapsed) + "\n")
+    print(f"wrote {out_dir / 'RESULTS.md'} in {elapsed}")
+
+
+if __name__ == "__main__":
+    main()
