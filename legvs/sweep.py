@@ -241,31 +241,26 @@ def run_sweep(
 ) -> list[dict[str, Any]]:
     """Run (or resume) a sweep into ``out``; returns every row, sorted.
 
-    Writes ``sweep.csv`` (one row per run), ``sweep.json`` (its parameters, to refuse
-    resuming a different sweep) and ``summary.md`` / ``summary.json`` (per set and noise).
+    Writes ``sweep.csv`` (one row per run), ``sweep.json`` (scenario and seed, to refuse
+    mixing two different sweeps) and ``summary.md`` / ``summary.json`` (per set and noise,
+    for the cells of this request).
     """
     if executor not in EXECUTORS:
         raise InputError(f"--executor: expected one of {list(EXECUTORS)}, got {executor!r}")
     if runs < 1:
         raise InputError(f"--runs: expected an integer >= 1, got {runs}")
     out.mkdir(parents=True, exist_ok=True)
-    meta = {
-        "scenario": to_mapping(sc),
-        "runs": runs,
-        "features": list(features),
-        "noise_px": [float(x) for x in noises],
-        "seed": seed,
-    }
+    # A row depends only on the scenario, the seed and its (run, features, noise) key, so a
+    # folder can be resumed, or extended with more runs, sets or noise levels, as long as
+    # the scenario and the seed are the same.
+    meta = {"scenario": to_mapping(sc), "seed": seed}
     meta_path, table = out / "sweep.json", out / "sweep.csv"
     if meta_path.exists():
         old = json.loads(meta_path.read_text())
-        same = {k: v for k, v in old.items() if k != "runs"} == {
-            k: v for k, v in meta.items() if k != "runs"
-        }
-        if not same:
+        if {k: old.get(k) for k in meta} != meta:
             raise InputError(
-                f"{out}: expected the same sweep to resume (scenario, sets, noise, "
-                "seed), got different parameters; use another --out"
+                f"{out}: expected the same scenario and seed to resume or extend a sweep, got "
+                "different ones; use another --out"
             )
     meta_path.write_text(json.dumps(meta, indent=2) + "\n")
     rows = read_rows(table)
@@ -282,6 +277,8 @@ def run_sweep(
                 progress(k + 1, len(jobs))
     rows = sorted(read_rows(table), key=_key)
     _write_rows(table, rows)
+    wanted = {(i, f, float(x)) for i in range(runs) for f in features for x in noises}
+    rows = [r for r in rows if _key(r) in wanted]  # this request's cells only
     summary = summarize(rows)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "summary.md").write_text(summary_markdown(summary))

@@ -229,7 +229,7 @@ def section_noise(
     for target in ("square", "quadrilateral"):
         sc = from_mapping(noise_scenario(target, 600), f"noise-{target}")
         rows = sweep.run_sweep(
-            sc, data_dir / f"noise-{target}", runs, SETS, NOISES, seed=2012, workers=workers
+            sc, data_dir / f"noise-{target}", runs, SWEEP_SETS, NOISES, seed=2012, workers=workers
         )
         summaries[target] = sweep.summarize(rows)
         out += [f"### {target}", "", sweep.summary_markdown(summaries[target])]

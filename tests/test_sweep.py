@@ -66,8 +66,12 @@ def test_resume_runs_only_the_missing_rows(tmp_path, monkeypatch):
     sweep.run_sweep(sc, part, 3, ("legendre",), (0.0, 0.5), seed=1, workers=1)
     assert len(calls) == 3
     assert table(part) == table(full)
-    with pytest.raises(sweep.InputError, match="same sweep"):
+    with pytest.raises(sweep.InputError, match="same scenario and seed"):
         sweep.run_sweep(sc, part, 3, ("legendre",), (0.0, 0.5), seed=2, workers=1)
+    # Extending with a feature set runs only its rows; the summary covers the request.
+    calls.clear()
+    rows = sweep.run_sweep(sc, part, 3, ("legendre", "geometric"), (0.0, 0.5), seed=1, workers=1)
+    assert len(calls) == 6 and len(rows) == 12
 
 
 def test_dask_local_cluster_gives_the_same_rows(tmp_path):
