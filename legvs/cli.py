@@ -27,7 +27,7 @@ import numpy as np
 from legvs import experiment, scenario
 from legvs.errors import LegvsError
 from legvs.features.evaluate import SingularInteractionWarning, evaluate_pair
-from legvs.features.registry import FEATURE_SETS, make_feature_set
+from legvs.features.registry import FEATURE_SETS, make_feature_set, parse_feature_spec
 from legvs.plots import plot_comparison
 from legvs.runner import Trajectory
 from legvs.scenario import Scenario
@@ -150,7 +150,10 @@ def _load(
 ) -> Scenario:
     extra = list(overrides)
     if features:
-        extra.append(f"features.set={features}")
+        name, options = parse_feature_spec(features)
+        extra.append(f"features.set={name}")
+        if options:
+            extra.append(f"features.options={json.dumps(options)}")
     if backend:
         extra.append(f"backend={backend}")
     if out:
@@ -315,7 +318,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     experiment.prepare(sc, args.file)  # reject a bad scenario before any worker starts
     names = [n.strip() for n in args.features.split(",") if n.strip()]
     for n in names:
-        make_feature_set(n)
+        parse_feature_spec(n)
     try:
         noises = [float(x) for x in args.noise.split(",")]
     except ValueError:
@@ -396,7 +399,11 @@ def build_parser() -> argparse.ArgumentParser:
         "Exit 0 converged, 1 not converged, 2 invalid input.",
     )
     p.add_argument("file", help="scenario YAML file (docs/scenarios.md)")
-    p.add_argument("--features", help=f"feature set, one of {sorted(FEATURE_SETS)}")
+    p.add_argument(
+        "--features",
+        help=f"feature set, one of {sorted(FEATURE_SETS)}, optionally with options: "
+        "NAME:key=value[:key=value] (e.g. geometric:invariants=pxpy)",
+    )
     p.add_argument("--backend", help="kinematic or mujoco")
     p.add_argument("--out", help="output directory")
     p.add_argument("--set", **overrides)

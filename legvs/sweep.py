@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from legvs.errors import InputError, LegvsError
+from legvs.features.registry import parse_feature_spec
 from legvs.scenario import Scenario, from_mapping, to_mapping
 
 EXECUTORS: tuple[str, ...] = ("processes", "dask")
@@ -101,7 +102,8 @@ def run_job(job: Job) -> dict[str, Any]:
     from legvs.experiment import prepare, simulate
 
     data = json.loads(json.dumps(job.scenario))
-    data["features"]["set"] = job.features
+    name, options = parse_feature_spec(job.features)
+    data["features"] = {"set": name, "options": {**data["features"]["options"], **options}}
     data["noise"]["pixel_sigma"] = job.noise_px
     data["noise"]["seed"] = job.seed
     data["start"] = {
@@ -249,6 +251,8 @@ def run_sweep(
         raise InputError(f"--executor: expected one of {list(EXECUTORS)}, got {executor!r}")
     if runs < 1:
         raise InputError(f"--runs: expected an integer >= 1, got {runs}")
+    for spec in features:
+        parse_feature_spec(spec)  # reject a bad set or option before any run
     out.mkdir(parents=True, exist_ok=True)
     # A row depends only on the scenario, the seed and its (run, features, noise) key, so a
     # folder can be resumed, or extended with more runs, sets or noise levels, as long as
@@ -340,14 +344,14 @@ def summary_markdown(summary: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def replay_overrides(row: dict[str, Any]) -> list[str]:
-    """``--set`` arguments that replay one row with ``legvs run``."""
+def replay_args(row: dict[str, Any]) -> list[str]:
+    """Arguments of ``legvs run FILE ...`` that replay one row alone."""
     t = [row["tx_m"], row["ty_m"], row["tz_m"]]
     r = [row["roll_deg"], row["pitch_deg"], row["yaw_deg"]]
-    return [
+    sets = [
         f"start.translation={t}",
         f"start.rpy_deg={r}",
         f"noise.seed={row['seed']}",
         f"noise.pixel_sigma={row['noise_px']}",
-        f"features.set={row['features']}",
     ]
+    return [*(a for s in sets for a in ("--set", s)), "--features", str(row["features"])]

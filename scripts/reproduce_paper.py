@@ -16,6 +16,7 @@ uses 8 random starts per cell (same code path) and finishes in a few minutes.
 from __future__ import annotations
 
 import argparse
+import json
 import time
 import warnings
 from pathlib import Path
@@ -31,15 +32,20 @@ from legvs import sweep
 from legvs.errors import LegvsError
 from legvs.experiment import prepare, simulate
 from legvs.features import make_feature_set
+from legvs.features.registry import parse_feature_spec
 from legvs.plots import plot_comparison, plot_run
 from legvs.runner import DEFAULT_INTRINSICS, Trajectory, desired_state
 from legvs.scenario import from_mapping, load
 from legvs.targets import TARGETS, Target
 
 ROOT = Path(__file__).resolve().parents[1]
-SETS = ("legendre", "geometric")
+#: s_lambda (the package's corrected Legendre set), the paper's s_m for non-symmetric
+#: targets (Px, Py invariants) and the literature's choice for point sets (order-5
+#: invariants, Tahri & Chaumette 2005, the package's default for points).
+PXPY = "geometric:invariants=pxpy"
+SETS = ("legendre", PXPY, "geometric")
 #: The noise sweep also runs the paper's formulas taken literally, for the record.
-SWEEP_SETS = ("legendre", "geometric", "legendre-paper")
+SWEEP_SETS = (*SETS, "legendre-paper")
 NOISES = (0.0, 0.25, 0.5, 1.0, 2.0)
 #: The paper's eq. (30) (its numbers, as printed), for the comparison table.
 PAPER_EQ30 = {
@@ -65,7 +71,11 @@ def run_pair(
     runs: dict[str, Trajectory] = {}
     rows = []
     for name in sets:
-        sc = load(scenario, [*overrides, f"features.set={name}"])
+        set_name, options = parse_feature_spec(name)
+        sc = load(
+            scenario,
+            [*overrides, f"features.set={set_name}", f"features.options={json.dumps(options)}"],
+        )
         try:
             tr, limits = simulate(prepare(sc, str(scenario)))
         except LegvsError as exc:
@@ -164,8 +174,10 @@ def section_eq30() -> list[str]:
     ]
     for tname, pts in TARGETS.items():
         for name in SETS:
+            set_name, options = parse_feature_spec(name)
             try:
-                goal = desired_state(make_feature_set(name), Target(pts), DEFAULT_INTRINSICS)
+                features = make_feature_set(set_name, options)
+                goal = desired_state(features, Target(pts), DEFAULT_INTRINSICS)
             except LegvsError as exc:
                 out += [f"### {name}, {tname}: undefined", "", f"{exc}", ""]
                 continue
@@ -179,7 +191,7 @@ def section_eq30() -> list[str]:
                 *matrix_block(goal.L_star),
                 "",
                 "paper:",
-                *matrix_block(PAPER_EQ30[name]),
+                *matrix_block(PAPER_EQ30[set_name]),
                 "",
             ]
     out += [
@@ -278,6 +290,10 @@ def section_noise(
     return out, summaries
 
 
+def fmt(v: float | None) -> str:
+    return "n/a" if v is None else f"{v:.3g}"
+
+
 def paper_literal(noise: dict[str, list[dict[str, Any]]]) -> str:
     parts = []
     for target, summ in noise.items():
@@ -310,7 +326,7 @@ def verdicts(devs: dict[str, float], noise: dict[str, list[dict[str, Any]]]) -> 
     keys = [k for k in devs if "noise-free" in k or k.startswith("er")]
     lines = ", ".join(f"{k} {devs[k]:.3f}" for k in sorted(keys))
     leg = [devs[k] for k in keys if k.endswith("/legendre")]
-    geo = [devs[k] for k in keys if k.endswith("/geometric")]
+    geo = [devs[k] for k in keys if "/geometric" in k]
     both = all(d < 0.1 for d in leg + geo)
     c1 = (
         "supported"
@@ -340,45 +356,53 @@ def verdicts(devs: dict[str, float], noise: dict[str, list[dict[str, Any]]]) -> 
         f"the paper's own beta cannot orient the square (docs/features.md).",
         "",
     ]
-    # Claim 3: more robust to image noise (quadrilateral, where both sets are defined).
-    better, worse = [], []
-    for sigma in NOISES[1:]:
-        lq, gq = cell("quadrilateral", "legendre", sigma), cell("quadrilateral", "geometric", sigma)
-        if lq is None or gq is None:
-            continue
-        metrics = (
-            "median_translation_error_m",
-            "median_rotation_error_deg",
-            "median_velocity_noise_linear_m_s",
-            "median_velocity_noise_angular_rad_s",
-        )
-        wins = [lq[m] is not None and gq[m] is not None and lq[m] < gq[m] for m in metrics]
-        (better if all(wins) else worse).append(
-            f"sigma {sigma:g}: "
-            + ", ".join(f"{m.replace('median_', '')} {lq[m]:.3g} vs {gq[m]:.3g}" for m in metrics)
-        )
-        if lq["convergence_rate"] < gq["convergence_rate"]:
-            worse.append(
-                f"sigma {sigma:g}: convergence {lq['convergence_rate']:.2f} vs "
-                f"{gq['convergence_rate']:.2f}"
+    # Claim 3: more robust to image noise (quadrilateral, where every set is defined).
+    metrics = (
+        "median_translation_error_m",
+        "median_rotation_error_deg",
+        "median_velocity_noise_linear_m_s",
+        "median_velocity_noise_angular_rad_s",
+    )
+    beaten = {}
+    detail = []
+    for geo in (PXPY, "geometric"):
+        wins_all = True
+        for sigma in NOISES[1:]:
+            lq, gq = cell("quadrilateral", "legendre", sigma), cell("quadrilateral", geo, sigma)
+            if lq is None or gq is None:
+                continue
+            wins = [lq[m] is not None and gq[m] is not None and lq[m] < gq[m] for m in metrics]
+            wins.append(lq["convergence_rate"] >= gq["convergence_rate"])
+            wins_all &= all(wins)
+            detail.append(
+                f"vs {geo} at sigma {sigma:g}: "
+                + ", ".join(
+                    f"{m.replace('median_', '')} {fmt(lq[m])} vs {fmt(gq[m])}" for m in metrics
+                )
+                + f", converged {100 * lq['convergence_rate']:.0f}% vs "
+                f"{100 * gq['convergence_rate']:.0f}% ({'better' if all(wins) else 'not better'})"
             )
+        beaten[geo] = wins_all
     c3 = (
         "supported"
-        if better and not worse
+        if all(beaten.values())
         else "not supported"
-        if worse and not better
-        else "supported only under the conditions listed"
+        if not any(beaten.values())
+        else "supported only against "
+        + ", ".join(g for g, b in beaten.items() if b)
+        + " (not against "
+        + ", ".join(g for g, b in beaten.items() if not b)
+        + ")"
     )
     out += [
         f"**Claim 3 — s_lambda is more robust to image noise than s_m: {c3}.** Rule: on "
-        "the quadrilateral (the target where both sets are defined), at every sigma > 0, "
-        "legendre has lower median final translation and rotation errors and lower "
-        "velocity noise (linear and angular) than geometric, and a convergence rate at "
-        "least as high. Legendre better (legendre vs geometric): "
-        + ("; ".join(better) or "none")
-        + ". Not better: "
-        + ("; ".join(worse) or "none")
-        + ".",
+        "the quadrilateral (the target where every set is defined), at every sigma > 0, "
+        "legendre has lower median final translation and rotation errors and lower median "
+        "velocity noise (linear and angular) than the geometric set, and a convergence "
+        f"rate at least as high; checked against the paper's s_m (`{PXPY}`) and against "
+        "the order-5 invariants (`geometric`). Measured (legendre vs geometric):",
+        "",
+        *(f"- {d}" for d in detail),
         "",
     ]
     return out

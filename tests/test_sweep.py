@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import csv
+import json
 
 import pytest
+import yaml
 
 from legvs import cli, sweep
 from legvs.scenario import from_mapping
@@ -36,19 +38,29 @@ def test_same_seed_gives_the_same_table_and_rows_replay(tmp_path):
     # The same start is shared by every set and noise level of a run.
     starts = {(r["run"], r["tx_m"], r["yaw_deg"]) for r in rows}
     assert len(starts) == 3
-    # A row replays alone with legvs run and the printed overrides.
-    row = next(r for r in rows if r["noise_px"] == 1.0 and r["features"] == "legendre")
-    job = sweep.Job(
-        sweep.to_mapping(sc),
-        row["run"],
-        row["seed"],
-        "legendre",
-        1.0,
-        (row["tx_m"], row["ty_m"], row["tz_m"]),
-        (row["roll_deg"], row["pitch_deg"], row["yaw_deg"]),
+    # A row replays alone with legvs run and the documented overrides.
+    row = next(r for r in rows if r["noise_px"] == 1.0 and r["features"] == "geometric")
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(SCENARIO))
+    cli.main(["run", str(path), *sweep.replay_args(row), "--out", str(tmp_path / "replay")])
+    summary = json.loads((tmp_path / "replay" / "summary.json").read_text())
+    assert summary["final_translation_error_m"] == row["final_translation_error_m"]
+
+
+def test_feature_options_in_a_sweep(tmp_path):
+    rows = sweep.run_sweep(
+        scenario(),
+        tmp_path,
+        1,
+        ("geometric:invariants=pxpy", "geometric"),
+        (0.0,),
+        seed=5,
+        workers=1,
     )
-    again = sweep.run_job(job)
-    assert again["final_translation_error_m"] == row["final_translation_error_m"]
+    a, b = (r["final_translation_error_m"] for r in rows)
+    assert a != b  # really two different feature sets
+    with pytest.raises(sweep.InputError, match="invariants"):
+        sweep.run_sweep(scenario(), tmp_path / "x", 1, ("geometric:invariants=nope",), (0.0,))
 
 
 def test_resume_runs_only_the_missing_rows(tmp_path, monkeypatch):
@@ -85,8 +97,6 @@ def test_dask_local_cluster_gives_the_same_rows(tmp_path):
 
 
 def test_cli_sweep_and_undefined_rows(tmp_path, capsys):
-    import yaml
-
     path = tmp_path / "sq.yaml"
     path.write_text(yaml.safe_dump({**SCENARIO, "target": {"shape": "square"}}))
     out = tmp_path / "out"

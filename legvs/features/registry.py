@@ -47,3 +47,25 @@ def make_feature_set(name: str, options: Mapping[str, object] | None = None) -> 
             raise InputError(f"options.{key}: expected {type(default).__name__}, got {value!r}")
         kwargs[key] = value
     return cls(**kwargs)  # type: ignore[arg-type]
+
+
+def parse_feature_spec(spec: str) -> tuple[str, dict[str, object]]:
+    """``"NAME[:key=value[:key=value...]]"`` -> ``(NAME, options)``, values parsed as YAML.
+
+    Lets command lines and sweeps name a set with options, e.g.
+    ``geometric:invariants=pxpy`` or ``legendre:rho=0.2:sigma=0.2``.
+
+    Raises:
+        InputError: on a malformed spec or an unknown set or option.
+    """
+    import yaml
+
+    name, *parts = spec.strip().split(":")
+    options: dict[str, object] = {}
+    for part in parts:
+        key, sep, value = part.partition("=")
+        if not sep or not key:
+            raise InputError(f"features: expected NAME[:key=value...], got {spec!r}")
+        options[key.strip()] = yaml.safe_load(value)
+    make_feature_set(name, options)  # validates the name and the options
+    return name, options
