@@ -66,10 +66,12 @@ def matrix_block(L: np.ndarray) -> list[str]:
 
 def run_pair(
     scenario: Path, sets: tuple[str, ...], figures: Path, stem: str, overrides: tuple[str, ...] = ()
-) -> tuple[dict[str, Trajectory], list[str]]:
-    """Run one scenario with each set; per-run and comparison figures; summary rows."""
+) -> tuple[list[str], dict[str, float]]:
+    """Run one scenario with each set: per-run and comparison figures, table rows, and each
+    run's deviation from the ideal exponential decrease (keyed ``"<stem>/<set>"``)."""
     runs: dict[str, Trajectory] = {}
     rows = []
+    devs = {}
     for name in sets:
         set_name, options = parse_feature_spec(name)
         sc = load(
@@ -82,18 +84,19 @@ def run_pair(
             rows.append(f"| {stem} | {name} | undefined | - | - | - | - | {str(exc)[:90]} |")
             continue
         runs[name] = tr
+        devs[f"{stem}/{name}"] = exponential_deviation(tr, sc.control.gain)
         plot_run(tr, figures / f"{stem}-{name}", f"{stem}: {name}", limits)
         s = tr.summary()
         rows.append(
             f"| {stem} | {name} | {s['status']} | {s['iterations']} | "
             f"{s['final_translation_error_m'] * 1e3:.3g} | {s['final_rotation_error_deg']:.3g} | "
             f"{s['min_condition_number']:.3g}..{s['max_condition_number']:.3g} | "
-            f"{exponential_deviation(tr, sc.control.gain):.3f} |"
+            f"{devs[f'{stem}/{name}']:.3f} |"
         )
         print(rows[-1], flush=True)
     if len(runs) > 1:
         plot_comparison(runs, figures / f"{stem}-comparison", f"{stem}: " + " vs ".join(runs))
-    return runs, rows
+    return rows, devs
 
 
 def exponential_deviation(tr: Trajectory, gain: Any) -> float:
@@ -118,17 +121,15 @@ def section_simulations(figures: Path) -> tuple[list[str], dict[str, float]]:
         "|---|---|---|---|---|---|---|---|",
     ]
     devs: dict[str, float] = {}
-    for stem, f in (("sim-square", "sim_square.yaml"), ("sim-quad", "sim_quad.yaml")):
-        runs, rows = run_pair(ROOT / "scenarios" / f, SETS, figures, stem)
+    # The last one without noise, for claim 1 (the shape of the decrease).
+    for stem, f, overrides in (
+        ("sim-square", "sim_square.yaml", ()),
+        ("sim-quad", "sim_quad.yaml", ()),
+        ("sim-quad-noise-free", "sim_quad.yaml", ("noise.pixel_sigma=0",)),
+    ):
+        rows, d = run_pair(ROOT / "scenarios" / f, SETS, figures, stem, overrides)
         out += rows
-        for name, tr in runs.items():
-            devs[f"{stem}/{name}"] = exponential_deviation(tr, 0.5)
-    # The same without noise, for claim 1 (the shape of the decrease).
-    for stem, f in (("sim-quad-noise-free", "sim_quad.yaml"),):
-        runs, rows = run_pair(ROOT / "scenarios" / f, SETS, figures, stem, ("noise.pixel_sigma=0",))
-        out += rows
-        for name, tr in runs.items():
-            devs[f"{stem}/{name}"] = exponential_deviation(tr, 0.5)
+        devs.update(d)
     out += [
         "",
         "Figures: `figures/sim-*-comparison.png` (overlays), `figures/sim-*-<set>.png` "
@@ -151,10 +152,9 @@ def section_arm(figures: Path) -> tuple[list[str], dict[str, float]]:
     ]
     devs: dict[str, float] = {}
     for stem in ("er1", "er2"):
-        runs, rows = run_pair(ROOT / "scenarios" / f"{stem}.yaml", SETS, figures, stem)
+        rows, d = run_pair(ROOT / "scenarios" / f"{stem}.yaml", SETS, figures, stem)
         out += rows
-        for name, tr in runs.items():
-            devs[f"{stem}/{name}"] = exponential_deviation(tr, 0.5)
+        devs.update(d)
     out += [
         "",
         "Figures: `figures/er1-comparison.png`, `figures/er2-comparison.png` and the "
@@ -240,11 +240,30 @@ def section_noise(
     summaries = {}
     for target in ("square", "quadrilateral"):
         sc = from_mapping(noise_scenario(target, 600), f"noise-{target}")
-        rows = sweep.run_sweep(
-            sc, data_dir / f"noise-{target}", runs, SWEEP_SETS, NOISES, seed=2012, workers=workers
-        )
+        folder = data_dir / f"noise-{target}"
+        before = len(sweep.read_rows(folder / "sweep.csv"))
+        t0 = time.perf_counter()
+        rows = sweep.run_sweep(sc, folder, runs, SWEEP_SETS, NOISES, seed=2012, workers=workers)
+        # Rows already on disk are reused (resume); keep the cost of computing them on record.
+        timing_path = folder / "timing.json"
+        timing = json.loads(timing_path.read_text()) if timing_path.exists() else {}
+        computed = len(sweep.read_rows(folder / "sweep.csv")) - before
+        if computed:
+            timing = {
+                "rows": timing.get("rows", 0) + computed,
+                "seconds": timing.get("seconds", 0.0) + time.perf_counter() - t0,
+            }
+            timing_path.write_text(json.dumps(timing) + "\n")
         summaries[target] = sweep.summarize(rows)
-        out += [f"### {target}", "", sweep.summary_markdown(summaries[target])]
+        out += [
+            f"### {target}",
+            "",
+            f"{len(rows)} runs; computing the {timing.get('rows', 0)} rows of "
+            f"`results-data/noise-{target}/sweep.csv` took {timing.get('seconds', 0):.0f} s "
+            f"with {workers} workers ({computed} of them in this invocation).",
+            "",
+            sweep.summary_markdown(summaries[target]),
+        ]
         print(f"noise sweep {target}: {len(rows)} rows", flush=True)
     fig, axs = plt.subplots(1, 4, figsize=(11, 2.8))
     for k, (target, summ) in enumerate(summaries.items()):
