@@ -24,10 +24,13 @@ AXES = ("x", "y", "z")
 plt.rcParams.update({"font.size": 8, "axes.titlesize": 9, "legend.fontsize": 7})
 
 
-def _save(fig: plt.Figure, stem: Path) -> None:
+FORMATS: tuple[str, ...] = ("png", "pdf")
+
+
+def _save(fig: plt.Figure, stem: Path, formats: tuple[str, ...]) -> None:
     fig.tight_layout()
-    fig.savefig(stem.with_suffix(".png"), dpi=150)
-    fig.savefig(stem.with_suffix(".pdf"))
+    for ext in formats:
+        fig.savefig(stem.with_name(f"{stem.name}.{ext}"), dpi=150)
     plt.close(fig)
 
 
@@ -56,8 +59,9 @@ def plot_run(
     stem: Path,
     title: str = "",
     joint_limits: tuple[np.ndarray, np.ndarray] | None = None,
+    formats: tuple[str, ...] = FORMATS,
 ) -> None:
-    """Write ``<stem>.png`` and ``<stem>.pdf``."""
+    """Write ``<stem>.png`` and ``<stem>.pdf`` (or the given ``formats``)."""
     arm = joint_limits is not None and "q" in tr.extra
     fig, axs = plt.subplots(2, 3, figsize=(10, 5.6))
     t = tr.t
@@ -104,10 +108,12 @@ def plot_run(
         ax.set(xlabel="t [s]", ylabel="|s - s*|", title="feature error norm")
     if title:
         fig.suptitle(f"{title} — {tr.status}, {tr.iterations} iterations", fontsize=9)
-    _save(fig, stem)
+    _save(fig, stem, formats)
 
 
-def plot_comparison(runs: Mapping[str, Trajectory], stem: Path, title: str = "") -> None:
+def plot_comparison(
+    runs: Mapping[str, Trajectory], stem: Path, title: str = "", formats: tuple[str, ...] = FORMATS
+) -> None:
     """Overlay several runs of one scenario (one per feature set) on shared axes."""
     fig, axs = plt.subplots(2, 3, figsize=(10, 5.6))
     for k, (name, tr) in enumerate(runs.items()):
@@ -127,4 +133,4 @@ def plot_comparison(runs: Mapping[str, Trajectory], stem: Path, title: str = "")
         ax.legend()
     if title:
         fig.suptitle(title, fontsize=9)
-    _save(fig, stem)
+    _save(fig, stem, formats)
