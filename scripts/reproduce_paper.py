@@ -412,6 +412,22 @@ def verdicts(devs: dict[str, float], noise: dict[str, list[dict[str, Any]]]) -> 
                 f"{100 * gq['convergence_rate']:.0f}% ({'better' if all(wins) else 'not better'})"
             )
         beaten[geo] = wins_all
+    ratios = []
+    for geo in (PXPY, "geometric"):
+        r_t, r_v = [], []
+        for sigma in NOISES[1:]:
+            lq, gq = cell("quadrilateral", "legendre", sigma), cell("quadrilateral", geo, sigma)
+            if lq and gq and gq["median_translation_error_m"]:
+                r_t.append(lq["median_translation_error_m"] / gq["median_translation_error_m"])
+                r_v.append(
+                    lq["median_velocity_noise_linear_m_s"] / gq["median_velocity_noise_linear_m_s"]
+                )
+        if r_t:
+            ratios.append(
+                f"against `{geo}`, legendre's median final translation error is "
+                f"{min(r_t):.2f}-{max(r_t):.2f} times, and its linear velocity noise "
+                f"{min(r_v):.2f}-{max(r_v):.2f} times, the geometric set's"
+            )
     c3 = (
         "supported"
         if all(beaten.values())
@@ -429,7 +445,8 @@ def verdicts(devs: dict[str, float], noise: dict[str, list[dict[str, Any]]]) -> 
         "legendre has lower median final translation and rotation errors and lower median "
         "velocity noise (linear and angular) than the geometric set, and a convergence "
         f"rate at least as high; checked against the paper's s_m (`{PXPY}`) and against "
-        "the order-5 invariants (`geometric`). Measured (legendre vs geometric):",
+        "the order-5 invariants (`geometric`). Over sigma > 0, " + "; ".join(ratios) + ". "
+        "Measured (legendre vs geometric):",
         "",
         *(f"- {d}" for d in detail),
         "",
