@@ -46,18 +46,19 @@ class RobotDescription:
     Attributes:
         name: Short name used in scenarios (``ur5``).
         urdf: URDF path relative to :func:`robots_dir`.
-        tool_frame: Name of the flange frame the camera is mounted on.
-        base_link: Name of the first moving body's parent link (attached to the scene).
-        q_home: ``(nq,)`` a configuration with the tool pointing down, used to seed IK [rad].
-        kv: Velocity-servo gain of each actuator [N m s/rad].
+        tool_frame: Name of the flange frame the camera is mounted on. Only the joints of
+            its kinematic chain are moved; others (e.g. gripper fingers) are locked.
+        q_home: Configuration of those joints seeding the IK, e.g. with the tool pointing
+            down [rad]; None: the middle of the joint limits.
+        kv: Velocity-servo gain of each of those joints [N m s/rad]; None: twice the
+            joint's effort limit per rad/s.
     """
 
     name: str
     urdf: str
     tool_frame: str
-    base_link: str
-    q_home: tuple[float, ...]
-    kv: tuple[float, ...]
+    q_home: tuple[float, ...] | None = None
+    kv: tuple[float, ...] | None = None
 
     @property
     def urdf_path(self) -> Path:
@@ -73,7 +74,6 @@ ROBOTS: dict[str, RobotDescription] = {
         name="ur5",
         urdf="ur_description/urdf/ur5_robot.urdf",
         tool_frame="tool0",
-        base_link="base_link",
         q_home=(0.0, -1.9, 1.9, -1.571, -1.571, 0.0),
         kv=(400.0, 400.0, 300.0, 60.0, 60.0, 40.0),
     ),

@@ -65,12 +65,13 @@ class Prepared:
 
 
 def _robot(sc: Scenario) -> RobotDescription:
-    base = robot_description(sc.robot.name)
-    if sc.robot.urdf is None:
-        return base
-    return dataclasses.replace(
-        base, name="custom", urdf=sc.robot.urdf, tool_frame=sc.robot.tool_frame or ""
-    )
+    r = sc.robot
+    desc = robot_description(r.name)
+    if r.urdf is not None:  # any other example-robot-data arm: its own chain, gains by rule
+        desc = RobotDescription("custom", r.urdf, r.tool_frame or "", None, None)
+    if r.q_home is not None:
+        desc = dataclasses.replace(desc, q_home=r.q_home)
+    return desc
 
 
 def _in_view(intr: Intrinsics, target: Target, T_oc: pin.SE3) -> bool:
@@ -128,7 +129,12 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Prepared:
         from legvs.robot import Arm
         from legvs.sim.scene import mount_pose
 
-        arm = Arm(robot, sc.camera.hand_eye.se3(), mount_pose())
+        try:
+            arm = Arm(robot, sc.camera.hand_eye.se3(), mount_pose())
+        except UnreachableError:
+            raise
+        except InputError as exc:  # unknown URDF or tool frame, wrong q_home length
+            raise InputError(f"{source}: {exc}") from None
         T_wo = sc.target.pose.se3()
         try:
             q_star = arm.inverse_kinematics(T_wo * T_star)
@@ -136,7 +142,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Prepared:
             raise UnreachableError(f"{source}: desired.{exc}") from None
         if T_oc0 is not None:
             try:
-                arm.inverse_kinematics(T_wo * T_oc0, seeds=[q_star, robot.q_home])
+                arm.inverse_kinematics(T_wo * T_oc0, seeds=[q_star, arm.q_home])
             except UnreachableError as exc:
                 raise UnreachableError(f"{source}: start.{exc}") from None
         elif len(sc.start.joints) != arm.model.nq or not arm.within_limits(sc.start.joints):

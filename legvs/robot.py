@@ -62,13 +62,17 @@ class Arm:
         limit_margin: float = 1e-3,
     ) -> None:
         self.description = description
-        self.model = pin.buildModelFromUrdf(str(description.urdf_path))
+        full = pin.buildModelFromUrdf(str(description.urdf_path))
         expect(
-            self.model.existFrame(description.tool_frame),
+            full.existFrame(description.tool_frame),
             "robot.tool_frame",
             f"a frame of {description.urdf}",
             description.tool_frame,
         )
+        # Keep the tool's kinematic chain; lock every other joint (fingers...) at neutral.
+        chain = set(full.supports[full.frames[full.getFrameId(description.tool_frame)].parentJoint])
+        locked = [j for j in range(1, full.njoints) if j not in chain]
+        self.model = pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
         tool = self.model.getFrameId(description.tool_frame)
         parent = self.model.frames[tool]
         self.camera_frame = self.model.addFrame(
@@ -85,12 +89,19 @@ class Arm:
         self.T_tool_c = T_tool_c
         self.damping = damping
         self.limit_margin = limit_margin
+        q_home = description.q_home
+        if q_home is None:
+            q_home = tuple((self.model.lowerPositionLimit + self.model.upperPositionLimit) / 2)
         expect(
-            len(description.q_home) == self.model.nq,
+            len(q_home) == self.model.nq,
             "robot.q_home",
             f"{self.model.nq} joint angles",
-            description.q_home,
+            q_home,
         )
+        self.q_home = np.array(q_home, dtype=float)
+        kv = description.kv or tuple(2.0 * self.model.effortLimit)
+        expect(len(kv) == self.model.nv, "robot.kv", f"{self.model.nv} gains", kv)
+        self.kv = np.array(kv, dtype=float)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -164,7 +175,8 @@ class Arm:
     ) -> np.ndarray:
         """Joint angles placing the camera at ``T_wc`` (damped Newton on the SE(3) error).
 
-        Each seed (default: the description's ``q_home``) is refined by
+        Each seed (default: ``q_home``, then 8 seeded random configurations inside the
+        limits) is refined by
         ``q <- q + J_e^T (J_e J_e^T + mu I)^-1 (-e)`` with ``e = log6(T_wc^-1 T_wc(q))`` and
         ``J_e = Jlog6 J_c`` (steps bounded by ``max_step`` [rad]); the first solution inside
         the joint limits is returned, its angles wrapped to the representative closest to the
@@ -173,7 +185,10 @@ class Arm:
         Raises:
             UnreachableError: if no seed converges inside the limits.
         """
-        seeds = [self.description.q_home] if seeds is None else list(seeds)
+        if seeds is None:
+            rng = np.random.default_rng(0)
+            seeds = [self.q_home, *(rng.uniform(self.lower, self.upper) for _ in range(8))]
+        seeds = list(seeds)
         best = np.inf
         for seed in seeds:
             q = np.asarray(seed, dtype=float).copy()

@@ -388,7 +388,7 @@ def simulate_arm(
     goal = bind_goal(features, sim.observe(noisy=False), sim.T_wc)
     sim.goal_xy = goal.xy_star
     if isinstance(start, pin.SE3):
-        q0 = sim.arm.inverse_kinematics(T_wo * start, seeds=[q_star, sim.arm.description.q_home])
+        q0 = sim.arm.inverse_kinematics(T_wo * start, seeds=[q_star, sim.arm.q_home])
     else:
         q0 = np.asarray(start, dtype=float)
         expect(

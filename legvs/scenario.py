@@ -81,6 +81,9 @@ class RobotSpec:
     name: str = opt("ur5", "example-robot-data arm", choices=("ur5",))
     urdf: str | None = opt(None, "other URDF, relative to example-robot-data's robots/ folder")
     tool_frame: str | None = opt(None, "tool frame of that URDF (the camera mount)")
+    q_home: tuple[float, ...] | None = opt(
+        None, "joint angles seeding the IK [rad] (default: the arm's, or mid-limits)"
+    )
     mode: str = opt(
         "dynamic", "simulate the arm's dynamics or integrate q", choices=("dynamic", "kinematic")
     )

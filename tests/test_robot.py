@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from legvs.assets import robot_description
+from legvs.assets import RobotDescription, robot_description
 from legvs.errors import UnreachableError
 from legvs.robot import Arm
 from legvs.sim.scene import (
@@ -30,7 +30,14 @@ def world():
     arm = Arm(desc, HAND_EYE)
     tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
     scene = build_scene(
-        desc, cam, tm, ArmDynamics(), arm.model.effortLimit, arm.model.velocityLimit
+        desc,
+        cam,
+        tm,
+        ArmDynamics(),
+        arm.joint_names,
+        arm.kv,
+        arm.model.effortLimit,
+        arm.model.velocityLimit,
     )
     arm.T_w_base = scene.T_w_base
     return scene, arm, tm
@@ -98,3 +105,33 @@ def test_joint_velocities_realize_the_twist_and_respect_limits(world):
     q_lim[j] = arm.upper[j] if cmd.q_dot[j] > 0 else arm.lower[j]
     stop = arm.joint_velocities(q_lim, v, 0.01)
     assert stop.frozen[j] and stop.q_dot[j] == 0.0 and np.abs(stop.q_dot).max() > 0
+
+
+def test_another_arm_panda_chain_only():
+    desc = RobotDescription("panda", "panda_description/urdf/panda.urdf", "panda_hand_tcp")
+    arm = Arm(desc, HAND_EYE)
+    assert arm.model.nq == 7  # the two finger joints are locked
+    tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
+    scene = build_scene(
+        desc,
+        CameraModel(320, 240, 75.0, HAND_EYE),
+        tm,
+        ArmDynamics(),
+        arm.joint_names,
+        arm.kv,
+        arm.model.effortLimit,
+        arm.model.velocityLimit,
+    )
+    arm.T_w_base = scene.T_w_base
+    assert scene.model.njnt == 7 and scene.model.nu == 7
+    data = mujoco.MjData(scene.model)
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        q = rng.uniform(arm.lower, arm.upper)
+        data.qpos[scene.qpos_adr] = q
+        mujoco.mj_kinematics(scene.model, data)
+        mujoco.mj_camlight(scene.model, data)
+        diff = camera_pose(scene, data).homogeneous - arm.camera_pose(q).homogeneous
+        assert np.abs(diff).max() < 1e-9
+    q = arm.inverse_kinematics(tm.T_wo * desired_pose(tm.target, 0.5))  # generic seeds
+    assert arm.within_limits(q)

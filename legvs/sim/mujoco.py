@@ -187,6 +187,8 @@ def make_eye_in_hand(
         camera,
         target,
         dynamics or ArmDynamics(),
+        arm.joint_names,
+        arm.kv,
         arm.model.effortLimit.copy(),
         arm.model.velocityLimit.copy(),
     )

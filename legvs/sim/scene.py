@@ -218,6 +218,8 @@ def build_scene(
     camera: CameraModel,
     target: TargetModel,
     dynamics: ArmDynamics,
+    joint_names: tuple[str, ...],
+    kv: np.ndarray,
     effort_limits: np.ndarray,
     velocity_limits: np.ndarray,
 ) -> Scene:
@@ -228,6 +230,9 @@ def build_scene(
         camera: Camera and hand-eye transform.
         target: The target and its pose.
         dynamics: Joint and actuator settings.
+        joint_names: The joints that move (the tool's chain, as in :class:`legvs.robot.Arm`);
+            the URDF's other joints are removed, welding their bodies.
+        kv: Velocity-servo gain of each [N m s/rad].
         effort_limits, velocity_limits: Per joint, from the URDF (actuator force and control
             ranges) [N m], [rad/s].
     """
@@ -238,7 +243,9 @@ def build_scene(
     spec.visual.global_.offheight = max(camera.height, 480)
 
     arm = mujoco.MjSpec.from_string(urdf_for_mujoco(robot.urdf_path))
-    joint_names = tuple(j.name for j in arm.joints)
+    for j in list(arm.joints):
+        if j.name not in joint_names:
+            arm.delete(j)  # locked (e.g. gripper fingers): weld the body to its parent
     for j in arm.joints:
         j.armature = dynamics.armature
         j.damping = [dynamics.damping, 0.0, 0.0]  # linear term only
@@ -247,7 +254,7 @@ def build_scene(
     for g in arm.geoms:
         g.rgba = [0.72, 0.75, 0.8, 1.0]  # light, so the arm never passes the dark threshold
         g.contype = g.conaffinity = 0
-    spec.site("robot_mount").attach_body(arm.body(robot.base_link), ROBOT_PREFIX, "")
+    spec.site("robot_mount").attach_body(arm.worldbody.first_body(), ROBOT_PREFIX, "")
 
     cam = mujoco.MjSpec.from_file(str(MODELS_DIR / "camera.xml"))
     cam.camera("eye").fovy = camera.fovy_deg
@@ -265,7 +272,7 @@ def build_scene(
         act = spec.add_actuator(
             name=f"v_{name}", target=ROBOT_PREFIX + name, trntype=mujoco.mjtTrn.mjTRN_JOINT
         )
-        act.set_to_velocity(kv=robot.kv[k] * dynamics.kv_scale)
+        act.set_to_velocity(kv=float(kv[k]) * dynamics.kv_scale)
         act.ctrlrange = [-velocity_limits[k], velocity_limits[k]]
         act.ctrllimited = True
         act.forcerange = [-effort_limits[k], effort_limits[k]]
