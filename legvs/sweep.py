@@ -261,7 +261,11 @@ def run_sweep(
     meta_path, table = out / "sweep.json", out / "sweep.csv"
     if meta_path.exists():
         old = json.loads(meta_path.read_text())
-        if {k: old.get(k) for k in meta} != meta:
+        try:  # through today's schema, so that a key added since (with its default) matches
+            same = from_mapping(old.get("scenario"), str(meta_path)) == sc
+        except InputError:
+            same = False
+        if not same or old.get("seed") != seed:
             raise InputError(
                 f"{out}: expected the same scenario and seed to resume or extend a sweep, got "
                 "different ones; use another --out"

@@ -163,10 +163,18 @@ def section_arm(figures: Path) -> tuple[list[str], dict[str, float]]:
         rows, d = run_pair(ROOT / "scenarios" / f"{stem}.yaml", SETS, figures, stem)
         out += rows
         devs.update(d)
+    # Not in the paper: the same arm with a filled non-symmetric polygon (dense moments).
+    rows, _ = run_pair(ROOT / "scenarios" / "region.yaml", SETS, figures, "region")
+    out += rows
     out += [
         "",
-        "Figures: `figures/er1-comparison.png`, `figures/er2-comparison.png` and the "
-        "per-set figures (with image trajectories and joints against their limits).",
+        "The `region` rows (not in the paper) use `scenarios/region.yaml`, a filled "
+        "non-symmetric pentagon: its dense moments, integrated over the segmented pixels, "
+        "jitter by a pixel's worth as the camera moves, and no set reaches the goal image; "
+        "they end where that jitter balances the control. Figures: "
+        "`figures/er1-comparison.png`, `figures/er2-comparison.png`, "
+        "`figures/region-comparison.png` and the per-set figures (with image trajectories "
+        "and joints against their limits).",
         "",
     ]
     return out, devs
