@@ -81,8 +81,13 @@ class FeatureSet(ABC):
     def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
         """Feature jets from the moment jet (the value formulas)."""
 
-    def _resolve(self, desired: Moments) -> FeatureSet:
-        """Resolve automatic options at the desired moments (default: nothing to resolve)."""
+    def _resolve(self, mj: Jet, kind: str) -> FeatureSet:
+        """Resolve automatic options from the desired moment jet (default: nothing to do).
+
+        Args:
+            mj: :func:`moment_jet` of the desired moments (the derivative part unused).
+            kind: ``points`` or ``region``.
+        """
         return self
 
     def angles(self) -> tuple[bool, ...]:
@@ -108,8 +113,8 @@ class FeatureSet(ABC):
         if not (isinstance(z_star, int | float) and z_star > 0 and math.isfinite(z_star)):
             raise InputError(f"z_star: expected a positive depth in metres, got {z_star!r}")
         bound = dataclasses.replace(self, z_star=float(z_star), a_star=1.0)
-        resolved = bound._resolve(desired)
-        mj = moment_jet(desired, (0.0, 0.0, 1.0))
+        mj = moment_jet(desired, (0.0, 0.0, 1.0))  # built once for the options and a*
+        resolved = bound._resolve(mj, desired.kind)
         a = float(area(mj, centred(mj), desired.kind).v)
         return dataclasses.replace(resolved, a_star=a)
 

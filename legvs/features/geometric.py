@@ -39,8 +39,6 @@ import numpy as np
 from legvs.errors import DegenerateError, expect
 from legvs.features.base import FeatureSet, centred, normalized_position, orientation_alpha
 from legvs.features.jet import Jet
-from legvs.features.moment_jet import moment_jet
-from legvs.moments.geometric import Moments
 
 Invariants = Literal["auto", "pxpy", "sxsy", "points5"]
 INVARIANTS: tuple[str, ...] = ("auto", "pxpy", "sxsy", "points5")
@@ -114,11 +112,11 @@ class GeometricFeatures(FeatureSet):
     def options(self) -> dict[str, object]:
         return {"invariants": self.invariants}
 
-    def _resolve(self, desired: Moments) -> FeatureSet:
+    def _resolve(self, mj: Jet, kind: str) -> FeatureSet:
         inv = self.invariants
         if inv == "auto":
-            inv = "points5" if desired.kind == "points" else "pxpy"
-        mu = centred(moment_jet(desired, (0.0, 0.0, 1.0)))
+            inv = "points5" if kind == "points" else "pxpy"
+        mu = centred(mj)
         alpha = float(disambiguated_alpha(mu, 0.0).v)
         return dataclasses.replace(self, invariants=inv, alpha_ref=alpha)
 

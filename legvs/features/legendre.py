@@ -35,8 +35,7 @@ from legvs.features.base import (
     normalized_position,
 )
 from legvs.features.jet import Jet, atan2, sqrt
-from legvs.features.moment_jet import about, legendre, moment_jet, rotated, scaled
-from legvs.moments.geometric import Moments
+from legvs.features.moment_jet import about, legendre, rotated, scaled
 
 ORIENTATIONS: tuple[str, ...] = ("auto", "alpha", "theta4")
 
@@ -125,8 +124,7 @@ class LegendrePaperFeatures(FeatureSet):
     def _phi(self, mj: Jet, mu: Jet) -> Jet:
         return legendre(shifted_moments(mj, mu, self.rho, self.sigma))
 
-    def _resolve(self, desired: Moments) -> FeatureSet:
-        mj = moment_jet(desired, (0.0, 0.0, 1.0))
+    def _resolve(self, mj: Jet, kind: str) -> FeatureSet:
         num, den = beta_terms(self._phi(mj, centred(mj)))
         return dataclasses.replace(self, beta_ref=float(np.arctan2(num.v, den.v)))
 
@@ -228,8 +226,8 @@ class LegendreFeatures(FeatureSet):
         s = sqrt((mu[2, 0] + mu[0, 2]) / m00)
         return legendre(scaled(about(mu, -xs, -ys), s, s, m00))
 
-    def _resolve(self, desired: Moments) -> FeatureSet:
-        mu = centred(moment_jet(desired, (0.0, 0.0, 1.0)))
+    def _resolve(self, mj: Jet, kind: str) -> FeatureSet:
+        mu = centred(mj)
         orientation = self.orientation
         if orientation == "auto":
             v = mu.v
