@@ -14,6 +14,7 @@ Built with MuJoCo's model-editing API (:class:`mujoco.MjSpec`):
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -28,8 +29,17 @@ from legvs.errors import InputError, expect
 from legvs.geometry import triangulate_polygon
 from legvs.targets import Target
 
+
+def _models_dir() -> Path:
+    """``models/`` of the source tree (editable install), else the installed data files."""
+    source = Path(__file__).resolve().parents[2] / "models"
+    if (source / "scene.xml").is_file():
+        return source
+    return Path(sys.prefix) / "share" / "legvs" / "models"
+
+
 #: Folder of the MJCF files shipped with legvs.
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+MODELS_DIR = _models_dir()
 
 #: Half-thickness of the ink (dots, polygon) [m]: its top face is the plane z_o = 0.
 INK_HALF_THICKNESS = 1e-4
@@ -49,12 +59,12 @@ CAMERA_NAME = "camera/eye"
 
 
 def scene_file() -> Path:
-    """``models/scene.xml`` of the source tree (legvs is installed with ``pip install -e .``)."""
+    """``models/scene.xml`` (source tree, or ``<prefix>/share/legvs/models`` from a wheel)."""
     path = MODELS_DIR / "scene.xml"
     if not path.is_file():
         raise InputError(
-            f"models: expected the scene at {path}, got no file (install legvs from its "
-            "source tree with pip install -e .)"
+            f"models: expected the scene at {path}, got no file (reinstall legvs: "
+            "pip install -e . from its source tree, or pip install .)"
         )
     return path
 
