@@ -9,42 +9,29 @@ import pytest
 
 from legvs.assets import RobotDescription, robot_description
 from legvs.errors import UnreachableError
-from legvs.robot import Arm
-from legvs.sim.scene import (
-    T_WO_DEFAULT,
-    ArmDynamics,
-    CameraModel,
-    TargetModel,
-    build_scene,
-    camera_pose,
-)
+from legvs.sim.scene import T_WO_DEFAULT, CameraModel, TargetModel, build_arm_scene, camera_pose
 from legvs.targets import QUADRILATERAL, Target, desired_pose
 
 HAND_EYE = pin.SE3(pin.rpy.rpyToMatrix(0.05, -0.1, 0.2), np.array([0.01, 0.05, 0.03]))
 
 
-@pytest.fixture(scope="module")
-def world():
-    desc = robot_description("ur5")
-    cam = CameraModel(320, 240, 75.0, HAND_EYE)
-    arm = Arm(desc, HAND_EYE)
+PANDA = RobotDescription("panda", "panda_description/urdf/panda.urdf", "panda_hand_tcp")
+
+
+def make_world(desc):
     tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
-    scene = build_scene(
-        desc,
-        cam,
-        tm,
-        ArmDynamics(),
-        arm.joint_names,
-        arm.kv,
-        arm.model.effortLimit,
-        arm.model.velocityLimit,
-    )
-    arm.T_w_base = scene.T_w_base
+    scene, arm = build_arm_scene(desc, CameraModel(320, 240, 75.0, HAND_EYE), tm)
     return scene, arm, tm
 
 
-def test_mujoco_camera_equals_pinocchio_camera(world):
-    scene, arm, _ = world
+@pytest.fixture(scope="module")
+def world():
+    return make_world(robot_description("ur5"))
+
+
+@pytest.mark.parametrize("desc", [robot_description("ur5"), PANDA], ids=["ur5", "panda"])
+def test_mujoco_camera_equals_pinocchio_camera(desc):
+    scene, arm, _ = make_world(desc)
     data = mujoco.MjData(scene.model)
     rng = np.random.default_rng(0)
     worst = 0.0
@@ -107,31 +94,9 @@ def test_joint_velocities_realize_the_twist_and_respect_limits(world):
     assert stop.frozen[j] and stop.q_dot[j] == 0.0 and np.abs(stop.q_dot).max() > 0
 
 
-def test_another_arm_panda_chain_only():
-    desc = RobotDescription("panda", "panda_description/urdf/panda.urdf", "panda_hand_tcp")
-    arm = Arm(desc, HAND_EYE)
+def test_another_arm_moves_only_its_tool_chain():
+    scene, arm, tm = make_world(PANDA)
     assert arm.model.nq == 7  # the two finger joints are locked
-    tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
-    scene = build_scene(
-        desc,
-        CameraModel(320, 240, 75.0, HAND_EYE),
-        tm,
-        ArmDynamics(),
-        arm.joint_names,
-        arm.kv,
-        arm.model.effortLimit,
-        arm.model.velocityLimit,
-    )
-    arm.T_w_base = scene.T_w_base
     assert scene.model.njnt == 7 and scene.model.nu == 7
-    data = mujoco.MjData(scene.model)
-    rng = np.random.default_rng(2)
-    for _ in range(10):
-        q = rng.uniform(arm.lower, arm.upper)
-        data.qpos[scene.qpos_adr] = q
-        mujoco.mj_kinematics(scene.model, data)
-        mujoco.mj_camlight(scene.model, data)
-        diff = camera_pose(scene, data).homogeneous - arm.camera_pose(q).homogeneous
-        assert np.abs(diff).max() < 1e-9
     q = arm.inverse_kinematics(tm.T_wo * desired_pose(tm.target, 0.5))  # generic seeds
     assert arm.within_limits(q)

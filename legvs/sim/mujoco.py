@@ -26,7 +26,14 @@ from legvs.errors import expect
 from legvs.geometry import plane_parameters
 from legvs.robot import Arm
 from legvs.sim.observation import Observation
-from legvs.sim.scene import ArmDynamics, CameraModel, Scene, TargetModel, build_scene, camera_pose
+from legvs.sim.scene import (
+    ArmDynamics,
+    CameraModel,
+    Scene,
+    TargetModel,
+    build_arm_scene,
+    camera_pose,
+)
 from legvs.vision import Detection, VisionConfig, detect_dots, detect_region
 
 MODES: tuple[str, ...] = ("dynamic", "kinematic")
@@ -181,16 +188,5 @@ def make_eye_in_hand(
     seed: int = 0,
 ) -> EyeInHand:
     """Build the scene and the matching Pinocchio arm, and return the backend."""
-    arm = Arm(robot, camera.T_tool_c)
-    scene = build_scene(
-        robot,
-        camera,
-        target,
-        dynamics or ArmDynamics(),
-        arm.joint_names,
-        arm.kv,
-        arm.model.effortLimit.copy(),
-        arm.model.velocityLimit.copy(),
-    )
-    arm.T_w_base = scene.T_w_base
+    scene, arm = build_arm_scene(robot, camera, target, dynamics)
     return EyeInHand(scene, arm, camera, target, order, vision, mode, seed)

@@ -27,6 +27,7 @@ from legvs.assets import RobotDescription, urdf_for_mujoco
 from legvs.camera import R_MUJOCO_VISION, Intrinsics
 from legvs.errors import InputError, expect
 from legvs.geometry import triangulate_polygon
+from legvs.robot import Arm
 from legvs.targets import Target
 
 
@@ -303,6 +304,28 @@ def build_scene(
         camera_id=model.camera(CAMERA_NAME).id,
         T_w_base=T_w_base,
     )
+
+
+def build_arm_scene(
+    robot: RobotDescription,
+    camera: CameraModel,
+    target: TargetModel,
+    dynamics: ArmDynamics | None = None,
+) -> tuple[Scene, Arm]:
+    """The compiled scene and the matching Pinocchio arm (its base at the scene's mount)."""
+    arm = Arm(robot, camera.T_tool_c)
+    scene = build_scene(
+        robot,
+        camera,
+        target,
+        dynamics or ArmDynamics(),
+        arm.joint_names,
+        arm.kv,
+        arm.model.effortLimit.copy(),
+        arm.model.velocityLimit.copy(),
+    )
+    arm.T_w_base = scene.T_w_base
+    return scene, arm
 
 
 def camera_pose(scene: Scene, data: mujoco.MjData) -> pin.SE3:
