@@ -31,6 +31,7 @@ from legvs.features.registry import FEATURE_SETS, make_feature_set, parse_featur
 from legvs.plots import plot_comparison
 from legvs.runner import Trajectory
 from legvs.scenario import Scenario
+from legvs.sim.mujoco import EyeInHand
 
 REQUEST_KINDS = ("points", "polygon")
 
@@ -239,29 +240,17 @@ def _view(sc: Scenario, source: str) -> int:
     prep = experiment.prepare(sc, source)
     import mujoco.viewer
 
-    from legvs.sim.mujoco import make_eye_in_hand
-    from legvs.sim.scene import CameraModel, TargetModel
+    class Viewer:  # an experiment.FrameSink: the viewer shows the simulated arm live
+        def __init__(self, sim: EyeInHand) -> None:
+            self.handle = mujoco.viewer.launch_passive(sim.scene.model, sim.data)
 
-    camera = CameraModel(*sc.camera.resolution, sc.camera.fovy_deg, sc.camera.hand_eye.se3())
-    sim = make_eye_in_hand(
-        prep.robot,
-        camera,
-        TargetModel(prep.target, sc.target.pose.se3(), sc.target.dot_radius),
-        prep.features.moment_order(),
-    )
-    with mujoco.viewer.launch_passive(sim.scene.model, sim.data) as viewer:
-        from legvs.runner import simulate_arm
+        def add(self, k: int, obs: object) -> None:
+            self.handle.sync()
 
-        start = prep.T_oc0 if prep.T_oc0 is not None else np.array(sc.start.joints)
-        simulate_arm(
-            prep.features,
-            sim,
-            prep.T_oc_star,
-            start,
-            prep.law,
-            prep.config,
-            lambda k, obs: viewer.sync(),
-        )
+        def close(self) -> None:
+            self.handle.close()
+
+    experiment.simulate(prep, recorder_factory=Viewer)
     return 0
 
 

@@ -15,7 +15,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -35,7 +35,14 @@ from legvs.targets import TARGETS, Target, desired_pose, offset_pose
 
 if TYPE_CHECKING:
     from legvs.sim.mujoco import EyeInHand
-    from legvs.video import Recorder
+
+
+class FrameSink(Protocol):
+    """Receives each iteration of an arm run (video recorder, interactive viewer)."""
+
+    def add(self, k: int, obs: Observation) -> None: ...
+
+    def close(self) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -176,7 +183,7 @@ def default_directory(sc: Scenario) -> Path:
 def simulate(
     prep: Prepared,
     on_iteration: Callable[[int, Observation], None] | None = None,
-    recorder_factory: Callable[[EyeInHand], Recorder] | None = None,
+    recorder_factory: Callable[[EyeInHand], FrameSink] | None = None,
 ) -> tuple[Trajectory, tuple[np.ndarray, np.ndarray] | None]:
     """Run a prepared scenario; returns the trajectory and the arm's joint limits (or None)."""
     sc = prep.scenario
@@ -254,7 +261,7 @@ def execute(
     if video and prep.scenario.backend == "mujoco":
         from legvs.video import Recorder
 
-        def factory(sim: EyeInHand) -> Recorder:
+        def factory(sim: EyeInHand) -> FrameSink:
             return Recorder(sim, directory, prep.scenario.camera.rate_hz)
 
     tr, limits = simulate(prep, on_iteration, factory)

@@ -185,12 +185,17 @@ def _key(row: dict[str, Any]) -> tuple[int, str, float]:
     return (int(row["run"]), str(row["features"]), float(row["noise_px"]))
 
 
+def _csv_row(row: dict[str, Any]) -> dict[str, Any]:
+    """Floats with ``repr`` (round-trips exactly), so equal runs give identical tables."""
+    return {c: repr(row[c]) if isinstance(row[c], float) else row[c] for c in COLUMNS}
+
+
 def _write_rows(path: Path, rows: Iterable[dict[str, Any]]) -> None:
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=COLUMNS)
         w.writeheader()
         for row in rows:
-            w.writerow({c: repr(row[c]) if isinstance(row[c], float) else row[c] for c in COLUMNS})
+            w.writerow(_csv_row(row))
 
 
 def _results(
@@ -279,7 +284,7 @@ def run_sweep(
     with table.open("a", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=COLUMNS)
         for k, row in enumerate(_results(jobs, executor, workers, scheduler)):
-            w.writerow({c: repr(row[c]) if isinstance(row[c], float) else row[c] for c in COLUMNS})
+            w.writerow(_csv_row(row))
             fh.flush()  # a row on disk as soon as its run ends: resumable
             if progress is not None:
                 progress(k + 1, len(jobs))

@@ -133,6 +133,21 @@ def components(mask: np.ndarray, min_area_px: int) -> list[Blob]:
     return blobs
 
 
+def _expected_blobs(
+    rgb: npt.ArrayLike,
+    config: VisionConfig,
+    rng: np.random.Generator | None,
+    expected: int,
+    what: str,
+) -> tuple[np.ndarray, list[Blob]]:
+    """Ink mask and its components, which must number ``expected`` (else TargetLost)."""
+    mask = ink_mask(rgb, config, rng)
+    blobs = components(mask, config.min_area_px)
+    if len(blobs) != expected:
+        raise TargetLost(f"expected {expected} {what} inside the image, found {len(blobs)}")
+    return mask, blobs
+
+
 def detect_dots(
     rgb: npt.ArrayLike,
     n_dots: int,
@@ -147,10 +162,7 @@ def detect_dots(
         TargetLost: when the number of dots found differs from ``n_dots``.
     """
     rng = rng or np.random.default_rng(0)
-    mask = ink_mask(rgb, config, rng)
-    blobs = components(mask, config.min_area_px)
-    if len(blobs) != n_dots:
-        raise TargetLost(f"expected {n_dots} dots inside the image, found {len(blobs)}")
+    mask, blobs = _expected_blobs(rgb, config, rng, n_dots, "dots")
     uv = np.array([b.centroid for b in blobs]).reshape(-1, 2)
     if config.centroid_noise_px > 0:
         uv = uv + rng.normal(0.0, config.centroid_noise_px, uv.shape)
@@ -170,11 +182,7 @@ def detect_region(
     Raises:
         TargetLost: when no region (or more than one) lies fully inside the image.
     """
-    mask = ink_mask(rgb, config, rng)
-    blobs = components(mask, config.min_area_px)
-    if len(blobs) != 1:
-        raise TargetLost(f"expected 1 region inside the image, found {len(blobs)}")
-    b = blobs[0]
+    mask, (b,) = _expected_blobs(rgb, config, rng, 1, "region")
     h, w = b.mask.shape
     # Integrate over the bounding box only: shift the principal point into the crop.
     crop = Intrinsics(

@@ -13,6 +13,7 @@ reused). Each control period it
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from functools import lru_cache
 
@@ -123,7 +124,7 @@ class EyeInHand:
         cfg = (
             self.vision
             if noisy
-            else VisionConfig(self.vision.threshold, self.vision.min_area_px, 0.0, 0.0)
+            else dataclasses.replace(self.vision, frame_noise=0.0, centroid_noise_px=0.0)
         )
         if self.target.target.kind == "points":
             return detect_dots(
