@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.errors import expect
+from legvs.kernel import kernel
 
 #: Rotation taking MuJoCo-camera coordinates to vision-camera coordinates.
 R_MUJOCO_VISION = np.diag([1.0, -1.0, -1.0])
@@ -80,11 +81,18 @@ class Intrinsics:
 
     def in_view(self, xy: npt.ArrayLike, margin_px: float = 0.0) -> bool:
         """True when every normalized point projects inside the image (minus a margin)."""
-        uv = self.to_pixels(xy)
         lo = -0.5 + margin_px
-        return bool(
-            np.all(uv[..., 0] >= lo)
-            and np.all(uv[..., 0] <= self.width - 0.5 - margin_px)
-            and np.all(uv[..., 1] >= lo)
-            and np.all(uv[..., 1] <= self.height - 0.5 - margin_px)
-        )
+        box = np.array([lo, self.width - 0.5 - margin_px, lo, self.height - 0.5 - margin_px])
+        intr = np.array([self.u0, self.px, self.v0, self.py])
+        return _inside(np.ascontiguousarray(xy, dtype=float).reshape(-1, 2), intr, box)
+
+
+@kernel
+def _inside(xy: np.ndarray, intr: np.ndarray, box: np.ndarray) -> bool:
+    """All pixels ``(u0 + px x, v0 + py y)`` within ``box = (u_lo, u_hi, v_lo, v_hi)``."""
+    for k in range(xy.shape[0]):
+        u = intr[0] + intr[1] * xy[k, 0]
+        v = intr[2] + intr[3] * xy[k, 1]
+        if not (box[0] <= u <= box[1] and box[2] <= v <= box[3]):
+            return False
+    return True

@@ -7,13 +7,12 @@ Poses are :class:`pinocchio.SE3` objects. ``T_ab`` maps coordinates in frame ``b
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.errors import InputError
+from legvs.kernel import kernel
 
 
 def se3(rotation: npt.ArrayLike | None = None, translation: npt.ArrayLike | None = None) -> pin.SE3:
@@ -38,14 +37,34 @@ def integrate(T_wc: pin.SE3, v_c: npt.ArrayLike, dt: float) -> pin.SE3:
 
     ``T_wc(t + dt) = T_wc(t) exp6(v_c dt)``: exact for a twist held constant over the period.
     """
-    v = np.asarray(v_c, dtype=float) * dt
-    return T_wc * pin.exp6(pin.Motion(v[:3], v[3:]))
+    return T_wc * pin.exp6(np.asarray(v_c, dtype=float) * dt)
+
+
+@kernel
+def _rigid(H: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``R p + t`` row by row, with ``H = [[R, t], [0, 1]]``."""
+    out = np.empty((p.shape[0], 3))
+    for k in range(p.shape[0]):
+        for i in range(3):
+            out[k, i] = H[i, 0] * p[k, 0] + H[i, 1] * p[k, 1] + H[i, 2] * p[k, 2] + H[i, 3]
+    return out
 
 
 def transform_points(T_ab: pin.SE3, p_b: npt.ArrayLike) -> np.ndarray:
     """Apply ``T_ab`` to points ``(N, 3)`` given in frame ``b``."""
-    p = np.asarray(p_b, dtype=float)
-    return p @ T_ab.rotation.T + T_ab.translation
+    return _rigid(T_ab.homogeneous, np.ascontiguousarray(p_b, dtype=float).reshape(-1, 3))
+
+
+@kernel
+def _perspective(p: np.ndarray) -> tuple[np.ndarray, float]:
+    """``(X/Z, Y/Z)`` of each row and the smallest ``Z``."""
+    xy = np.empty((p.shape[0], 2))
+    z_min = np.inf
+    for k in range(p.shape[0]):
+        z_min = min(z_min, p[k, 2])
+        xy[k, 0] = p[k, 0] / p[k, 2]
+        xy[k, 1] = p[k, 1] / p[k, 2]
+    return xy, z_min
 
 
 def project(p_c: npt.ArrayLike) -> np.ndarray:
@@ -54,13 +73,12 @@ def project(p_c: npt.ArrayLike) -> np.ndarray:
     Raises:
         InputError: if a point is not strictly in front of the camera.
     """
-    p = np.asarray(p_c, dtype=float)
-    if np.any(p[:, 2] <= 1e-9):
+    xy, z_min = _perspective(np.ascontiguousarray(p_c, dtype=float).reshape(-1, 3))
+    if not z_min > 1e-9:
         raise InputError(
-            "project: expected points in front of the camera (Z > 0), "
-            f"got min Z = {p[:, 2].min():.3g} m"
+            f"project: expected points in front of the camera (Z > 0), got min Z = {z_min:.3g} m"
         )
-    return p[:, :2] / p[:, 2:3]
+    return xy
 
 
 def plane_parameters(T_co: pin.SE3) -> np.ndarray:
@@ -72,19 +90,45 @@ def plane_parameters(T_co: pin.SE3) -> np.ndarray:
     Returns:
         ``(3,)`` array ``(A, B, C)`` [1/m].
     """
-    n = T_co.rotation[:, 2]
-    d = float(n @ T_co.translation)
+    abc, d = _plane(T_co.homogeneous)
     if abs(d) < 1e-12:
         raise InputError("plane_parameters: the camera centre lies on the target plane")
-    return n / d
+    return abc
+
+
+@kernel
+def _plane(H: np.ndarray) -> tuple[np.ndarray, float]:
+    """``(n / d, d)`` with ``n = R[:, 2]``, ``d = n . t`` of ``H = [[R, t], [0, 1]]``."""
+    d = H[0, 2] * H[0, 3] + H[1, 2] * H[1, 3] + H[2, 2] * H[2, 3]
+    abc = np.empty(3)
+    for i in range(3):
+        abc[i] = H[i, 2] / d
+    return abc, d
+
+
+def pose_errors(T_wc: npt.ArrayLike, T_wc_star: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
+    """Translation [m] and rotation [deg] errors of poses to the desired one.
+
+    The rotation error is the angle of ``R*^T R``: ``acos((tr(R*^T R) - 1) / 2)``.
+
+    Args:
+        T_wc: ``(n, 4, 4)`` homogeneous poses (or one ``(4, 4)``).
+        T_wc_star: The desired pose.
+
+    Returns:
+        ``(n,)`` translation and ``(n,)`` rotation errors (scalars' arrays for one pose).
+    """
+    H = np.asarray(T_wc, dtype=float)
+    H_star = T_wc_star.homogeneous
+    dt = np.linalg.norm(H[..., :3, 3] - H_star[:3, 3], axis=-1)
+    cos = (np.einsum("ij,...ij->...", H_star[:3, :3], H[..., :3, :3]) - 1.0) / 2.0
+    return dt, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
 
 
 def pose_error(T_wc: pin.SE3, T_wc_star: pin.SE3) -> tuple[float, float]:
     """Translation [m] and rotation [deg] error between a pose and the desired one."""
-    T_err = T_wc_star.inverse() * T_wc
-    dt = float(np.linalg.norm(T_wc.translation - T_wc_star.translation))
-    cos = (np.trace(T_err.rotation) - 1.0) / 2.0
-    return dt, math.degrees(math.acos(min(1.0, max(-1.0, cos))))
+    dt, dr = pose_errors(T_wc.homogeneous, T_wc_star)
+    return float(dt), float(dr)
 
 
 def triangulate_polygon(xy: npt.ArrayLike) -> np.ndarray:

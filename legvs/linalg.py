@@ -2,7 +2,56 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from legvs.kernel import kernel
+
+
+@kernel
+def normal_equations_solve(A: np.ndarray, b: np.ndarray, damping: float) -> tuple[np.ndarray, bool]:
+    """Solve ``(A^T A + mu^2 I) x = A^T b`` by Cholesky factorization.
+
+    Returns:
+        ``(x, ok)``: ``ok`` is False when the matrix is not positive definite (``A`` rank
+        deficient and ``mu = 0``); ``x`` is then meaningless.
+    """
+    m, n = A.shape
+    M = np.zeros((n, n))  # A^T A + mu^2 I and A^T b, by loops (numba's @ would need SciPy)
+    r = np.zeros(n)
+    for i in range(n):
+        M[i, i] = damping * damping
+        for k in range(m):
+            r[i] += A[k, i] * b[k]
+            for j in range(n):
+                M[i, j] += A[k, i] * A[k, j]
+    Lc = np.zeros((n, n))  # M = Lc Lc^T
+    for j in range(n):
+        d = M[j, j]
+        for k in range(j):
+            d -= Lc[j, k] * Lc[j, k]
+        if not d > 0.0:
+            return np.zeros(n), False
+        Lc[j, j] = math.sqrt(d)
+        for i in range(j + 1, n):
+            s = M[i, j]
+            for k in range(j):
+                s -= Lc[i, k] * Lc[j, k]
+            Lc[i, j] = s / Lc[j, j]
+    y = np.zeros(n)  # Lc y = r, then Lc^T x = y
+    for i in range(n):
+        s = r[i]
+        for k in range(i):
+            s -= Lc[i, k] * y[k]
+        y[i] = s / Lc[i, i]
+    x = np.zeros(n)
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for k in range(i + 1, n):
+            s -= Lc[k, i] * x[k]
+        x[i] = s / Lc[i, i]
+    return x, True
 
 
 def damped_solve(
@@ -16,13 +65,10 @@ def damped_solve(
     Args:
         A: ``(m, n)`` matrix; b: ``(m,)`` right-hand side; damping: ``mu`` (>= 0).
     """
-    AtA = A.T @ A
-    if damping > 0:
-        AtA = AtA + damping**2 * np.eye(A.shape[1])
-    try:
-        return np.linalg.solve(AtA, A.T @ b)
-    except np.linalg.LinAlgError:
-        return np.linalg.pinv(A, rcond=rcond) @ b
+    A = np.ascontiguousarray(A, dtype=float)
+    b = np.ascontiguousarray(b, dtype=float)
+    x, ok = normal_equations_solve(A, b, float(damping))
+    return x if ok else truncated_solve(A, b, rcond)
 
 
 def truncated_solve(A: np.ndarray, b: np.ndarray, rcond: float = 1e-6) -> np.ndarray:

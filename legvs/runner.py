@@ -22,7 +22,7 @@ from legvs.camera import Intrinsics
 from legvs.control import ServoLaw, interaction_estimate, servo
 from legvs.errors import DegenerateError, TargetLost, expect
 from legvs.features.base import FeatureSet
-from legvs.geometry import pose_error
+from legvs.geometry import pose_error, pose_errors
 from legvs.sim.kinematic import FreeFlyingCamera
 from legvs.sim.mujoco import EyeInHand
 from legvs.sim.observation import Observation
@@ -99,6 +99,7 @@ class Trajectory:
         status: One of :data:`STATUSES`; message: why the run stopped.
         extra: Backend-specific ``(n, ...)`` series (joint positions for the arm).
         xy_star: ``(N, 2)`` image points seen at the desired pose.
+        L: ``(n, k, 6)`` interaction matrices at the current pose.
     """
 
     names: tuple[str, ...]
@@ -118,6 +119,7 @@ class Trajectory:
     wall_time_s: float = 0.0
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     xy_star: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    L: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 6)))
 
     @property
     def iterations(self) -> int:
@@ -166,14 +168,19 @@ class Trajectory:
             rotation_error=self.rotation_error,
             status=np.array(self.status),
             xy_star=self.xy_star,
+            L=self.L,
             **self.extra,
         )
 
 
-def condition_number(L: np.ndarray) -> float:
-    """``s_max / s_min`` of ``L`` (inf when rank deficient)."""
+def condition_numbers(L: npt.ArrayLike) -> np.ndarray:
+    """``s_max / s_min`` of each matrix of a ``(..., k, 6)`` stack (inf when rank deficient)."""
+    L = np.asarray(L, dtype=float)
+    if L.shape[0] == 0:
+        return np.zeros(L.shape[:-2])
     sv = np.linalg.svd(L, compute_uv=False)
-    return float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(sv[..., -1] > 0, sv[..., 0] / sv[..., -1], math.inf)
 
 
 def run_loop(
@@ -190,6 +197,8 @@ def run_loop(
 
     Never raises from inside the loop: Ctrl-C gives the status ``interrupted`` and an
     exception the status ``failed`` (with its message), and the record is returned.
+    The pose errors and the condition numbers of ``L^`` are computed from the record once
+    the loop ends (batched), so the loop itself does only what the servo needs.
 
     Args:
         backend: The simulator (observes, steps).
@@ -201,7 +210,7 @@ def run_loop(
         on_iteration: Called with the iteration index and observation after each record
             (progress bars, video frames).
     """
-    rec: dict[str, list] = {k: [] for k in ("t", "s", "e", "v", "T", "xy", "c", "et", "er")}
+    rec: dict[str, list] = {k: [] for k in ("s", "e", "v", "T", "xy", "L")}
     status, message = "max_iterations", f"{config.max_iterations} iterations without converging"
     pose_tol = config.translation_tol is not None and config.rotation_tol is not None
     e0 = None
@@ -220,25 +229,23 @@ def run_loop(
                 break
             e = fv.error(s_star)
             ctrl = servo(e, fv.L, L_star, law)
-            et, er = pose_error(backend.T_wc, T_wc_star)
-            norm_e = float(np.linalg.norm(e))
+            norm_e = math.sqrt(float(e @ e))
             e0 = norm_e if e0 is None else e0
-            rec["t"].append(k * config.dt)
             rec["s"].append(fv.s)
             rec["e"].append(e)
             rec["v"].append(ctrl.v_c)
             rec["T"].append(backend.T_wc.homogeneous)
             rec["xy"].append(obs.xy)
-            rec["c"].append(condition_number(interaction_estimate(fv.L, L_star, law.interaction)))
-            rec["et"].append(et)
-            rec["er"].append(er)
+            rec["L"].append(fv.L)
             for key, value in backend.record().items():
                 extras.setdefault(key, []).append(value)
             if on_iteration is not None:
                 on_iteration(k, obs)
-            if norm_e < config.feature_tol or (
-                pose_tol and et < config.translation_tol and er < config.rotation_tol  # type: ignore[operator]
-            ):
+            converged = norm_e < config.feature_tol
+            if pose_tol and not converged:
+                et, er = pose_error(backend.T_wc, T_wc_star)
+                converged = et < config.translation_tol and er < config.rotation_tol  # type: ignore[operator]
+            if converged:
                 status, message = "converged", f"converged after {k + 1} iterations"
                 break
             if not math.isfinite(norm_e) or norm_e > config.divergence * max(e0, 1e-12):
@@ -249,30 +256,35 @@ def run_loop(
         status, message = "interrupted", "interrupted by the user"
     except Exception as exc:  # keep what was recorded; the caller reports the failure
         status, message = "failed", f"{type(exc).__name__}: {exc}"
-    wall = time.perf_counter() - start
     k = len(features.names())
+    n = min(len(values) for values in rec.values())  # an exception may cut a row short
 
     def arr(key: str, shape: tuple[int, ...]) -> np.ndarray:
-        return np.array(rec[key]) if rec[key] else np.zeros((0, *shape))
+        return np.array(rec[key][:n]) if n else np.zeros((0, *shape))
 
-    n_pts = len(rec["xy"][0]) if rec["xy"] else 0
+    n_pts = len(rec["xy"][0]) if n else 0
+    T = arr("T", (4, 4))
+    L = arr("L", (k, 6))
+    et, er = pose_errors(T, T_wc_star)
+    condition = condition_numbers(interaction_estimate(L, np.asarray(L_star), law.interaction))
     return Trajectory(
         names=features.names(),
         s_star=np.asarray(s_star),
         L_star=np.asarray(L_star),
-        t=arr("t", ()),
+        t=np.arange(n) * config.dt,
         s=arr("s", (k,)),
         error=arr("e", (k,)),
         v_c=arr("v", (6,)),
-        T_wc=arr("T", (4, 4)),
+        T_wc=T,
         xy=arr("xy", (n_pts, 2)),
-        condition=arr("c", ()),
-        translation_error=arr("et", ()),
-        rotation_error=arr("er", ()),
+        condition=condition,
+        translation_error=et,
+        rotation_error=er,
         status=status,
         message=message,
-        wall_time_s=wall,
-        extra={key: np.array(values) for key, values in extras.items()},
+        wall_time_s=time.perf_counter() - start,
+        extra={key: np.array(values[:n]) for key, values in extras.items()},
+        L=L,
     )
 
 

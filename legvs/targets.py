@@ -7,6 +7,7 @@ poses in that frame.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,10 +50,12 @@ class Target:
         )
         object.__setattr__(self, "points", pts)
 
-    @property
+    @functools.cached_property
     def points_3d(self) -> np.ndarray:
-        """``(N, 3)`` points in the world frame."""
-        return np.c_[self.points, np.zeros(len(self.points))]
+        """``(N, 3)`` points in the world frame (read-only, computed once)."""
+        p = np.c_[self.points, np.zeros(len(self.points))]
+        p.flags.writeable = False
+        return p
 
     def moments(self, xy: npt.ArrayLike, order: int) -> Moments:
         """Moments of the projected target (discrete or polygon)."""

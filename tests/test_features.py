@@ -100,7 +100,7 @@ def test_geometric_invariants_are_invariant_to_similarities(inv):
         vals = []
         for pts in (xy, xy2):
             mj = moment_jet(moments_of(pts, kind, 6), (0.0, 0.0, 2.0))
-            vals.append([float(j.v) for j in invariant_pair(centred(mj), mj[0, 0], inv)])
+            vals.append([float(j[0]) for j in invariant_pair(centred(mj), mj[0, 0], inv)])
         assert np.allclose(vals[0], vals[1], rtol=1e-9), (kind, vals)
 
 
@@ -140,6 +140,6 @@ def test_sxsy_as_transcribed_rotate_with_the_target():
     for pts in (xy, 2.0 * xy + 0.3, rot):
         mj = moment_jet(moments_of(pts, "points", 6), (0.0, 0.0, 2.0))
         sx, sy = invariant_pair(centred(mj), mj[0, 0], "sxsy")
-        out.append(complex(float(sx.v), float(sy.v)))
+        out.append(complex(float(sx[0]), float(sy[0])))
     assert out[1] == pytest.approx(out[0], rel=1e-9)
     assert out[2] == pytest.approx(out[0] * np.exp(-1j * th), rel=1e-9)

@@ -18,7 +18,7 @@ from legvs.moments import (
     points_moments,
     polygon_moments,
 )
-from legvs.moments.geometric import rotation_matrix
+from legvs.moments.geometric import rotated_moments
 
 
 def test_points_moments_are_plain_sums(rng):
@@ -131,9 +131,8 @@ def test_rotation_matrix_rotates_moments(rng):
     theta = 0.7
     c, s = math.cos(theta), math.sin(theta)
     rotated = xy @ np.array([[c, -s], [s, c]])  # z e^(-i theta)
-    R = rotation_matrix(theta, 5)
-    m = points_moments(xy, 5).m
-    assert np.allclose((R @ m.ravel()).reshape(6, 6), points_moments(rotated, 5).m, atol=1e-12)
+    m = rotated_moments(points_moments(xy, 5), theta)
+    assert np.allclose(m, points_moments(rotated, 5).m, atol=1e-12)
 
 
 @pytest.mark.parametrize("bad", [np.zeros((0, 2)), np.zeros((3, 3)), np.zeros(4)])

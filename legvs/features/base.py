@@ -11,6 +11,7 @@ resolved automatically from the desired moments) and returns a bound copy;
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -20,9 +21,11 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.errors import DegenerateError, InputError
-from legvs.features.jet import Jet, atan2, sqrt
-from legvs.features.moment_jet import about, moment_jet
+from legvs.features.moment_jet import moment_jet
+from legvs.jet import atan2, div, mul, rdiv, sqrt
+from legvs.kernel import kernel
 from legvs.moments.geometric import Moments
+from legvs.moments.transforms import about
 
 
 @dataclass(frozen=True)
@@ -44,15 +47,17 @@ class FeatureValue:
     def error(self, s_star: npt.ArrayLike) -> np.ndarray:
         """``s - s*``, angular components wrapped to ``(-pi, pi]``."""
         e = self.s - np.asarray(s_star, dtype=float)
-        ang = np.asarray(self.angles, dtype=bool)
-        e[ang] = wrap_angle(e[ang])
+        for i, is_angle in enumerate(self.angles):
+            if is_angle:
+                e[i] = wrap_angle(float(e[i]))
         return e
 
 
-def wrap_angle(a: npt.ArrayLike) -> np.ndarray:
-    """Wrap angles [rad] to ``(-pi, pi]``."""
-    a = np.asarray(a, dtype=float)
-    return -((-a + np.pi) % (2.0 * np.pi) - np.pi)
+def wrap_angle(a: npt.ArrayLike) -> np.ndarray | float:
+    """Wrap angles [rad] to ``(-pi, pi]`` (a float for a float, else an array)."""
+    if not isinstance(a, float):
+        a = np.asarray(a, dtype=float)
+    return -((-a + math.pi) % math.tau - math.pi)
 
 
 @dataclass(frozen=True)
@@ -78,15 +83,28 @@ class FeatureSet(ABC):
         """Order of the raw moment table :meth:`evaluate` needs (one more than the features)."""
 
     @abstractmethod
-    def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
-        """Feature jets from the moment jet (the value formulas)."""
+    def _features(
+        self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
+    ) -> tuple[np.ndarray, bool]:
+        """Feature jets ``(k, 7)`` and whether all are finite (a call to the set's kernel).
 
-    def _resolve(self, mj: Jet, kind: str) -> FeatureSet:
+        The kernel seeds the moment jet (:func:`~legvs.features.moment_jet.seed`), applies
+        the value formulas and ends with :func:`finite_rows`, all in one compiled call.
+
+        Args:
+            m: ``(n + 1, n + 1)`` raw moment table of order :meth:`moment_order`.
+            dense: True for region moments, False for point sets.
+            plane: ``(A, B, C)`` [1/m].
+            a_star, z_star: The bound ``a*`` and ``Z*``.
+        """
+
+    def _resolve(self, mj: np.ndarray, dense: bool) -> FeatureSet:
         """Resolve automatic options from the desired moment jet (default: nothing to do).
 
         Args:
-            mj: :func:`moment_jet` of the desired moments (the derivative part unused).
-            kind: ``points`` or ``region``.
+            mj: :func:`~legvs.features.moment_jet.moment_jet` of the desired moments (the
+                derivative part unused).
+            dense: True for region moments.
         """
         return self
 
@@ -114,8 +132,8 @@ class FeatureSet(ABC):
             raise InputError(f"z_star: expected a positive depth in metres, got {z_star!r}")
         bound = dataclasses.replace(self, z_star=float(z_star), a_star=1.0)
         mj = moment_jet(desired, (0.0, 0.0, 1.0))  # built once for the options and a*
-        resolved = bound._resolve(mj, desired.kind)
-        a = float(area(mj, centred(mj), desired.kind).v)
+        resolved = bound._resolve(mj, desired.dense)
+        a = float(area(mj, centred(mj), desired.dense)[0])
         return dataclasses.replace(resolved, a_star=a)
 
     def evaluate(self, moments: Moments, plane: npt.ArrayLike) -> FeatureValue:
@@ -132,64 +150,75 @@ class FeatureSet(ABC):
                 f"feature set {self.name!r}: expected moments of order >= "
                 f"{self.moment_order()}, got order {moments.order}"
             )
-        m = Moments(moments.m[: self.moment_order() + 1, : self.moment_order() + 1], moments.kind)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            jets = self._features(moment_jet(m, plane), moments.kind, self.a_star, self.z_star)
-        s = np.array([float(j.v) for j in jets])
-        L = np.array([j.d for j in jets], dtype=float)
-        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(L))):
+        n1 = self.moment_order() + 1
+        m = np.ascontiguousarray(moments.m[:n1, :n1], dtype=float)
+        abc = np.asarray(plane, dtype=float).reshape(3)
+        out, finite = self._features(m, moments.dense, abc, self.a_star, self.z_star)
+        if not finite:
             bad = [
-                n
-                for n, v, r in zip(self.names(), s, L, strict=True)
-                if not (np.isfinite(v) and np.all(np.isfinite(r)))
+                n for n, row in zip(self.names(), out, strict=True) if not np.isfinite(row).all()
             ]
             raise DegenerateError(
                 f"feature set {self.name!r}: features {bad} are undefined at this "
                 "configuration (degenerate moments)"
             )
-        return FeatureValue(self.names(), s, L, self.angles())
+        names, angles = self._layout
+        return FeatureValue(names, out[:, 0].copy(), out[:, 1:].copy(), angles)
+
+    @functools.cached_property
+    def _layout(self) -> tuple[tuple[str, ...], tuple[bool, ...]]:
+        """``(names(), angles())``, computed once per (immutable) instance."""
+        return self.names(), self.angles()
 
 
-# -- building blocks shared by all sets ------------------------------------------------------
+# -- building blocks shared by all sets (compiled kernels on jets) ---------------------------
 
 
-def area(mj: Jet, mu: Jet, kind: str) -> Jet:
+@kernel
+def finite_rows(out: np.ndarray) -> tuple[np.ndarray, bool]:
+    """``(out, True)`` when every value and derivative is finite, else ``(out, False)``."""
+    for v in out.ravel():
+        if not math.isfinite(v):
+            return out, False
+    return out, True
+
+
+@kernel
+def area(mj: np.ndarray, mu: np.ndarray, dense: bool) -> np.ndarray:
     """The "area" ``a``: ``m00`` for regions, ``mu20 + mu02`` (centred ``mu``) for point sets."""
-    if kind == "region":
-        return mj[0, 0]
+    if dense:
+        return mj[0, 0].copy()
     return mu[2, 0] + mu[0, 2]
 
 
-def centroid(mj: Jet) -> tuple[Jet, Jet]:
+@kernel
+def centroid(mj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Centre of gravity ``(xg, yg) = (m10 / m00, m01 / m00)``."""
-    return mj[1, 0] / mj[0, 0], mj[0, 1] / mj[0, 0]
+    return div(mj[1, 0], mj[0, 0]), div(mj[0, 1], mj[0, 0])
 
 
-def centred(mj: Jet) -> Jet:
+@kernel
+def centred(mj: np.ndarray) -> np.ndarray:
     """Centred moments ``mu_pq`` (about the centroid)."""
     xg, yg = centroid(mj)
     return about(mj, xg, yg)
 
 
+@kernel
 def normalized_position(
-    mj: Jet, mu: Jet, kind: str, a_star: float, z_star: float
-) -> tuple[Jet, Jet, Jet]:
+    mj: np.ndarray, mu: np.ndarray, dense: bool, a_star: float, z_star: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(xn, yn, an)`` of Tahri & Chaumette 2005: ``an = Z* sqrt(a*/a)``, ``xn = an xg``.
 
     At a parallel pose ``an`` equals the depth ``Z``, so these three features behave like a 3-D
     point and control the translations.
     """
     xg, yg = centroid(mj)
-    a = area(mj, mu, kind)
-    an = z_star * sqrt(a_star / a)
-    return an * xg, an * yg, an
+    an = z_star * sqrt(rdiv(a_star, area(mj, mu, dense)))
+    return mul(an, xg), mul(an, yg), an
 
 
-def orientation_alpha(mu: Jet) -> Jet:
+@kernel
+def orientation_alpha(mu: np.ndarray) -> np.ndarray:
     """``alpha = 1/2 atan2(2 mu11, mu20 - mu02)``: principal-axis angle [rad] (eq. 2)."""
     return 0.5 * atan2(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2])
-
-
-def degenerate(name: str, why: str) -> DegenerateError:
-    """A uniform error for undefined features."""
-    return DegenerateError(f"feature set {name!r}: {why}")

@@ -37,47 +37,107 @@ from typing import ClassVar, Literal
 import numpy as np
 
 from legvs.errors import DegenerateError, expect
-from legvs.features.base import FeatureSet, centred, normalized_position, orientation_alpha
-from legvs.features.jet import Jet
+from legvs.features.base import (
+    FeatureSet,
+    centred,
+    finite_rows,
+    normalized_position,
+    orientation_alpha,
+)
+from legvs.features.moment_jet import seed
+from legvs.jet import div, mul, power
+from legvs.kernel import kernel
 
 Invariants = Literal["auto", "pxpy", "sxsy", "points5"]
 INVARIANTS: tuple[str, ...] = ("auto", "pxpy", "sxsy", "points5")
 _NAMES = {"pxpy": ("Px", "Py"), "sxsy": ("sx", "sy"), "points5": ("r1", "r2")}
 
 
-def _third_along(mu: Jet, alpha: float) -> float:
+@kernel
+def _third_along(mu: np.ndarray, alpha: float) -> float:
     """Third-order moment along the axis at angle ``alpha`` (decides the +-pi ambiguity)."""
     c, s = np.cos(alpha), np.sin(alpha)
-    v = mu.v
-    return float(
-        c**3 * v[3, 0] + 3 * c * c * s * v[2, 1] + 3 * c * s * s * v[1, 2] + s**3 * v[0, 3]
+    return (
+        c**3 * mu[3, 0, 0]
+        + 3 * c * c * s * mu[2, 1, 0]
+        + 3 * c * s * s * mu[1, 2, 0]
+        + s**3 * mu[0, 3, 0]
     )
 
 
-def invariant_pair(mu: Jet, m00: Jet, which: str) -> tuple[Jet, Jet]:
+@kernel
+def _modulus2(re: np.ndarray, im: np.ndarray) -> np.ndarray:
+    """``re^2 + im^2``."""
+    return mul(re, re) + mul(im, im)
+
+
+@kernel
+def invariant_pair(mu: np.ndarray, m00: np.ndarray, which: str) -> tuple[np.ndarray, np.ndarray]:
     """The two rotation/scale invariants of :data:`INVARIANTS` from centred moments."""
     if which == "points5":
-
-        def sq(re: Jet, im: Jet) -> Jet:
-            return re * re + im * im
-
-        in1 = sq(mu[5, 0] + 2 * mu[3, 2] + mu[1, 4], mu[0, 5] + 2 * mu[2, 3] + mu[4, 1])
-        in2 = sq(mu[5, 0] - 2 * mu[3, 2] - 3 * mu[1, 4], mu[0, 5] - 2 * mu[2, 3] - 3 * mu[4, 1])
-        in3 = sq(mu[5, 0] - 10 * mu[3, 2] + 5 * mu[1, 4], mu[0, 5] - 10 * mu[2, 3] + 5 * mu[4, 1])
-        return in1 / in3, in2 / in3
+        in1 = _modulus2(mu[5, 0] + 2 * mu[3, 2] + mu[1, 4], mu[0, 5] + 2 * mu[2, 3] + mu[4, 1])
+        in2 = _modulus2(
+            mu[5, 0] - 2 * mu[3, 2] - 3 * mu[1, 4], mu[0, 5] - 2 * mu[2, 3] - 3 * mu[4, 1]
+        )
+        in3 = _modulus2(
+            mu[5, 0] - 10 * mu[3, 2] + 5 * mu[1, 4], mu[0, 5] - 10 * mu[2, 3] + 5 * mu[4, 1]
+        )
+        return div(in1, in3), div(in2, in3)
     c1 = mu[2, 0] - mu[0, 2]
     s1 = 2.0 * mu[1, 1]
     c2 = mu[0, 3] - 3.0 * mu[2, 1]
     s2 = mu[3, 0] - 3.0 * mu[1, 2]
-    h1 = c1 * c1 + s1 * s1
+    h1 = _modulus2(c1, s1)
     h3 = mu[2, 0] + mu[0, 2]
     if which == "pxpy":
-        h2 = c2 * c2 + s2 * s2
-        return h1 / (h3 * h3), m00 * h2 / (h3 * h3 * h3)
-    c3 = c1 * c1 - s1 * s1
-    s3 = 2.0 * s1 * c1
-    k = h1 * h3**1.5 / m00**0.5
-    return (c2 * c3 + s2 * s3) / k, (s2 * c3 - c2 * s3) / k
+        return div(h1, mul(h3, h3)), div(mul(m00, _modulus2(c2, s2)), power(h3, 3.0))
+    c3 = mul(c1, c1) - mul(s1, s1)
+    s3 = 2.0 * mul(s1, c1)
+    k = div(mul(h1, power(h3, 1.5)), power(m00, 0.5))
+    return div(mul(c2, c3) + mul(s2, s3), k), div(mul(s2, c3) - mul(c2, s3), k)
+
+
+@kernel
+def disambiguated_alpha(mu: np.ndarray, alpha_ref: float) -> np.ndarray:
+    """``alpha`` on the full turn: ``+pi`` when the third moment along the axis is negative.
+
+    For (nearly) centrally symmetric targets that moment vanishes and its sign is noise;
+    then the half-turn closest to ``alpha_ref`` is kept instead (``nan``: no reference yet).
+    """
+    v20, v02, v11 = mu[2, 0, 0], mu[0, 2, 0], mu[1, 1, 0]
+    if np.hypot(v20 - v02, 2 * v11) <= 1e-9 * abs(v20 + v02):
+        raise DegenerateError(
+            "feature 'alpha' is undefined: the second-order tensor is isotropic "
+            "(e.g. a square or a disc); use the legendre set's theta4"
+        )
+    alpha = orientation_alpha(mu)
+    t = _third_along(mu, alpha[0])
+    scale = abs(v20 + v02) ** 1.5 / max(mu[0, 0, 0], 1e-300) ** 0.5
+    out = alpha.copy()
+    if abs(t) > 1e-3 * scale or np.isnan(alpha_ref):
+        if t < 0:
+            out[0] += np.pi
+    else:
+        out[0] += np.pi * np.round((alpha_ref - alpha[0]) / np.pi)
+    return out
+
+
+@kernel
+def geometric_features(
+    m: np.ndarray,
+    dense: bool,
+    plane: np.ndarray,
+    a_star: float,
+    z_star: float,
+    which: str,
+    alpha_ref: float,
+) -> tuple[np.ndarray, bool]:
+    """``[xn, yn, an, i1, i2, alpha]`` of :class:`GeometricFeatures`."""
+    mj = seed(m, dense, plane)
+    mu = centred(mj)
+    xn, yn, an = normalized_position(mj, mu, dense, a_star, z_star)
+    i1, i2 = invariant_pair(mu, mj[0, 0], which)
+    return finite_rows(np.vstack((xn, yn, an, i1, i2, disambiguated_alpha(mu, alpha_ref))))
 
 
 @dataclass(frozen=True)
@@ -112,36 +172,15 @@ class GeometricFeatures(FeatureSet):
     def options(self) -> dict[str, object]:
         return {"invariants": self.invariants}
 
-    def _resolve(self, mj: Jet, kind: str) -> FeatureSet:
+    def _resolve(self, mj: np.ndarray, dense: bool) -> FeatureSet:
         inv = self.invariants
         if inv == "auto":
-            inv = "points5" if kind == "points" else "pxpy"
-        mu = centred(mj)
-        alpha = float(disambiguated_alpha(mu, 0.0).v)
+            inv = "pxpy" if dense else "points5"
+        alpha = float(disambiguated_alpha(centred(mj), 0.0)[0])
         return dataclasses.replace(self, invariants=inv, alpha_ref=alpha)
 
-    def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
-        mu = centred(mj)
-        xn, yn, an = normalized_position(mj, mu, kind, a_star, z_star)
-        i1, i2 = invariant_pair(mu, mj[0, 0], self.invariants)
-        return [xn, yn, an, i1, i2, disambiguated_alpha(mu, self.alpha_ref)]
-
-
-def disambiguated_alpha(mu: Jet, alpha_ref: float | None) -> Jet:
-    """``alpha`` on the full turn: ``+pi`` when the third moment along the axis is negative.
-
-    For (nearly) centrally symmetric targets that moment vanishes and its sign is noise;
-    then the half-turn closest to ``alpha_ref`` is kept instead.
-    """
-    v = mu.v
-    if np.hypot(v[2, 0] - v[0, 2], 2 * v[1, 1]) <= 1e-9 * abs(v[2, 0] + v[0, 2]):
-        raise DegenerateError(
-            "feature 'alpha' is undefined: the second-order tensor is isotropic "
-            "(e.g. a square or a disc); use the legendre set's theta4"
-        )
-    alpha = orientation_alpha(mu)
-    t = _third_along(mu, float(alpha.v))
-    scale = float(mu.v[2, 0] + mu.v[0, 2]) ** 1.5 / max(float(mu.v[0, 0]), 1e-300) ** 0.5
-    if abs(t) > 1e-3 * abs(scale) or alpha_ref is None:
-        return alpha + np.pi if t < 0 else alpha
-    return alpha + np.pi * np.round((alpha_ref - float(alpha.v)) / np.pi)
+    def _features(
+        self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
+    ) -> tuple[np.ndarray, bool]:
+        ref = np.nan if self.alpha_ref is None else self.alpha_ref
+        return geometric_features(m, dense, plane, a_star, z_star, self.invariants, ref)

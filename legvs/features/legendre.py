@@ -32,54 +32,67 @@ from legvs.features.base import (
     area,
     centred,
     centroid,
+    finite_rows,
     normalized_position,
 )
-from legvs.features.jet import Jet, atan2, sqrt
-from legvs.features.moment_jet import about, legendre, rotated, scaled
+from legvs.features.moment_jet import seed
+from legvs.jet import atan2, div, mul, offset, power, sqrt
+from legvs.kernel import kernel
+from legvs.moments.legendre import legendre_transform
+from legvs.moments.transforms import about, rotated, scaled
 
 ORIENTATIONS: tuple[str, ...] = ("auto", "alpha", "theta4")
 
 
-def shifted_moments(mj: Jet, mu: Jet, rho: float, sigma: float) -> Jet:
+@kernel
+def shifted_moments(mj: np.ndarray, mu: np.ndarray, rho: float, sigma: float) -> np.ndarray:
     """Geometric moments about ``(xg - xs, yg - ys)`` (eq. 28); ``mu``: the centred moments."""
     m00 = mj[0, 0]
-    xs = rho * sqrt(7.5 * mu[2, 0] / m00)
-    ys = sigma * sqrt(7.5 * mu[0, 2] / m00)
+    xs = rho * sqrt(div(7.5 * mu[2, 0], m00))
+    ys = sigma * sqrt(div(7.5 * mu[0, 2], m00))
     xg, yg = centroid(mj)
     return about(mj, xg - xs, yg - ys)
 
 
-def relative_angle(y: Jet, x: Jet, ref: float, fold: int = 1) -> Jet:
+@kernel
+def relative_angle(y: np.ndarray, x: np.ndarray, ref: float, fold: int) -> np.ndarray:
     """``atan2(y, x) / fold`` taken on the branch centred on ``ref`` [rad].
 
     Rotating ``(x, y)`` by ``-fold * ref`` first puts the atan2 cut half a period away from the
     reference, so the feature is continuous around the goal.
     """
     c, s = np.cos(fold * ref), np.sin(fold * ref)
-    return ref + atan2(y * c - x * s, x * c + y * s) / float(fold)
+    return offset(atan2(c * y - s * x, c * x + s * y) / fold, ref)
 
 
-def beta_terms(phi: Jet) -> tuple[Jet, Jet]:
+@kernel
+def beta_terms(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Numerator and denominator of ``beta`` (eq. 23): ``phi21 + phi03``, ``phi12 + phi30``."""
     return phi[2, 1] + phi[0, 3], phi[1, 2] + phi[3, 0]
 
 
-def ratio_invariants(phi: Jet, a: Jet | float, power: float) -> tuple[Jet, Jet]:
+@kernel
+def ratio_invariants(phi: np.ndarray, a: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray]:
     """``r1 = Delta^3 / (a I3^2)``, ``r2 = (phi20 phi02 - phi11^2)^3 / (a^2 Delta1^2)`` (eq. 29).
 
     ``Delta = (phi20 - phi02)^2 + 4 phi11^2`` and ``Delta1 = (phi12 + phi30)^2 + (phi21 +
     phi03)^2`` (eq. 25); ``I3 = (phi03 - 3 phi21)^2 + (phi30 - 3 phi12)^2`` (the text's
-    ``phi22`` in eq. 29 is read ``phi12``). ``a`` enters as ``a^power`` and ``a^(2 power)``.
+    ``phi22`` in eq. 29 is read ``phi12``). ``a`` enters as ``a^k`` and ``a^(2 k)``.
     """
-    delta = (phi[2, 0] - phi[0, 2]) ** 2 + 4.0 * phi[1, 1] ** 2
+    d = phi[2, 0] - phi[0, 2]
+    delta = mul(d, d) + 4.0 * mul(phi[1, 1], phi[1, 1])
     num, den = beta_terms(phi)
-    delta1 = den * den + num * num
-    i3 = (phi[0, 3] - 3.0 * phi[2, 1]) ** 2 + (phi[3, 0] - 3.0 * phi[1, 2]) ** 2
-    det = phi[2, 0] * phi[0, 2] - phi[1, 1] * phi[1, 1]
-    return delta**3 / (a**power * i3 * i3), det**3 / (a ** (2 * power) * delta1 * delta1)
+    delta1 = mul(den, den) + mul(num, num)
+    u, w = phi[0, 3] - 3.0 * phi[2, 1], phi[3, 0] - 3.0 * phi[1, 2]
+    i3 = mul(u, u) + mul(w, w)
+    det = mul(phi[2, 0], phi[0, 2]) - mul(phi[1, 1], phi[1, 1])
+    r1 = div(power(delta, 3.0), mul(power(a, k), mul(i3, i3)))
+    r2 = div(power(det, 3.0), mul(power(a, 2.0 * k), mul(delta1, delta1)))
+    return r1, r2
 
 
-def theta4(mu: Jet, ref: float) -> Jet:
+@kernel
+def theta4(mu: np.ndarray, ref: float) -> np.ndarray:
     """Order-4 orientation ``1/4 atan2(4 (mu31 - mu13), mu40 - 6 mu22 + mu04)`` [rad].
 
     The argument of the complex moment ``sum (x + i y)^4``: defined for 4-fold symmetric
@@ -87,6 +100,78 @@ def theta4(mu: Jet, ref: float) -> Jet:
     Period ``pi / 2``.
     """
     return relative_angle(4.0 * (mu[3, 1] - mu[1, 3]), mu[4, 0] - 6.0 * mu[2, 2] + mu[0, 4], ref, 4)
+
+
+@kernel
+def orientation(mu: np.ndarray, order4: bool, ref: float) -> np.ndarray:
+    """The target's orientation: ``theta4`` if ``order4``, else ``alpha`` (eq. 2) [rad]."""
+    if order4:
+        return theta4(mu, ref)
+    return relative_angle(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2], ref, 2)
+
+
+@kernel
+def normalized_legendre(
+    mj: np.ndarray, mu: np.ndarray, theta: np.ndarray, rho: float, sigma: float
+) -> np.ndarray:
+    """``Lambda_pq`` of ``(xi, eta)`` per unit ``m00`` (see :class:`LegendreFeatures`).
+
+    ``mu``: the centred moments.
+    """
+    mu = rotated(mu, theta)
+    m00 = mj[0, 0]
+    xs = rho * sqrt(div(7.5 * mu[2, 0], m00))
+    ys = sigma * sqrt(div(7.5 * mu[0, 2], m00))
+    s = sqrt(div(mu[2, 0] + mu[0, 2], m00))
+    return legendre_transform(scaled(about(mu, -xs, -ys), s, s, m00))
+
+
+@kernel
+def paper_phi(mj: np.ndarray, mu: np.ndarray, rho: float, sigma: float) -> np.ndarray:
+    """Shifted central Legendre moments ``phi_pq`` (eqs. 9, 17, 28); ``mu`` centred."""
+    return legendre_transform(shifted_moments(mj, mu, rho, sigma))
+
+
+@kernel
+def paper_features(
+    m: np.ndarray,
+    dense: bool,
+    plane: np.ndarray,
+    a_star: float,
+    z_star: float,
+    rho: float,
+    sigma: float,
+    ref: float,
+) -> tuple[np.ndarray, bool]:
+    """``[xn, yn, an, r1, r2, beta]`` of :class:`LegendrePaperFeatures` (eqs. 23, 28, 29)."""
+    mj = seed(m, dense, plane)
+    mu = centred(mj)
+    xn, yn, an = normalized_position(mj, mu, dense, a_star, z_star)
+    phi = paper_phi(mj, mu, rho, sigma)
+    r1, r2 = ratio_invariants(phi, area(mj, mu, dense), 1.0)
+    num, den = beta_terms(phi)
+    return finite_rows(np.vstack((xn, yn, an, r1, r2, relative_angle(num, den, ref, 1))))
+
+
+@kernel
+def legendre_features(
+    m: np.ndarray,
+    dense: bool,
+    plane: np.ndarray,
+    a_star: float,
+    z_star: float,
+    rho: float,
+    sigma: float,
+    order4: bool,
+    ref: float,
+) -> np.ndarray:
+    """``[xn, yn, an, r1, r2, theta]`` of :class:`LegendreFeatures`."""
+    mj = seed(m, dense, plane)
+    mu = centred(mj)
+    xn, yn, an = normalized_position(mj, mu, dense, a_star, z_star)
+    theta = orientation(mu, order4, ref)
+    r1, r2 = beta_terms(normalized_legendre(mj, mu, theta, rho, sigma))
+    return finite_rows(np.vstack((xn, yn, an, r1, r2, theta)))
 
 
 @dataclass(frozen=True)
@@ -121,20 +206,14 @@ class LegendrePaperFeatures(FeatureSet):
     def options(self) -> dict[str, object]:
         return {"rho": self.rho, "sigma": self.sigma}
 
-    def _phi(self, mj: Jet, mu: Jet) -> Jet:
-        return legendre(shifted_moments(mj, mu, self.rho, self.sigma))
+    def _resolve(self, mj: np.ndarray, dense: bool) -> FeatureSet:
+        num, den = beta_terms(paper_phi(mj, centred(mj), self.rho, self.sigma))
+        return dataclasses.replace(self, beta_ref=float(np.arctan2(num[0], den[0])))
 
-    def _resolve(self, mj: Jet, kind: str) -> FeatureSet:
-        num, den = beta_terms(self._phi(mj, centred(mj)))
-        return dataclasses.replace(self, beta_ref=float(np.arctan2(num.v, den.v)))
-
-    def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
-        mu = centred(mj)
-        xn, yn, an = normalized_position(mj, mu, kind, a_star, z_star)
-        phi = self._phi(mj, mu)
-        r1, r2 = ratio_invariants(phi, area(mj, mu, kind), 1.0)
-        num, den = beta_terms(phi)
-        return [xn, yn, an, r1, r2, relative_angle(num, den, self.beta_ref)]
+    def _features(
+        self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
+    ) -> tuple[np.ndarray, bool]:
+        return paper_features(m, dense, plane, a_star, z_star, self.rho, self.sigma, self.beta_ref)
 
 
 @dataclass(frozen=True)
@@ -212,33 +291,27 @@ class LegendreFeatures(FeatureSet):
             "symmetry_tol": self.symmetry_tol,
         }
 
-    def _theta(self, mu: Jet, orientation: str, ref: float) -> Jet:
-        if orientation == "theta4":
-            return theta4(mu, ref)
-        return relative_angle(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2], ref, 2)
-
-    def normalized_legendre(self, mj: Jet, mu: Jet, theta: Jet) -> Jet:
-        """``Lambda_pq`` of ``(xi, eta)`` per unit ``m00`` (class docstring); ``mu`` centred."""
-        mu = rotated(mu, theta)
-        m00 = mj[0, 0]
-        xs = self.rho * sqrt(7.5 * mu[2, 0] / m00)
-        ys = self.sigma * sqrt(7.5 * mu[0, 2] / m00)
-        s = sqrt((mu[2, 0] + mu[0, 2]) / m00)
-        return legendre(scaled(about(mu, -xs, -ys), s, s, m00))
-
-    def _resolve(self, mj: Jet, kind: str) -> FeatureSet:
+    def _resolve(self, mj: np.ndarray, dense: bool) -> FeatureSet:
         mu = centred(mj)
-        orientation = self.orientation
-        if orientation == "auto":
-            v = mu.v
+        choice = self.orientation
+        if choice == "auto":
+            v = mu[..., 0]
             aniso = np.hypot(v[2, 0] - v[0, 2], 2 * v[1, 1]) / (v[2, 0] + v[0, 2])
-            orientation = "theta4" if aniso < self.symmetry_tol else "alpha"
-        ref = float(self._theta(mu, orientation, 0.0).v)
-        return dataclasses.replace(self, orientation=orientation, angle_ref=ref)
+            choice = "theta4" if aniso < self.symmetry_tol else "alpha"
+        ref = float(orientation(mu, choice == "theta4", 0.0)[0])
+        return dataclasses.replace(self, orientation=choice, angle_ref=ref)
 
-    def _features(self, mj: Jet, kind: str, a_star: float, z_star: float) -> list[Jet]:
-        mu = centred(mj)
-        xn, yn, an = normalized_position(mj, mu, kind, a_star, z_star)
-        theta = self._theta(mu, self.orientation, self.angle_ref)
-        r1, r2 = beta_terms(self.normalized_legendre(mj, mu, theta))
-        return [xn, yn, an, r1, r2, theta]
+    def _features(
+        self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
+    ) -> tuple[np.ndarray, bool]:
+        return legendre_features(
+            m,
+            dense,
+            plane,
+            a_star,
+            z_star,
+            self.rho,
+            self.sigma,
+            self.orientation == "theta4",
+            self.angle_ref,
+        )

@@ -22,6 +22,8 @@ import numpy.typing as npt
 
 from legvs.camera import Intrinsics
 from legvs.errors import InputError, expect
+from legvs.kernel import kernel
+from legvs.moments.transforms import about, rotated
 
 Kind = Literal["points", "region"]
 KINDS: tuple[str, ...] = ("points", "region")
@@ -85,9 +87,23 @@ def points_moments(xy: npt.ArrayLike, order: int) -> Moments:
     xy = np.asarray(xy, dtype=float)
     if xy.ndim != 2 or xy.shape[1] != 2 or len(xy) == 0:
         raise InputError(f"points: expected an (N, 2) array with N >= 1, got shape {xy.shape}")
-    X = np.vander(xy[:, 0], order + 1, increasing=True)  # (N, n+1): x^p
-    Y = np.vander(xy[:, 1], order + 1, increasing=True)
-    return Moments(np.where(triangle_mask(order), X.T @ Y, 0.0), "points")
+    return Moments(power_sums(np.ascontiguousarray(xy), order), "points")
+
+
+@kernel
+def power_sums(xy: np.ndarray, order: int) -> np.ndarray:
+    """``m[p, q] = sum_k x_k^p y_k^q`` for ``p + q <= order`` (zero elsewhere)."""
+    n1 = order + 1
+    m = np.zeros((n1, n1))
+    for k in range(xy.shape[0]):
+        xp = 1.0
+        for p in range(n1):
+            v = xp
+            for q in range(n1 - p):
+                m[p, q] += v
+                v *= xy[k, 1]
+            xp *= xy[k, 0]
+    return m
 
 
 @lru_cache(maxsize=16)
@@ -170,21 +186,6 @@ def image_moments(image: npt.ArrayLike, intrinsics: Intrinsics, order: int) -> M
     return Moments(np.where(triangle_mask(order), m, 0.0), "region")
 
 
-@lru_cache(maxsize=32)
-def _binomials(order: int) -> tuple[np.ndarray, np.ndarray]:
-    """``C(p, i)`` (zero for ``i > p``) and the clipped exponent ``max(p - i, 0)``."""
-    n1 = order + 1
-    binom = np.array([[comb(a, b) for b in range(n1)] for a in range(n1)], float)
-    p, i = table_indices(order)
-    return binom, np.clip(p - i, 0, None)
-
-
-def shift_matrix(c: float, order: int) -> np.ndarray:
-    """``S[p, i] = C(p, i) (-c)^(p-i)``, so ``sum_i S[p, i] x^i = (x - c)^p``."""
-    binom, expo = _binomials(order)
-    return binom * ((-c) ** np.arange(order + 1))[expo]
-
-
 def central_moments(moments: Moments, center: tuple[float, float] | None = None) -> np.ndarray:
     """Moments about a point: ``mu_pq = sum (x - cx)^p (y - cy)^q`` (the centroid by default).
 
@@ -194,50 +195,14 @@ def central_moments(moments: Moments, center: tuple[float, float] | None = None)
     m = moments.m
     if center is None:
         center = (m[1, 0] / m[0, 0], m[0, 1] / m[0, 0])
-    n = moments.order
-    mu = shift_matrix(center[0], n) @ m @ shift_matrix(center[1], n).T
-    return np.where(triangle_mask(n), mu, 0.0)
+    cx, cy = (np.array([float(c)]) for c in center)  # jets without derivatives
+    return about(np.ascontiguousarray(m, dtype=float)[..., None], cx, cy)[..., 0]
 
 
-@lru_cache(maxsize=16)
-def _complex_bases(order: int) -> tuple[np.ndarray, np.ndarray]:
-    """Linear maps between flattened geometric tables and complex moments ``sum z^p conj(z)^q``.
-
-    Returns ``(F, B)`` with ``c = F mu`` and ``mu = B c`` on flattened ``(n+1)^2`` tables.
-    """
-    n1 = order + 1
-
-    def expand(fa: tuple[complex, complex], fb: tuple[complex, complex]) -> np.ndarray:
-        # T[(p, q), (i, j)]: coefficient of u^i v^j in (fa . (u, v))^p (fb . (u, v))^q
-        T = np.zeros((n1, n1, n1, n1), dtype=complex)
-        for p in range(n1):
-            for q in range(n1 - p):
-                poly = np.ones((1, 1), dtype=complex)
-                for f, k in ((fa, p), (fb, q)):
-                    lin = np.array([[0, f[1]], [f[0], 0]], dtype=complex)  # f0 u + f1 v
-                    for _ in range(k):
-                        out = np.zeros((poly.shape[0] + 1, poly.shape[1] + 1), dtype=complex)
-                        for (i, j), c in np.ndenumerate(poly):
-                            out[i : i + 2, j : j + 2] += c * lin
-                        poly = out
-                T[p, q, : poly.shape[0], : poly.shape[1]] = poly[:n1, :n1]
-        return T.reshape(n1 * n1, n1 * n1)
-
-    F = expand((1, 1j), (1, -1j))  # z = x + i y, conj(z) = x - i y
-    B = expand((0.5, 0.5), (-0.5j, 0.5j))  # x = (z + zb)/2, y = (z - zb)/(2i)
-    return F, B
-
-
-def rotation_matrix(theta: float, order: int) -> np.ndarray:
-    """Map of flattened tables: moments of ``R(-theta) (x, y)``, i.e. of ``z e^(-i theta)``.
-
-    ``c_pq`` of the rotated coordinates is ``c_pq e^(-i (p - q) theta)``, diagonal in the
-    complex basis, so ``R = Re(B diag(e^(-i (p-q) theta)) F)``.
-    """
-    F, B = _complex_bases(order)
-    p, q = np.indices((order + 1, order + 1))
-    phase = np.exp(-1j * (p - q).ravel() * theta)
-    return np.real(B @ (phase[:, None] * F))
+def rotated_moments(moments: Moments, theta: float) -> np.ndarray:
+    """Moments of the coordinates rotated by ``-theta`` [rad] (``z e^(-i theta)``)."""
+    m = np.ascontiguousarray(moments.m, dtype=float)[..., None]
+    return rotated(m, np.array([float(theta)]))[..., 0]
 
 
 def shape_moments(xy: npt.ArrayLike, kind: str, order: int) -> Moments:

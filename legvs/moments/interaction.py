@@ -17,68 +17,46 @@ q x^p y^(q-1) y')``, and the dense one adds the divergence ``dx'/dx + dy'/dy =
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
 import numpy.typing as npt
 
+from legvs.kernel import kernel
 from legvs.moments.geometric import Moments
 
 
-@lru_cache(maxsize=16)
-def _indices(n: int) -> tuple[np.ndarray, np.ndarray]:
-    p, q = np.indices((n + 1, n + 1))
-    return p.astype(float), q.astype(float)
+@kernel
+def _entry(m: np.ndarray, p: int, q: int) -> float:
+    """``m_pq``, zero outside the table (negative indices are multiplied by ``p = 0`` or
+    ``q = 0`` in the formula, so any value would do)."""
+    n1 = m.shape[0]
+    if p < 0 or q < 0 or p >= n1 or q >= n1:
+        return 0.0
+    return m[p, q]
 
 
-def _formula(m: np.ndarray, dense: bool, A: float, B: float, C: float) -> np.ndarray:
-    """The table above, evaluated on an ``(n + 1, n + 1)`` moment table ``m``."""
-    n = m.shape[0] - 1
-    P = np.zeros((n + 3, n + 3))
-    P[1:-1, 1:-1] = m
+@kernel
+def interaction_table(m: np.ndarray, dense: bool, A: float, B: float, C: float) -> np.ndarray:
+    """The table above on an ``(n + 1, n + 1)`` moment table: ``(n + 1, n + 1, 6)``.
 
-    # m(dp, dq)[p, q] = m_{p+dp, q+dq}, zero outside the table (negative indices give 0 by
-    # the factors p or q that multiply them).
-    def sh(dp: int, dq: int) -> np.ndarray:
-        return P[1 + dp : n + 2 + dp, 1 + dq : n + 2 + dq]
-
-    p, q = _indices(n)
-    delta = 1.0 if dense else 0.0
-    k = p + q + 3.0 * delta
-    L = np.empty((n + 1, n + 1, 6))
-    L[..., 0] = -p * (A * m + B * sh(-1, 1) + C * sh(-1, 0)) - delta * A * m
-    L[..., 1] = -q * (A * sh(1, -1) + B * m + C * sh(0, -1)) - delta * B * m
-    L[..., 2] = k * (A * sh(1, 0) + B * sh(0, 1) + C * m) - delta * C * m
-    L[..., 3] = k * sh(0, 1) + q * sh(0, -1)
-    L[..., 4] = -k * sh(1, 0) - p * sh(-1, 0)
-    L[..., 5] = p * sh(-1, 1) - q * sh(1, -1)
-    return L
-
-
-@lru_cache(maxsize=32)
-def _operator(n: int, dense: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``L`` is linear in ``m`` and affine in ``(A, B, C)``: ``L = G @ (m (x) (1, A, B, C))``.
-
-    ``G`` (``(n+1)^2 6, 4 (n+1)^2``) is built by evaluating :func:`_formula` on unit tables,
-    so the formula stays the only statement of the maths; applying ``G`` is one product.
+    Rows with ``p + q >= n`` read moments of order ``n + 1`` as zero (they are not exact).
     """
-    n1 = n + 1
-    cols = []
-    for plane in ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)):
-        base = plane == (0.0, 0.0, 0.0)
-        for k in range(n1 * n1):
-            e = np.zeros(n1 * n1)
-            e[k] = 1.0
-            L = _formula(e.reshape(n1, n1), dense, *plane)
-            if not base:
-                L = L - _formula(e.reshape(n1, n1), dense, 0.0, 0.0, 0.0)
-            cols.append(L.ravel())
-    G = np.array(cols).T
-    p, q = np.indices((n1, n1))
-    unknown = (p + q >= n)[..., None] & np.ones(6, dtype=bool)
-    G.flags.writeable = False
-    unknown.flags.writeable = False
-    return G, unknown
+    n1 = m.shape[0]
+    delta = 1.0 if dense else 0.0
+    L = np.zeros((n1, n1, 6))
+    for p in range(n1):
+        for q in range(n1 - p):
+            k = p + q + 3.0 * delta
+            mpq = m[p, q]
+            L[p, q, 0] = -p * (A * mpq + B * _entry(m, p - 1, q + 1) + C * _entry(m, p - 1, q))
+            L[p, q, 0] -= delta * A * mpq
+            L[p, q, 1] = -q * (A * _entry(m, p + 1, q - 1) + B * mpq + C * _entry(m, p, q - 1))
+            L[p, q, 1] -= delta * B * mpq
+            L[p, q, 2] = k * (A * _entry(m, p + 1, q) + B * _entry(m, p, q + 1) + C * mpq)
+            L[p, q, 2] -= delta * C * mpq
+            L[p, q, 3] = k * _entry(m, p, q + 1) + q * _entry(m, p, q - 1)
+            L[p, q, 4] = -k * _entry(m, p + 1, q) - p * _entry(m, p - 1, q)
+            L[p, q, 5] = p * _entry(m, p - 1, q + 1) - q * _entry(m, p + 1, q - 1)
+    return L
 
 
 def moment_interaction(moments: Moments, plane: npt.ArrayLike) -> np.ndarray:
@@ -94,9 +72,7 @@ def moment_interaction(moments: Moments, plane: npt.ArrayLike) -> np.ndarray:
         (they would need moments of order ``n + 1``).
     """
     A, B, C = (float(c) for c in np.asarray(plane, dtype=float).reshape(3))
-    n = moments.order
-    G, unknown = _operator(n, moments.dense)
-    m = moments.m.ravel()
-    L = (G @ np.concatenate([m, A * m, B * m, C * m])).reshape(n + 1, n + 1, 6)
-    L[unknown] = np.nan
+    L = interaction_table(np.ascontiguousarray(moments.m, dtype=float), moments.dense, A, B, C)
+    p, q = np.indices(L.shape[:2])
+    L[p + q >= moments.order] = np.nan
     return L

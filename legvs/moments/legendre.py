@@ -20,6 +20,9 @@ from math import factorial
 import numpy as np
 import numpy.typing as npt
 
+from legvs.errors import expect
+from legvs.kernel import kernel
+
 
 @lru_cache(maxsize=16)
 def legendre_coefficients(order: int) -> np.ndarray:
@@ -48,15 +51,30 @@ def legendre_polynomial(n: int, x: npt.ArrayLike) -> np.ndarray:
     return np.polynomial.polynomial.polyval(np.asarray(x, float), legendre_coefficients(n)[n])
 
 
-@lru_cache(maxsize=32)
-def _legendre_map(n1: int, order: int) -> np.ndarray:
-    """Eq. (17) as one ``(n1^2, n1^2)`` matrix on flattened tables (cached)."""
-    a = legendre_coefficients(n1 - 1)
-    p, q = np.indices((n1, n1))
-    c = np.where(p + q <= order, normalization(n1 - 1), 0.0)
-    M = (c[:, :, None, None] * np.einsum("pi,qj->pqij", a, a)).reshape(n1 * n1, n1 * n1)
-    M.flags.writeable = False
-    return M
+#: Highest order of the Legendre maps (the coefficients are compiled into the kernel).
+MAX_ORDER = 16
+_A = legendre_coefficients(MAX_ORDER)
+_C = normalization(MAX_ORDER)
+
+
+@kernel
+def legendre_transform(mu: np.ndarray) -> np.ndarray:
+    """``lambda_pq = c_pq sum_{i<=p, j<=q} a_pi a_qj mu_ij`` (eq. 17) on ``(n1, n1, k)``.
+
+    Linear in ``mu``, so it maps a table of jets (moments with their interaction matrices)
+    as it maps a table of values. Entries with ``p + q >= n1`` are zero.
+    """
+    n1 = mu.shape[0]
+    K = mu.shape[2]
+    out = np.zeros_like(mu)
+    for p in range(n1):
+        for q in range(n1 - p):
+            for i in range(p % 2, p + 1, 2):  # a_pi = 0 when p - i is odd
+                for j in range(q % 2, q + 1, 2):
+                    w = _C[p, q] * _A[p, i] * _A[q, j]
+                    for k in range(K):
+                        out[p, q, k] += w * mu[i, j, k]
+    return out
 
 
 def legendre_from_geometric(mu: np.ndarray, order: int | None = None) -> np.ndarray:
@@ -70,6 +88,11 @@ def legendre_from_geometric(mu: np.ndarray, order: int | None = None) -> np.ndar
     Returns:
         Array of the same shape; entries with ``p + q > order`` are zero.
     """
+    mu = np.asarray(mu, dtype=float)
     n1 = mu.shape[0]
-    M = _legendre_map(n1, n1 - 1 if order is None else order)
-    return (M @ mu.reshape(n1 * n1, -1)).reshape(mu.shape)
+    expect(n1 - 1 <= MAX_ORDER, "order", f"a moment order <= {MAX_ORDER}", n1 - 1)
+    lam = legendre_transform(np.ascontiguousarray(mu.reshape(n1, n1, -1))).reshape(mu.shape)
+    if order is not None:
+        p, q = np.indices((n1, n1))
+        lam[p + q > order] = 0.0
+    return lam

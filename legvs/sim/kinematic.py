@@ -53,7 +53,7 @@ class FreeFlyingCamera:
         """Project the target; raise :class:`TargetLost` if it is not fully in view."""
         T_cw = self.T_wc.inverse()
         p_c = transform_points(T_cw, self.target.points_3d)
-        if np.any(p_c[:, 2] <= 1e-6):
+        if p_c[:, 2].min() <= 1e-6:
             raise TargetLost("target behind the camera")
         xy = project(p_c)
         if not self.intrinsics.in_view(xy):
