@@ -81,14 +81,19 @@ class Intrinsics:
 
     def in_view(self, xy: npt.ArrayLike, margin_px: float = 0.0) -> bool:
         """True when every normalized point projects inside the image (minus a margin)."""
+        xy = np.ascontiguousarray(xy, dtype=float).reshape(-1, 2)
+        return pixels_inside(xy, *self.view_box(margin_px))
+
+    def view_box(self, margin_px: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """``(intr, box)`` for :func:`pixels_inside`: ``(u0, px, v0, py)`` and the pixel
+        bounds ``(u_lo, u_hi, v_lo, v_hi)`` of the image less ``margin_px``."""
         lo = -0.5 + margin_px
         box = np.array([lo, self.width - 0.5 - margin_px, lo, self.height - 0.5 - margin_px])
-        intr = np.array([self.u0, self.px, self.v0, self.py])
-        return _inside(np.ascontiguousarray(xy, dtype=float).reshape(-1, 2), intr, box)
+        return np.array([self.u0, self.px, self.v0, self.py]), box
 
 
 @kernel
-def _inside(xy: np.ndarray, intr: np.ndarray, box: np.ndarray) -> bool:
+def pixels_inside(xy: np.ndarray, intr: np.ndarray, box: np.ndarray) -> bool:
     """All pixels ``(u0 + px x, v0 + py y)`` within ``box = (u_lo, u_hi, v_lo, v_hi)``."""
     for k in range(xy.shape[0]):
         u = intr[0] + intr[1] * xy[k, 0]

@@ -41,7 +41,7 @@ def integrate(T_wc: pin.SE3, v_c: npt.ArrayLike, dt: float) -> pin.SE3:
 
 
 @kernel
-def _rigid(H: np.ndarray, p: np.ndarray) -> np.ndarray:
+def rigid_transform(H: np.ndarray, p: np.ndarray) -> np.ndarray:
     """``R p + t`` row by row, with ``H = [[R, t], [0, 1]]``."""
     out = np.empty((p.shape[0], 3))
     for k in range(p.shape[0]):
@@ -52,11 +52,11 @@ def _rigid(H: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 def transform_points(T_ab: pin.SE3, p_b: npt.ArrayLike) -> np.ndarray:
     """Apply ``T_ab`` to points ``(N, 3)`` given in frame ``b``."""
-    return _rigid(T_ab.homogeneous, np.ascontiguousarray(p_b, dtype=float).reshape(-1, 3))
+    return rigid_transform(T_ab.homogeneous, np.ascontiguousarray(p_b, dtype=float).reshape(-1, 3))
 
 
 @kernel
-def _perspective(p: np.ndarray) -> tuple[np.ndarray, float]:
+def perspective(p: np.ndarray) -> tuple[np.ndarray, float]:
     """``(X/Z, Y/Z)`` of each row and the smallest ``Z``."""
     xy = np.empty((p.shape[0], 2))
     z_min = np.inf
@@ -73,7 +73,7 @@ def project(p_c: npt.ArrayLike) -> np.ndarray:
     Raises:
         InputError: if a point is not strictly in front of the camera.
     """
-    xy, z_min = _perspective(np.ascontiguousarray(p_c, dtype=float).reshape(-1, 3))
+    xy, z_min = perspective(np.ascontiguousarray(p_c, dtype=float).reshape(-1, 3))
     if not z_min > 1e-9:
         raise InputError(
             f"project: expected points in front of the camera (Z > 0), got min Z = {z_min:.3g} m"
@@ -90,14 +90,14 @@ def plane_parameters(T_co: pin.SE3) -> np.ndarray:
     Returns:
         ``(3,)`` array ``(A, B, C)`` [1/m].
     """
-    abc, d = _plane(T_co.homogeneous)
+    abc, d = plane_of(T_co.homogeneous)
     if abs(d) < 1e-12:
         raise InputError("plane_parameters: the camera centre lies on the target plane")
     return abc
 
 
 @kernel
-def _plane(H: np.ndarray) -> tuple[np.ndarray, float]:
+def plane_of(H: np.ndarray) -> tuple[np.ndarray, float]:
     """``(n / d, d)`` with ``n = R[:, 2]``, ``d = n . t`` of ``H = [[R, t], [0, 1]]``."""
     d = H[0, 2] * H[0, 3] + H[1, 2] * H[1, 3] + H[2, 2] * H[2, 3]
     abc = np.empty(3)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from legvs.kernel import kernel
 
@@ -69,6 +70,20 @@ def damped_solve(
     b = np.ascontiguousarray(b, dtype=float)
     x, ok = normal_equations_solve(A, b, float(damping))
     return x if ok else truncated_solve(A, b, rcond)
+
+
+def condition_numbers(A: npt.ArrayLike) -> np.ndarray:
+    """``s_max / s_min`` of each matrix of an ``(..., m, n)`` stack (inf when rank deficient).
+
+    Returns:
+        Array of shape ``(...)`` (a 0-d array for one matrix).
+    """
+    A = np.asarray(A, dtype=float)
+    if A.size == 0:
+        return np.zeros(A.shape[:-2])
+    sv = np.linalg.svd(A, compute_uv=False)  # batched over the leading axes
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(sv[..., -1] > 0, sv[..., 0] / sv[..., -1], math.inf)
 
 
 def truncated_solve(A: np.ndarray, b: np.ndarray, rcond: float = 1e-6) -> np.ndarray:

@@ -23,6 +23,7 @@ from legvs.control import ServoLaw, interaction_estimate, servo
 from legvs.errors import DegenerateError, TargetLost, expect
 from legvs.features.base import FeatureSet
 from legvs.geometry import pose_error, pose_errors
+from legvs.linalg import condition_numbers
 from legvs.sim.kinematic import FreeFlyingCamera
 from legvs.sim.mujoco import EyeInHand
 from legvs.sim.observation import Observation
@@ -171,16 +172,6 @@ class Trajectory:
             L=self.L,
             **self.extra,
         )
-
-
-def condition_numbers(L: npt.ArrayLike) -> np.ndarray:
-    """``s_max / s_min`` of each matrix of a ``(..., k, 6)`` stack (inf when rank deficient)."""
-    L = np.asarray(L, dtype=float)
-    if L.shape[0] == 0:
-        return np.zeros(L.shape[:-2])
-    sv = np.linalg.svd(L, compute_uv=False)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(sv[..., -1] > 0, sv[..., 0] / sv[..., -1], math.inf)
 
 
 def run_loop(

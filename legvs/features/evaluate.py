@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.features.base import FeatureSet, FeatureValue
+from legvs.linalg import condition_numbers
 from legvs.moments.geometric import shape_moments
 
 #: ``L*`` with a condition number above this is reported as near-singular.
@@ -48,8 +49,7 @@ def conditioning(fv: FeatureValue, label: str = "L*") -> str | None:
     scales compare): the combination of features that the camera motion cannot move
     independently.
     """
-    sv = np.linalg.svd(fv.L, compute_uv=False)
-    cond = sv[0] / sv[-1] if sv[-1] > 0 else np.inf
+    cond = float(condition_numbers(fv.L))
     if cond <= CONDITION_LIMIT:
         return None
     norms = np.linalg.norm(fv.L, axis=1, keepdims=True)

@@ -13,11 +13,27 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from legvs.camera import Intrinsics
+from legvs.camera import Intrinsics, pixels_inside
 from legvs.errors import TargetLost, expect
-from legvs.geometry import integrate, plane_parameters, project, transform_points
+from legvs.geometry import integrate, perspective, plane_of, rigid_transform
+from legvs.kernel import kernel
 from legvs.sim.observation import Observation
 from legvs.targets import Target
+
+
+@kernel
+def view(
+    H_cw: np.ndarray, p_w: np.ndarray, intr: np.ndarray, box: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, float, float, bool]:
+    """Image of world points seen from ``H_cw``: ``(xy, plane, d, z_min, in_view)``.
+
+    One compiled call chaining :func:`~legvs.geometry.rigid_transform`,
+    :func:`~legvs.geometry.perspective`, :func:`~legvs.camera.pixels_inside` and
+    :func:`~legvs.geometry.plane_of` (``d``: distance from the camera to the plane).
+    """
+    xy, z_min = perspective(rigid_transform(H_cw, p_w))
+    plane, d = plane_of(H_cw)
+    return xy, plane, d, z_min, pixels_inside(xy, intr, box)
 
 
 class FreeFlyingCamera:
@@ -48,20 +64,21 @@ class FreeFlyingCamera:
         self.order = order
         self.noise_px = noise_px
         self._rng = np.random.default_rng(seed)
+        self._box = intrinsics.view_box()
+        self._sigma = noise_px / np.array([intrinsics.px, intrinsics.py])
 
     def observe(self, noisy: bool = True) -> Observation:
         """Project the target; raise :class:`TargetLost` if it is not fully in view."""
-        T_cw = self.T_wc.inverse()
-        p_c = transform_points(T_cw, self.target.points_3d)
-        if p_c[:, 2].min() <= 1e-6:
+        xy, plane, d, z_min, inside = view(
+            self.T_wc.inverse().homogeneous, self.target.points_3d, *self._box
+        )
+        if z_min <= 1e-6 or abs(d) < 1e-12:
             raise TargetLost("target behind the camera")
-        xy = project(p_c)
-        if not self.intrinsics.in_view(xy):
+        if not inside:
             raise TargetLost("target left the field of view")
         if noisy and self.noise_px > 0:
-            sigma = self.noise_px / np.array([self.intrinsics.px, self.intrinsics.py])
-            xy = xy + self._rng.normal(size=xy.shape) * sigma
-        return Observation(xy, plane_parameters(T_cw), self.target.moments(xy, self.order))
+            xy = xy + self._rng.normal(size=xy.shape) * self._sigma
+        return Observation(xy, plane, self.target.moments(xy, self.order))
 
     def step(self, v_c: npt.ArrayLike, dt: float) -> None:
         """Apply the body twist ``v_c`` [m/s, rad/s] during ``dt`` [s] (exact integration)."""
