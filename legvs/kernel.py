@@ -3,8 +3,14 @@
 The hot numeric code (moment sums, the moments' interaction matrices, the moment transforms
 and every feature formula on jets) is plain Python written in the subset that numba
 compiles: loops and small arrays, no Python objects. :func:`kernel` compiles it to machine
-code on first use and caches the result next to the source (``__pycache__``), so a servo
-iteration costs microseconds instead of hundreds of small numpy calls.
+code on first use (about 15 s for the whole package) and caches the result on disk, so a
+servo iteration costs microseconds instead of hundreds of small numpy calls.
+
+The cache lives in ``$XDG_CACHE_HOME/legvs/numba-<digest>`` (``~/.cache`` by default),
+where the digest covers every source file of the package: numba invalidates a cached
+kernel when its own file changes, but not when a kernel it calls (in another file) does,
+so a cache keyed on the whole source can never serve stale machine code. Setting
+``NUMBA_CACHE_DIR`` overrides the location (and that protection).
 
 ``NUMBA_DISABLE_JIT=1`` runs the same functions as ordinary Python, e.g. to step through a
 feature formula with a debugger (slowly).
@@ -12,12 +18,31 @@ feature formula with a debugger (slowly).
 
 from __future__ import annotations
 
+import hashlib
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import TypeVar
 
 import numba
 
 F = TypeVar("F", bound=Callable[..., object])
+
+
+def cache_dir() -> Path:
+    """Kernel cache folder for this exact source tree (see the module docstring)."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256(numba.__version__.encode())
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "legvs" / f"numba-{digest.hexdigest()[:16]}"
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    # read when each kernel is decorated, so it must be set before the first @kernel
+    numba.config.CACHE_DIR = str(cache_dir())
 
 
 def kernel(fn: F) -> F:
