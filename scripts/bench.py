@@ -4,8 +4,10 @@
 
 ``kinematic_it_per_s``: the free-flying servo loop on the paper's four-point quadrilateral
 (projection, moments, ``legendre`` features with their exact interaction matrix, servo law,
-``exp6`` integration and the per-iteration record), median of ``--repeats`` runs.
-The issue's target is >= 12,000 it/s on the 2-core CI machine.
+``exp6`` integration, the per-iteration record and the batched pose errors and condition
+numbers at the end), median of ``--repeats`` runs of ``simulate_kinematic``. The issue's
+target is >= 12,000 it/s on the 2-core CI machine. ``kinematic_*_us`` break one iteration
+down by stage (medians of many calls; kernels compiled beforehand).
 
 ``mujoco_640x480_it_per_s`` and ``mujoco_320x240_it_per_s``: the eye-in-hand closed loop in
 wall-clock time (render, segmentation, moments, features, servo law, Pinocchio's damped
@@ -25,7 +27,16 @@ import numpy as np
 from legvs.assets import robot_description
 from legvs.control import ServoLaw, servo
 from legvs.features import make_feature_set
-from legvs.runner import RunConfig, bind_goal, run_loop, simulate_kinematic
+from legvs.geometry import integrate
+from legvs.runner import (
+    DEFAULT_INTRINSICS,
+    RunConfig,
+    bind_goal,
+    desired_state,
+    run_loop,
+    simulate_kinematic,
+)
+from legvs.sim.kinematic import FreeFlyingCamera
 from legvs.sim.mujoco import make_eye_in_hand
 from legvs.sim.scene import T_WO_DEFAULT, CameraModel, TargetModel
 from legvs.targets import QUADRILATERAL, Target, desired_pose, offset_pose
@@ -39,6 +50,35 @@ def kinematic_rate(features: str, iterations: int) -> float:
     t = time.perf_counter()
     tr = simulate_kinematic(make_feature_set(features), tg, T0, ServoLaw(), cfg)
     return tr.iterations / (time.perf_counter() - t)
+
+
+def kinematic_stages(features: str) -> dict[str, float]:
+    """Median cost of each stage of one free-flying iteration [us]."""
+    tg = Target(QUADRILATERAL)
+    goal = desired_state(make_feature_set(features), tg, DEFAULT_INTRINSICS)
+    T0 = offset_pose(tg, desired_pose(tg), [0.1, -0.1, -0.3], [15, -10, 30])
+    cam = FreeFlyingCamera(tg, T0, DEFAULT_INTRINSICS, goal.features.moment_order())
+    obs = cam.observe()
+    fv = goal.features.evaluate(obs.moments, obs.plane)
+    e = fv.error(goal.s_star)
+    v = servo(e, fv.L, goal.L_star, ServoLaw()).v_c
+    stages = {
+        "observe": cam.observe,
+        "features": lambda: goal.features.evaluate(obs.moments, obs.plane),
+        "control": lambda: servo(fv.error(goal.s_star), fv.L, goal.L_star, ServoLaw()),
+        "step": lambda: integrate(T0, v, 0.01),
+    }
+    return {f"kinematic_{k}_us": 1e3 * stage_ms(fn, 2000) for k, fn in stages.items()}
+
+
+def stage_ms(fn, n: int = 50) -> float:
+    """Median of ``n`` calls [ms]."""
+    times = []
+    for _ in range(n):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(times)
 
 
 def mujoco_rate(width: int, height: int, iterations: int, repeats: int) -> dict[str, float]:
@@ -60,14 +100,6 @@ def mujoco_rate(width: int, height: int, iterations: int, repeats: int) -> dict[
         t = time.perf_counter()
         tr = run_loop(sim, goal.features, goal.s_star, goal.L_star, ServoLaw(), cfg, Ts)
         rates.append(tr.iterations / (time.perf_counter() - t))
-
-    def stage_ms(fn) -> float:  # median of 50 calls
-        times = []
-        for _ in range(50):
-            t = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - t)
-        return 1e3 * statistics.median(times)
 
     sim.reset(q0)
     rgb = sim.render()
@@ -105,6 +137,7 @@ def main() -> None:
         rates = [kinematic_rate(name, args.iterations) for _ in range(args.repeats)]
         key = "kinematic_it_per_s" if name == "legendre" else f"kinematic_{name}_it_per_s"
         res[key] = statistics.median(rates)
+    res.update(kinematic_stages("legendre"))
     if not args.skip_mujoco:
         for w, h in ((640, 480), (320, 240)):
             res.update(mujoco_rate(w, h, 150, args.repeats))
@@ -112,7 +145,7 @@ def main() -> None:
         print(json.dumps(res))
     else:
         for k, v in res.items():
-            unit = "ms" if k.endswith("_ms") else "it/s"
+            unit = k.rsplit("_", 1)[1] if k.endswith(("_ms", "_us")) else "it/s"
             print(f"{k}: {v:,.2f} {unit} (median)")
 
 
