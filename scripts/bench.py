@@ -60,12 +60,12 @@ def kinematic_stages(features: str) -> dict[str, float]:
     cam = FreeFlyingCamera(tg, T0, DEFAULT_INTRINSICS, goal.features.moment_order())
     obs = cam.observe()
     fv = goal.features.evaluate(obs.moments, obs.plane)
-    e = fv.error(goal.s_star)
-    v = servo(e, fv.L, goal.L_star, ServoLaw()).v_c
+    law = ServoLaw()
+    v = servo(fv.error(goal.s_star), fv.L, goal.L_star, law).v_c
     stages = {
         "observe": cam.observe,
         "features": lambda: goal.features.evaluate(obs.moments, obs.plane),
-        "control": lambda: servo(fv.error(goal.s_star), fv.L, goal.L_star, ServoLaw()),
+        "control": lambda: servo(fv.error(goal.s_star), fv.L, goal.L_star, law),
         "step": lambda: integrate(T0, v, 0.01),
     }
     return {f"kinematic_{k}_us": 1e3 * stage_ms(fn, 2000) for k, fn in stages.items()}
