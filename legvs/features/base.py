@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.errors import DegenerateError, InputError
-from legvs.features.moment_jet import moment_jet
+from legvs.features.moment_jet import moment_jet, seed
 from legvs.jet import atan2, div, mul, rdiv, sqrt
 from legvs.kernel import kernel
 from legvs.moments.geometric import Moments
@@ -216,6 +216,22 @@ def normalized_position(
     xg, yg = centroid(mj)
     an = z_star * sqrt(rdiv(a_star, area(mj, mu, dense)))
     return mul(an, xg), mul(an, yg), an
+
+
+@kernel
+def position_features(
+    m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """How every set's kernel starts: ``(mj, mu, xn, yn, an)``.
+
+    ``mj``: the moment jet seeded from the raw table and the plane
+    (:func:`~legvs.features.moment_jet.seed`); ``mu``: the centred moments; ``xn, yn, an``:
+    :func:`normalized_position`, the three features all sets share.
+    """
+    mj = seed(m, dense, plane)
+    mu = centred(mj)
+    xn, yn, an = normalized_position(mj, mu, dense, a_star, z_star)
+    return mj, mu, xn, yn, an
 
 
 @kernel

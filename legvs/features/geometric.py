@@ -41,10 +41,9 @@ from legvs.features.base import (
     FeatureSet,
     centred,
     finite_rows,
-    normalized_position,
     orientation_alpha,
+    position_features,
 )
-from legvs.features.moment_jet import seed
 from legvs.jet import div, mul, power
 from legvs.kernel import kernel
 
@@ -133,9 +132,7 @@ def geometric_features(
     alpha_ref: float,
 ) -> tuple[np.ndarray, bool]:
     """``[xn, yn, an, i1, i2, alpha]`` of :class:`GeometricFeatures`."""
-    mj = seed(m, dense, plane)
-    mu = centred(mj)
-    xn, yn, an = normalized_position(mj, mu, dense, a_star, z_star)
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
     i1, i2 = invariant_pair(mu, mj[0, 0], which)
     return finite_rows(np.vstack((xn, yn, an, i1, i2, disambiguated_alpha(mu, alpha_ref))))
 

@@ -33,9 +33,8 @@ from legvs.features.base import (
     centred,
     centroid,
     finite_rows,
-    normalized_position,
+    position_features,
 )
-from legvs.features.moment_jet import seed
 from legvs.jet import atan2, div, mul, offset, power, sqrt
 from legvs.kernel import kernel
 from legvs.moments.legendre import legendre_transform
@@ -144,9 +143,7 @@ def paper_features(
     ref: float,
 ) -> tuple[np.ndarray, bool]:
     """``[xn, yn, an, r1, r2, beta]`` of :class:`LegendrePaperFeatures` (eqs. 23, 28, 29)."""
-    mj = seed(m, dense, plane)
-    mu = centred(mj)
-    xn, yn, an = normalized_position(mj, mu, dense, a_star, z_star)
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
     phi = paper_phi(mj, mu, rho, sigma)
     r1, r2 = ratio_invariants(phi, area(mj, mu, dense), 1.0)
     num, den = beta_terms(phi)
@@ -164,11 +161,9 @@ def legendre_features(
     sigma: float,
     order4: bool,
     ref: float,
-) -> np.ndarray:
+) -> tuple[np.ndarray, bool]:
     """``[xn, yn, an, r1, r2, theta]`` of :class:`LegendreFeatures`."""
-    mj = seed(m, dense, plane)
-    mu = centred(mj)
-    xn, yn, an = normalized_position(mj, mu, dense, a_star, z_star)
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
     theta = orientation(mu, order4, ref)
     r1, r2 = beta_terms(normalized_legendre(mj, mu, theta, rho, sigma))
     return finite_rows(np.vstack((xn, yn, an, r1, r2, theta)))
