@@ -29,9 +29,13 @@ import numba
 F = TypeVar("F", bound=Callable[..., object])
 
 
-def cache_dir() -> Path:
-    """Kernel cache folder for this exact source tree (see the module docstring)."""
-    root = Path(__file__).resolve().parent
+def cache_dir(root: Path | None = None) -> Path:
+    """Kernel cache folder for this exact source tree (see the module docstring).
+
+    Args:
+        root: The package folder whose ``*.py`` files the digest covers (default: legvs).
+    """
+    root = Path(__file__).resolve().parent if root is None else root
     digest = hashlib.sha256(numba.__version__.encode())
     for path in sorted(root.rglob("*.py")):
         digest.update(path.relative_to(root).as_posix().encode())

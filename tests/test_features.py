@@ -143,3 +143,24 @@ def test_sxsy_as_transcribed_rotate_with_the_target():
         out.append(complex(float(sx[0]), float(sy[0])))
     assert out[1] == pytest.approx(out[0], rel=1e-9)
     assert out[2] == pytest.approx(out[0] * np.exp(-1j * th), rel=1e-9)
+
+
+def test_the_documented_custom_feature_set(tmp_path, monkeypatch, rng):
+    """The example of docs/features.md ("Writing a feature set"), compiled, passes the FD check."""
+    import importlib.util
+    import re
+    from pathlib import Path
+
+    import numba
+    from test_interaction import check_feature_set
+
+    doc = (Path(__file__).parents[1] / "docs" / "features.md").read_text()
+    section = doc.split("## Writing a feature set", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    (tmp_path / "second_moments.py").write_text(code)
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cache"))  # keep it local
+    spec = importlib.util.spec_from_file_location("second_moments", tmp_path / "second_moments.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    for kind in ("points", "region"):
+        check_feature_set(module.SecondMomentFeatures(), kind, rng, "second-moments")

@@ -87,11 +87,9 @@ def test_raw_moment_interaction(kind, rng):
         assert np.all(np.abs(L - L_fd) <= 1e-6 * np.abs(L_fd) + 1e-9 * scale), kind
 
 
-@pytest.mark.parametrize("name,options", CASES)
-@pytest.mark.parametrize("kind", ["points", "region"])
-def test_feature_interaction_matrices(name, options, kind, rng):
+def check_feature_set(fs, kind: str, rng: np.random.Generator, label: str) -> None:
+    """Bind ``fs`` at the quadrilateral's goal; ``L_s`` vs finite differences at N_POSES poses."""
     pts = QUADRILATERAL if kind == "region" else np.r_[QUADRILATERAL, [[0.05, 0.02]]]
-    fs = make_feature_set(name, options)
     T_star = pin.SE3(np.eye(3), np.r_[pts.mean(0), -0.5])
     xy_star, _ = observe(T_star, pts)
     bound = fs.bind(moments_of(xy_star, kind, fs.moment_order()), 0.5)
@@ -109,9 +107,15 @@ def test_feature_interaction_matrices(name, options, kind, rng):
             d[ang] = wrap_angle(d[ang])
             return fv.s + d
 
-        assert_close(fv.L, fd_jacobian(value, T), f"{name} {options} {kind}")
+        assert_close(fv.L, fd_jacobian(value, T), f"{label} {kind}")
         checked += 1
     assert checked == N_POSES
+
+
+@pytest.mark.parametrize("name,options", CASES)
+@pytest.mark.parametrize("kind", ["points", "region"])
+def test_feature_interaction_matrices(name, options, kind, rng):
+    check_feature_set(make_feature_set(name, options), kind, rng, f"{name} {options}")
 
 
 def test_every_registered_set_is_checked():

@@ -1,0 +1,19 @@
+"""The kernel cache is keyed on the whole source tree, so it never serves stale code."""
+
+from __future__ import annotations
+
+from legvs.kernel import cache_dir
+
+
+def test_cache_folder_follows_every_source_file(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    src = tmp_path / "pkg"
+    (src / "sub").mkdir(parents=True)
+    (src / "a.py").write_text("X = 1\n")
+    (src / "sub" / "b.py").write_text("def f():\n    return 2\n")
+    first = cache_dir(src)
+    assert first.parent == tmp_path / "cache" / "legvs"
+    assert cache_dir(src) == first  # deterministic
+    (src / "sub" / "b.py").write_text("def f():\n    return 3\n")  # a callee's file changes
+    assert cache_dir(src) != first
+    assert cache_dir() != first  # the package's own tree has its own folder
