@@ -219,14 +219,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     """``legvs run FILE``."""
     sc = _load(args.file, args.set, args.features, args.backend, args.out)
     if args.view:
-        return _view(sc, args.file)
+        return _view(sc, args.file, args.argv)
     directory = experiment.default_directory(sc)
     res = _run_one(sc, args.file, directory, args.video or sc.output.video)
     _print_summary(res.summary, directory)
     return 0 if res.summary["converged"] else 1
 
 
-def _view(sc: Scenario, source: str) -> int:
+def _view(sc: Scenario, source: str, argv: Sequence[str]) -> int:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         print(
             "legvs run --view: no display available (DISPLAY is not set); run without "
@@ -237,21 +237,50 @@ def _view(sc: Scenario, source: str) -> int:
     if sc.backend != "mujoco":
         print("legvs run --view: expected backend mujoco, got kinematic", file=sys.stderr)
         return 2
+    if os.environ.get("MUJOCO_GL") != "glfw":
+        # The viewer's window is a GLFW (GLX) context; an EGL off-screen context in the same
+        # process makes its buffer swaps fail (GLXBadDrawable, measured under Xvfb). MuJoCo's
+        # backend is fixed at its first import, so restart with GLFW for both.
+        env = dict(os.environ, MUJOCO_GL="glfw")
+        os.execve(sys.executable, [sys.executable, "-m", "legvs.cli", *argv], env)
     prep = experiment.prepare(sc, source)
+    import mujoco
     import mujoco.viewer
 
     class Viewer:  # an experiment.FrameSink: the viewer shows the simulated arm live
         def __init__(self, sim: EyeInHand) -> None:
-            self.handle = mujoco.viewer.launch_passive(sim.scene.model, sim.data)
+            model = sim.scene.model
+            self.handle = mujoco.viewer.launch_passive(
+                model, sim.data, show_left_ui=False, show_right_ui=False
+            )
+            self.handle.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            self.handle.cam.fixedcamid = model.camera("overview").id
 
         def add(self, k: int, obs: object) -> None:
             self.handle.sync()
 
         def close(self) -> None:
+            if sys.stdin.isatty() and self.handle.is_running():
+                print("legvs run --view: run ended; close the viewer window to exit")
+                try:
+                    while self.handle.is_running():
+                        time.sleep(0.05)
+                except KeyboardInterrupt:
+                    pass
             self.handle.close()
+            deadline = time.monotonic() + 5.0  # let the viewer thread finish before exit:
+            while self.handle.is_running() and time.monotonic() < deadline:
+                time.sleep(0.01)  # GLFW's atexit teardown segfaults under a live window
 
-    experiment.simulate(prep, recorder_factory=Viewer)
-    return 0
+    tr, _ = experiment.simulate(prep, recorder_factory=Viewer)
+    print(
+        f"{tr.status}: {tr.message}; final translation "
+        f"{1e3 * float(tr.translation_error[-1]):.3g} mm, rotation "
+        f"{float(tr.rotation_error[-1]):.3g} deg"
+        if tr.iterations
+        else f"{tr.status}: {tr.message}"
+    )
+    return 0 if tr.converged else 1
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -447,7 +476,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
+    args.argv = argv
     try:
         return int(args.func(args))
     except LegvsError as exc:

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -180,3 +183,27 @@ def test_view_without_a_display_says_so(tmp_path, capsys, monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert cli.main(["run", str(ROOT / "scenarios" / "er2.yaml"), "--view"]) == 2
     assert "no display" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="needs Xvfb (Debian package xvfb)")
+def test_view_runs_the_servo_in_mujocos_viewer(tmp_path):
+    """``--view`` on a virtual display: the viewer opens, the run ends, the process exits
+    cleanly (no GLX error, no segfault at exit)."""
+    display = ":" + str(90 + (os.getpid() % 9))
+    xvfb = subprocess.Popen(
+        ["Xvfb", display, "-screen", "0", "1024x768x24"], stderr=subprocess.DEVNULL
+    )
+    try:
+        time.sleep(1.0)
+        env = dict(os.environ, DISPLAY=display)
+        env.pop("MUJOCO_GL", None)
+        res = subprocess.run(
+            [sys.executable, "-m", "legvs.cli", "run", str(ROOT / "scenarios" / "er2.yaml"),
+             "--view", "--set", "control.max_iterations=20"],
+            env=env, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=300,
+        )  # fmt: skip
+    finally:
+        xvfb.terminate()
+        xvfb.wait()
+    assert res.returncode == 1, res.stderr  # 20 iterations: not converged, but ran
+    assert "max_iterations: 20 iterations" in res.stdout
