@@ -475,10 +475,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _first_use_note() -> None:
+    """Say why the very first run pauses (the kernels compile once, then load from disk)."""
+    import numba
+
+    folder = numba.config.CACHE_DIR
+    if os.environ.get("NUMBA_CACHE_DIR") or not folder:
+        return
+    if not any(Path(folder).rglob("*.nbi")):  # no kernel index written yet
+        print(
+            f"legvs: first use: compiling the numeric kernels (about 15 s, once; cached in "
+            f"{folder})",
+            file=sys.stderr,
+        )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     args.argv = argv
+    if args.func in (cmd_run, cmd_compare, cmd_sweep):
+        _first_use_note()
     try:
         return int(args.func(args))
     except LegvsError as exc:

@@ -17,3 +17,18 @@ def test_cache_folder_follows_every_source_file(tmp_path, monkeypatch):
     (src / "sub" / "b.py").write_text("def f():\n    return 3\n")  # a callee's file changes
     assert cache_dir(src) != first
     assert cache_dir() != first  # the package's own tree has its own folder
+
+
+def test_first_use_is_announced_once(tmp_path, monkeypatch, capsys):
+    import numba
+
+    from legvs import cli
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    cli._first_use_note()
+    assert "compiling the numeric kernels" in capsys.readouterr().err
+    (tmp_path / "features_x").mkdir()
+    (tmp_path / "features_x" / "base.area-1.py311.nbi").write_bytes(b"")
+    cli._first_use_note()
+    assert capsys.readouterr().err == ""
