@@ -257,7 +257,9 @@ def run_loop(
     T = arr("T", (4, 4))
     L = arr("L", (k, 6))
     et, er = pose_errors(T, T_wc_star)
-    condition = condition_numbers(interaction_estimate(L, np.asarray(L_star), law.interaction))
+    # L^ of every iteration; "desired" is the one L*, repeated
+    L_hat = np.broadcast_to(interaction_estimate(L, np.asarray(L_star), law.interaction), L.shape)
+    condition = condition_numbers(L_hat)
     return Trajectory(
         names=features.names(),
         s_star=np.asarray(s_star),

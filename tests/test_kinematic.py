@@ -85,3 +85,17 @@ def test_noise_is_seeded():
     b = simulate_kinematic(make_feature_set("legendre"), Target(pts), T0, seed=3, **kw)
     c = simulate_kinematic(make_feature_set("legendre"), Target(pts), T0, seed=4, **kw)
     assert np.array_equal(a.v_c, b.v_c) and not np.array_equal(a.v_c, c.v_c)
+
+
+@pytest.mark.parametrize("interaction", ["current", "desired", "mean"])
+def test_record_has_one_row_per_iteration(interaction):
+    tg = Target(QUADRILATERAL)
+    T0 = offset_pose(tg, desired_pose(tg), [0.05, -0.05, -0.1], [5, -5, 10])
+    law = ServoLaw(interaction=interaction)
+    tr = simulate_kinematic(make_feature_set("legendre"), tg, T0, law, RunConfig(max_iterations=30))
+    n = tr.iterations
+    assert n == 30
+    assert tr.condition.shape == tr.translation_error.shape == tr.rotation_error.shape == (n,)
+    assert tr.L.shape == (n, 6, 6)
+    L_hat = {"current": tr.L, "desired": tr.L_star, "mean": 0.5 * (tr.L + tr.L_star)}[interaction]
+    assert np.allclose(tr.condition, np.linalg.cond(np.broadcast_to(L_hat, tr.L.shape)))
