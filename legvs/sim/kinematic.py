@@ -72,8 +72,10 @@ class FreeFlyingCamera:
         xy, plane, d, z_min, inside = view(
             self.T_wc.inverse().homogeneous, self.target.points_3d, *self._box
         )
-        if z_min <= 1e-6 or abs(d) < 1e-12:
+        if z_min <= 1e-6:
             raise TargetLost("target behind the camera")
+        if abs(d) < 1e-12:
+            raise TargetLost("camera centre on the target plane (target seen edge-on)")
         if not inside:
             raise TargetLost("target left the field of view")
         if noisy and self.noise_px > 0:
