@@ -17,6 +17,7 @@ import json
 import math
 import os
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Sequence
@@ -250,9 +251,12 @@ def _view(sc: Scenario, source: str, argv: Sequence[str]) -> int:
     class Viewer:  # an experiment.FrameSink: the viewer shows the simulated arm live
         def __init__(self, sim: EyeInHand) -> None:
             model = sim.scene.model
+            before = set(threading.enumerate())
             self.handle = mujoco.viewer.launch_passive(
                 model, sim.data, show_left_ui=False, show_right_ui=False
             )
+            # The handle does not expose the viewer's thread; keep it to join at close.
+            self.threads = [t for t in threading.enumerate() if t not in before]
             self.handle.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
             self.handle.cam.fixedcamid = model.camera("overview").id
 
@@ -268,9 +272,11 @@ def _view(sc: Scenario, source: str, argv: Sequence[str]) -> int:
                 except KeyboardInterrupt:
                     pass
             self.handle.close()
-            deadline = time.monotonic() + 5.0  # let the viewer thread finish before exit:
-            while self.handle.is_running() and time.monotonic() < deadline:
-                time.sleep(0.01)  # GLFW's atexit teardown segfaults under a live window
+            # Join the viewer thread: it still destroys its window after is_running() turns
+            # False, and GLFW's atexit teardown segfaults if it runs meanwhile (measured: 2
+            # exits in 6 crashed when waiting on is_running() only).
+            for thread in self.threads:
+                thread.join(timeout=10.0)
 
     tr, _ = experiment.simulate(prep, recorder_factory=Viewer)
     print(

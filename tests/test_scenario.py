@@ -7,7 +7,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -189,12 +188,13 @@ def test_view_without_a_display_says_so(tmp_path, capsys, monkeypatch):
 def test_view_runs_the_servo_in_mujocos_viewer(tmp_path):
     """``--view`` on a virtual display: the viewer opens, the run ends, the process exits
     cleanly (no GLX error, no segfault at exit)."""
-    display = ":" + str(90 + (os.getpid() % 9))
+    # -displayfd: Xvfb picks a free display and prints its number once it accepts clients.
     xvfb = subprocess.Popen(
-        ["Xvfb", display, "-screen", "0", "1024x768x24"], stderr=subprocess.DEVNULL
-    )
+        ["Xvfb", "-displayfd", "1", "-screen", "0", "1024x768x24"],
+        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+    )  # fmt: skip
     try:
-        time.sleep(1.0)
+        display = ":" + xvfb.stdout.readline().strip()
         env = dict(os.environ, DISPLAY=display)
         env.pop("MUJOCO_GL", None)
         res = subprocess.run(
