@@ -32,3 +32,23 @@ def test_first_use_is_announced_once(tmp_path, monkeypatch, capsys):
     (tmp_path / "features_x" / "base.area-1.py311.nbi").write_bytes(b"")
     cli._first_use_note()
     assert capsys.readouterr().err == ""
+
+
+def test_the_finite_difference_checks_pass_as_plain_python():
+    """``NUMBA_DISABLE_JIT=1`` runs the kernels' source as Python (for reading and stepping
+    through in a debugger, docs/speed.md): the interaction matrices must still match the
+    geometry in that mode."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    tests = Path(__file__).parent
+    res = subprocess.run(
+        [sys.executable, "-m", "pytest", "-o", "addopts=", "-q", "-p", "no:cacheprovider",
+         str(tests / "test_interaction.py")],
+        env=dict(os.environ, NUMBA_DISABLE_JIT="1"), cwd=tests.parent,
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert " passed" in res.stdout and "skipped" not in res.stdout
