@@ -20,7 +20,7 @@ import sys
 import threading
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -207,11 +207,17 @@ def _print_summary(summary: dict[str, object], directory: Path) -> None:
     print(f"written    {directory}/")
 
 
-def _run_one(sc: Scenario, source: str, directory: Path, video: bool) -> experiment.RunResult:
+def _run_one(
+    sc: Scenario,
+    source: str,
+    directory: Path,
+    video: bool,
+    sinks: Sequence[Callable[[EyeInHand], experiment.FrameSink]] = (),
+) -> experiment.RunResult:
     prep = experiment.prepare(sc, source)
     bar = Progress(f"{sc.name}/{sc.features.set}")
     try:
-        return experiment.execute(prep, directory, bar, video)
+        return experiment.execute(prep, directory, bar, video, sinks)
     finally:
         bar.done()
 
@@ -219,32 +225,31 @@ def _run_one(sc: Scenario, source: str, directory: Path, video: bool) -> experim
 def cmd_run(args: argparse.Namespace) -> int:
     """``legvs run FILE``."""
     sc = _load(args.file, args.set, args.features, args.backend, args.out)
-    if args.view:
-        return _view(sc, args.file, args.argv)
+    sinks = [_viewer(sc, args.argv)] if args.view else []
     directory = experiment.default_directory(sc)
-    res = _run_one(sc, args.file, directory, args.video or sc.output.video)
+    res = _run_one(sc, args.file, directory, args.video or sc.output.video, sinks)
     _print_summary(res.summary, directory)
     return 0 if res.summary["converged"] else 1
 
 
-def _view(sc: Scenario, source: str, argv: Sequence[str]) -> int:
+def _viewer(sc: Scenario, argv: Sequence[str]) -> Callable[[EyeInHand], experiment.FrameSink]:
+    """The frame sink of ``--view``: MuJoCo's passive viewer on the arm.
+
+    Restarts the process with ``MUJOCO_GL=glfw`` when needed (``argv`` are its arguments).
+    """
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        print(
-            "legvs run --view: no display available (DISPLAY is not set); run without "
-            "--view to record plots and videos instead",
-            file=sys.stderr,
+        raise LegvsError(
+            "run --view: no display available (DISPLAY is not set); run without "
+            "--view to record plots and videos instead"
         )
-        return 2
     if sc.backend != "mujoco":
-        print("legvs run --view: expected backend mujoco, got kinematic", file=sys.stderr)
-        return 2
+        raise LegvsError("run --view: expected backend mujoco, got kinematic")
     if os.environ.get("MUJOCO_GL") != "glfw":
         # The viewer's window is a GLFW (GLX) context; an EGL off-screen context in the same
         # process makes its buffer swaps fail (GLXBadDrawable, measured under Xvfb). MuJoCo's
         # backend is fixed at its first import, so restart with GLFW for both.
         env = dict(os.environ, MUJOCO_GL="glfw")
         os.execve(sys.executable, [sys.executable, "-m", "legvs.cli", *argv], env)
-    prep = experiment.prepare(sc, source)
     import mujoco
     import mujoco.viewer
 
@@ -278,15 +283,7 @@ def _view(sc: Scenario, source: str, argv: Sequence[str]) -> int:
             for thread in self.threads:
                 thread.join(timeout=10.0)
 
-    tr, _ = experiment.simulate(prep, recorder_factory=Viewer)
-    print(
-        f"{tr.status}: {tr.message}; final translation "
-        f"{1e3 * float(tr.translation_error[-1]):.3g} mm, rotation "
-        f"{float(tr.rotation_error[-1]):.3g} deg"
-        if tr.iterations
-        else f"{tr.status}: {tr.message}"
-    )
-    return 0 if tr.converged else 1
+    return Viewer
 
 
 def cmd_compare(args: argparse.Namespace) -> int:

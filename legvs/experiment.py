@@ -12,7 +12,7 @@ import csv
 import dataclasses
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
@@ -183,9 +183,14 @@ def default_directory(sc: Scenario) -> Path:
 def simulate(
     prep: Prepared,
     on_iteration: Callable[[int, Observation], None] | None = None,
-    recorder_factory: Callable[[EyeInHand], FrameSink] | None = None,
+    sinks: Sequence[Callable[[EyeInHand], FrameSink]] = (),
 ) -> tuple[Trajectory, tuple[np.ndarray, np.ndarray] | None]:
-    """Run a prepared scenario; returns the trajectory and the arm's joint limits (or None)."""
+    """Run a prepared scenario; returns the trajectory and the arm's joint limits (or None).
+
+    ``sinks`` make the frame sinks of an arm run (video recorder, viewer) once its simulation
+    exists; each receives every iteration and is closed, in reverse order, however the run
+    ends. The free-flying camera renders nothing and ignores them.
+    """
     sc = prep.scenario
     if sc.backend == "kinematic":
         tr = simulate_kinematic(
@@ -219,15 +224,17 @@ def simulate(
         r.mode,
         sc.noise.seed,
     )
-    recorder = recorder_factory(sim) if recorder_factory is not None else None
+    opened: list[FrameSink] = []
 
     def step(k: int, obs: Observation) -> None:
         if on_iteration is not None:
             on_iteration(k, obs)
-        if recorder is not None:
-            recorder.add(k, obs)
+        for sink in opened:
+            sink.add(k, obs)
 
     try:
+        for make in sinks:
+            opened.append(make(sim))
         start = prep.T_oc0 if prep.T_oc0 is not None else np.array(sc.start.joints)
         try:
             tr = simulate_arm(
@@ -239,9 +246,11 @@ def simulate(
             ) from None
         return tr, (sim.arm.lower, sim.arm.upper)
     finally:
-        if recorder is not None:
-            recorder.close()
-        sim.close()
+        try:
+            for sink in reversed(opened):
+                sink.close()
+        finally:
+            sim.close()
 
 
 def execute(
@@ -249,22 +258,27 @@ def execute(
     directory: Path,
     progress: Callable[[int, int, float], None] | None = None,
     video: bool = False,
+    sinks: Sequence[Callable[[EyeInHand], FrameSink]] = (),
 ) -> RunResult:
-    """Run a prepared scenario and write its outputs into ``directory``."""
+    """Run a prepared scenario and write its outputs into ``directory``.
+
+    ``video`` adds the MP4 recorder to ``sinks`` (see :func:`simulate`).
+    """
     directory.mkdir(parents=True, exist_ok=True)
 
     def on_iteration(k: int, obs: Observation) -> None:
         if progress is not None:
             progress(k, prep.config.max_iterations, 0.0)
 
-    factory = None
+    factories = list(sinks)
     if video and prep.scenario.backend == "mujoco":
         from legvs.video import Recorder
 
-        def factory(sim: EyeInHand) -> FrameSink:
+        def recorder(sim: EyeInHand) -> FrameSink:
             return Recorder(sim, directory, prep.scenario.camera.rate_hz)
 
-    tr, limits = simulate(prep, on_iteration, factory)
+        factories.append(recorder)
+    tr, limits = simulate(prep, on_iteration, factories)
     summary = write_outputs(prep.scenario, tr, directory, limits)
     return RunResult(tr, directory, summary, limits)
 

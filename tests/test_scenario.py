@@ -187,7 +187,7 @@ def test_view_without_a_display_says_so(tmp_path, capsys, monkeypatch):
 @pytest.mark.skipif(shutil.which("Xvfb") is None, reason="needs Xvfb (Debian package xvfb)")
 def test_view_runs_the_servo_in_mujocos_viewer(tmp_path):
     """``--view`` on a virtual display: the viewer opens, the run ends, the process exits
-    cleanly (no GLX error, no segfault at exit)."""
+    cleanly (no GLX error, no segfault at exit) and the run is recorded as without `--view`."""
     # -displayfd: Xvfb picks a free display and prints its number once it accepts clients.
     xvfb = subprocess.Popen(
         ["Xvfb", "-displayfd", "1", "-screen", "0", "1024x768x24"],
@@ -199,7 +199,7 @@ def test_view_runs_the_servo_in_mujocos_viewer(tmp_path):
         env.pop("MUJOCO_GL", None)
         res = subprocess.run(
             [sys.executable, "-m", "legvs.cli", "run", str(ROOT / "scenarios" / "er2.yaml"),
-             "--view", "--set", "control.max_iterations=20"],
+             "--view", "--set", "control.max_iterations=20", "--out", str(tmp_path / "run")],
             env=env, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=300,
         )  # fmt: skip
     finally:
@@ -207,3 +207,6 @@ def test_view_runs_the_servo_in_mujocos_viewer(tmp_path):
         xvfb.wait()
     assert res.returncode == 1, res.stderr  # 20 iterations: not converged, but ran
     assert "max_iterations: 20 iterations" in res.stdout
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())  # recorded as `run`
+    assert summary["iterations"] == 20 and summary["status"] == "max_iterations"
+    assert (tmp_path / "run" / "trajectory.npz").is_file()
