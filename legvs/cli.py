@@ -270,6 +270,8 @@ def _viewer(sc: Scenario, argv: Sequence[str]) -> Callable[[EyeInHand], experime
 
         def close(self) -> None:
             if sys.stdin.isatty() and self.handle.is_running():
+                if sys.stderr.isatty():
+                    sys.stderr.write("\n")  # below the progress bar, which is still drawn
                 print("legvs run --view: run ended; close the viewer window to exit")
                 try:
                     while self.handle.is_running():
