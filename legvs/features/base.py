@@ -5,7 +5,7 @@ on the desired image (the desired area ``a*`` and depth ``Z*`` of ``a_n``, and a
 resolved automatically from the desired moments) and returns a bound copy;
 :meth:`FeatureSet.evaluate` then maps a moment table and the plane ``(A, B, C)`` to a
 :class:`FeatureValue`. Every ``L_s`` is obtained by the chain rule through
-:mod:`legvs.features.jet`, never from a hand-copied closed form.
+:mod:`legvs.jet`, never from a hand-copied closed form.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy.typing as npt
 
 from legvs.errors import DegenerateError, InputError
 from legvs.features.moment_jet import moment_jet, seed
-from legvs.jet import atan2, div, mul, rdiv, sqrt
+from legvs.jet import atan2, div, mul, offset, rdiv, sqrt
 from legvs.kernel import kernel
 from legvs.moments.geometric import Moments
 from legvs.moments.transforms import about
@@ -235,6 +235,28 @@ def position_features(
 
 
 @kernel
-def orientation_alpha(mu: np.ndarray) -> np.ndarray:
-    """``alpha = 1/2 atan2(2 mu11, mu20 - mu02)``: principal-axis angle [rad] (eq. 2)."""
-    return 0.5 * atan2(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2])
+def relative_angle(y: np.ndarray, x: np.ndarray, ref: float, fold: int) -> np.ndarray:
+    """``atan2(y, x) / fold`` taken on the branch centred on ``ref`` [rad].
+
+    Rotating ``(x, y)`` by ``-fold * ref`` first puts the atan2 cut half a period away from the
+    reference, so the feature is continuous around the goal.
+    """
+    c, s = np.cos(fold * ref), np.sin(fold * ref)
+    return offset(atan2(c * y - s * x, c * x + s * y) / fold, ref)
+
+
+@kernel
+def orientation_alpha(mu: np.ndarray, ref: float = 0.0) -> np.ndarray:
+    """``alpha = 1/2 atan2(2 mu11, mu20 - mu02)``: principal-axis angle [rad] (eq. 2).
+
+    Taken on the branch centred on ``ref`` (:func:`relative_angle`); ``mu``: centred moments.
+    """
+    return relative_angle(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2], ref, 2)
+
+
+@kernel
+def anisotropy(mu: np.ndarray) -> float:
+    """Relative anisotropy ``|mu20 - mu02 + 2i mu11| / (mu20 + mu02)`` of the second-order
+    tensor (values of the centred moments): 0 when ``alpha`` is undefined (square, disc)."""
+    v20, v02, v11 = mu[2, 0, 0], mu[0, 2, 0], mu[1, 1, 0]
+    return math.hypot(v20 - v02, 2.0 * v11) / abs(v20 + v02)

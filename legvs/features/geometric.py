@@ -39,6 +39,7 @@ import numpy as np
 from legvs.errors import DegenerateError, expect
 from legvs.features.base import (
     FeatureSet,
+    anisotropy,
     centred,
     finite_rows,
     orientation_alpha,
@@ -103,15 +104,14 @@ def disambiguated_alpha(mu: np.ndarray, alpha_ref: float) -> np.ndarray:
     For (nearly) centrally symmetric targets that moment vanishes and its sign is noise;
     then the half-turn closest to ``alpha_ref`` is kept instead (``nan``: no reference yet).
     """
-    v20, v02, v11 = mu[2, 0, 0], mu[0, 2, 0], mu[1, 1, 0]
-    if np.hypot(v20 - v02, 2 * v11) <= 1e-9 * abs(v20 + v02):
+    if not anisotropy(mu) > 1e-9:  # nan (a zero-size target) counts as isotropic
         raise DegenerateError(
             "feature 'alpha' is undefined: the second-order tensor is isotropic "
             "(e.g. a square or a disc); use the legendre set's theta4"
         )
-    alpha = orientation_alpha(mu)
+    alpha = orientation_alpha(mu, 0.0)
     t = _third_along(mu, alpha[0])
-    scale = abs(v20 + v02) ** 1.5 / max(mu[0, 0, 0], 1e-300) ** 0.5
+    scale = abs(mu[2, 0, 0] + mu[0, 2, 0]) ** 1.5 / max(mu[0, 0, 0], 1e-300) ** 0.5
     out = alpha.copy()
     if abs(t) > 1e-3 * scale or np.isnan(alpha_ref):
         if t < 0:

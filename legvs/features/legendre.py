@@ -29,13 +29,16 @@ import numpy as np
 from legvs.errors import expect
 from legvs.features.base import (
     FeatureSet,
+    anisotropy,
     area,
     centred,
     centroid,
     finite_rows,
+    orientation_alpha,
     position_features,
+    relative_angle,
 )
-from legvs.jet import atan2, div, mul, offset, power, sqrt
+from legvs.jet import div, mul, power, sqrt
 from legvs.kernel import kernel
 from legvs.moments.legendre import legendre_transform
 from legvs.moments.transforms import about, rotated, scaled
@@ -51,17 +54,6 @@ def shifted_moments(mj: np.ndarray, mu: np.ndarray, rho: float, sigma: float) ->
     ys = sigma * sqrt(div(7.5 * mu[0, 2], m00))
     xg, yg = centroid(mj)
     return about(mj, xg - xs, yg - ys)
-
-
-@kernel
-def relative_angle(y: np.ndarray, x: np.ndarray, ref: float, fold: int) -> np.ndarray:
-    """``atan2(y, x) / fold`` taken on the branch centred on ``ref`` [rad].
-
-    Rotating ``(x, y)`` by ``-fold * ref`` first puts the atan2 cut half a period away from the
-    reference, so the feature is continuous around the goal.
-    """
-    c, s = np.cos(fold * ref), np.sin(fold * ref)
-    return offset(atan2(c * y - s * x, c * x + s * y) / fold, ref)
 
 
 @kernel
@@ -106,7 +98,7 @@ def orientation(mu: np.ndarray, order4: bool, ref: float) -> np.ndarray:
     """The target's orientation: ``theta4`` if ``order4``, else ``alpha`` (eq. 2) [rad]."""
     if order4:
         return theta4(mu, ref)
-    return relative_angle(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2], ref, 2)
+    return orientation_alpha(mu, ref)
 
 
 @kernel
@@ -290,9 +282,7 @@ class LegendreFeatures(FeatureSet):
         mu = centred(mj)
         choice = self.orientation
         if choice == "auto":
-            v = mu[..., 0]
-            aniso = np.hypot(v[2, 0] - v[0, 2], 2 * v[1, 1]) / (v[2, 0] + v[0, 2])
-            choice = "theta4" if aniso < self.symmetry_tol else "alpha"
+            choice = "theta4" if anisotropy(mu) < self.symmetry_tol else "alpha"
         ref = float(orientation(mu, choice == "theta4", 0.0)[0])
         return dataclasses.replace(self, orientation=choice, angle_ref=ref)
 
