@@ -335,7 +335,7 @@ def simulate_kinematic(
         features: An unbound feature set (bound here at the desired pose).
         target: The planar target.
         T_wc0: Initial camera pose in the world (target) frame.
-        law: Servo law (default: gain 0.5, ``L^`` at the current pose).
+        law: Servo law (default :class:`ServoLaw`: gain 0.5, ``L^`` the mean of ``L`` and ``L*``).
         config: Loop settings.
         intrinsics: Camera (default :data:`DEFAULT_INTRINSICS`).
         depth: Desired depth ``Z*`` [m].
