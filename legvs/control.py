@@ -36,8 +36,9 @@ class AdaptiveGain:
     l0_slope: float
 
     def __post_init__(self) -> None:
-        expect(self.l0 > self.linf > 0, "gain.l0/linf", "l0 > linf > 0", (self.l0, self.linf))
-        expect(self.l0_slope > 0, "gain.l0_slope", "a positive slope", self.l0_slope)
+        expect(self.linf > 0, "control.gain.linf", "a positive gain", self.linf)
+        expect(self.linf < self.l0, "control.gain.l0", f"a gain above linf = {self.linf}", self.l0)
+        expect(self.l0_slope > 0, "control.gain.slope", "a positive slope", self.l0_slope)
 
     def __call__(self, norm_e: float) -> float:
         d = self.l0 - self.linf

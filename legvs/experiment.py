@@ -1,9 +1,10 @@
 """From a :class:`~legvs.scenario.Scenario` to a recorded run on disk.
 
-:func:`prepare` turns the scenario into runtime objects and checks, before anything runs,
-that the desired and start poses are reachable (IK inside the joint limits for the arm,
-target in view for both backends). :func:`execute` runs it and always writes its outputs,
-even when the run is interrupted or fails midway (:func:`write_outputs`).
+Data flows one way: :func:`prepare` reads the scenario once and returns a complete,
+immutable :class:`Experiment` (target, feature set, servo law, loop settings, the
+backend's plan with its placements resolved and checked, outputs); :func:`simulate` runs
+it without going back to the scenario; :func:`execute` runs it and always writes its
+outputs, even when the run is interrupted or fails midway (:func:`write_outputs`).
 """
 
 from __future__ import annotations
@@ -15,30 +16,30 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
-import yaml
 
 from legvs.assets import RobotDescription, robot_description
-from legvs.camera import Intrinsics
 from legvs.control import AdaptiveGain, ServoLaw
-from legvs.errors import InputError, TargetLost, UnreachableError
+from legvs.errors import InputError, TargetLost
 from legvs.features.base import FeatureSet
 from legvs.features.registry import make_feature_set
 from legvs.geometry import project, transform_points
-from legvs.runner import RunConfig, Trajectory, simulate_arm, simulate_kinematic
+from legvs.runner import RunConfig, run_loop, teach
 from legvs.scenario import Scenario, to_mapping
+from legvs.sim.base import Backend, BackendPlan, backend_planner
+from legvs.sim.models import ArmDynamics, CameraModel, NoiseModel, TargetModel, World
 from legvs.sim.observation import Observation
-from legvs.targets import TARGETS, Target, desired_pose, offset_pose
-
-if TYPE_CHECKING:
-    from legvs.sim.mujoco import EyeInHand
+from legvs.targets import TARGETS, Target, offset_pose, target_kind
+from legvs.targets.poses import desired_pose
+from legvs.trajectory import Trajectory
 
 
 class FrameSink(Protocol):
-    """Receives each iteration of an arm run (video recorder, interactive viewer)."""
+    """Receives each iteration of a run (video recorder, interactive viewer)."""
 
     def add(self, k: int, obs: Observation) -> None: ...
 
@@ -46,29 +47,50 @@ class FrameSink(Protocol):
 
 
 @dataclass(frozen=True)
-class Prepared:
-    """A scenario's runtime objects.
+class Outputs:
+    """What a run writes.
 
     Attributes:
-        scenario: The validated scenario.
+        directory: Output folder, or None for ``runs/<name>-<features>-<time>/``.
+        plots: PNG and PDF figures.
+        video: MP4 videos of a rendering backend.
+        fps: Frame rate of the videos [Hz] (the camera rate: real time).
+    """
+
+    directory: Path | None
+    plots: bool
+    video: bool
+    fps: float
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A scenario's runtime objects, complete and checked (nothing is simulated yet).
+
+    Attributes:
+        scenario: The validated scenario (recorded as ``scenario.yaml``).
+        name: Name in outputs; backend: the backend's name; feature_spec: the set's name.
         features: The (unbound) feature set.
         target: The target geometry (object frame).
+        plan: The backend's plan: goal and start placements, resolved once.
         law, config: Servo law and loop settings.
         T_oc_star, T_oc0: Desired and start camera poses in the target frame
             (``T_oc0`` is None when the start is a joint configuration).
-        intrinsics: Camera intrinsics.
-        robot: The arm's description (``mujoco``), else None.
+        outputs: What the run writes.
     """
 
     scenario: Scenario
+    name: str
+    backend: str
+    feature_spec: str
     features: FeatureSet
     target: Target
+    plan: BackendPlan
     law: ServoLaw
     config: RunConfig
     T_oc_star: pin.SE3
     T_oc0: pin.SE3 | None
-    intrinsics: Intrinsics
-    robot: RobotDescription | None
+    outputs: Outputs
 
 
 def _robot(sc: Scenario) -> RobotDescription:
@@ -81,12 +103,33 @@ def _robot(sc: Scenario) -> RobotDescription:
     return desc
 
 
-def _in_view(intr: Intrinsics, target: Target, T_oc: pin.SE3) -> bool:
-    p = transform_points(T_oc.inverse(), target.points_3d)
-    return bool(np.all(p[:, 2] > 1e-3)) and intr.in_view(project(p))
+def _check_in_view(world: World, T_oc: pin.SE3, key: str, source: str) -> None:
+    p = transform_points(T_oc.inverse(), world.target.target.points_3d)
+    if not (bool(np.all(p[:, 2] > 1e-3)) and world.camera.intrinsics.in_view(project(p))):
+        raise InputError(
+            f"{source}: {key}: expected a pose with the whole target in view, "
+            f"got camera at {np.round(T_oc.translation, 3).tolist()} m (target frame)"
+        )
 
 
-def prepare(sc: Scenario, source: str = "<scenario>") -> Prepared:
+def _plan(
+    backend: str,
+    world: World,
+    T_oc_star: pin.SE3,
+    start: pin.SE3 | npt.ArrayLike,
+    settings: object,
+    source: str,
+) -> BackendPlan:
+    for key, T in (("desired", T_oc_star), ("start", start)):
+        if isinstance(T, pin.SE3):
+            _check_in_view(world, T, key, source)
+    try:
+        return backend_planner(backend)(world, T_oc_star, start, settings)
+    except InputError as exc:  # unreachable pose, bad joints, unknown tool frame...
+        raise type(exc)(f"{source}: {exc}") from None
+
+
+def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     """Build and check everything a run needs; nothing is simulated.
 
     Raises:
@@ -94,12 +137,13 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Prepared:
     """
     t = sc.target
     pts = np.array(t.points if t.shape == "custom" else TARGETS[t.shape], dtype=float)
-    target = Target(pts, t.kind)
+    try:
+        target = target_kind(t.kind).from_spec(pts, t)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
     c = sc.control
     gain = (
-        AdaptiveGain(float(c.gain["l0"]), float(c.gain["linf"]), float(c.gain["slope"]))
-        if isinstance(c.gain, dict)
-        else c.gain
+        c.gain if isinstance(c.gain, float) else AdaptiveGain(c.gain.l0, c.gain.linf, c.gain.slope)
     )
     law = ServoLaw(
         gain,
@@ -123,42 +167,48 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Prepared:
     T_oc0 = None
     if sc.start.joints is None:
         T_oc0 = offset_pose(target, T_star, sc.start.translation, sc.start.rpy_deg)
-    intr = Intrinsics.from_fovy(*sc.camera.resolution, sc.camera.fovy_deg)
-    for key, T in (("desired", T_star), ("start", T_oc0)):
-        if T is not None and not _in_view(intr, target, T):
-            raise InputError(
-                f"{source}: {key}: expected a pose with the whole target in view, "
-                f"got camera at {np.round(T.translation, 3).tolist()} m (target frame)"
-            )
-    robot = None
+    camera = CameraModel(*sc.camera.resolution, sc.camera.fovy_deg, sc.camera.hand_eye.se3())
+    world = World(
+        camera,
+        TargetModel(target, sc.target.pose.se3()),
+        NoiseModel(sc.noise.pixel_sigma, sc.noise.frame_sigma, sc.noise.seed),
+    )
+    settings = None
     if sc.backend == "mujoco":
-        robot = _robot(sc)
-        from legvs.robot import Arm
-        from legvs.sim.scene import mount_pose
+        from legvs.sim.arm import ArmSettings
 
+        r = sc.robot
         try:
-            arm = Arm(robot, sc.camera.hand_eye.se3(), mount_pose())
-        except UnreachableError:
-            raise
-        except InputError as exc:  # unknown URDF or tool frame, wrong q_home length
-            raise InputError(f"{source}: {exc}") from None
-        T_wo = sc.target.pose.se3()
-        try:
-            q_star = arm.inverse_kinematics(T_wo * T_star)
-        except UnreachableError as exc:
-            raise UnreachableError(f"{source}: desired.{exc}") from None
-        if T_oc0 is not None:
-            try:
-                arm.inverse_kinematics(T_wo * T_oc0, seeds=[q_star, arm.q_home])
-            except UnreachableError as exc:
-                raise UnreachableError(f"{source}: start.{exc}") from None
-        elif len(sc.start.joints) != arm.model.nq or not arm.within_limits(sc.start.joints):
-            raise InputError(
-                f"{source}: start.joints: expected {arm.model.nq} angles inside "
-                f"the joint limits, got {list(sc.start.joints)}"
+            settings = ArmSettings(
+                _robot(sc),
+                ArmDynamics(r.armature, r.damping, r.gravity_compensation, r.kv_scale, r.timestep),
+                r.mode,
             )
+        except InputError as exc:
+            raise InputError(f"{source}: {exc}") from None
+    start = T_oc0 if T_oc0 is not None else np.array(sc.start.joints)
+    plan = _plan(sc.backend, world, T_star, start, settings, source)
     features = make_feature_set(sc.features.set, sc.features.options)
-    return Prepared(sc, features, target, law, config, T_star, T_oc0, intr, robot)
+    o = sc.output
+    outputs = Outputs(
+        Path(o.directory) if o.directory else None, o.plots, o.video, sc.camera.rate_hz
+    )
+    return Experiment(
+        sc, sc.name, sc.backend, sc.features.set, features, target, plan, law, config, T_star,
+        T_oc0, outputs,
+    )  # fmt: skip
+
+
+def replan_start(exp: Experiment, T_oc0: pin.SE3) -> Experiment:
+    """The same experiment from another start pose (target frame), checked like ``prepare``.
+
+    Raises:
+        InputError: the start is out of view or unreachable.
+    """
+    p = exp.plan
+    world = getattr(p, "world")  # noqa: B009  (every plan holds its world)
+    plan = _plan(exp.backend, world, exp.T_oc_star, T_oc0, getattr(p, "settings", None), "start")
+    return dataclasses.replace(exp, plan=plan, T_oc0=T_oc0)
 
 
 # -- running --------------------------------------------------------------------------------
@@ -172,58 +222,26 @@ class RunResult:
     joint_limits: tuple[np.ndarray, np.ndarray] | None
 
 
-def default_directory(sc: Scenario) -> Path:
+def default_directory(exp: Experiment) -> Path:
     """``runs/<scenario>-<features>-<timestamp>/`` (or the scenario's output.directory)."""
-    if sc.output.directory:
-        return Path(sc.output.directory)
+    if exp.outputs.directory is not None:
+        return exp.outputs.directory
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    return Path("runs") / f"{sc.name}-{sc.features.set}-{stamp}"
+    return Path("runs") / f"{exp.name}-{exp.feature_spec}-{stamp}"
 
 
 def simulate(
-    prep: Prepared,
+    exp: Experiment,
     on_iteration: Callable[[int, Observation], None] | None = None,
-    sinks: Sequence[Callable[[EyeInHand], FrameSink]] = (),
-) -> tuple[Trajectory, tuple[np.ndarray, np.ndarray] | None]:
-    """Run a prepared scenario; returns the trajectory and the arm's joint limits (or None).
+    sinks: Sequence[Callable[[Backend], FrameSink]] = (),
+) -> Trajectory:
+    """Run a prepared experiment; returns its trajectory.
 
-    ``sinks`` make the frame sinks of an arm run (video recorder, viewer) once its simulation
+    ``sinks`` make the frame sinks of the run (video recorder, viewer) once its backend
     exists; each receives every iteration and is closed, in reverse order, however the run
-    ends. The free-flying camera renders nothing and ignores them.
+    ends, and the backend is closed after them.
     """
-    sc = prep.scenario
-    if sc.backend == "kinematic":
-        tr = simulate_kinematic(
-            prep.features,
-            prep.target,
-            prep.T_oc0,
-            prep.law,
-            prep.config,
-            prep.intrinsics,
-            sc.desired.depth,
-            sc.noise.pixel_sigma,
-            sc.noise.seed,
-            prep.T_oc_star,
-            on_iteration,
-        )
-        return tr, None
-    from legvs.sim.mujoco import make_eye_in_hand
-    from legvs.sim.scene import ArmDynamics, CameraModel, TargetModel
-    from legvs.vision import VisionConfig
-
-    r = sc.robot
-    camera = CameraModel(*sc.camera.resolution, sc.camera.fovy_deg, sc.camera.hand_eye.se3())
-    tm = TargetModel(prep.target, sc.target.pose.se3(), sc.target.dot_radius)
-    sim = make_eye_in_hand(
-        prep.robot,
-        camera,
-        tm,
-        prep.features.moment_order(),
-        ArmDynamics(r.armature, r.damping, r.gravity_compensation, r.kv_scale, r.timestep),
-        VisionConfig(frame_noise=sc.noise.frame_sigma, centroid_noise_px=sc.noise.pixel_sigma),
-        r.mode,
-        sc.noise.seed,
-    )
+    backend = exp.plan.build(exp.features.moment_order())
     opened: list[FrameSink] = []
 
     def step(k: int, obs: Observation) -> None:
@@ -234,71 +252,71 @@ def simulate(
 
     try:
         for make in sinks:
-            opened.append(make(sim))
-        start = prep.T_oc0 if prep.T_oc0 is not None else np.array(sc.start.joints)
+            opened.append(make(backend))
         try:
-            tr = simulate_arm(
-                prep.features, sim, prep.T_oc_star, start, prep.law, prep.config, step
-            )
-        except TargetLost as exc:  # not even the goal image could be segmented
+            goal = teach(backend, exp.features, exp.plan.goal)
+        except TargetLost as exc:  # not even the goal image could be measured
             raise InputError(
-                f"desired: expected the target segmented at the desired pose, got: {exc}"
+                f"desired: expected the target measured at the desired pose, got: {exc}"
             ) from None
-        return tr, (sim.arm.lower, sim.arm.upper)
+        backend.reset(exp.plan.start)
+        return run_loop(backend, goal, exp.law, exp.config, step)
     finally:
         try:
             for sink in reversed(opened):
                 sink.close()
         finally:
-            sim.close()
+            backend.close()
 
 
 def execute(
-    prep: Prepared,
+    exp: Experiment,
     directory: Path,
     progress: Callable[[int, int, float], None] | None = None,
     video: bool = False,
-    sinks: Sequence[Callable[[EyeInHand], FrameSink]] = (),
+    sinks: Sequence[Callable[[Backend], FrameSink]] = (),
 ) -> RunResult:
-    """Run a prepared scenario and write its outputs into ``directory``.
+    """Run a prepared experiment and write its outputs into ``directory``.
 
-    ``video`` adds the MP4 recorder to ``sinks`` (see :func:`simulate`).
+    ``video`` (or the experiment's ``outputs.video``) adds the MP4 recorder to ``sinks``
+    when the backend renders (see :func:`simulate`).
     """
     directory.mkdir(parents=True, exist_ok=True)
 
     def on_iteration(k: int, obs: Observation) -> None:
         if progress is not None:
-            progress(k, prep.config.max_iterations, 0.0)
+            progress(k, exp.config.max_iterations, 0.0)
 
     factories = list(sinks)
-    if video and prep.scenario.backend == "mujoco":
+    if (video or exp.outputs.video) and exp.plan.renders:
         from legvs.video import Recorder
 
-        def recorder(sim: EyeInHand) -> FrameSink:
-            return Recorder(sim, directory, prep.scenario.camera.rate_hz)
+        def recorder(backend: Backend) -> FrameSink:
+            return Recorder(backend, directory, exp.outputs.fps)
 
         factories.append(recorder)
-    tr, limits = simulate(prep, on_iteration, factories)
-    summary = write_outputs(prep.scenario, tr, directory, limits)
+    tr = simulate(exp, on_iteration, factories)
+    limits = exp.plan.joint_limits
+    summary = write_outputs(exp, tr, directory)
     return RunResult(tr, directory, summary, limits)
 
 
-def write_outputs(
-    sc: Scenario,
-    tr: Trajectory,
-    directory: Path,
-    joint_limits: tuple[np.ndarray, np.ndarray] | None = None,
-) -> dict[str, object]:
+def write_outputs(exp: Experiment, tr: Trajectory, directory: Path) -> dict[str, object]:
     """``summary.json``, ``trajectory.npz``, ``trajectory.csv``, ``scenario.yaml``, plots."""
+    import yaml
+
     directory.mkdir(parents=True, exist_ok=True)
+    joint_limits = exp.plan.joint_limits
     summary = {
-        "scenario": sc.name,
-        "features": sc.features.set,
-        "backend": sc.backend,
+        "scenario": exp.name,
+        "features": exp.feature_spec,
+        "backend": exp.backend,
         **tr.summary(),
     }
     (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (directory / "scenario.yaml").write_text(yaml.safe_dump(to_mapping(sc), sort_keys=False))
+    (directory / "scenario.yaml").write_text(
+        yaml.safe_dump(to_mapping(exp.scenario), sort_keys=False)
+    )
     extra = dict(tr.extra)
     if joint_limits is not None:
         extra["q_lower"], extra["q_upper"] = joint_limits
@@ -333,10 +351,10 @@ def write_outputs(
                     f"{tr.condition[k]:.6g}",
                 ]
             )
-    if sc.output.plots and tr.iterations:
+    if exp.outputs.plots and tr.iterations:
         from legvs.plots import plot_run
 
         plot_run(
-            tr, directory / "run", f"{sc.name}: {sc.features.set} ({sc.backend})", joint_limits
+            tr, directory / "run", f"{exp.name}: {exp.feature_spec} ({exp.backend})", joint_limits
         )
     return summary

@@ -10,7 +10,10 @@ The cache lives in ``$XDG_CACHE_HOME/legvs/numba-<digest>`` (``~/.cache`` by def
 where the digest covers every source file of the package: numba invalidates a cached
 kernel when its own file changes, but not when a kernel it calls (in another file) does,
 so a cache keyed on the whole source can never serve stale machine code. Setting
-``NUMBA_CACHE_DIR`` overrides the location (and that protection).
+``NUMBA_CACHE_DIR`` overrides the location (and that protection). The location is given
+to numba by a cache locator that serves the files of this package only (inserted in
+numba's list of locators), so the cache of your own kernels is not moved and
+``numba.config.CACHE_DIR`` is left as it was.
 
 ``NUMBA_DISABLE_JIT=1`` runs the same functions as ordinary Python, e.g. to step through a
 feature formula with a debugger (slowly).
@@ -18,6 +21,7 @@ feature formula with a debugger (slowly).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from collections.abc import Callable
@@ -25,6 +29,7 @@ from pathlib import Path
 from typing import TypeVar
 
 import numba
+from numba.core import caching
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -44,9 +49,34 @@ def cache_dir(root: Path | None = None) -> Path:
     return base / "legvs" / f"numba-{digest.hexdigest()[:16]}"
 
 
-if not os.environ.get("NUMBA_CACHE_DIR"):
-    # read when each kernel is decorated, so it must be set before the first @kernel
-    numba.config.CACHE_DIR = str(cache_dir())
+_PACKAGE = Path(__file__).resolve().parent
+
+
+class _PackageCacheLocator(caching.UserProvidedCacheLocator):
+    """numba cache locator for the kernels of this package: :func:`cache_dir`."""
+
+    def __init__(self, py_func: Callable[..., object], py_file: str) -> None:
+        super().__init__(py_func, py_file)
+        self._cache_path = os.path.join(
+            str(_package_cache()), self.get_suitable_cache_subpath(py_file)
+        )
+
+    @classmethod
+    def from_function(cls, py_func: Callable[..., object], py_file: str) -> object:
+        if not Path(py_file).resolve().is_relative_to(_PACKAGE):
+            return None  # not a legvs kernel: numba's own locators decide
+        return super(caching.UserProvidedCacheLocator, cls).from_function(py_func, py_file)
+
+
+@functools.lru_cache(maxsize=1)
+def _package_cache() -> Path:
+    return cache_dir()
+
+
+# After numba's NUMBA_CACHE_DIR locator (which keeps priority), before the in-tree one.
+_locators = caching.CacheImpl._locator_classes
+if _PackageCacheLocator not in _locators:
+    _locators.insert(1, _PackageCacheLocator)
 
 
 def kernel(fn: F) -> F:

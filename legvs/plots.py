@@ -12,31 +12,34 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")  # headless; set before pyplot is imported
-
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
-from legvs.runner import Trajectory
+from legvs.trajectory import Trajectory
 
 AXES = ("x", "y", "z")
-plt.rcParams.update({"font.size": 8, "axes.titlesize": 9, "legend.fontsize": 7})
 
+#: Sizes readable at column width, applied per figure (matplotlib's global state is left
+#: as it was: no backend switch, no rcParams change).
+STYLE = {"font.size": 8, "axes.titlesize": 9, "legend.fontsize": 7}
 
 FORMATS: tuple[str, ...] = ("png", "pdf")
 
 
-def _save(fig: plt.Figure, stem: Path, formats: tuple[str, ...]) -> None:
+def _figure() -> tuple[Figure, np.ndarray]:
+    """A 2 x 3 figure that renders without pyplot or a GUI backend."""
+    fig = Figure(figsize=(10, 5.6))
+    return fig, fig.subplots(2, 3)
+
+
+def _save(fig: Figure, stem: Path, formats: tuple[str, ...]) -> None:
     fig.tight_layout()
     for ext in formats:
         fig.savefig(stem.with_name(f"{stem.name}.{ext}"), dpi=150)
-    plt.close(fig)
 
 
-def _image_trajectory(
-    ax: plt.Axes, tr: Trajectory, color: str | None = None, label: str = ""
-) -> None:
+def _image_trajectory(ax: Axes, tr: Trajectory, color: str | None = None, label: str = "") -> None:
     xy = tr.xy
     for i in range(xy.shape[1]):
         ax.plot(
@@ -62,8 +65,19 @@ def plot_run(
     formats: tuple[str, ...] = FORMATS,
 ) -> None:
     """Write ``<stem>.png`` and ``<stem>.pdf`` (or the given ``formats``)."""
+    with matplotlib.rc_context(STYLE):
+        _plot_run(tr, stem, title, joint_limits, formats)
+
+
+def _plot_run(
+    tr: Trajectory,
+    stem: Path,
+    title: str,
+    joint_limits: tuple[np.ndarray, np.ndarray] | None,
+    formats: tuple[str, ...],
+) -> None:
     arm = joint_limits is not None and "q" in tr.extra
-    fig, axs = plt.subplots(2, 3, figsize=(10, 5.6))
+    fig, axs = _figure()
     t = tr.t
     ax = axs[0, 0]
     for i in range(3):
@@ -115,7 +129,14 @@ def plot_comparison(
     runs: Mapping[str, Trajectory], stem: Path, title: str = "", formats: tuple[str, ...] = FORMATS
 ) -> None:
     """Overlay several runs of one scenario (one per feature set) on shared axes."""
-    fig, axs = plt.subplots(2, 3, figsize=(10, 5.6))
+    with matplotlib.rc_context(STYLE):
+        _plot_comparison(runs, stem, title, formats)
+
+
+def _plot_comparison(
+    runs: Mapping[str, Trajectory], stem: Path, title: str, formats: tuple[str, ...]
+) -> None:
+    fig, axs = _figure()
     for k, (name, tr) in enumerate(runs.items()):
         c, t = f"C{k}", tr.t
         axs[0, 0].semilogy(t, np.maximum(np.linalg.norm(tr.error, axis=1), 1e-12), c, label=name)

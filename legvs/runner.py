@@ -1,18 +1,18 @@
-"""The closed servo loop and its record (:class:`Trajectory`).
+"""The closed servo loop: a :class:`Goal`, a backend, a servo law -> a :class:`Trajectory`.
 
-The loop is backend-agnostic: a backend observes (``Observation``: image points, plane,
-moments) and applies a camera twist for one period. Each iteration evaluates the bound
-feature set, the servo law and the backend step, and records everything.
+The loop is backend-agnostic (:class:`legvs.sim.base.Backend`): a backend observes
+(``Observation``: image points, plane, moments) and applies a camera twist for one
+period. Each iteration evaluates the bound feature set, the servo law and the backend
+step, and records everything. The goal is taught by showing (:func:`teach`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Protocol
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -24,38 +24,18 @@ from legvs.errors import DegenerateError, TargetLost, expect
 from legvs.features.base import FeatureSet
 from legvs.geometry import pose_error, pose_errors
 from legvs.linalg import condition_numbers
+from legvs.sim.base import Backend
 from legvs.sim.kinematic import FreeFlyingCamera
-from legvs.sim.mujoco import EyeInHand
 from legvs.sim.observation import Observation
 from legvs.targets import Target, desired_pose
+from legvs.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from legvs.sim.mujoco import EyeInHand
 
 #: 640x480, 75 deg vertical field of view: the paper's quadrilateral spans y in [-0.6, 0.5]
 #: (normalized) at the desired pose, outside a 60 deg field of view.
 DEFAULT_INTRINSICS = Intrinsics.from_fovy(640, 480, 75.0)
-
-STATUSES: tuple[str, ...] = (
-    "converged",
-    "max_iterations",
-    "target_lost",
-    "diverged",
-    "unreachable",
-    "interrupted",
-    "failed",
-)
-
-
-class Backend(Protocol):
-    """What the loop needs from a simulator."""
-
-    T_wc: pin.SE3
-
-    def observe(self) -> Observation: ...
-
-    def step(self, v_c: npt.ArrayLike, dt: float) -> None: ...
-
-    def record(self) -> dict[str, np.ndarray]:
-        """Backend-specific values recorded each iteration (e.g. joint positions)."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -86,102 +66,11 @@ class RunConfig:
         expect(self.feature_tol > 0, "run.feature_tol", "a positive tolerance", self.feature_tol)
 
 
-@dataclass(frozen=True)
-class Trajectory:
-    """Everything a run recorded (one row per iteration).
-
-    Attributes:
-        names: Feature names.
-        s_star: ``(k,)`` desired features; ``L_star``: ``(k, 6)`` their interaction matrix.
-        t: ``(n,)`` time [s]; ``s``, ``error``: ``(n, k)``; ``v_c``: ``(n, 6)`` [m/s, rad/s];
-        T_wc: ``(n, 4, 4)`` camera poses; ``xy``: ``(n, N, 2)`` image points;
-        condition: ``(n,)`` condition number of ``L^``; translation_error [m] and
-        rotation_error [deg]: ``(n,)`` pose errors to the desired pose.
-        status: One of :data:`STATUSES`; message: why the run stopped.
-        extra: Backend-specific ``(n, ...)`` series (joint positions for the arm).
-        xy_star: ``(N, 2)`` image points seen at the desired pose.
-        L: ``(n, k, 6)`` interaction matrices at the current pose.
-    """
-
-    names: tuple[str, ...]
-    s_star: np.ndarray
-    L_star: np.ndarray
-    t: np.ndarray
-    s: np.ndarray
-    error: np.ndarray
-    v_c: np.ndarray
-    T_wc: np.ndarray
-    xy: np.ndarray
-    condition: np.ndarray
-    translation_error: np.ndarray
-    rotation_error: np.ndarray
-    status: str
-    message: str = ""
-    wall_time_s: float = 0.0
-    extra: dict[str, np.ndarray] = field(default_factory=dict)
-    xy_star: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    L: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 6)))
-
-    @property
-    def iterations(self) -> int:
-        return len(self.t)
-
-    @property
-    def converged(self) -> bool:
-        return self.status == "converged"
-
-    def summary(self) -> dict[str, object]:
-        """Scalar results (JSON-ready)."""
-
-        def last(a: np.ndarray) -> float | None:
-            return float(a[-1]) if len(a) else None
-
-        cond = self.condition[np.isfinite(self.condition)]
-        return {
-            "status": self.status,
-            "converged": self.converged,
-            "message": self.message,
-            "iterations": self.iterations,
-            "sim_time_s": float(self.t[-1]) if len(self.t) else 0.0,
-            "wall_time_s": self.wall_time_s,
-            "final_feature_error": float(np.linalg.norm(self.error[-1])) if len(self.t) else None,
-            "final_translation_error_m": last(self.translation_error),
-            "final_rotation_error_deg": last(self.rotation_error),
-            "min_condition_number": float(cond.min()) if len(cond) else None,
-            "max_condition_number": float(cond.max()) if len(cond) else None,
-        }
-
-    def save_npz(self, path: str) -> None:
-        """Write every array (and the status) to an ``.npz`` file."""
-        np.savez_compressed(
-            path,
-            names=np.array(self.names),
-            s_star=self.s_star,
-            L_star=self.L_star,
-            t=self.t,
-            s=self.s,
-            error=self.error,
-            v_c=self.v_c,
-            T_wc=self.T_wc,
-            xy=self.xy,
-            condition=self.condition,
-            translation_error=self.translation_error,
-            rotation_error=self.rotation_error,
-            status=np.array(self.status),
-            xy_star=self.xy_star,
-            L=self.L,
-            **self.extra,
-        )
-
-
 def run_loop(
     backend: Backend,
-    features: FeatureSet,
-    s_star: np.ndarray,
-    L_star: np.ndarray,
+    goal: Goal,
     law: ServoLaw,
     config: RunConfig,
-    T_wc_star: pin.SE3,
     on_iteration: Callable[[int, Observation], None] | None = None,
 ) -> Trajectory:
     """Run the servo loop until convergence, loss, divergence or the iteration budget.
@@ -192,15 +81,14 @@ def run_loop(
     the loop ends (batched), so the loop itself does only what the servo needs.
 
     Args:
-        backend: The simulator (observes, steps).
-        features: A *bound* feature set.
-        s_star, L_star: Desired features and their interaction matrix.
+        backend: The simulator (observes, steps), at its start placement.
+        goal: The taught goal: bound features, ``s*``, ``L*``, desired pose (:func:`teach`).
         law: Servo law.
         config: Loop settings.
-        T_wc_star: Desired camera pose (for the recorded pose errors).
         on_iteration: Called with the iteration index and observation after each record
             (progress bars, video frames).
     """
+    features, s_star, L_star, T_wc_star = goal.features, goal.s_star, goal.L_star, goal.T_wc_star
     rec: dict[str, list] = {k: [] for k in ("s", "e", "v", "T", "xy", "L")}
     status, message = "max_iterations", f"{config.max_iterations} iterations without converging"
     pose_tol = config.translation_tol is not None and config.rotation_tol is not None
@@ -277,13 +165,21 @@ def run_loop(
         message=message,
         wall_time_s=time.perf_counter() - start,
         extra={key: np.array(values[:n]) for key, values in extras.items()},
+        xy_star=np.asarray(goal.xy_star),
         L=L,
     )
 
 
 @dataclass(frozen=True)
-class DesiredState:
-    """The goal of a run: the bound features, ``s*``, ``L*`` and the desired pose."""
+class Goal:
+    """The goal of a run, as taught: bound features, ``s*``, ``L*``, desired pose.
+
+    Attributes:
+        features: The feature set bound at the desired image.
+        s_star: ``(k,)`` desired features; L_star: ``(k, 6)`` their interaction matrix.
+        T_wc_star: The desired camera pose in the backend's world frame.
+        xy_star: ``(N, 2)`` image points seen at the desired pose.
+    """
 
     features: FeatureSet
     s_star: np.ndarray
@@ -292,15 +188,27 @@ class DesiredState:
     xy_star: np.ndarray
 
 
-def bind_goal(features: FeatureSet, observation: Observation, T_wc_star: pin.SE3) -> DesiredState:
-    """Bind ``features`` to what the camera sees at the desired pose (teach by showing).
+def bind_goal(features: FeatureSet, observation: Observation, T_wc_star: pin.SE3) -> Goal:
+    """Bind ``features`` to what the camera sees at the desired pose.
 
     ``Z*`` is ``1 / C*`` of the observed plane (the desired pose is parallel to the target).
     """
     z_star = 1.0 / float(observation.plane[2])
     bound = features.bind(observation.moments, z_star)
     fv = bound.evaluate(observation.moments, observation.plane)
-    return DesiredState(bound, fv.s, fv.L, T_wc_star, observation.xy)
+    return Goal(bound, fv.s, fv.L, T_wc_star, observation.xy)
+
+
+def teach(backend: Backend, features: FeatureSet, placement: object) -> Goal:
+    """Teach the goal by showing: place the camera at the goal, observe it without noise.
+
+    Raises:
+        TargetLost: when the target is not seen whole at the goal.
+    """
+    backend.reset(placement)
+    goal = bind_goal(features, backend.observe(noisy=False), backend.T_wc)
+    backend.goal_xy = goal.xy_star
+    return goal
 
 
 def desired_state(
@@ -309,11 +217,11 @@ def desired_state(
     intrinsics: Intrinsics,
     depth: float = 0.5,
     T_wc_star: pin.SE3 | None = None,
-) -> DesiredState:
+) -> Goal:
     """Bind ``features`` at the desired pose (default: parallel at ``depth``, centred)."""
     T_star = desired_pose(target, depth) if T_wc_star is None else T_wc_star
     cam = FreeFlyingCamera(target, T_star, intrinsics, features.moment_order())
-    return bind_goal(features, cam.observe(noisy=False), T_star)
+    return teach(cam, features, T_star)
 
 
 def simulate_kinematic(
@@ -344,19 +252,11 @@ def simulate_kinematic(
         on_iteration: See :func:`run_loop`.
     """
     intr = intrinsics or DEFAULT_INTRINSICS
-    goal = desired_state(features, target, intr, depth, T_wc_star)
-    cam = FreeFlyingCamera(target, T_wc0, intr, goal.features.moment_order(), noise_px, seed)
-    tr = run_loop(
-        cam,
-        goal.features,
-        goal.s_star,
-        goal.L_star,
-        law or ServoLaw(),
-        config or RunConfig(),
-        goal.T_wc_star,
-        on_iteration,
-    )
-    return dataclasses.replace(tr, xy_star=goal.xy_star)
+    T_star = desired_pose(target, depth) if T_wc_star is None else T_wc_star
+    cam = FreeFlyingCamera(target, T_star, intr, features.moment_order(), noise_px, seed)
+    goal = teach(cam, features, T_star)
+    cam.reset(T_wc0)
+    return run_loop(cam, goal, law or ServoLaw(), config or RunConfig(), on_iteration)
 
 
 def simulate_arm(
@@ -387,30 +287,12 @@ def simulate_arm(
     Raises:
         UnreachableError: if the desired or start pose has no IK solution in the limits.
     """
-    T_wo = sim.target.T_wo
-    q_star = sim.arm.inverse_kinematics(T_wo * T_oc_star)
-    sim.reset(q_star)
-    goal = bind_goal(features, sim.observe(noisy=False), sim.T_wc)
-    sim.goal_xy = goal.xy_star
-    if isinstance(start, pin.SE3):
-        q0 = sim.arm.inverse_kinematics(T_wo * start, seeds=[q_star, sim.arm.q_home])
-    else:
-        q0 = np.asarray(start, dtype=float)
-        expect(
-            q0.shape == (sim.arm.model.nq,) and sim.arm.within_limits(q0),
-            "start.joints",
-            f"{sim.arm.model.nq} joint angles inside the limits",
-            q0.tolist(),
-        )
-    sim.reset(q0)
-    tr = run_loop(
-        sim,
-        goal.features,
-        goal.s_star,
-        goal.L_star,
-        law or ServoLaw(),
-        config or RunConfig(dt=1.0 / 30.0),
-        goal.T_wc_star,
-        on_iteration,
+    from legvs.sim.arm import ArmSettings, plan
+    from legvs.sim.models import World
+
+    arm_plan = plan(
+        World(sim.camera, sim.target), T_oc_star, start, ArmSettings(sim.arm.description)
     )
-    return dataclasses.replace(tr, xy_star=goal.xy_star)
+    goal = teach(sim, features, arm_plan.goal)
+    sim.reset(arm_plan.start)
+    return run_loop(sim, goal, law or ServoLaw(), config or RunConfig(dt=1.0 / 30.0), on_iteration)

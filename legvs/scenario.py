@@ -13,47 +13,33 @@ Errors name the file, the key path, what was expected and what was received::
 from __future__ import annotations
 
 import dataclasses
-import math
-import types
-import typing
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
+from legvs.assets import ROBOTS
 from legvs.errors import InputError
 from legvs.features.registry import FEATURE_SETS
-from legvs.sim.scene import HAND_EYE_DEFAULT, T_WO_DEFAULT
+from legvs.schema import (
+    fail,
+    load_yaml_file,
+    non_negative,
+    opt,
+    parse_section,
+    positive,
+    quote,
+    to_plain,
+    yaml_value,
+)
+from legvs.schema import schema_markdown as _schema_markdown
+from legvs.sim.base import BACKENDS
+from legvs.sim.models import HAND_EYE_DEFAULT, T_WO_DEFAULT
+from legvs.targets import TARGET_KINDS, TARGETS
 
-BACKENDS: tuple[str, ...] = ("kinematic", "mujoco")
-SHAPES: tuple[str, ...] = ("square", "quadrilateral", "custom")
-
-
-def opt(
-    default: Any,
-    doc: str,
-    *,
-    choices: tuple[str, ...] | None = None,
-    check: Callable[[Any], bool] | None = None,
-    expected: str = "",
-) -> Any:
-    """A schema field: default, one-line doc, and an optional choice list or range check."""
-    meta = {"doc": doc, "choices": choices, "check": check, "expected": expected}
-    if isinstance(default, Mapping | list) or dataclasses.is_dataclass(default):
-        return field(default_factory=lambda: default, metadata=meta)
-    return field(default=default, metadata=meta)
-
-
-def positive(v: float) -> bool:
-    return v > 0
-
-
-def non_negative(v: float) -> bool:
-    return v >= 0
+SHAPES: tuple[str, ...] = (*TARGETS, "custom")
 
 
 @dataclass(frozen=True)
@@ -78,7 +64,7 @@ class PoseSpec:
 class RobotSpec:
     """The arm (``mujoco`` backend)."""
 
-    name: str = opt("ur5", "example-robot-data arm", choices=("ur5",))
+    name: str = opt("ur5", "example-robot-data arm", choices=tuple(sorted(ROBOTS)))
     urdf: str | None = opt(None, "other URDF, relative to example-robot-data's robots/ folder")
     tool_frame: str | None = opt(None, "tool frame of that URDF (the camera mount)")
     q_home: tuple[float, ...] | None = opt(
@@ -135,7 +121,9 @@ class TargetSpec:
 
     shape: str = opt("quadrilateral", "the paper's targets, or custom points", choices=SHAPES)
     kind: str = opt(
-        "points", "dots (discrete moments) or a filled polygon", choices=("points", "region")
+        "points",
+        "dots (discrete moments) or a filled polygon (region)",
+        choices=tuple(TARGET_KINDS),
     )
     points: tuple[tuple[float, float], ...] | None = opt(
         None, "[[x, y], ...] [m] when shape is custom (dot centres or polygon vertices)"
@@ -181,11 +169,25 @@ class FeaturesSpec:
 
 
 @dataclass(frozen=True)
+class GainSpec:
+    """Adaptive gain ``lambda(|e|) = (l0 - linf) exp(-slope |e| / (l0 - linf)) + linf``."""
+
+    l0: float = opt(4.0, "gain at |e| = 0 [1/s]", check=positive, expected="a positive gain")
+    linf: float = opt(
+        0.4, "gain as |e| grows [1/s] (< l0)", check=positive, expected="a positive gain"
+    )
+    slope: float = opt(30.0, "-d lambda / d|e| at 0", check=positive, expected="a positive slope")
+
+
+@dataclass(frozen=True)
 class ControlSpec:
     """The servo law and the stopping rules."""
 
-    gain: float | dict[str, float] = opt(
-        0.5, "lambda [1/s], or {l0, linf, slope} for the adaptive gain"
+    gain: float | GainSpec = opt(
+        0.5,
+        "lambda [1/s], or {l0, linf, slope} for the adaptive gain",
+        check=positive,
+        expected="a positive gain",
     )
     interaction: str = opt("mean", "which L^", choices=("current", "desired", "mean"))
     pseudo_inverse: str = opt("damped", "pseudo-inverse of L^", choices=("damped", "truncated"))
@@ -283,7 +285,7 @@ class Scenario:
 
     name: str = opt("", "name in outputs (default: the file name)")
     description: str = opt("", "free text")
-    backend: str = opt("mujoco", "simulator", choices=BACKENDS)
+    backend: str = opt("mujoco", "simulator", choices=tuple(BACKENDS))
     robot: RobotSpec = opt(RobotSpec(), "the arm")
     camera: CameraSpec = opt(CameraSpec(), "the camera")
     target: TargetSpec = opt(TargetSpec(), "the target")
@@ -297,146 +299,30 @@ class Scenario:
 
 
 # -- parsing ------------------------------------------------------------------------------
-def _type_name(tp: Any) -> str:
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if origin in (typing.Union, types.UnionType):
-        return " or ".join("null" if a is type(None) else _type_name(a) for a in args)
-    if origin is tuple:
-        if len(args) == 2 and args[1] is Ellipsis:
-            return f"a list of {_type_name(args[0])}"
-        return f"a list of {len(args)} {_type_name(args[0])}s"
-    if origin is dict:
-        return "a mapping"
-    if dataclasses.is_dataclass(tp):
-        return "a mapping"
-    return {float: "number", int: "integer", bool: "boolean", str: "string"}.get(tp, str(tp))
-
-
-def _fail(path: str, expected: str, got: object) -> InputError:
-    return InputError(f"{path}: expected {expected}, got {got!r}")
-
-
-def _convert(value: Any, tp: Any, path: str) -> Any:
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if origin in (typing.Union, types.UnionType):
-        if value is None:
-            if type(None) in args:
-                return None
-            raise _fail(path, _type_name(tp), value)
-        options = [a for a in args if a is not type(None)]
-        if isinstance(value, Mapping):  # a mapping picks the mapping branch (gain)
-            options = [a for a in options if typing.get_origin(a) is dict] or options
-        else:
-            options = [a for a in options if typing.get_origin(a) is not dict] or options
-        return _convert(value, options[0], path)
-    if dataclasses.is_dataclass(tp):
-        return parse_section(tp, value, path)
-    if origin is dict:
-        if not isinstance(value, Mapping):
-            raise _fail(path, "a mapping", value)
-        return dict(value)
-    if origin is tuple:
-        if not isinstance(value, list | tuple):
-            raise _fail(path, _type_name(tp), value)
-        if len(args) == 2 and args[1] is Ellipsis:
-            item_types = [args[0]] * len(value)
-        else:
-            if len(value) != len(args):
-                raise _fail(path, _type_name(tp), value)
-            item_types = list(args)
-        return tuple(
-            _convert(v, t, f"{path}[{i}]")
-            for i, (v, t) in enumerate(zip(value, item_types, strict=True))
-        )
-    if tp is float:
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | float)
-            or not math.isfinite(value)
-        ):
-            raise _fail(path, "a finite number", value)
-        return float(value)
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise _fail(path, "an integer", value)
-        return value
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise _fail(path, "true or false", value)
-        return value
-    if tp is str:
-        if not isinstance(value, str):
-            raise _fail(path, "a string", value)
-        return value
-    raise TypeError(f"unsupported schema type {tp!r}")  # a bug in the schema, not user input
-
-
-def parse_section(cls: type, data: Any, path: str = "") -> Any:
-    """Build the dataclass ``cls`` from a mapping, checking keys, types, choices, ranges."""
-    where = path or "scenario"
-    if data is None:
-        data = {}
-    if not isinstance(data, Mapping):
-        raise _fail(where, "a mapping", data)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = [k for k in data if k not in fields]
-    if unknown:
-        key = f"{path}.{unknown[0]}" if path else str(unknown[0])
-        raise InputError(f"{key}: expected one of {sorted(fields)}, got unknown key {unknown[0]!r}")
-    hints = typing.get_type_hints(cls)
-    kwargs = {}
-    for name, f in fields.items():
-        if name not in data:
-            continue
-        key = f"{path}.{name}" if path else name
-        value = _convert(data[name], hints[name], key)
-        meta = f.metadata
-        if meta.get("choices") and value not in meta["choices"]:
-            raise _fail(key, f"one of {list(meta['choices'])}", value)
-        if meta.get("check") and value is not None and not meta["check"](value):
-            raise _fail(key, meta["expected"], data[name])
-        kwargs[name] = value
-    return cls(**kwargs)
-
-
 def _check_consistency(sc: Scenario) -> None:
     """Rules that involve several keys."""
     t = sc.target
     if t.shape == "custom":
         if t.points is None:
-            raise _fail("target.points", "a list of [x, y] when target.shape is custom", None)
+            raise fail("target.points", "a list of [x, y] when target.shape is custom", None)
         n_min = 3 if t.kind == "region" else 1
         if len(t.points) < n_min:
-            raise _fail("target.points", f"at least {n_min} points for kind {t.kind}", t.points)
+            raise fail("target.points", f"at least {n_min} points for kind {t.kind}", t.points)
     elif t.points is not None:
-        raise _fail("target.points", "null unless target.shape is custom", t.points)
-    if isinstance(sc.control.gain, dict):
-        keys = {"l0", "linf", "slope"}
-        if set(sc.control.gain) != keys:
-            raise _fail(
-                "control.gain", f"a number or a mapping with keys {sorted(keys)}", sc.control.gain
-            )
-        g = sc.control.gain
-        if not (
-            isinstance(g["l0"], int | float)
-            and isinstance(g["linf"], int | float)
-            and isinstance(g["slope"], int | float)
-            and g["l0"] > g["linf"] > 0
-            and g["slope"] > 0
-        ):
-            raise _fail("control.gain", "l0 > linf > 0 and slope > 0", g)
-    elif sc.control.gain <= 0:
-        raise _fail("control.gain", "a positive number", sc.control.gain)
+        raise fail("target.points", "null unless target.shape is custom", t.points)
+    g = sc.control.gain
+    if isinstance(g, GainSpec) and not g.linf < g.l0:
+        raise fail("control.gain.linf", f"a gain below l0 = {g.l0:g}", g.linf)
     if (sc.control.translation_tol is None) != (sc.control.rotation_tol is None):
-        raise _fail(
+        raise fail(
             "control.translation_tol/rotation_tol",
             "both set or both null",
             (sc.control.translation_tol, sc.control.rotation_tol),
         )
     if sc.start.joints is not None and sc.backend != "mujoco":
-        raise _fail("start.joints", "null for the kinematic backend (give a pose)", sc.start.joints)
+        raise fail("start.joints", "null for the kinematic backend (give a pose)", sc.start.joints)
     if (sc.robot.urdf is None) != (sc.robot.tool_frame is None):
-        raise _fail(
+        raise fail(
             "robot.urdf/tool_frame", "both set or both null", (sc.robot.urdf, sc.robot.tool_frame)
         )
 
@@ -467,35 +353,30 @@ def from_mapping(data: Any, source: str = "<scenario>") -> Scenario:
 def set_key(data: dict[str, Any], assignment: str) -> None:
     """Apply one ``key.path=value`` override (value parsed as YAML) to a raw mapping."""
     if "=" not in assignment:
-        raise InputError(f"--set: expected key.path=value, got {assignment!r}")
+        raise InputError(f"--set: expected key.path=value, got {quote(assignment)}")
     path, text = assignment.split("=", 1)
     keys = path.strip().split(".")
     node = data
     for k in keys[:-1]:
         child = node.setdefault(k, {})
         if not isinstance(child, dict):
-            raise InputError(f"--set {path}: expected {k} to be a mapping, got {child!r}")
+            raise InputError(f"--set {path}: expected {k} to be a mapping, got {quote(child)}")
         node = child
-    try:
-        node[keys[-1]] = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise InputError(f"--set {path}: expected a YAML value, got {text!r} ({exc})") from None
+    node[keys[-1]] = yaml_value(text, f"--set {path}")
 
 
 def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
-    """Read, override (``key.path=value``), parse and validate a scenario file."""
+    """Read, override (``key.path=value``), parse and validate a scenario file.
+
+    Raises:
+        InputError: ``FILE: ...`` for an unreadable, empty or invalid file, naming the key.
+    """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"{path}: expected a readable scenario file, got {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise InputError(f"{path}: expected valid YAML, got a syntax error: {exc}") from None
-    data = {} if data is None else data
+    data = load_yaml_file(path, "scenario file")
+    if data is None:
+        raise InputError(f"{path}: expected a mapping of scenario keys, got an empty file")
     if not isinstance(data, dict):
-        raise InputError(f"{path}: expected a mapping at the top level, got {data!r}")
+        raise InputError(f"{path}: expected a mapping at the top level, got {quote(data)}")
     for assignment in overrides:
         try:
             set_key(data, assignment)
@@ -510,35 +391,5 @@ def to_mapping(sc: Scenario) -> dict[str, Any]:
 
 
 def schema_markdown() -> str:
-    """The reference table of every key (``docs/scenarios.md`` embeds it)."""
-    lines = ["| key | type | default | meaning |", "|---|---|---|---|"]
-
-    def walk(cls: type, prefix: str) -> None:
-        hints = typing.get_type_hints(cls)
-        for f in dataclasses.fields(cls):
-            key = f"{prefix}{f.name}"
-            tp = hints[f.name]
-            if dataclasses.is_dataclass(tp) and tp is not PoseSpec:
-                walk(tp, key + ".")
-                continue
-            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
-            if dataclasses.is_dataclass(default):
-                default = to_mapping(default)  # type: ignore[arg-type]
-            doc = f.metadata.get("doc", "")
-            if f.metadata.get("choices"):
-                doc += " (" + " \\| ".join(f"`{c}`" for c in f.metadata["choices"]) + ")"
-            shown = yaml.safe_dump(to_plain(default), default_flow_style=True).strip()
-            shown = shown.removesuffix("...").strip()
-            lines.append(f"| `{key}` | {_type_name(tp)} | `{shown}` | {doc} |")
-
-    walk(Scenario, "")
-    return "\n".join(lines) + "\n"
-
-
-def to_plain(v: Any) -> Any:
-    """Tuples to lists, recursively (for YAML output)."""
-    if isinstance(v, tuple | list):
-        return [to_plain(x) for x in v]
-    if isinstance(v, dict):
-        return {k: to_plain(x) for k, x in v.items()}
-    return v
+    """The reference table of every scenario key (``docs/scenarios.md`` embeds it)."""
+    return _schema_markdown(Scenario, leaves=(PoseSpec,))

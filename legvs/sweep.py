@@ -15,6 +15,7 @@ scheduler at ``scheduler``, or a ``LocalCluster``); the rows do not depend on th
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -26,6 +27,7 @@ import numpy as np
 
 from legvs.errors import InputError, LegvsError
 from legvs.features.registry import parse_feature_spec
+from legvs.report import summary_markdown
 from legvs.scenario import Scenario, from_mapping, to_mapping
 
 EXECUTORS: tuple[str, ...] = ("processes", "dask")
@@ -44,18 +46,23 @@ def run_seed(seed: int, run: int) -> int:
 
 
 def draw_start(sc: Scenario, seed: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """A random start (translation [m], rpy [deg]) within the sweep ranges, target in view."""
-    from legvs.experiment import prepare
+    """A random start (translation [m], rpy [deg]) within the sweep ranges, target in view.
 
+    The scenario is prepared once; each draw only checks its start (in view, and reachable
+    for the arm: :func:`legvs.experiment.replan_start`).
+    """
+    from legvs.experiment import prepare, replan_start
+    from legvs.targets import offset_pose
+
+    exp = prepare(_with_start(sc, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
     rng = np.random.default_rng(seed)
     t0, r0 = np.array(sc.start.translation), np.array(sc.start.rpy_deg)
     tr, rr = np.array(sc.sweep.translation_range), np.array(sc.sweep.rotation_range_deg)
     for _ in range(200):
         t = t0 + rng.uniform(-1, 1, 3) * tr
         r = r0 + rng.uniform(-1, 1, 3) * rr
-        cand = _with_start(sc, tuple(t), tuple(r))
         try:
-            prepare(cand)
+            replan_start(exp, offset_pose(exp.target, exp.T_oc_star, t, r))
         except LegvsError:
             continue  # out of view or unreachable: draw again
         return tuple(float(x) for x in t), tuple(float(x) for x in r)
@@ -66,16 +73,15 @@ def draw_start(sc: Scenario, seed: int) -> tuple[tuple[float, ...], tuple[float,
 
 
 def _with_start(sc: Scenario, t: tuple[float, ...], r: tuple[float, ...]) -> Scenario:
-    data = to_mapping(sc)
-    data["start"] = {"translation": list(t), "rpy_deg": list(r), "joints": None}
-    return from_mapping(data, sc.name)
+    start = dataclasses.replace(sc.start, translation=tuple(t), rpy_deg=tuple(r), joints=None)
+    return dataclasses.replace(sc, start=start)
 
 
 @dataclass(frozen=True)
 class Job:
     """One cell of a sweep: run ``run`` with one feature set and one noise level."""
 
-    scenario: dict[str, Any]
+    scenario: Scenario
     run: int
     seed: int
     features: str
@@ -101,17 +107,15 @@ def run_job(job: Job) -> dict[str, Any]:
     """Run one cell and return its table row (never raises for a failing run)."""
     from legvs.experiment import prepare, simulate
 
-    data = json.loads(json.dumps(job.scenario))
     name, options = parse_feature_spec(job.features)
-    data["features"] = {"set": name, "options": {**data["features"]["options"], **options}}
-    data["noise"]["pixel_sigma"] = job.noise_px
-    data["noise"]["seed"] = job.seed
-    data["start"] = {
-        "translation": list(job.translation),
-        "rpy_deg": list(job.rpy_deg),
-        "joints": None,
-    }
-    sc = from_mapping(data, str(data.get("name") or "sweep"))
+    base = job.scenario
+    sc = dataclasses.replace(
+        _with_start(base, job.translation, job.rpy_deg),
+        features=dataclasses.replace(
+            base.features, set=name, options={**base.features.options, **options}
+        ),
+        noise=dataclasses.replace(base.noise, pixel_sigma=job.noise_px, seed=job.seed),
+    )
     row: dict[str, Any] = {
         "run": job.run,
         "seed": job.seed,
@@ -120,7 +124,7 @@ def run_job(job: Job) -> dict[str, Any]:
     }
     row.update(zip(COLUMNS[4:10], (*job.translation, *job.rpy_deg), strict=True))
     try:
-        tr, _ = simulate(prepare(sc))
+        tr = simulate(prepare(sc))
     except LegvsError as exc:  # e.g. a feature undefined at the goal (geometric alpha, square)
         row.update(status="undefined", converged=False, iterations=0, message=str(exc))
         for c in COLUMNS[13:18]:
@@ -153,14 +157,13 @@ def plan(
     sc: Scenario, runs: int, features: Sequence[str], noises: Sequence[float], seed: int
 ) -> list[Job]:
     """Every job of a sweep (starts drawn once per run, shared by all cells of that run)."""
-    data = to_mapping(sc)
     jobs = []
     for i in range(runs):
         si = run_seed(seed, i)
         t, r = draw_start(sc, si)
         for f in features:
             for sigma in noises:
-                jobs.append(Job(data, i, si, f, float(sigma), t, r))
+                jobs.append(Job(sc, i, si, f, float(sigma), t, r))
     return jobs
 
 
@@ -327,30 +330,6 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "statuses": statuses,
         })  # fmt: skip
     return out
-
-
-def summary_markdown(summary: list[dict[str, Any]]) -> str:
-    """The summary as a Markdown table."""
-
-    def f(v: Any, scale: float = 1.0) -> str:
-        return "n/a" if v is None else f"{v * scale:.3g}"
-
-    lines = [
-        "| features | noise [px] | runs | converged | median / p95 translation [mm] | "
-        "median / p95 rotation [deg] | velocity noise v [mm/s], w [mrad/s] | statuses |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for s in summary:
-        st = ", ".join(f"{k} {v}" for k, v in sorted(s["statuses"].items()))
-        lines.append(
-            f"| {s['features']} | {s['noise_px']:g} | {s['runs']} | "
-            f"{100 * s['convergence_rate']:.0f} % | "
-            f"{f(s['median_translation_error_m'], 1e3)} / {f(s['p95_translation_error_m'], 1e3)} | "
-            f"{f(s['median_rotation_error_deg'])} / {f(s['p95_rotation_error_deg'])} | "
-            f"{f(s['median_velocity_noise_linear_m_s'], 1e3)}, "
-            f"{f(s['median_velocity_noise_angular_rad_s'], 1e3)} | {st} |"
-        )
-    return "\n".join(lines) + "\n"
 
 
 def replay_args(row: dict[str, Any]) -> list[str]:

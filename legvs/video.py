@@ -6,7 +6,7 @@ from pathlib import Path
 
 import cv2
 
-from legvs.sim.mujoco import EyeInHand
+from legvs.sim.base import Backend
 from legvs.sim.observation import Observation
 
 
@@ -14,14 +14,15 @@ class Recorder:
     """Writes ``camera.mp4`` and ``arm.mp4`` frame by frame (nothing is kept in memory).
 
     Args:
-        sim: The eye-in-hand backend (its latest hand-camera frame is used).
+        sim: A rendering backend: its latest camera frame (``last_frame``) and its
+            ``overview`` view are written.
         directory: Output folder.
         fps: Frame rate of the videos [Hz] (the camera rate: real time).
     """
 
-    def __init__(self, sim: EyeInHand, directory: Path, fps: float) -> None:
+    def __init__(self, sim: Backend, directory: Path, fps: float) -> None:
         self.sim = sim
-        size = (sim.camera.width, sim.camera.height)
+        size = (sim.intrinsics.width, sim.intrinsics.height)
         fourcc = cv2.VideoWriter_fourcc(*"mp4v")
         self.camera = cv2.VideoWriter(str(directory / "camera.mp4"), fourcc, fps, size)
         self.arm = cv2.VideoWriter(str(directory / "arm.mp4"), fourcc, fps, size)

@@ -49,7 +49,12 @@ class VisionConfig:
         else:
             expect(0 < self.threshold < 255, "vision.threshold", "0..255 or 'otsu'", self.threshold)
         expect(self.min_area_px >= 1, "vision.min_area_px", "an integer >= 1", self.min_area_px)
-        expect(self.frame_noise >= 0, "noise.frame", "a standard deviation >= 0", self.frame_noise)
+        expect(
+            self.frame_noise >= 0,
+            "noise.frame_sigma",
+            "a standard deviation >= 0",
+            self.frame_noise,
+        )
         expect(
             self.centroid_noise_px >= 0,
             "noise.pixel_sigma",

@@ -37,13 +37,12 @@ from legvs.runner import (
     simulate_kinematic,
 )
 from legvs.sim.kinematic import FreeFlyingCamera
-from legvs.sim.mujoco import make_eye_in_hand
-from legvs.sim.scene import T_WO_DEFAULT, CameraModel, TargetModel
-from legvs.targets import QUADRILATERAL, Target, desired_pose, offset_pose
+from legvs.sim.models import T_WO_DEFAULT, CameraModel, TargetModel
+from legvs.targets import QUADRILATERAL, PointsTarget, desired_pose, offset_pose
 
 
 def kinematic_rate(features: str, iterations: int) -> float:
-    tg = Target(QUADRILATERAL)
+    tg = PointsTarget(QUADRILATERAL)
     T0 = offset_pose(tg, desired_pose(tg), [0.1, -0.1, -0.3], [15, -10, 30])
     # feature_tol 0: never stops early, so every run does exactly `iterations` iterations
     cfg = RunConfig(dt=0.01, max_iterations=iterations, feature_tol=1e-300)
@@ -54,7 +53,7 @@ def kinematic_rate(features: str, iterations: int) -> float:
 
 def kinematic_stages(features: str) -> dict[str, float]:
     """Median cost of each stage of one free-flying iteration [us]."""
-    tg = Target(QUADRILATERAL)
+    tg = PointsTarget(QUADRILATERAL)
     goal = desired_state(make_feature_set(features), tg, DEFAULT_INTRINSICS)
     T0 = offset_pose(tg, desired_pose(tg), [0.1, -0.1, -0.3], [15, -10, 30])
     cam = FreeFlyingCamera(tg, T0, DEFAULT_INTRINSICS, goal.features.moment_order())
@@ -82,7 +81,12 @@ def stage_ms(fn, n: int = 50) -> float:
 
 
 def mujoco_rate(width: int, height: int, iterations: int, repeats: int) -> dict[str, float]:
-    tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
+    from legvs.sim.gl import use_gl
+
+    use_gl()  # headless, before MuJoCo is imported
+    from legvs.sim.mujoco import make_eye_in_hand
+
+    tm = TargetModel(PointsTarget(QUADRILATERAL), T_WO_DEFAULT)
     features = make_feature_set("legendre")
     sim = make_eye_in_hand(
         robot_description("ur5"), CameraModel(width, height), tm, features.moment_order()
@@ -98,7 +102,7 @@ def mujoco_rate(width: int, height: int, iterations: int, repeats: int) -> dict[
     for _ in range(repeats):
         sim.reset(q0)
         t = time.perf_counter()
-        tr = run_loop(sim, goal.features, goal.s_star, goal.L_star, ServoLaw(), cfg, Ts)
+        tr = run_loop(sim, goal, ServoLaw(), cfg)
         rates.append(tr.iterations / (time.perf_counter() - t))
 
     sim.reset(q0)

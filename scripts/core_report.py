@@ -21,7 +21,7 @@ from legvs.errors import LegvsError
 from legvs.features import FeatureValue, make_feature_set
 from legvs.features.evaluate import conditioning
 from legvs.runner import DEFAULT_INTRINSICS, RunConfig, desired_state, simulate_kinematic
-from legvs.targets import TARGETS, Target, desired_pose, offset_pose
+from legvs.targets import TARGETS, PointsTarget, desired_pose, offset_pose
 
 SETS = ["legendre", "geometric", "legendre-paper"]
 TOL_T, TOL_R = 5e-4, 0.05
@@ -42,7 +42,7 @@ def lstar_section() -> list[str]:
     for tname, pts in TARGETS.items():
         for name in SETS:
             try:
-                goal = desired_state(make_feature_set(name), Target(pts), DEFAULT_INTRINSICS)
+                goal = desired_state(make_feature_set(name), PointsTarget(pts), DEFAULT_INTRINSICS)
             except LegvsError as exc:
                 out += [f"### {name}, {tname}", "", f"undefined: {exc}", ""]
                 continue
@@ -97,7 +97,7 @@ def convergence_section(n_random: int) -> list[str]:
     starts = random_starts(n_random)
     for name in SETS:
         for tname, pts in TARGETS.items():
-            tg = Target(pts)
+            tg = PointsTarget(pts)
             Ts = desired_pose(tg, 0.5)
             cells, failures = [], {}
             named = [

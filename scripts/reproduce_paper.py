@@ -34,9 +34,10 @@ from legvs.experiment import prepare, simulate
 from legvs.features import make_feature_set
 from legvs.features.registry import parse_feature_spec
 from legvs.plots import plot_comparison, plot_run
-from legvs.runner import DEFAULT_INTRINSICS, Trajectory, desired_state
+from legvs.runner import DEFAULT_INTRINSICS, desired_state
 from legvs.scenario import from_mapping, load
-from legvs.targets import TARGETS, Target
+from legvs.targets import TARGETS, PointsTarget
+from legvs.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 #: s_lambda (the package's corrected Legendre set), the paper's s_m for non-symmetric
@@ -79,7 +80,8 @@ def run_pair(
             [*overrides, f"features.set={set_name}", f"features.options={json.dumps(options)}"],
         )
         try:
-            tr, limits = simulate(prepare(sc, str(scenario)))
+            exp = prepare(sc, str(scenario))
+            tr, limits = simulate(exp), exp.plan.joint_limits
         except LegvsError as exc:
             rows.append(f"| {stem} | {name} | undefined | - | - | - | - | {str(exc)[:90]} |")
             continue
@@ -193,7 +195,7 @@ def section_eq30() -> list[str]:
             set_name, options = parse_feature_spec(name)
             try:
                 features = make_feature_set(set_name, options)
-                goal = desired_state(features, Target(pts), DEFAULT_INTRINSICS)
+                goal = desired_state(features, PointsTarget(pts), DEFAULT_INTRINSICS)
             except LegvsError as exc:
                 out += [f"### {name}, {tname}: undefined", "", f"{exc}", ""]
                 continue

@@ -12,7 +12,7 @@ from test_interaction import moments_of, observe
 from legvs.errors import DegenerateError, InputError
 from legvs.features import make_feature_set
 from legvs.features.evaluate import SingularInteractionWarning, evaluate_pair
-from legvs.targets import QUADRILATERAL, SQUARE
+from legvs.targets import QUADRILATERAL, SQUARE, PointsTarget
 
 TARGETS = {"square": SQUARE, "quadrilateral": QUADRILATERAL}
 
@@ -72,17 +72,21 @@ def test_paper_set_is_not_depth_invariant():
 def test_square_is_singular_for_the_paper_and_geometric_sets():
     xy, plane = observe(desired(SQUARE), SQUARE)
     with pytest.warns(SingularInteractionWarning, match="near-singular"):
-        ev = evaluate_pair(make_feature_set("legendre-paper"), "points", xy, plane, xy, plane, 0.5)
+        ev = evaluate_pair(
+            make_feature_set("legendre-paper"), PointsTarget(xy), xy, plane, xy, plane, 0.5
+        )
     assert "condition number" in ev.warnings[0] and "features [" in ev.warnings[0]
     with pytest.raises(DegenerateError, match="alpha"):
-        evaluate_pair(make_feature_set("geometric"), "points", xy, plane, xy, plane, 0.5)
+        evaluate_pair(make_feature_set("geometric"), PointsTarget(xy), xy, plane, xy, plane, 0.5)
 
 
 def test_no_warning_for_a_well_conditioned_goal():
     xy, plane = observe(desired(QUADRILATERAL), QUADRILATERAL)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        ev = evaluate_pair(make_feature_set("legendre"), "points", xy, plane, xy, plane, 0.5)
+        ev = evaluate_pair(
+            make_feature_set("legendre"), PointsTarget(xy), xy, plane, xy, plane, 0.5
+        )
     assert ev.warnings == () and np.allclose(ev.error, 0.0)
 
 

@@ -20,16 +20,14 @@ def test_cache_folder_follows_every_source_file(tmp_path, monkeypatch):
 
 
 def test_first_use_is_announced_once(tmp_path, monkeypatch, capsys):
-    import numba
-
     from legvs import cli
 
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     cli._first_use_note()
     assert "compiling the numeric kernels" in capsys.readouterr().err
-    (tmp_path / "features_x").mkdir()
-    (tmp_path / "features_x" / "base.area-1.py311.nbi").write_bytes(b"")
+    (cache_dir() / "features_x").mkdir(parents=True)
+    (cache_dir() / "features_x" / "base.area-1.py311.nbi").write_bytes(b"")
     cli._first_use_note()
     assert capsys.readouterr().err == ""
 

@@ -10,7 +10,14 @@ from legvs.control import ServoLaw
 from legvs.features import make_feature_set
 from legvs.geometry import integrate, plane_parameters, transform_points
 from legvs.runner import RunConfig, simulate_kinematic
-from legvs.targets import QUADRILATERAL, SQUARE, Target, desired_pose, offset_pose
+from legvs.targets import (
+    QUADRILATERAL,
+    SQUARE,
+    PointsTarget,
+    desired_pose,
+    make_target,
+    offset_pose,
+)
 
 TOL_T, TOL_R = 5e-4, 0.05  # [m], [deg]
 
@@ -34,14 +41,14 @@ def test_plane_parameters_give_point_depths():
 
 
 def run(name, pts, kind, T0, **law):
-    tg = Target(pts, kind)
+    tg = make_target(kind, pts)
     return simulate_kinematic(
         make_feature_set(name), tg, T0, ServoLaw(**law), RunConfig(dt=0.05, max_iterations=1500)
     )
 
 
 def starts(pts, kind):
-    tg = Target(pts, kind)
+    tg = make_target(kind, pts)
     Ts = desired_pose(tg, 0.5)
     return {
         "ER1": offset_pose(tg, Ts, [0.0, 0.0, -0.5]),
@@ -71,7 +78,7 @@ def test_legendre_region_converges():
 
 
 def test_target_lost_is_a_status():
-    tg = Target(QUADRILATERAL)
+    tg = PointsTarget(QUADRILATERAL)
     T0 = offset_pose(tg, desired_pose(tg), [0.6, 0.0, 0.0])
     tr = simulate_kinematic(make_feature_set("legendre"), tg, T0)
     assert tr.status == "target_lost" and tr.iterations == 0 and "field of view" in tr.message
@@ -81,15 +88,15 @@ def test_noise_is_seeded():
     pts = QUADRILATERAL
     T0 = starts(pts, "points")["ER2"]
     kw = dict(config=RunConfig(dt=0.05, max_iterations=50), noise_px=0.5)
-    a = simulate_kinematic(make_feature_set("legendre"), Target(pts), T0, seed=3, **kw)
-    b = simulate_kinematic(make_feature_set("legendre"), Target(pts), T0, seed=3, **kw)
-    c = simulate_kinematic(make_feature_set("legendre"), Target(pts), T0, seed=4, **kw)
+    a = simulate_kinematic(make_feature_set("legendre"), PointsTarget(pts), T0, seed=3, **kw)
+    b = simulate_kinematic(make_feature_set("legendre"), PointsTarget(pts), T0, seed=3, **kw)
+    c = simulate_kinematic(make_feature_set("legendre"), PointsTarget(pts), T0, seed=4, **kw)
     assert np.array_equal(a.v_c, b.v_c) and not np.array_equal(a.v_c, c.v_c)
 
 
 @pytest.mark.parametrize("interaction", ["current", "desired", "mean"])
 def test_record_has_one_row_per_iteration(interaction):
-    tg = Target(QUADRILATERAL)
+    tg = PointsTarget(QUADRILATERAL)
     T0 = offset_pose(tg, desired_pose(tg), [0.05, -0.05, -0.1], [5, -5, 10])
     law = ServoLaw(interaction=interaction)
     tr = simulate_kinematic(make_feature_set("legendre"), tg, T0, law, RunConfig(max_iterations=30))

@@ -12,9 +12,9 @@ from legvs.features import make_feature_set
 from legvs.geometry import project, transform_points
 from legvs.moments.geometric import central_moments, polygon_moments
 from legvs.runner import RunConfig, simulate_arm
+from legvs.sim.models import T_WO_DEFAULT, CameraModel, TargetModel
 from legvs.sim.mujoco import make_eye_in_hand
-from legvs.sim.scene import T_WO_DEFAULT, CameraModel, TargetModel
-from legvs.targets import QUADRILATERAL, Target, desired_pose, offset_pose
+from legvs.targets import QUADRILATERAL, PointsTarget, RegionTarget, desired_pose, offset_pose
 
 UR5 = robot_description("ur5")
 REGION = np.array([[-0.12, 0.08], [0.1, 0.05], [0.15, -0.1], [0.0, -0.02], [-0.1, -0.12]])
@@ -40,7 +40,7 @@ def place(sim, name):
 
 @pytest.fixture(scope="module")
 def dots_640():
-    tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT, dot_radius=0.01)
+    tm = TargetModel(PointsTarget(QUADRILATERAL, dot_radius=0.01), T_WO_DEFAULT)
     sim = make_eye_in_hand(UR5, CameraModel(640, 480), tm, order=3)
     yield sim
     sim.close()
@@ -60,7 +60,7 @@ def test_dot_centroids_are_the_projected_centres(dots_640, pose):
 
 @pytest.mark.parametrize("pose", list(POSES))
 def test_region_moments_match_the_projected_polygon(pose):
-    tm = TargetModel(Target(REGION, "region"), T_WO_DEFAULT)
+    tm = TargetModel(RegionTarget(REGION), T_WO_DEFAULT)
     sim = make_eye_in_hand(UR5, CameraModel(640, 480), tm, order=3)
     try:
         place(sim, pose)
@@ -78,7 +78,7 @@ def test_region_moments_match_the_projected_polygon(pose):
 
 
 def test_closed_loop_converges_from_er2_within_joint_limits():
-    tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
+    tm = TargetModel(PointsTarget(QUADRILATERAL), T_WO_DEFAULT)
     features = make_feature_set("legendre")
     sim = make_eye_in_hand(UR5, CameraModel(640, 480), tm, features.moment_order())
     try:
@@ -97,7 +97,7 @@ def test_closed_loop_converges_from_er2_within_joint_limits():
 
 
 def test_kinematic_mode_and_target_lost_at_320():
-    tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
+    tm = TargetModel(PointsTarget(QUADRILATERAL), T_WO_DEFAULT)
     features = make_feature_set("legendre")
     sim = make_eye_in_hand(
         UR5, CameraModel(320, 240), tm, features.moment_order(), mode="kinematic"

@@ -9,8 +9,9 @@ import pytest
 
 from legvs.assets import RobotDescription, robot_description
 from legvs.errors import UnreachableError
-from legvs.sim.scene import T_WO_DEFAULT, CameraModel, TargetModel, build_arm_scene, camera_pose
-from legvs.targets import QUADRILATERAL, Target, desired_pose
+from legvs.sim.models import T_WO_DEFAULT, CameraModel, TargetModel
+from legvs.sim.scene import build_arm_scene, camera_pose
+from legvs.targets import QUADRILATERAL, PointsTarget, desired_pose
 
 HAND_EYE = pin.SE3(pin.rpy.rpyToMatrix(0.05, -0.1, 0.2), np.array([0.01, 0.05, 0.03]))
 
@@ -19,7 +20,7 @@ PANDA = RobotDescription("panda", "panda_description/urdf/panda.urdf", "panda_ha
 
 
 def make_world(desc):
-    tm = TargetModel(Target(QUADRILATERAL), T_WO_DEFAULT)
+    tm = TargetModel(PointsTarget(QUADRILATERAL), T_WO_DEFAULT)
     scene, arm = build_arm_scene(desc, CameraModel(320, 240, 75.0, HAND_EYE), tm)
     return scene, arm, tm
 

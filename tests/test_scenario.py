@@ -132,9 +132,12 @@ def test_not_converged_exits_1(tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("exc", "status"), [(KeyboardInterrupt, "interrupted"), (RuntimeError, "failed")]
+    ("exc", "status", "code"),
+    [(KeyboardInterrupt, "interrupted", 130), (RuntimeError, "failed", 3)],
 )
-def test_interrupted_or_failed_run_still_writes_its_record(tmp_path, monkeypatch, exc, status):
+def test_interrupted_or_failed_run_still_writes_its_record(
+    tmp_path, monkeypatch, exc, status, code
+):
     real_step = FreeFlyingCamera.step
     calls = {"n": 0}
 
@@ -146,7 +149,7 @@ def test_interrupted_or_failed_run_still_writes_its_record(tmp_path, monkeypatch
 
     monkeypatch.setattr(FreeFlyingCamera, "step", step)
     out = tmp_path / "o"
-    assert cli.main(["run", str(small(tmp_path)), "--out", str(out)]) == 1
+    assert cli.main(["run", str(small(tmp_path)), "--out", str(out)]) == code
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == status and summary["iterations"] == 20
     assert len(np.load(out / "trajectory.npz")["t"]) == 20

@@ -1,17 +1,29 @@
-"""Visual features from image moments: values ``s`` and interaction matrices ``L_s``."""
+"""Visual features from image moments: values ``s`` and interaction matrices ``L_s``.
 
-from legvs.features.base import FeatureSet, FeatureValue, wrap_angle
-from legvs.features.geometric import GeometricFeatures
-from legvs.features.legendre import LegendreFeatures, LegendrePaperFeatures
-from legvs.features.registry import FEATURE_SETS, make_feature_set
+Names are imported on first use, so ``import legvs.features.registry`` (listing the sets)
+loads no kernel.
+"""
 
-__all__ = [
-    "FEATURE_SETS",
-    "FeatureSet",
-    "FeatureValue",
-    "GeometricFeatures",
-    "LegendreFeatures",
-    "LegendrePaperFeatures",
-    "make_feature_set",
-    "wrap_angle",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "FEATURE_SETS": "legvs.features.registry",
+    "make_feature_set": "legvs.features.registry",
+    "FeatureSet": "legvs.features.base",
+    "FeatureValue": "legvs.features.base",
+    "wrap_angle": "legvs.features.base",
+    "GeometricFeatures": "legvs.features.geometric",
+    "LegendreFeatures": "legvs.features.legendre",
+    "LegendrePaperFeatures": "legvs.features.legendre",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'legvs.features' has no attribute {name!r}")

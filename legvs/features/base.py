@@ -15,7 +15,7 @@ import functools
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -60,6 +60,16 @@ def wrap_angle(a: npt.ArrayLike) -> np.ndarray | float:
     return -((-a + math.pi) % math.tau - math.pi)
 
 
+def bound_state(default: object = None) -> Any:
+    """A field that :meth:`FeatureSet.bind` fills in (not a user option)."""
+    return dataclasses.field(default=default, metadata={"bound": True})
+
+
+def is_option(f: dataclasses.Field) -> bool:
+    """True for a user option of a feature set, False for state set by ``bind``."""
+    return not f.metadata.get("bound", False)
+
+
 @dataclass(frozen=True)
 class FeatureSet(ABC):
     """Base class of feature sets. Subclasses are frozen dataclasses of their options.
@@ -71,8 +81,8 @@ class FeatureSet(ABC):
     """
 
     name: ClassVar[str]
-    z_star: float | None = None
-    a_star: float | None = None
+    z_star: float | None = bound_state()
+    a_star: float | None = bound_state()
 
     @abstractmethod
     def names(self) -> tuple[str, ...]:
@@ -114,12 +124,8 @@ class FeatureSet(ABC):
         return tuple(i == k - 1 for i in range(k))
 
     def options(self) -> dict[str, object]:
-        """The set's options as a plain dict (without the bound reference)."""
-        return {
-            f.name: getattr(self, f.name)
-            for f in dataclasses.fields(self)
-            if f.name not in ("z_star", "a_star")
-        }
+        """The set's user options as a plain dict (without what :meth:`bind` fills in)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if is_option(f)}
 
     def bind(self, desired: Moments, z_star: float) -> FeatureSet:
         """Fix ``a*``, ``Z*`` and automatic options from the desired moments.

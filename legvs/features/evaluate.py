@@ -8,13 +8,16 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from legvs.features.base import FeatureSet, FeatureValue
 from legvs.linalg import condition_numbers
-from legvs.moments.geometric import shape_moments
+
+if TYPE_CHECKING:
+    from legvs.targets import Target
 
 #: ``L*`` with a condition number above this is reported as near-singular.
 CONDITION_LIMIT = 1e6
@@ -64,7 +67,7 @@ def conditioning(fv: FeatureValue, label: str = "L*") -> str | None:
 
 def evaluate_pair(
     features: FeatureSet,
-    kind: str,
+    target: Target,
     xy: npt.ArrayLike,
     plane: npt.ArrayLike,
     xy_star: npt.ArrayLike,
@@ -73,14 +76,17 @@ def evaluate_pair(
 ) -> Evaluation:
     """Bind ``features`` at the desired observation and evaluate both observations.
 
+    ``target`` gives the moments of its points' images (:meth:`legvs.targets.Target.moments`):
+    ``xy`` now, ``xy_star`` at the desired pose.
+
     Emits :class:`SingularInteractionWarning` (and lists it in the result) when ``L*`` is
     near-singular.
     """
     order = features.moment_order()
-    m_star = shape_moments(xy_star, kind, order)
+    m_star = target.moments(xy_star, order)
     bound = features.bind(m_star, z_star)
     desired = bound.evaluate(m_star, plane_star)
-    current = bound.evaluate(shape_moments(xy, kind, order), plane)
+    current = bound.evaluate(target.moments(xy, order), plane)
     notes = []
     msg = conditioning(desired)
     if msg is not None:

@@ -40,6 +40,7 @@ from legvs.errors import DegenerateError, expect
 from legvs.features.base import (
     FeatureSet,
     anisotropy,
+    bound_state,
     centred,
     finite_rows,
     orientation_alpha,
@@ -150,7 +151,7 @@ class GeometricFeatures(FeatureSet):
 
     name: ClassVar[str] = "geometric"
     invariants: str = "auto"
-    alpha_ref: float | None = None
+    alpha_ref: float | None = bound_state()
 
     def __post_init__(self) -> None:
         expect(

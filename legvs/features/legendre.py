@@ -31,6 +31,7 @@ from legvs.features.base import (
     FeatureSet,
     anisotropy,
     area,
+    bound_state,
     centred,
     centroid,
     finite_rows,
@@ -174,7 +175,7 @@ class LegendrePaperFeatures(FeatureSet):
     name: ClassVar[str] = "legendre-paper"
     rho: float = 1.0
     sigma: float = 1.0
-    beta_ref: float = 0.0
+    beta_ref: float = bound_state(0.0)
 
     def __post_init__(self) -> None:
         expect(
@@ -238,7 +239,7 @@ class LegendreFeatures(FeatureSet):
     sigma: float = 0.1
     orientation: str = "auto"
     symmetry_tol: float = 1e-3
-    angle_ref: float = 0.0
+    angle_ref: float = bound_state(0.0)
 
     def __post_init__(self) -> None:
         expect(

@@ -1,26 +1,46 @@
-"""Feature sets by name, built from plain option dictionaries (scenarios, JSON requests)."""
+"""Feature sets by name, built from plain option dictionaries (scenarios, JSON requests).
+
+The registry names each set's class by its import path, so listing the sets (``--help``,
+the scenario schema) compiles and imports nothing.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 from legvs.errors import InputError
-from legvs.features.base import FeatureSet
-from legvs.features.geometric import GeometricFeatures
-from legvs.features.legendre import LegendreFeatures, LegendrePaperFeatures
 
-FEATURE_SETS: dict[str, type[FeatureSet]] = {
-    "legendre": LegendreFeatures,
-    "legendre-paper": LegendrePaperFeatures,
-    "geometric": GeometricFeatures,
+if TYPE_CHECKING:
+    from legvs.features.base import FeatureSet
+
+#: Feature-set name -> ``"module:Class"`` (imported on first use).
+FEATURE_SETS: dict[str, str] = {
+    "legendre": "legvs.features.legendre:LegendreFeatures",
+    "legendre-paper": "legvs.features.legendre:LegendrePaperFeatures",
+    "geometric": "legvs.features.geometric:GeometricFeatures",
 }
+
+
+def feature_set_class(name: str) -> type[FeatureSet]:
+    """The class of the set ``name``.
+
+    Raises:
+        InputError: for an unknown name, listing the valid ones.
+    """
+    if not isinstance(name, str) or name not in FEATURE_SETS:
+        raise InputError(f"features: expected one of {sorted(FEATURE_SETS)}, got {name!r}")
+    module, cls = FEATURE_SETS[name].split(":")
+    return getattr(importlib.import_module(module), cls)
 
 
 def option_fields(cls: type[FeatureSet]) -> dict[str, dataclasses.Field]:
     """User-settable options of a feature set class (name -> field)."""
-    bound = {"z_star", "a_star", "alpha_ref", "beta_ref", "angle_ref"}
-    return {f.name: f for f in dataclasses.fields(cls) if f.name not in bound}
+    from legvs.features.base import is_option
+
+    return {f.name: f for f in dataclasses.fields(cls) if is_option(f)}
 
 
 def make_feature_set(name: str, options: Mapping[str, object] | None = None) -> FeatureSet:
@@ -30,9 +50,7 @@ def make_feature_set(name: str, options: Mapping[str, object] | None = None) -> 
         InputError: unknown set, unknown option, or an option of the wrong type, with the
             valid choices in the message.
     """
-    if name not in FEATURE_SETS:
-        raise InputError(f"features: expected one of {sorted(FEATURE_SETS)}, got {name!r}")
-    cls = FEATURE_SETS[name]
+    cls = feature_set_class(name)
     fields = option_fields(cls)
     kwargs: dict[str, object] = {}
     for key, value in (options or {}).items():

@@ -25,8 +25,8 @@ from legvs.errors import InputError, expect
 from legvs.kernel import kernel
 from legvs.moments.transforms import about, rotated
 
+#: Discrete sums over points, or integrals over a region (dense).
 Kind = Literal["points", "region"]
-KINDS: tuple[str, ...] = ("points", "region")
 
 
 @dataclass(frozen=True)
@@ -203,11 +203,3 @@ def rotated_moments(moments: Moments, theta: float) -> np.ndarray:
     """Moments of the coordinates rotated by ``-theta`` [rad] (``z e^(-i theta)``)."""
     m = np.ascontiguousarray(moments.m, dtype=float)[..., None]
     return rotated(m, np.array([float(theta)]))[..., 0]
-
-
-def shape_moments(xy: npt.ArrayLike, kind: str, order: int) -> Moments:
-    """Moments of image points: discrete (``points``) or of the polygon they bound (otherwise).
-
-    ``kind`` is ``points`` or ``region`` (``polygon`` is accepted as a synonym of ``region``).
-    """
-    return points_moments(xy, order) if kind == "points" else polygon_moments(xy, order)

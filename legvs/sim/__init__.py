@@ -1,9 +1,9 @@
-"""Simulation backends: a free-flying camera (kinematic) and a MuJoCo eye-in-hand arm.
+"""Simulation backends behind one contract (:mod:`legvs.sim.base`).
 
-Off-screen rendering is headless by default: ``MUJOCO_GL`` is set to ``egl`` when unset,
-before MuJoCo is first imported by :mod:`legvs.sim.scene`.
+* :mod:`legvs.sim.kinematic`: a free-flying camera (exact projection, no rendering);
+* :mod:`legvs.sim.arm` + :mod:`legvs.sim.mujoco` + :mod:`legvs.sim.scene`: the MuJoCo
+  eye-in-hand arm (rendered frames, Pinocchio joint control).
+
+Importing this package loads no simulator. Off-screen rendering needs ``MUJOCO_GL`` set
+before MuJoCo is first imported; the command line sets it (:func:`legvs.sim.gl.use_gl`).
 """
-
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")

@@ -9,6 +9,9 @@ pixels through the intrinsics.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -17,6 +20,8 @@ from legvs.camera import Intrinsics, pixels_inside
 from legvs.errors import TargetLost, expect
 from legvs.geometry import integrate, perspective, plane_of, rigid_transform
 from legvs.kernel import kernel
+from legvs.sim.base import Backend, BackendPlan
+from legvs.sim.models import World
 from legvs.sim.observation import Observation
 from legvs.targets import Target
 
@@ -36,8 +41,10 @@ def view(
     return xy, plane, d, z_min, pixels_inside(xy, intr, box)
 
 
-class FreeFlyingCamera:
+class FreeFlyingCamera(Backend):
     """A camera moving with commanded body twists in front of a :class:`Target`.
+
+    The world frame is the target's frame.
 
     Args:
         target: The planar target.
@@ -59,13 +66,22 @@ class FreeFlyingCamera:
     ) -> None:
         expect(noise_px >= 0, "noise.pixel_sigma", "a standard deviation >= 0 px", noise_px)
         self.target = target
-        self.T_wc = T_wc
+        self._T_wc = T_wc
         self.intrinsics = intrinsics
         self.order = order
         self.noise_px = noise_px
         self._rng = np.random.default_rng(seed)
         self._box = intrinsics.view_box()
         self._sigma = noise_px / np.array([intrinsics.px, intrinsics.py])
+
+    @property
+    def T_wc(self) -> pin.SE3:
+        """Camera pose in the target (world) frame."""
+        return self._T_wc
+
+    def reset(self, placement: pin.SE3) -> None:
+        """Put the camera at the pose ``placement`` (target frame)."""
+        self._T_wc = placement
 
     def observe(self, noisy: bool = True) -> Observation:
         """Project the target; raise :class:`TargetLost` if it is not fully in view."""
@@ -84,8 +100,36 @@ class FreeFlyingCamera:
 
     def step(self, v_c: npt.ArrayLike, dt: float) -> None:
         """Apply the body twist ``v_c`` [m/s, rad/s] during ``dt`` [s] (exact integration)."""
-        self.T_wc = integrate(self.T_wc, v_c, dt)
+        self._T_wc = integrate(self._T_wc, v_c, dt)
 
-    def record(self) -> dict[str, np.ndarray]:
-        """Nothing beyond the pose, already recorded by the loop."""
-        return {}
+
+@dataclass(frozen=True)
+class KinematicPlan(BackendPlan):
+    """A free-flying camera: goal and start are camera poses in the target frame."""
+
+    world: World
+
+    def build(self, order: int) -> FreeFlyingCamera:
+        n = self.world.noise
+        return FreeFlyingCamera(
+            self.world.target.target,
+            self.start,
+            self.world.camera.intrinsics,
+            order,
+            n.pixel_sigma,
+            n.seed,
+        )
+
+
+def plan(world: World, T_oc_star: pin.SE3, start: pin.SE3, settings: Any = None) -> KinematicPlan:
+    """Plan a free-flying run (nothing to resolve: the poses are the placements).
+
+    Args:
+        world: Camera, target and noise.
+        T_oc_star: Desired camera pose in the target frame.
+        start: Start camera pose in the target frame.
+        settings: Unused (the arm's plan takes its robot settings here).
+    """
+    if not isinstance(start, pin.SE3):
+        raise TypeError("the free-flying camera starts from a pose")  # checked by the schema
+    return KinematicPlan(T_oc_star, start, world)

@@ -26,18 +26,12 @@ from legvs.assets import RobotDescription
 from legvs.errors import expect
 from legvs.geometry import plane_parameters
 from legvs.robot import Arm
+from legvs.sim.arm import MODES
+from legvs.sim.base import Backend
+from legvs.sim.models import ArmDynamics, CameraModel, TargetModel
 from legvs.sim.observation import Observation
-from legvs.sim.scene import (
-    ArmDynamics,
-    CameraModel,
-    Scene,
-    TargetModel,
-    build_arm_scene,
-    camera_pose,
-)
-from legvs.vision import Detection, VisionConfig, detect_dots, detect_region
-
-MODES: tuple[str, ...] = ("dynamic", "kinematic")
+from legvs.sim.scene import Scene, build_arm_scene, camera_pose
+from legvs.vision import Detection, VisionConfig
 
 
 @lru_cache(maxsize=8)
@@ -45,7 +39,7 @@ def _permutations(n: int) -> np.ndarray:
     return np.array(list(itertools.permutations(range(n))), dtype=int)
 
 
-class EyeInHand:
+class EyeInHand(Backend):
     """A camera on an arm's tool, looking at a planar target.
 
     Args:
@@ -83,8 +77,6 @@ class EyeInHand:
         self.renderer = mujoco.Renderer(scene.model, camera.height, camera.width)
         self._rng = np.random.default_rng(seed)
         self._last_uv: np.ndarray | None = None
-        self.last_frame: np.ndarray | None = None  # the frame of the latest observe()
-        self.goal_xy: np.ndarray | None = None  # image points at the desired pose (display)
         self._last_q_dot = np.zeros(len(scene.joint_names))
 
     # -- state ---------------------------------------------------------------------------
@@ -112,11 +104,9 @@ class EyeInHand:
         self._last_q_dot[:] = 0.0
 
     # -- sensing -------------------------------------------------------------------------
-    def render(self, camera: int | str | None = None) -> np.ndarray:
+    def render(self, view: int | str | None = None) -> np.ndarray:
         """``(H, W, 3)`` uint8 RGB frame of the hand camera (or of another scene camera)."""
-        self.renderer.update_scene(
-            self.data, camera=self.scene.camera_id if camera is None else camera
-        )
+        self.renderer.update_scene(self.data, camera=self.scene.camera_id if view is None else view)
         return self.renderer.render()
 
     def detect(self, rgb: np.ndarray, noisy: bool = True) -> Detection:
@@ -126,24 +116,18 @@ class EyeInHand:
             if noisy
             else dataclasses.replace(self.vision, frame_noise=0.0, centroid_noise_px=0.0)
         )
-        if self.target.target.kind == "points":
-            return detect_dots(
-                rgb, len(self.target.target.points), self.intrinsics, self.order, cfg, self._rng
-            )
-        return detect_region(rgb, self.intrinsics, self.order, cfg, self._rng)
+        return self.target.target.measure(rgb, self.intrinsics, self.order, cfg, self._rng)
 
     def observe(self, noisy: bool = True) -> Observation:
         """Render, segment, and return the moments and the (simulated) plane parameters."""
         self.last_frame = self.render()
         det = self.detect(self.last_frame, noisy)
         T_co = self.T_wc.actInv(self.target.T_wo)
-        xy = det.xy
-        if self.target.target.kind == "points":
-            xy = self._consistent_order(det.uv, xy)
+        xy = self._consistent_order(det.uv, det.xy)
         return Observation(xy, plane_parameters(T_co), det.moments)
 
     def _consistent_order(self, uv: np.ndarray, xy: np.ndarray) -> np.ndarray:
-        """Order the dots like the previous frame's (for image trajectories only)."""
+        """Order the image points like the previous frame's (for image trajectories only)."""
         if self._last_uv is None or len(uv) > 8 or len(uv) != len(self._last_uv):
             self._last_uv = uv
             return xy

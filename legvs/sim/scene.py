@@ -9,13 +9,14 @@ Built with MuJoCo's model-editing API (:class:`mujoco.MjSpec`):
 3. ``models/camera.xml`` attached to the tool frame through the hand-eye transform, its
    MuJoCo frame turned by :data:`legvs.camera.R_MUJOCO_VISION` so that the vision frame is
    ``T_tool_c``;
-4. the target (:class:`TargetModel`): a white plate with black dots or a black polygon.
+4. the target (:class:`~legvs.sim.models.TargetModel`): a white plate, on which the
+   target's kind draws itself (:meth:`legvs.targets.Target.add_to_scene`).
 """
 
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -24,11 +25,10 @@ import numpy as np
 import pinocchio as pin
 
 from legvs.assets import RobotDescription, urdf_for_mujoco
-from legvs.camera import R_MUJOCO_VISION, Intrinsics
-from legvs.errors import InputError, expect
-from legvs.geometry import triangulate_polygon
+from legvs.camera import R_MUJOCO_VISION
+from legvs.errors import InputError
 from legvs.robot import Arm
-from legvs.targets import Target
+from legvs.sim.models import ArmDynamics, CameraModel, TargetModel
 
 
 def _models_dir() -> Path:
@@ -44,16 +44,6 @@ MODELS_DIR = _models_dir()
 
 #: Half-thickness of the ink (dots, polygon) [m]: its top face is the plane z_o = 0.
 INK_HALF_THICKNESS = 1e-4
-
-#: Default target pose: on a plate 2 cm above the floor, 0.45 m in front of the arm, its
-#: frame turned so that the desired camera (parallel, looking down) has the UR5's
-#: tool-down orientation: ``x_o = -y_w``, ``y_o = -x_w``, ``z_o = -z_w`` (into the plate).
-T_WO_DEFAULT = pin.SE3(
-    np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]), np.array([0.45, 0.0, 0.02])
-)
-
-#: Default hand-eye transform: camera axes parallel to tool0's, 5 cm off the flange axis.
-HAND_EYE_DEFAULT = pin.SE3(np.eye(3), np.array([0.0, 0.05, 0.02]))
 
 ROBOT_PREFIX = "robot/"
 CAMERA_NAME = "camera/eye"
@@ -73,86 +63,6 @@ def scene_file() -> Path:
 def _quat_wxyz(R: np.ndarray) -> list[float]:
     q = pin.Quaternion(np.asarray(R, dtype=float))
     return [q.w, q.x, q.y, q.z]
-
-
-@dataclass(frozen=True)
-class CameraModel:
-    """The eye-in-hand camera.
-
-    Attributes:
-        width, height: Resolution [pixel].
-        fovy_deg: Vertical field of view [deg].
-        T_tool_c: Hand-eye transform, the camera's vision frame in the tool frame.
-    """
-
-    width: int = 640
-    height: int = 480
-    fovy_deg: float = 75.0
-    T_tool_c: pin.SE3 = field(default_factory=lambda: HAND_EYE_DEFAULT)
-
-    def __post_init__(self) -> None:
-        self.intrinsics  # noqa: B018  (validates the resolution and the field of view)
-        expect(
-            self.width <= 4096 and self.height <= 4096,
-            "camera.resolution",
-            "<= 4096 px",
-            (self.width, self.height),
-        )
-
-    @property
-    def intrinsics(self) -> Intrinsics:
-        """Pinhole intrinsics of the rendered images."""
-        return Intrinsics.from_fovy(self.width, self.height, self.fovy_deg)
-
-
-@dataclass(frozen=True)
-class TargetModel:
-    """A planar target in the scene.
-
-    Attributes:
-        target: Points (dots) or polygon (region) on the plane ``z_o = 0`` [m].
-        T_wo: Pose of the target frame in the world (``z_o`` into the plate).
-        dot_radius: Radius of the dots [m] (``points`` targets).
-        plate_margin: Plate border around the target's bounding box [m].
-        plate_thickness: [m].
-    """
-
-    target: Target
-    T_wo: pin.SE3
-    dot_radius: float = 0.02
-    plate_margin: float = 0.25
-    plate_thickness: float = 0.01
-
-    def __post_init__(self) -> None:
-        expect(
-            self.dot_radius > 0, "target.dot_radius", "a positive radius in metres", self.dot_radius
-        )
-        expect(self.plate_margin >= 0, "target.plate_margin", "a margin >= 0 m", self.plate_margin)
-
-
-@dataclass(frozen=True)
-class ArmDynamics:
-    """How the arm is simulated.
-
-    Attributes:
-        armature: Rotor inertia added to each joint [kg m^2].
-        damping: Viscous joint damping [N m s/rad].
-        gravity_compensation: Cancel gravity on the arm's bodies (as the arm's controller would).
-        kv_scale: Factor on the description's velocity-servo gains ``kv``.
-        timestep: Physics step [s].
-    """
-
-    armature: float = 0.1
-    damping: float = 0.5
-    gravity_compensation: bool = True
-    kv_scale: float = 1.0
-    timestep: float = 0.002
-
-    def __post_init__(self) -> None:
-        expect(self.armature >= 0, "robot.armature", "a value >= 0 kg m^2", self.armature)
-        expect(self.damping >= 0, "robot.damping", "a value >= 0 N m s/rad", self.damping)
-        expect(self.kv_scale > 0, "robot.kv_scale", "a positive factor", self.kv_scale)
-        expect(0 < self.timestep <= 0.01, "robot.timestep", "a step in (0, 0.01] s", self.timestep)
 
 
 @dataclass(frozen=True)
@@ -183,9 +93,8 @@ def _add_target(spec: mujoco.MjSpec, tm: TargetModel) -> None:
     body = spec.worldbody.add_body(
         name="target", pos=tm.T_wo.translation.tolist(), quat=_quat_wxyz(tm.T_wo.rotation)
     )
-    pts = tm.target.points
-    pad = tm.plate_margin + (tm.dot_radius if tm.target.kind == "points" else 0.0)
-    lo, hi = pts.min(0) - pad, pts.max(0) + pad
+    lo, hi = tm.target.extent()
+    lo, hi = lo - tm.plate_margin, hi + tm.plate_margin
     centre, half = (lo + hi) / 2, (hi - lo) / 2
     t = tm.plate_thickness / 2
     body.add_geom(
@@ -197,31 +106,7 @@ def _add_target(spec: mujoco.MjSpec, tm: TargetModel) -> None:
         contype=0,
         conaffinity=0,
     )
-    if tm.target.kind == "points":
-        for k, (x, y) in enumerate(pts):
-            body.add_geom(
-                name=f"dot{k}",
-                type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                material="ink",
-                pos=[x, y, h],
-                size=[tm.dot_radius, h, 0],
-                contype=0,
-                conaffinity=0,
-            )
-        return
-    # A filled polygon: one thin prism per ear-clipping triangle (convex, so MuJoCo's
-    # convex-hull meshes are exact).
-    for k, tri in enumerate(triangulate_polygon(pts)):
-        v = np.vstack([np.c_[pts[tri], np.zeros(3)], np.c_[pts[tri], np.full(3, 2 * h)]])
-        spec.add_mesh(name=f"region{k}", uservert=v.ravel().tolist())
-        body.add_geom(
-            name=f"region{k}",
-            type=mujoco.mjtGeom.mjGEOM_MESH,
-            meshname=f"region{k}",
-            material="ink",
-            contype=0,
-            conaffinity=0,
-        )
+    tm.target.add_to_scene(spec, body, h)
 
 
 def build_scene(

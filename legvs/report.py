@@ -1,0 +1,50 @@
+"""Markdown tables of results: run comparisons and sweep summaries."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def comparison_table(rows: list[dict[str, object]]) -> str:
+    """Markdown table of run summaries, one row per feature set."""
+
+    def f(v: object, scale: float = 1.0) -> str:
+        return "n/a" if v is None else f"{float(v) * scale:.3g}"  # type: ignore[arg-type]
+
+    out = [
+        "| features | status | iterations | sim time [s] | final |e| | translation [mm] "
+        "| rotation [deg] | cond(L^) min..max |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r['features']} | {r['status']} | {r['iterations']} | "
+            f"{f(r['sim_time_s'])} | {f(r['final_feature_error'])} | "
+            f"{f(r['final_translation_error_m'], 1e3)} | {f(r['final_rotation_error_deg'])} | "
+            f"{f(r['min_condition_number'])}..{f(r['max_condition_number'])} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def summary_markdown(summary: list[dict[str, Any]]) -> str:
+    """The summary as a Markdown table."""
+
+    def f(v: Any, scale: float = 1.0) -> str:
+        return "n/a" if v is None else f"{v * scale:.3g}"
+
+    lines = [
+        "| features | noise [px] | runs | converged | median / p95 translation [mm] | "
+        "median / p95 rotation [deg] | velocity noise v [mm/s], w [mrad/s] | statuses |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for s in summary:
+        st = ", ".join(f"{k} {v}" for k, v in sorted(s["statuses"].items()))
+        lines.append(
+            f"| {s['features']} | {s['noise_px']:g} | {s['runs']} | "
+            f"{100 * s['convergence_rate']:.0f} % | "
+            f"{f(s['median_translation_error_m'], 1e3)} / {f(s['p95_translation_error_m'], 1e3)} | "
+            f"{f(s['median_rotation_error_deg'])} / {f(s['p95_rotation_error_deg'])} | "
+            f"{f(s['median_velocity_noise_linear_m_s'], 1e3)}, "
+            f"{f(s['median_velocity_noise_angular_rad_s'], 1e3)} | {st} |"
+        )
+    return "\n".join(lines) + "\n"

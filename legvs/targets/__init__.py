@@ -1,0 +1,70 @@
+"""Planar targets: one type per kind (:class:`Target`), the paper's shapes, and poses.
+
+The registry :data:`TARGET_KINDS` maps a scenario's ``target.kind`` to its type.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from legvs.errors import InputError
+from legvs.targets.base import Target
+from legvs.targets.points import PointsTarget
+from legvs.targets.poses import desired_pose, offset_pose
+from legvs.targets.region import RegionTarget
+
+#: Symmetric target of the paper's simulations: a square of side 0.2 m.
+SQUARE = np.array([[-0.1, 0.1], [0.1, 0.1], [0.1, -0.1], [-0.1, -0.1]])
+SQUARE.flags.writeable = False
+
+#: Non-symmetric quadrilateral (the text's second point is garbled; this reading is used).
+QUADRILATERAL = np.array([[-0.1, 0.1], [0.1, 0.0], [0.35, -0.45], [-0.01, -0.25]])
+QUADRILATERAL.flags.writeable = False
+
+#: The paper's point sets by name (scenario ``target.shape``).
+TARGETS: dict[str, np.ndarray] = {"square": SQUARE, "quadrilateral": QUADRILATERAL}
+
+#: Target kinds by name: the one place that lists them.
+TARGET_KINDS: dict[str, type[Target]] = {
+    PointsTarget.kind: PointsTarget,
+    RegionTarget.kind: RegionTarget,
+}
+
+#: Other words accepted for a kind (the features JSON's historical ``polygon``).
+KIND_ALIASES: dict[str, str] = {"polygon": "region"}
+
+
+def target_kind(kind: str, key: str = "target.kind") -> type[Target]:
+    """The type of a kind (aliases accepted).
+
+    Raises:
+        InputError: naming ``key`` and the valid kinds.
+    """
+    cls = TARGET_KINDS.get(KIND_ALIASES.get(kind, kind)) if isinstance(kind, str) else None
+    if cls is None:
+        raise InputError(f"{key}: expected one of {sorted(TARGET_KINDS)}, got {kind!r}")
+    return cls
+
+
+def make_target(kind: str, points: npt.ArrayLike, **options: Any) -> Target:
+    """A target of ``kind`` (``points``, ``region``, ...) with the kind's options."""
+    return target_kind(kind)(np.asarray(points, dtype=float), **options)
+
+
+__all__ = [
+    "KIND_ALIASES",
+    "QUADRILATERAL",
+    "SQUARE",
+    "TARGETS",
+    "TARGET_KINDS",
+    "PointsTarget",
+    "RegionTarget",
+    "Target",
+    "desired_pose",
+    "make_target",
+    "offset_pose",
+    "target_kind",
+]

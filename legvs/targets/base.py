@@ -1,0 +1,123 @@
+"""The target-kind contract: one type per kind of planar target.
+
+A target lies on the plane ``z = 0`` of its object frame ``o`` (lengths in metres); the
+camera looks at it from ``z < 0``. A kind knows everything the pipeline asks of a target:
+
+* which moments it gives (:attr:`Target.dense`: integrals over a region, or sums over points);
+* its exact moments from the images of its :attr:`~Target.points` (the free-flying camera
+  projects those points and calls :meth:`~Target.moments`; the tests use it as ground truth);
+* how it is drawn in the MuJoCo scene (:meth:`~Target.add_to_scene`);
+* how it is measured in a frame (:meth:`~Target.measure`: segmentation, weights, ...).
+
+Adding a kind means one module in ``legvs/targets/`` with a subclass, and one line in
+:data:`legvs.targets.TARGET_KINDS` (``docs/architecture.md``).
+"""
+
+from __future__ import annotations
+
+import functools
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+import numpy.typing as npt
+
+from legvs.errors import expect
+from legvs.moments.geometric import Moments
+
+if TYPE_CHECKING:
+    from legvs.camera import Intrinsics
+    from legvs.vision import Detection, VisionConfig
+
+
+@dataclass(frozen=True)
+class Target(ABC):
+    """A planar target on the plane ``z = 0`` of its frame (subclasses: one per kind).
+
+    Attributes:
+        points: ``(N, 2)`` points that define the target in its frame [m] (dot centres,
+            polygon vertices, ...). Their images are what the free-flying camera projects,
+            what the view checks test, and what runs record as image points.
+    """
+
+    #: Registry name of the kind (scenario ``target.kind``).
+    kind: ClassVar[str]
+    #: True when the kind gives dense (region) moments, False for discrete sums.
+    dense: ClassVar[bool]
+    #: Fewest points the kind needs.
+    min_points: ClassVar[int] = 1
+
+    points: np.ndarray
+
+    def __post_init__(self) -> None:
+        pts = np.asarray(self.points, dtype=float)
+        expect(
+            pts.ndim == 2 and pts.shape[1:] == (2,) and len(pts) >= self.min_points,
+            "target.points",
+            f"an (N, 2) array of finite [x, y] with N >= {self.min_points}",
+            pts.shape,
+        )
+        expect(bool(np.isfinite(pts).all()), "target.points", "finite coordinates", pts.tolist())
+        pts.flags.writeable = False
+        object.__setattr__(self, "points", pts)
+
+    @functools.cached_property
+    def points_3d(self) -> np.ndarray:
+        """``(N, 3)`` points in the target frame (read-only, computed once)."""
+        p = np.c_[self.points, np.zeros(len(self.points))]
+        p.flags.writeable = False
+        return p
+
+    @classmethod
+    def from_spec(cls, points: npt.ArrayLike, spec: Any) -> Target:
+        """The target from its points and a scenario's ``target`` section (its kind's keys).
+
+        Args:
+            points: ``(N, 2)`` points [m].
+            spec: :class:`legvs.scenario.TargetSpec`.
+        """
+        return cls(np.asarray(points, dtype=float))
+
+    @abstractmethod
+    def moments(self, xy: npt.ArrayLike, order: int) -> Moments:
+        """Exact moments of the target whose :attr:`points` are seen at ``xy``.
+
+        Args:
+            xy: ``(N, 2)`` normalized image coordinates of :attr:`points`.
+            order: Highest total order ``p + q``.
+        """
+
+    def centroid(self) -> np.ndarray:
+        """``(2,)`` centre of gravity in the target frame [m] (of the kind's own moments)."""
+        m = self.moments(self.points, 1).m
+        return np.array([m[1, 0], m[0, 1]]) / m[0, 0]
+
+    def extent(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounding box ``(lo, hi)`` of everything drawn, in the target frame [m]."""
+        return self.points.min(axis=0), self.points.max(axis=0)
+
+    @abstractmethod
+    def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
+        """Draw the target on the plate: geoms (and meshes, textures) of ``body``.
+
+        Args:
+            spec: The scene's ``mujoco.MjSpec`` (for meshes and textures).
+            body: The target body (``mujoco.MjsBody``); ``z_o = 0`` is the ink's top face.
+            ink_half_thickness: Half-thickness of the ink geoms [m].
+        """
+
+    @abstractmethod
+    def measure(
+        self,
+        rgb: npt.ArrayLike,
+        intrinsics: Intrinsics,
+        order: int,
+        config: VisionConfig,
+        rng: np.random.Generator | None = None,
+    ) -> Detection:
+        """Find the target in a frame and return its measured moments up to ``order``.
+
+        Raises:
+            TargetLost: when the target is not found whole inside the frame.
+        """

@@ -1,0 +1,80 @@
+"""Dots: a set of small discs whose centres give discrete moments ``m_pq = sum x^p y^q``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+import numpy.typing as npt
+
+from legvs.errors import expect
+from legvs.moments.geometric import Moments, points_moments
+from legvs.targets.base import Target
+
+if TYPE_CHECKING:
+    from legvs.camera import Intrinsics
+    from legvs.vision import Detection, VisionConfig
+
+
+@dataclass(frozen=True)
+class PointsTarget(Target):
+    """Black dots on the plate; features use the discrete moments of their centres.
+
+    Attributes:
+        points: ``(N, 2)`` dot centres [m].
+        dot_radius: Radius of the printed (rendered) dots [m].
+    """
+
+    kind: ClassVar[str] = "points"
+    dense: ClassVar[bool] = False
+
+    dot_radius: float = 0.02
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        expect(
+            self.dot_radius > 0, "target.dot_radius", "a positive radius in metres", self.dot_radius
+        )
+
+    @classmethod
+    def from_spec(cls, points: npt.ArrayLike, spec: Any) -> PointsTarget:
+        """Dots of radius ``target.dot_radius``."""
+        return cls(np.asarray(points, dtype=float), spec.dot_radius)
+
+    def moments(self, xy: npt.ArrayLike, order: int) -> Moments:
+        """Discrete moments of the dot centres seen at ``xy``."""
+        return points_moments(xy, order)
+
+    def extent(self) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = super().extent()
+        return lo - self.dot_radius, hi + self.dot_radius
+
+    def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
+        """One thin black cylinder per dot."""
+        import mujoco
+
+        h = ink_half_thickness
+        for k, (x, y) in enumerate(self.points):
+            body.add_geom(
+                name=f"dot{k}",
+                type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                material="ink",
+                pos=[x, y, h],
+                size=[self.dot_radius, h, 0],
+                contype=0,
+                conaffinity=0,
+            )
+
+    def measure(
+        self,
+        rgb: npt.ArrayLike,
+        intrinsics: Intrinsics,
+        order: int,
+        config: VisionConfig,
+        rng: np.random.Generator | None = None,
+    ) -> Detection:
+        """Segment the dots and take the discrete moments of their sub-pixel centroids."""
+        from legvs.vision import detect_dots
+
+        return detect_dots(rgb, len(self.points), intrinsics, order, config, rng)
