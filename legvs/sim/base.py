@@ -20,15 +20,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
-import numpy as np
-import numpy.typing as npt
-import pinocchio as pin
-
 from legvs.errors import InputError, LegvsError
-from legvs.sim.observation import Observation
 
 if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
+    import pinocchio as pin
+
     from legvs.camera import Intrinsics
+    from legvs.sim.observation import Observation
 
 
 class Backend(ABC):
