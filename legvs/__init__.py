@@ -17,7 +17,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from legvs.errors import DegenerateError, InputError, LegvsError, TargetLost
+from legvs.errors import DegenerateError, InputError, LegvsError, TargetLost  # noqa: F401
 
 __version__ = "0.1.0"
 
