@@ -8,6 +8,11 @@ derivative, including the terms from a moving centre, angle or scale.
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -115,3 +120,34 @@ def test_value_only_tables_match_direct_sums(rng):
     p, q = np.indices(direct.shape)
     assert np.allclose(mu, np.where(p + q <= 4, direct, 0.0), atol=1e-12)
     assert isinstance(points_moments(xy, 2), Moments)
+
+
+def _strict_run(extra: str = "pass") -> subprocess.CompletedProcess:
+    script = Path(__file__).with_name("strict_jets.py")
+    run = f"runpy.run_path({str(script)!r}, run_name='__main__')"
+    code = f"import runpy, sys; sys.argv = ['x']; {extra}; {run}"
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        env=dict(os.environ, NUMBA_DISABLE_JIT="1"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_no_kernel_multiplies_two_jets():
+    """Every feature set, run on jets that refuse ``a * b`` between jets (plain-Python mode)."""
+    res = _strict_run()
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert int(res.stdout.split()[-1]) >= 48  # 3 sets x options x 2 kinds x 2 shapes x 3
+
+
+def test_the_strict_jets_catch_a_product_of_two_jets():
+    """The guard can fail: a kernel with ``a * b`` on jets is refused."""
+    extra = (
+        "import legvs.features.base as b; real = b.normalized_position; "
+        "b.normalized_position = lambda mj, mu, d, a, z: "
+        "(lambda x, y, an: (an * x, y, an))(*real(mj, mu, d, a, z))"
+    )
+    res = _strict_run(extra)
+    assert res.returncode != 0 and "of two jets" in res.stderr
