@@ -36,6 +36,7 @@ from legvs.features.registry import parse_feature_spec
 from legvs.plots import plot_comparison, plot_run
 from legvs.runner import DEFAULT_INTRINSICS, desired_state
 from legvs.scenario import from_mapping, load
+from legvs.sim.gl import use_gl
 from legvs.targets import TARGETS, PointsTarget
 from legvs.trajectory import Trajectory
 
@@ -471,6 +472,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=str(ROOT / "docs"), help="folder of RESULTS.md")
     args = ap.parse_args()
+    use_gl()  # headless MuJoCo for the arm runs
     runs = 8 if args.quick else args.runs
     out_dir = Path(args.out)
     figures = out_dir / "figures"

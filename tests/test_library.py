@@ -253,3 +253,12 @@ def test_features_json_accepts_polygon_as_an_alias_of_region():
         assert p.returncode == 0, p.stderr
         outs.append(json.loads(p.stdout))
     assert outs[0] == outs[1]
+
+
+def test_validating_a_kinematic_scenario_loads_no_mujoco():
+    out = run_python(
+        "import sys; from legvs import cli; "
+        f"rc = cli.main(['validate', {str(ROOT / 'scenarios' / 'sim_quad.yaml')!r}]); "
+        "print(rc, 'mujoco' in sys.modules, 'cv2' in sys.modules, 'matplotlib' in sys.modules)"
+    )
+    assert out.splitlines()[-1] == "0 False False False"
