@@ -5,6 +5,7 @@
 * ``legvs compare FILE``: the same scenario with several feature sets, overlaid.
 * ``legvs validate FILE...``: check scenarios (schema, reachability) without running them.
 * ``legvs features --json``: feature sets on JSON requests (``docs/features-cli.md``).
+* ``legvs detect``: the target measured in images, videos or a camera (:mod:`legvs.detect`).
 
 Exit status: 0 converged (or valid), 1 ran but did not converge, 2 invalid input. User
 errors print one line on stderr, without a traceback.
@@ -477,6 +478,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("files", nargs="+")
     p.set_defaults(func=cmd_validate)
+
+    from legvs import detect  # legvs detect (images, videos, cameras): legvs/detect.py
+
+    detect.add_parser(sub)
     return parser
 
 

@@ -22,6 +22,7 @@ import pinocchio as pin
 import yaml
 
 from legvs.assets import RobotDescription, robot_description
+from legvs.calibration import camera_geometry, camera_intrinsics
 from legvs.camera import Intrinsics
 from legvs.control import AdaptiveGain, ServoLaw
 from legvs.errors import InputError, TargetLost, UnreachableError
@@ -123,7 +124,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Prepared:
     T_oc0 = None
     if sc.start.joints is None:
         T_oc0 = offset_pose(target, T_star, sc.start.translation, sc.start.rpy_deg)
-    intr = Intrinsics.from_fovy(*sc.camera.resolution, sc.camera.fovy_deg)
+    intr = camera_intrinsics(sc.camera)  # the calibration file's, or from fovy_deg
     for key, T in (("desired", T_star), ("start", T_oc0)):
         if T is not None and not _in_view(intr, target, T):
             raise InputError(
@@ -212,7 +213,7 @@ def simulate(
     from legvs.vision import VisionConfig
 
     r = sc.robot
-    camera = CameraModel(*sc.camera.resolution, sc.camera.fovy_deg, sc.camera.hand_eye.se3())
+    camera = CameraModel(*camera_geometry(sc.camera), sc.camera.hand_eye.se3())
     tm = TargetModel(prep.target, sc.target.pose.se3(), sc.target.dot_radius)
     sim = make_eye_in_hand(
         prep.robot,

@@ -127,6 +127,11 @@ class CameraSpec:
     hand_eye: PoseSpec = opt(
         PoseSpec.of(HAND_EYE_DEFAULT), "camera (vision frame) in the tool frame"
     )
+    calibration: str | None = opt(
+        None,
+        "OpenCV or ROS calibration file, relative to the scenario file (replaces resolution "
+        "and fovy_deg; docs/real-robot.md)",
+    )
 
 
 @dataclass(frozen=True)
@@ -461,6 +466,10 @@ def from_mapping(data: Any, source: str = "<scenario>") -> Scenario:
         raise InputError(f"{source}: {exc}") from None
     if not sc.name:
         sc = dataclasses.replace(sc, name=Path(source).stem if source != "<scenario>" else "run")
+    if sc.camera.calibration is not None:  # relative to the scenario file; read to check it
+        from legvs.calibration import resolve_calibration
+
+        sc = resolve_calibration(sc, source)
     return sc
 
 

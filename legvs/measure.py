@@ -1,0 +1,171 @@
+"""The target measured in a real (calibrated, possibly distorted) camera frame.
+
+:class:`TargetMeasurer` turns one frame into image points, undistorted normalized
+coordinates and moments, using the segmentation of :mod:`legvs.vision` (dark-ink threshold,
+border-free connected components) and a :class:`legvs.calibration.Calibration`:
+
+* **points** (dots): each dot's centroid ``(u, v)`` is measured in the frame as it is
+  (distorted), then undistorted with ``cv2.undistortPoints``
+  (:meth:`Calibration.undistort_points`); the discrete moments are those of the
+  undistorted points. Centroids are ``weighted`` (default): the mean of the pixel centres
+  of the dot and a 2-pixel ring around it, each weighted by its ink coverage
+  ``w = clip((g_bg - g) / (g_bg - g_ink), 0, 1)`` with ``g_bg`` the median grey level of
+  the window's border and ``g_ink`` the median of the dot's thresholded pixels. On
+  anti-aliased dots of radius 5-8 px this is within about 0.02 px of the drawn centre,
+  against about 0.1 px for the ``binary`` centroid (mean of the thresholded pixels: what
+  :func:`legvs.vision.detect_dots` and ``legvs run`` use, kept to replay simulated runs).
+* **region** (a filled polygon): the frame is first remapped to an ideal pinhole image with
+  the same camera matrix (:meth:`Calibration.undistort_image`, bilinear), then the region's
+  moments are integrated over its pixels (:func:`legvs.moments.image_moments`), each
+  weighted by its ink coverage (``weighted``) or counted 1 (``binary``). The remap
+  resamples the image, which blurs edges by at most a pixel and keeps their area: measured
+  on drawn polygons (``tests/test_detect.py``), the centroid stays within 0.05 px of the
+  truth without distortion and 0.1 px with ``k1 = -0.3``. Remapping the weights instead
+  (moments of the distorted image with a per-pixel Jacobian) would avoid the resampling,
+  but needs the distortion's Jacobian on every pixel: the remap is one OpenCV call.
+
+A wrong number of dots, or no region fully inside the image, raises
+:class:`legvs.errors.TargetLost`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from legvs.calibration import Calibration
+from legvs.errors import InputError, TargetLost
+from legvs.moments.geometric import Moments, image_moments, points_moments
+from legvs.vision import Blob, VisionConfig, components, ink_mask
+
+CENTROIDS: tuple[str, ...] = ("weighted", "binary")
+
+#: Width of the ring of pixels around a dot included in its weighted centroid [pixel].
+RING_PX = 2
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """The target in one frame.
+
+    Attributes:
+        uv: ``(N, 2)`` dot centroids, or ``(1, 2)`` the region's centroid, in the frame as
+            captured (distorted) [pixel].
+        xy: ``(N, 2)`` the same, undistorted, in normalized coordinates.
+        moments: Moments of the target in undistorted normalized coordinates.
+    """
+
+    uv: np.ndarray
+    xy: np.ndarray
+    moments: Moments
+
+
+def _grey(frame: npt.ArrayLike) -> np.ndarray:
+    img = np.asarray(frame)
+    if img.ndim == 3 and img.shape[2] == 4:
+        img = img[..., :3]
+    if img.ndim == 3 and img.shape[2] == 3:
+        return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_RGB2GRAY)
+    if img.ndim == 2:
+        return img
+    raise InputError(f"frame: expected an (H, W) or (H, W, 3) image, got shape {img.shape}")
+
+
+def _coverage(grey: np.ndarray, blob: Blob, ring: int) -> tuple[int, int, np.ndarray]:
+    """Ink coverage ``(h, w)`` in [0, 1] of a blob's window (its bbox grown by ``ring``)."""
+    H, W = grey.shape
+    h, w = blob.mask.shape
+    x0, y0 = max(blob.x0 - ring - 1, 0), max(blob.y0 - ring - 1, 0)
+    x1, y1 = min(blob.x0 + w + ring + 1, W), min(blob.y0 + h + ring + 1, H)
+    win = grey[y0:y1, x0:x1].astype(float)
+    inside = np.zeros(win.shape, np.uint8)
+    inside[blob.y0 - y0 : blob.y0 - y0 + h, blob.x0 - x0 : blob.x0 - x0 + w] = blob.mask
+    border = np.r_[win[0], win[-1], win[1:-1, 0], win[1:-1, -1]]
+    g_bg = float(np.median(border))
+    g_ink = float(np.median(win[inside.astype(bool)]))
+    near = cv2.dilate(inside, np.ones((2 * ring + 1, 2 * ring + 1), np.uint8)).astype(bool)
+    span = max(g_bg - g_ink, 1.0)
+    cov = np.clip((g_bg - win) / span, 0.0, 1.0) * near
+    return x0, y0, cov
+
+
+@dataclass(frozen=True)
+class TargetMeasurer:
+    """Measures a target in frames of a calibrated camera.
+
+    Attributes:
+        calibration: The camera (its size is checked against every frame).
+        kind: ``points`` (``n_points`` dots) or ``region`` (one filled shape).
+        n_points: Number of dots (``points``).
+        order: Order of the moment tables.
+        vision: Threshold and smallest component (its noise settings are not used).
+        centroid: ``weighted`` (grey-level coverage) or ``binary`` (thresholded pixels).
+    """
+
+    calibration: Calibration
+    kind: str
+    n_points: int
+    order: int
+    vision: VisionConfig = field(default_factory=VisionConfig)
+    centroid: str = "weighted"
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("points", "region"):
+            raise InputError(f"target.kind: expected points or region, got {self.kind!r}")
+        if self.centroid not in CENTROIDS:
+            raise InputError(f"centroid: expected one of {list(CENTROIDS)}, got {self.centroid!r}")
+
+    def measure(self, frame: npt.ArrayLike, what: str = "frame") -> Measurement:
+        """Image points, undistorted coordinates and moments of the target in ``frame``.
+
+        Args:
+            frame: ``(H, W, 3)`` RGB or ``(H, W)`` grey uint8 image of the calibrated size.
+            what: How to name the frame in an error message.
+
+        Raises:
+            InputError: for a frame of another size than the calibration's.
+            TargetLost: when the target is not found (wrong number of dots, no region).
+        """
+        grey = _grey(frame)
+        self.calibration.check_frame(grey.shape, what)
+        if self.kind == "points":
+            return self._dots(grey)
+        return self._region(grey)
+
+    def _blobs(self, grey: np.ndarray, expected: int, noun: str) -> list[Blob]:
+        blobs = components(ink_mask(grey, self.vision), self.vision.min_area_px)
+        if len(blobs) != expected:
+            raise TargetLost(f"expected {expected} {noun} inside the image, found {len(blobs)}")
+        return blobs
+
+    def _dots(self, grey: np.ndarray) -> Measurement:
+        blobs = self._blobs(grey, self.n_points, "dots")
+        if self.centroid == "binary":
+            uv = np.array([b.centroid for b in blobs]).reshape(-1, 2)
+        else:
+            rows = []
+            for b in blobs:
+                x0, y0, cov = _coverage(grey, b, RING_PX)
+                v, u = np.mgrid[0 : cov.shape[0], 0 : cov.shape[1]]
+                total = cov.sum()
+                rows.append([x0 + (cov * u).sum() / total, y0 + (cov * v).sum() / total])
+            uv = np.array(rows)
+        xy = self.calibration.undistort_points(uv)
+        return Measurement(uv, xy, points_moments(xy, self.order))
+
+    def _region(self, grey: np.ndarray) -> Measurement:
+        pin_grey = self.calibration.undistort_image(grey)
+        (b,) = self._blobs(pin_grey, 1, "region")
+        intr = self.calibration.intrinsics()
+        if self.centroid == "binary":
+            x0, y0, weights = b.x0, b.y0, b.mask.astype(float)
+        else:
+            x0, y0, weights = _coverage(pin_grey, b, RING_PX)
+        h, w = weights.shape
+        crop = type(intr)(intr.px, intr.py, intr.u0 - x0, intr.v0 - y0, w, h)
+        m = image_moments(weights, crop, self.order)
+        xy = np.array([[m.m[1, 0] / m.m[0, 0], m.m[0, 1] / m.m[0, 0]]])
+        return Measurement(self.calibration.distort_points(xy), xy, m)
