@@ -1,0 +1,236 @@
+"""Calibration files (OpenCV FileStorage YAML/XML, ROS camera_info), undistortion, scenarios."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from legvs import experiment, scenario
+from legvs.calibration import (
+    Calibration,
+    camera_geometry,
+    load_calibration,
+    write_opencv,
+    write_ros,
+)
+from legvs.camera import Intrinsics
+from legvs.errors import InputError
+
+# As written by OpenCV's calibration sample (samples/cpp/calibration.cpp), abridged.
+OPENCV_SAMPLE = """%YAML:1.0
+---
+calibration_time: "Mon Dec 14 10:00:00 2026"
+nframes: 20
+image_width: 640
+image_height: 480
+board_width: 9
+board_height: 6
+square_size: 2.5e-02
+flags: 0
+camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 6.5746697944293521e+02, 0., 3.1950000000000000e+02, 0.,
+       6.5746697944293521e+02, 2.3950000000000000e+02, 0., 0., 1. ]
+distortion_coefficients: !!opencv-matrix
+   rows: 5
+   cols: 1
+   dt: d
+   data: [ -4.1802327176423804e-01, 5.0715244063187526e-01, 0., 0.,
+       -5.7843597214487474e-01 ]
+avg_reprojection_error: 3.9e-01
+"""
+
+OPENCV_XML = """<?xml version="1.0"?>
+<opencv_storage>
+<image_width>640</image_width>
+<image_height>480</image_height>
+<camera_matrix type_id="opencv-matrix">
+  <rows>3</rows>
+  <cols>3</cols>
+  <dt>d</dt>
+  <data>
+    6.5746697944293521e+02 0. 3.1950000000000000e+02 0.
+    6.5746697944293521e+02 2.3950000000000000e+02 0. 0. 1.</data></camera_matrix>
+<distortion_coefficients type_id="opencv-matrix">
+  <rows>5</rows>
+  <cols>1</cols>
+  <dt>d</dt>
+  <data>
+    -4.1802327176423804e-01 5.0715244063187526e-01 0. 0.
+    -5.7843597214487474e-01</data></distortion_coefficients>
+</opencv_storage>
+"""
+
+# As written by ROS camera_calibration (camera_info YAML).
+ROS_SAMPLE = """image_width: 640
+image_height: 480
+camera_name: narrow_stereo
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [657.46697944, 0.0, 319.5, 0.0, 657.46697944, 239.5, 0.0, 0.0, 1.0]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [-0.41802327, 0.50715244, 0.0, 0.0, -0.57843597]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [657.46697944, 0.0, 319.5, 0.0, 0.0, 657.46697944, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0]
+"""
+
+K_SAMPLE = np.array([[657.46697944, 0.0, 319.5], [0.0, 657.46697944, 239.5], [0.0, 0.0, 1.0]])
+D_SAMPLE = np.array([-0.41802327, 0.50715244, 0.0, 0.0, -0.57843597])
+
+
+@pytest.mark.parametrize(
+    ("name", "text"),
+    [("sample.yml", OPENCV_SAMPLE), ("sample.xml", OPENCV_XML), ("ros.yaml", ROS_SAMPLE)],
+)
+def test_the_three_formats_read_alike(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    cal = load_calibration(path)
+    assert (cal.width, cal.height) == (640, 480) and cal.has_distortion
+    assert np.allclose(cal.camera_matrix, K_SAMPLE, rtol=1e-9)
+    assert np.allclose(cal.distortion, D_SAMPLE, rtol=1e-7)
+    intr = cal.intrinsics()
+    assert isinstance(intr, Intrinsics)
+    assert (intr.px, intr.py, intr.u0, intr.v0) == pytest.approx(
+        (657.46697944, 657.46697944, 319.5, 239.5)
+    )
+
+
+@pytest.mark.parametrize("suffix", ["yaml", "xml", "ros.yaml"])
+def test_written_files_read_back(tmp_path, suffix):
+    K = np.array([[600.0, 0, 318.7], [0, 602.5, 241.3], [0, 0, 1]])
+    cal = Calibration(K, [-0.3, 0.1, 0.001, -0.002, 0.02], 640, 480)
+    path = tmp_path / f"cam.{suffix}"
+    (write_ros if suffix.startswith("ros") else write_opencv)(path, cal)
+    back = load_calibration(path)
+    assert np.array_equal(back.camera_matrix, cal.camera_matrix)
+    assert np.array_equal(back.distortion, cal.distortion)
+    assert (back.width, back.height) == (640, 480)
+
+
+def test_undistortion_inverts_opencv_projection():
+    import cv2
+
+    K = np.array([[500.0, 0, 321.3], [0, 502.0, 238.6], [0, 0, 1]])
+    d = np.array([-0.3, 0.1, 0.001, -0.002, 0.0])  # strong barrel distortion
+    cal = Calibration(K, d, 640, 480)
+    rng = np.random.default_rng(3)
+    xy = rng.uniform([-0.65, -0.48], [0.65, 0.48], (400, 2))  # up to the image corners
+    uv, _ = cv2.projectPoints(np.c_[xy, np.ones(len(xy))], np.zeros(3), np.zeros(3), K, d)
+    back = cal.undistort_points(uv.reshape(-1, 2))
+    assert np.abs(back - xy).max() * 500 < 1e-6  # [px]
+    # OpenCV's default (5 fixed iterations) is measurably worse there.
+    default = cv2.undistortPoints(uv, K, d).reshape(-1, 2)
+    assert np.abs(default - xy).max() * 500 > 1e-3
+    assert np.allclose(cal.distort_points(xy), uv.reshape(-1, 2), atol=1e-9)
+    # Without distortion: the plain pinhole of legvs.camera.
+    pin_cal = Calibration(K, np.zeros(5), 640, 480)
+    assert np.allclose(pin_cal.undistort_points(uv[:, 0]), cal.intrinsics().to_normalized(uv[:, 0]))
+
+
+BAD_ROS = [
+    ("camera_matrix:\n  data: [0, 0, 320, 0, 500, 240, 0, 0, 1]", "camera_matrix", "positive"),
+    ("camera_matrix:\n  data: [500, 0, 320, 0, 500, 240]", "camera_matrix.data", "9 finite"),
+    (
+        "camera_matrix:\n  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\n"
+        "distortion_model: equidistant\ndistortion_coefficients: {data: [0, 0, 0, 0]}",
+        "distortion_model",
+        "plumb_bob",
+    ),
+    (
+        "camera_matrix:\n  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\n"
+        "distortion_coefficients: {data: [0.1, 0.2]}",
+        "distortion_coefficients.data",
+        "5 finite",
+    ),
+    ("camera_matrix:\n  data: [500, 0, 900, 0, 500, 240, 0, 0, 1]", "camera_matrix", "principal"),
+    ("camera_matrix:\n  data: [500, 3, 320, 0, 500, 240, 0, 0, 1]", "camera_matrix", "no skew"),
+]
+
+
+@pytest.mark.parametrize(("body", "key", "words"), BAD_ROS)
+def test_malformed_ros_files_name_file_and_key(tmp_path, body, key, words):
+    path = tmp_path / "bad.yaml"
+    path.write_text("image_width: 640\nimage_height: 480\n" + body + "\n")
+    with pytest.raises(InputError) as info:
+        load_calibration(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: {key}:") and words in msg and "\n" not in msg
+
+
+def test_malformed_opencv_files_name_file_and_key(tmp_path):
+    path = tmp_path / "bad.yml"
+    path.write_text(OPENCV_SAMPLE.replace("rows: 3\n   cols: 3", "rows: 1\n   cols: 9"))
+    with pytest.raises(
+        InputError, match=rf"^{path}: camera_matrix: expected a 3x3 matrix, got '1x9'"
+    ):
+        load_calibration(path)
+    path.write_text(OPENCV_SAMPLE.replace("image_height: 480", "image_height: -480"))
+    with pytest.raises(InputError, match=rf"^{path}: image_height: expected a positive integer"):
+        load_calibration(path)
+    path.write_text(OPENCV_SAMPLE.replace("image_width: 640\n", ""))
+    with pytest.raises(InputError, match=rf"^{path}: image_width: expected a value, got 'missing"):
+        load_calibration(path)
+    path.write_text(
+        OPENCV_SAMPLE.replace("6.5746697944293521e+02, 0., 3.195", "-6.57e+02, 0., 3.195")
+    )
+    with pytest.raises(InputError, match=rf"^{path}: camera_matrix: expected positive focal"):
+        load_calibration(path)
+    with pytest.raises(InputError, match="expected a readable calibration file"):
+        load_calibration(tmp_path / "missing.yaml")
+
+
+def test_frame_size_must_match():
+    cal = Calibration(K_SAMPLE, D_SAMPLE, 640, 480, "cam.yaml")
+    cal.check_frame((480, 640, 3), "a.png")
+    with pytest.raises(
+        InputError, match=r"cam.yaml: image_width/image_height: .*640x480, got 320x240"
+    ):
+        cal.check_frame((240, 320), "a.png")
+
+
+def test_scenario_calibration_key(tmp_path):
+    (tmp_path / "cams").mkdir()
+    K = np.array([[400.0, 0, 159.5], [0, 400.0, 119.5], [0, 0, 1]])
+    write_ros(tmp_path / "cams" / "pinhole.yaml", Calibration(K, np.zeros(5), 320, 240))
+    write_ros(tmp_path / "cams" / "lens.yaml", Calibration(K, [-0.2, 0, 0, 0, 0], 320, 240))
+    path = tmp_path / "sc.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "backend": "kinematic",
+                "target": {"shape": "square"},
+                "camera": {"calibration": "cams/lens.yaml"},
+            }
+        )
+    )
+    sc = scenario.load(path)
+    assert sc.camera.calibration == str((tmp_path / "cams" / "lens.yaml").resolve())
+    prep = experiment.prepare(sc, str(path))
+    assert (prep.intrinsics.px, prep.intrinsics.u0, prep.intrinsics.width) == (400.0, 159.5, 320)
+    # The resolved file keeps working from the run directory's scenario.yaml.
+    again = scenario.from_mapping(scenario.to_mapping(sc), str(tmp_path / "runs" / "x.yaml"))
+    assert again.camera.calibration == sc.camera.calibration
+    # MuJoCo renders a centred pinhole: the distorted calibration is refused, naming the key.
+    with pytest.raises(InputError, match=r"sc.yaml: camera.calibration: .*mujoco backend"):
+        scenario.load(path, ["backend=mujoco"])
+    sc = scenario.load(path, ["backend=mujoco", "camera.calibration=cams/pinhole.yaml"])
+    w, h, fovy = camera_geometry(sc.camera)
+    assert Intrinsics.from_fovy(w, h, fovy) == Intrinsics(400.0, 400.0, 159.5, 119.5, 320, 240)
+    with pytest.raises(
+        InputError, match=r"sc.yaml: camera.calibration: .*nope.yaml: expected a readable"
+    ):
+        scenario.load(path, ["camera.calibration=nope.yaml"])
