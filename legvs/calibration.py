@@ -359,7 +359,8 @@ def write_opencv(path: str | Path, cal: Calibration) -> None:
     fs.write("image_width", cal.width)
     fs.write("image_height", cal.height)
     fs.write("camera_matrix", np.array(cal.camera_matrix))
-    fs.write("distortion_coefficients", np.array(cal.distortion).reshape(-1, 1))
+    d = cal.distortion if len(cal.distortion) else np.zeros(5)  # OpenCV writes no empty matrix
+    fs.write("distortion_coefficients", np.array(d).reshape(-1, 1))
     fs.release()
 
 

@@ -1,0 +1,151 @@
+"""The Servo API: a recorded arm run replayed frame by frame, and the servo on its own."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from legvs import cli, experiment, scenario
+from legvs.calibration import Calibration
+from legvs.geometry import plane_parameters
+from legvs.servo import Servo
+
+
+@pytest.fixture(scope="module")
+def recorded_run(tmp_path_factory):
+    """A 12-iteration ER2 run on the MuJoCo UR5 at 320x240, its PNG frames and goal image."""
+    tmp = tmp_path_factory.mktemp("replay")
+    path = tmp / "er2.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "backend": "mujoco",
+                "camera": {"resolution": [320, 240]},
+                "start": {"translation": [0.03, -0.02, -0.1], "rpy_deg": [5.0, -4.0, 10.0]},
+                "control": {"max_iterations": 12, "max_linear": 0.05},
+                "output": {"plots": False},
+            }
+        )
+    )
+    sc = scenario.load(path)
+    prep = experiment.prepare(sc, str(path))
+    saved: dict[str, object] = {"frames": []}
+
+    class SaveFrames:  # an experiment.FrameSink: the raw frames, as PNG (lossless)
+        def __init__(self, sim) -> None:
+            self.sim = sim
+            T_wo = sim.target.T_wo
+            sim.reset(sim.arm.inverse_kinematics(T_wo * prep.T_oc_star))  # as simulate_arm
+            saved["goal"] = sim.render()
+            saved["goal_plane"] = plane_parameters(sim.T_wc.actInv(T_wo))
+            saved["T_wo"] = T_wo
+
+        def add(self, k, obs) -> None:
+            png = tmp / f"frame_{k:03d}.png"
+            cv2.imwrite(str(png), cv2.cvtColor(self.sim.last_frame, cv2.COLOR_RGB2BGR))
+            saved["frames"].append(png)
+
+        def close(self) -> None:
+            pass
+
+    res = experiment.execute(prep, tmp / "run", video=True, sinks=[SaveFrames])
+    cv2.imwrite(str(tmp / "goal.png"), cv2.cvtColor(saved["goal"], cv2.COLOR_RGB2BGR))
+    return path, prep, res.trajectory, saved, tmp
+
+
+def test_run_videos_are_h264(recorded_run):
+    *_, tmp = recorded_run
+    import imageio_ffmpeg
+
+    for name in ("camera.mp4", "arm.mp4"):
+        reader = imageio_ffmpeg.read_frames(str(tmp / "run" / name))
+        meta = next(reader)
+        n = sum(1 for _ in reader)
+        assert meta["codec"] == "h264" and meta["size"] == (320, 240) and n == 12
+
+
+def test_servo_step_replays_the_recorded_run(recorded_run):
+    path, prep, tr, saved, tmp = recorded_run
+    assert tr.iterations == 12
+    cal = Calibration.from_intrinsics(prep.intrinsics)
+    servo = Servo.from_scenario(path, calibration=cal, centroid="binary")  # legvs run's centroids
+    servo.teach(
+        cv2.cvtColor(cv2.imread(str(tmp / "goal.png")), cv2.COLOR_BGR2RGB), saved["goal_plane"]
+    )
+    assert np.allclose(servo.goal.s_star, tr.s_star, rtol=0, atol=1e-12)
+    assert np.allclose(servo.goal.L_star, tr.L_star, rtol=0, atol=1e-12)
+    for k, png in enumerate(saved["frames"]):
+        T_wc = pin.SE3(tr.T_wc[k])
+        plane = plane_parameters(T_wc.actInv(saved["T_wo"]))  # the run's plane (simulated poses)
+        frame = cv2.cvtColor(cv2.imread(str(png)), cv2.COLOR_BGR2RGB)
+        v = servo.step(frame, plane=plane, T_wc=T_wc)
+        assert servo.status == "running"
+        assert np.allclose(servo.error, tr.error[k], rtol=0, atol=1e-12)
+        assert np.allclose(v, tr.v_c[k], rtol=1e-9, atol=1e-12)
+    # The record, saved like legvs run's.
+    summary = servo.save(tmp / "replay")
+    assert summary["iterations"] == 12 and summary["status"] == "interrupted"
+    npz = np.load(tmp / "replay" / "trajectory.npz")
+    assert np.allclose(npz["s"], tr.s, atol=1e-12) and np.allclose(npz["v_c"], tr.v_c, rtol=1e-9)
+    assert np.allclose(npz["T_wc"], tr.T_wc)
+    header = (tmp / "replay" / "trajectory.csv").read_text().splitlines()[0]
+    assert header == (tmp / "run" / "trajectory.csv").read_text().splitlines()[0]
+
+
+def test_legvs_detect_replays_the_recorded_s(recorded_run, capsys):
+    path, prep, tr, saved, tmp = recorded_run
+    from legvs.calibration import write_opencv
+
+    cal = tmp / "sim_cam.xml"
+    write_opencv(cal, Calibration.from_intrinsics(prep.intrinsics))
+    argv = ["detect", *map(str, saved["frames"]), "--target", str(path), "--calibration", str(cal)]
+    argv += ["--goal", str(tmp / "goal.png"), "--centroid", "binary", "--json"]
+    assert cli.main(argv) == 0
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert len(lines) == 12
+    s = np.array([rec["s"] for rec in lines])
+    # The run's Z* is 1/C* at the IK solution, detect's the scenario's 0.5 m: an differs by
+    # the IK's tolerance (about 3e-12 measured), the other features not at all.
+    assert np.abs(s - tr.s).max() < 1e-10, np.abs(s - tr.s).max(axis=0)
+
+
+def test_servo_status_limits_and_lost_target(tmp_path):
+    path = tmp_path / "sq.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "backend": "kinematic",
+                "target": {"shape": "square"},
+                "control": {"gain": 2.0, "max_linear": 0.01, "max_angular": 0.02},
+            }
+        )
+    )
+    servo = Servo.from_scenario(path)  # the pinhole of camera.resolution and fovy_deg
+    assert servo.status == "ready" and servo.error is None
+    intr = servo.calibration.intrinsics()
+    # A frame of the square seen from 0.6 m: dots drawn at the projected points.
+    big = np.full((480 * 4, 640 * 4), 255, np.uint8)
+    for x, y in np.array([[-0.1, 0.1], [0.1, 0.1], [0.1, -0.1], [-0.1, -0.1]]) / 0.6:
+        u, v = intr.to_pixels(np.array([[x, y]]))[0]
+        cv2.circle(
+            big,
+            (round((4 * u + 1.5) * 16), round((4 * v + 1.5) * 16)),
+            4 * 7 * 16,
+            0,
+            -1,
+            cv2.LINE_8,
+            4,
+        )
+    frame = cv2.resize(big, (640, 480), interpolation=cv2.INTER_AREA)
+    v = servo.step(frame)
+    assert servo.status == "running" and servo.error[2] > 0.05  # an = Z* sqrt(a*/a) grows
+    assert np.linalg.norm(v[:3]) <= 0.01 + 1e-12 and np.linalg.norm(v[3:]) <= 0.02 + 1e-12
+    assert v[2] > 0  # too far (an > an*): forward, along the optical axis
+    lost = servo.step(np.full((480, 640), 255, np.uint8))
+    assert servo.status == "target_lost" and "expected 4 dots" in servo.message
+    assert np.array_equal(lost, np.zeros(6)) and servo.trajectory().iterations == 1
