@@ -71,7 +71,9 @@ class H264Writer:
 
 
 class Recorder:
-    """Writes ``camera.mp4`` and ``arm.mp4`` (H.264) frame by frame.
+    """Writes ``camera.mp4`` and ``arm.mp4`` (H.264) frame by frame, and ``camera_raw.mp4``:
+    the hand camera's frames as rendered, nothing drawn over them (input for
+    ``legvs detect`` and ``scripts/replay_video.py``).
 
     Args:
         sim: The eye-in-hand backend (its latest hand-camera frame is used).
@@ -84,12 +86,14 @@ class Recorder:
         size = (sim.camera.width, sim.camera.height)
         self.camera = H264Writer(directory / "camera.mp4", size, fps)
         self.arm = H264Writer(directory / "arm.mp4", size, fps)
+        self.raw = H264Writer(directory / "camera_raw.mp4", size, fps)
 
     def add(self, k: int, obs: Observation) -> None:
         """Add the frames of iteration ``k``."""
         if self.sim.last_frame is None:
             return
         intr = self.sim.intrinsics
+        self.raw.write(self.sim.last_frame)
         frame = self.sim.last_frame.copy()  # RGB: colours below are (r, g, b)
         for u, v in intr.to_pixels(obs.xy):
             cv2.circle(frame, (round(u), round(v)), 6, (255, 0, 0), 1, cv2.LINE_AA)
@@ -103,3 +107,4 @@ class Recorder:
     def close(self) -> None:
         self.camera.close()
         self.arm.close()
+        self.raw.close()
