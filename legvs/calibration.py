@@ -52,7 +52,7 @@ OPENCV_DISTORTION_LENGTHS = (0, 4, 5, 8, 12, 14)
 ROS_DISTORTION_MODELS = {"plumb_bob": 5, "rational_polynomial": 8}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays: compared by identity
 class Calibration:
     """A calibrated camera: pinhole intrinsics, lens distortion and image size.
 

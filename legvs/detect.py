@@ -98,9 +98,8 @@ def _capture_frames(cap: Any, label: str, what: str, limit: int | None) -> Itera
                         "before its first frame)"
                     )
                 if what == "a camera":
-                    raise InputError(
-                        f"{label}: expected {limit} frames, got {k} (the stream ended)"
-                    )
+                    wanted = f"{limit} frames" if limit is not None else "frames until Ctrl-C"
+                    raise InputError(f"{label}: expected {wanted}, got {k} (the stream ended)")
                 return
             yield cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
             k += 1

@@ -149,3 +149,22 @@ def test_servo_status_limits_and_lost_target(tmp_path):
     lost = servo.step(np.full((480, 640), 255, np.uint8))
     assert servo.status == "target_lost" and "expected 4 dots" in servo.message
     assert np.array_equal(lost, np.zeros(6)) and servo.trajectory().iterations == 1
+
+
+def test_cartesian_wiring_of_docs_real_robot():
+    """docs/real-robot.md: the tool's twist is T_tool_c.act(v_c); J_c q_dot realizes v_c."""
+    from legvs.assets import robot_description
+    from legvs.robot import Arm
+
+    T_tool_c = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.array([0.01, 0.05, 0.02]))
+    arm = Arm(robot_description("ur5"), T_tool_c)
+    q = np.array(arm.q_home) + 0.1
+    v_c = np.array([0.01, -0.02, 0.03, 0.05, -0.04, 0.02])
+    q_dot = arm.joint_velocities(q, v_c, 1 / 30).q_dot
+    assert np.allclose(arm.camera_jacobian(q) @ q_dot, v_c, atol=1e-6)
+    tool = arm.model.getFrameId(arm.description.tool_frame)
+    J_tool = pin.computeFrameJacobian(arm.model, arm.data, q, tool, pin.LOCAL)
+    tw_tool = T_tool_c.act(pin.Motion(v_c))
+    assert np.allclose(J_tool @ q_dot, tw_tool.vector, atol=1e-6)
+    R, p = T_tool_c.rotation, T_tool_c.translation
+    assert np.allclose(tw_tool.linear, R @ v_c[:3] - np.cross(R @ v_c[3:], p))
