@@ -11,16 +11,18 @@ border-free connected components) and a :class:`legvs.calibration.Calibration`:
   of the dot and a 2-pixel ring around it, each weighted by its ink coverage
   ``w = clip((g_bg - g) / (g_bg - g_ink), 0, 1)`` with ``g_bg`` the median grey level of
   the window's border and ``g_ink`` the median of the dot's thresholded pixels. On
-  anti-aliased dots of radius 5-8 px this is within about 0.02 px of the drawn centre,
-  against about 0.1 px for the ``binary`` centroid (mean of the thresholded pixels: what
+  anti-aliased dots of radius 5-8 px this is within 0.015 px of the drawn centre (20
+  random poses, fx = 500, with or without distortion), against 0.24 px for the ``binary``
+  centroid (mean of the thresholded pixels: what
   :func:`legvs.vision.detect_dots` and ``legvs run`` use, kept to replay simulated runs).
 * **region** (a filled polygon): the frame is first remapped to an ideal pinhole image with
   the same camera matrix (:meth:`Calibration.undistort_image`, bilinear), then the region's
   moments are integrated over its pixels (:func:`legvs.moments.image_moments`), each
   weighted by its ink coverage (``weighted``) or counted 1 (``binary``). The remap
   resamples the image, which blurs edges by at most a pixel and keeps their area: measured
-  on drawn polygons (``tests/test_detect.py``), the centroid stays within 0.05 px of the
-  truth without distortion and 0.1 px with ``k1 = -0.3``. Remapping the weights instead
+  on drawn polygons (the frames of ``tests/test_detect.py``), the weighted centroid stays
+  within 0.019 px of the truth without distortion and 0.022 px with ``k1 = -0.25``
+  (binary: 0.13 and 0.21 px); docs/real-robot.md has the table. Remapping the weights instead
   (moments of the distorted image with a per-pixel Jacobian) would avoid the resampling,
   but needs the distortion's Jacobian on every pixel: the remap is one OpenCV call.
 
