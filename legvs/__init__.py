@@ -69,6 +69,10 @@ _EXPORTS: dict[str, str] = {
     "load_scenario": "legvs.scenario:load",
     "prepare": "legvs.experiment",
     "execute": "legvs.experiment",
+    # real cameras
+    "Servo": "legvs.servo",
+    "Calibration": "legvs.calibration",
+    "load_calibration": "legvs.calibration",
 }
 
 __all__ = sorted(

@@ -6,6 +6,7 @@
 * ``legvs sweep FILE``: many random starts x feature sets x noise levels.
 * ``legvs validate FILE...``: check scenarios (schema, reachability) without running them.
 * ``legvs features --json``: feature sets on JSON requests (``docs/features-cli.md``).
+* ``legvs detect``: the target measured in images, videos or a camera (:mod:`legvs.detect`).
 
 Exit status: 0 converged (or valid), 1 ran but did not converge, 2 invalid input (one
 line on stderr, no traceback), 3 internal failure (status ``failed``), 130 interrupted.
@@ -303,6 +304,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("files", nargs="+", help="scenario YAML files")
     p.add_argument("--set", **overrides)
     p.set_defaults(func=cmd_validate)
+
+    from legvs import detect  # legvs detect (images, videos, cameras): legvs/detect.py
+
+    detect.add_parser(sub)
     return parser
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -23,6 +24,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.assets import RobotDescription, robot_description
+from legvs.calibration import camera_geometry, camera_intrinsics
 from legvs.control import AdaptiveGain, ServoLaw
 from legvs.errors import InputError, TargetLost
 from legvs.features.base import FeatureSet
@@ -167,7 +169,13 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     T_oc0 = None
     if sc.start.joints is None:
         T_oc0 = offset_pose(target, T_star, sc.start.translation, sc.start.rpy_deg)
-    camera = CameraModel(*sc.camera.resolution, sc.camera.fovy_deg, sc.camera.hand_eye.se3())
+    calibrated = camera_intrinsics(sc.camera) if sc.camera.calibration else None
+    if calibrated is None or sc.backend == "mujoco":  # MuJoCo renders centred pinholes only
+        w, h, fovy = camera_geometry(sc.camera)
+    else:
+        w, h = calibrated.width, calibrated.height
+        fovy = math.degrees(2.0 * math.atan(h / (2.0 * calibrated.py)))
+    camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated)
     world = World(
         camera,
         TargetModel(target, sc.target.pose.se3()),
@@ -303,20 +311,47 @@ def execute(
 
 def write_outputs(exp: Experiment, tr: Trajectory, directory: Path) -> dict[str, object]:
     """``summary.json``, ``trajectory.npz``, ``trajectory.csv``, ``scenario.yaml``, plots."""
+    return write_record(
+        directory,
+        tr,
+        exp.scenario,
+        exp.feature_spec,
+        exp.backend,
+        exp.plan.joint_limits,
+        exp.outputs.plots,
+    )
+
+
+def write_record(
+    directory: Path,
+    tr: Trajectory,
+    sc: Scenario,
+    feature_spec: str,
+    backend: str,
+    joint_limits: tuple[np.ndarray, np.ndarray] | None = None,
+    plots: bool = True,
+) -> dict[str, object]:
+    """The files of a run's record (see :func:`write_outputs`); returns the summary.
+
+    Args:
+        directory: Output folder (created).
+        tr: The record.
+        sc: The scenario, written resolved as ``scenario.yaml``.
+        feature_spec, backend: Named in the summary.
+        joint_limits: An arm's ``(lower, upper)`` [rad] (plots, npz), or None.
+        plots: Write ``run.png`` and ``run.pdf``.
+    """
     import yaml
 
     directory.mkdir(parents=True, exist_ok=True)
-    joint_limits = exp.plan.joint_limits
     summary = {
-        "scenario": exp.name,
-        "features": exp.feature_spec,
-        "backend": exp.backend,
+        "scenario": sc.name,
+        "features": feature_spec,
+        "backend": backend,
         **tr.summary(),
     }
     (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (directory / "scenario.yaml").write_text(
-        yaml.safe_dump(to_mapping(exp.scenario), sort_keys=False)
-    )
+    (directory / "scenario.yaml").write_text(yaml.safe_dump(to_mapping(sc), sort_keys=False))
     extra = dict(tr.extra)
     if joint_limits is not None:
         extra["q_lower"], extra["q_upper"] = joint_limits
@@ -351,10 +386,8 @@ def write_outputs(exp: Experiment, tr: Trajectory, directory: Path) -> dict[str,
                     f"{tr.condition[k]:.6g}",
                 ]
             )
-    if exp.outputs.plots and tr.iterations:
+    if plots and tr.iterations:
         from legvs.plots import plot_run
 
-        plot_run(
-            tr, directory / "run", f"{exp.name}: {exp.feature_spec} ({exp.backend})", joint_limits
-        )
+        plot_run(tr, directory / "run", f"{sc.name}: {feature_spec} ({backend})", joint_limits)
     return summary

@@ -34,12 +34,15 @@ class CameraModel:
         width, height: Resolution [pixel].
         fovy_deg: Vertical field of view [deg].
         T_tool_c: Hand-eye transform, the camera's vision frame in the tool frame.
+        calibrated: Intrinsics from a calibration file, used instead of those of
+            ``fovy_deg`` (same resolution); None for an ideal centred pinhole.
     """
 
     width: int = 640
     height: int = 480
     fovy_deg: float = 75.0
     T_tool_c: pin.SE3 = field(default_factory=lambda: HAND_EYE_DEFAULT)
+    calibrated: Intrinsics | None = None
 
     def __post_init__(self) -> None:
         self.intrinsics  # noqa: B018  (validates the resolution and the field of view)
@@ -52,7 +55,9 @@ class CameraModel:
 
     @property
     def intrinsics(self) -> Intrinsics:
-        """Pinhole intrinsics of the rendered images."""
+        """Pinhole intrinsics of the images (the calibration's when given)."""
+        if self.calibrated is not None:
+            return self.calibrated
         return Intrinsics.from_fovy(self.width, self.height, self.fovy_deg)
 
 
