@@ -28,6 +28,7 @@ from legvs import __version__
 from legvs.console import EXIT_INTERRUPTED, EXIT_INVALID, Progress, exit_code, exit_code_of_many
 from legvs.errors import LegvsError
 from legvs.features.registry import FEATURE_SETS
+from legvs.signals import terminate_as_interrupt
 
 if TYPE_CHECKING:
     from legvs import experiment
@@ -102,6 +103,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``legvs compare FILE``."""
+    from legvs import records
     from legvs.plots import plot_comparison
     from legvs.report import comparison_table
 
@@ -120,8 +122,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         runs[name] = res.trajectory
         rows.append(res.summary)
     plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
-    (root / "comparison.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (root / "comparison.md").write_text(comparison_table(rows))
+    records.write_json(root / "comparison.json", rows)  # atomic (legvs.records)
+    records.write_text(root / "comparison.md", comparison_table(rows))
     print(comparison_table(rows))
     print(f"written    {root}/")
     return exit_code_of_many([str(r["status"]) for r in rows])
@@ -324,10 +326,15 @@ def _first_use_note() -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser().parse_args(argv)
-    if args.func in (cmd_run, cmd_compare, cmd_sweep):
-        _first_use_note()
+    with terminate_as_interrupt():  # SIGTERM stops a command like Ctrl-C does
+        return _main(argv)
+
+
+def _main(argv: list[str]) -> int:
     try:
+        args = build_parser().parse_args(argv)
+        if args.func in (cmd_run, cmd_compare, cmd_sweep):
+            _first_use_note()
         if not getattr(args, "view", False):
             from legvs.sim.gl import use_gl
 
@@ -336,8 +343,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except LegvsError as exc:
         print(f"legvs: {exc}", file=sys.stderr)
         return EXIT_INVALID
-    except KeyboardInterrupt:
-        print("legvs: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (legvs.signals)
+        detail = f" {exc}" if str(exc) else ""
+        print(f"legvs: interrupted{detail}", file=sys.stderr)
         return EXIT_INTERRUPTED
 
 

@@ -9,14 +9,14 @@ outputs, even when the run is interrupted or fails midway (:func:`write_outputs`
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
-import json
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import IO, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -239,8 +239,11 @@ def simulate(
 
     ``sinks`` make the frame sinks of the run (video recorder, viewer) once its backend
     exists; each receives every iteration and is closed, in reverse order, however the run
-    ends, and the backend is closed after them.
+    ends, and the backend is closed after them (with interrupts held: an interrupt during
+    the closing is the end of a finished run, and does not lose its record).
     """
+    from legvs.signals import deferred
+
     backend = exp.plan.build(exp.features.moment_order())
     opened: list[FrameSink] = []
 
@@ -260,13 +263,15 @@ def simulate(
                 f"desired: expected the target measured at the desired pose, got: {exc}"
             ) from None
         backend.reset(exp.plan.start)
-        return run_loop(backend, goal, exp.law, exp.config, step)
+        tr = run_loop(backend, goal, exp.law, exp.config, step)
     finally:
-        try:
-            for sink in reversed(opened):
-                sink.close()
-        finally:
-            backend.close()
+        with contextlib.suppress(KeyboardInterrupt), deferred():  # closing is not cut short
+            try:
+                for sink in reversed(opened):
+                    sink.close()
+            finally:
+                backend.close()
+    return tr
 
 
 def execute(
@@ -279,82 +284,130 @@ def execute(
     """Run a prepared experiment and write its outputs into ``directory``.
 
     ``video`` (or the experiment's ``outputs.video``) adds the MP4 recorder to ``sinks``
-    when the backend renders (see :func:`simulate`).
+    when the backend renders (see :func:`simulate`). The folder is held by this process
+    alone while the run lasts (:class:`~legvs.records.FolderLock`), and an interrupt
+    (Ctrl-C, SIGTERM) before the first iteration still leaves a record: ``summary.json``
+    with status ``interrupted`` and no iteration.
+
+    Raises:
+        InputError: the folder cannot be written, or another process is writing it.
+        legvs.signals.Interrupted: an interrupt cut the plots short (the record is written
+            and ``summary.json`` lists ``"incomplete": ["plots"]``).
     """
-    directory.mkdir(parents=True, exist_ok=True)
+    from legvs.records import FolderLock
 
     def on_iteration(k: int, obs: Observation) -> None:
         if progress is not None:
             progress(k, exp.config.max_iterations, 0.0)
 
-    factories = list(sinks)
-    if (video or exp.outputs.video) and exp.plan.renders:
-        from legvs.video import Recorder
+    with FolderLock(directory, "run folder"):
+        factories = list(sinks)
+        if (video or exp.outputs.video) and exp.plan.renders:
+            from legvs.video import Recorder
 
-        def recorder(backend: Backend) -> FrameSink:
-            return Recorder(backend, directory, exp.outputs.fps)
+            def recorder(backend: Backend) -> FrameSink:
+                return Recorder(backend, directory, exp.outputs.fps)
 
-        factories.append(recorder)
-    tr = simulate(exp, on_iteration, factories)
-    limits = exp.plan.joint_limits
-    summary = write_outputs(exp, tr, directory)
+            factories.append(recorder)
+        try:
+            tr = simulate(exp, on_iteration, factories)
+        except KeyboardInterrupt:  # while the backend starts or the goal is taught
+            tr = empty_trajectory("interrupted", "interrupted during start-up (nothing ran)")
+        limits = exp.plan.joint_limits
+        summary = write_outputs(exp, tr, directory)
     return RunResult(tr, directory, summary, limits)
 
 
+def empty_trajectory(status: str, message: str) -> Trajectory:
+    """The record of a run that stopped before its first iteration."""
+    z = np.zeros
+    return Trajectory(
+        (), z(0), z((0, 6)), z(0), z((0, 0)), z((0, 0)), z((0, 6)), z((0, 4, 4)), z((0, 0, 2)),
+        z(0), z(0), z(0), status, message,
+    )  # fmt: skip
+
+
 def write_outputs(exp: Experiment, tr: Trajectory, directory: Path) -> dict[str, object]:
-    """``summary.json``, ``trajectory.npz``, ``trajectory.csv``, ``scenario.yaml``, plots."""
+    """``trajectory.npz``, ``trajectory.csv``, ``scenario.yaml``, plots, then ``summary.json``.
+
+    Every file is written atomically (:mod:`legvs.records`), the record (all but the
+    plots) with interrupts held (:func:`legvs.signals.deferred`), and ``summary.json``
+    last: a folder without it is a run that was killed while writing. An interrupt
+    during the plots skips the remaining ones; ``summary.json`` then says
+    ``"incomplete": ["plots"]`` and :class:`~legvs.signals.Interrupted` is raised.
+    """
     import yaml
 
-    directory.mkdir(parents=True, exist_ok=True)
+    from legvs import records
+    from legvs.signals import Interrupted, deferred
+
+    records.make_folder(directory, "run folder")
     joint_limits = exp.plan.joint_limits
-    summary = {
+    summary: dict[str, object] = {
         "scenario": exp.name,
         "features": exp.feature_spec,
         "backend": exp.backend,
         **tr.summary(),
     }
-    (directory / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (directory / "scenario.yaml").write_text(
-        yaml.safe_dump(to_mapping(exp.scenario), sort_keys=False)
-    )
-    extra = dict(tr.extra)
-    if joint_limits is not None:
-        extra["q_lower"], extra["q_upper"] = joint_limits
-    dataclasses.replace(tr, extra=extra).save_npz(str(directory / "trajectory.npz"))
-    with (directory / "trajectory.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(
-            [
-                "t_s",
-                "error_norm",
-                *[f"e_{n}" for n in tr.names],
-                "vx_m_s",
-                "vy_m_s",
-                "vz_m_s",
-                "wx_rad_s",
-                "wy_rad_s",
-                "wz_rad_s",
-                "translation_error_m",
-                "rotation_error_deg",
-                "condition",
-            ]
+    with deferred():
+        records.write_text(
+            directory / "scenario.yaml", yaml.safe_dump(to_mapping(exp.scenario), sort_keys=False)
         )
-        for k in range(tr.iterations):
-            w.writerow(
-                [
-                    f"{tr.t[k]:.6g}",
-                    f"{np.linalg.norm(tr.error[k]):.6g}",
-                    *(f"{x:.6g}" for x in tr.error[k]),
-                    *(f"{x:.6g}" for x in tr.v_c[k]),
-                    f"{tr.translation_error[k]:.6g}",
-                    f"{tr.rotation_error[k]:.6g}",
-                    f"{tr.condition[k]:.6g}",
-                ]
-            )
+        extra = dict(tr.extra)
+        if joint_limits is not None:
+            extra["q_lower"], extra["q_upper"] = joint_limits
+        with records.replacing(directory / "trajectory.npz") as tmp:
+            dataclasses.replace(tr, extra=extra).save_npz(str(tmp))
+        with records.atomic_open(directory / "trajectory.csv", newline="") as fh:
+            _write_trajectory_csv(fh, tr)
+    cut = False
     if exp.outputs.plots and tr.iterations:
         from legvs.plots import plot_run
 
-        plot_run(
-            tr, directory / "run", f"{exp.name}: {exp.feature_spec} ({exp.backend})", joint_limits
-        )
+        try:
+            plot_run(
+                tr,
+                directory / "run",
+                f"{exp.name}: {exp.feature_spec} ({exp.backend})",
+                joint_limits,
+            )
+        except KeyboardInterrupt:
+            cut = True
+            summary["incomplete"] = ["plots"]
+    with deferred():
+        records.write_json(directory / "summary.json", summary)
+    if cut:
+        raise Interrupted(f"while plotting; {directory}/ holds the record without its plots")
     return summary
+
+
+def _write_trajectory_csv(fh: IO[str], tr: Trajectory) -> None:
+    w = csv.writer(fh)
+    w.writerow(
+        [
+            "t_s",
+            "error_norm",
+            *[f"e_{n}" for n in tr.names],
+            "vx_m_s",
+            "vy_m_s",
+            "vz_m_s",
+            "wx_rad_s",
+            "wy_rad_s",
+            "wz_rad_s",
+            "translation_error_m",
+            "rotation_error_deg",
+            "condition",
+        ]
+    )
+    for k in range(tr.iterations):
+        w.writerow(
+            [
+                f"{tr.t[k]:.6g}",
+                f"{np.linalg.norm(tr.error[k]):.6g}",
+                *(f"{x:.6g}" for x in tr.error[k]),
+                *(f"{x:.6g}" for x in tr.v_c[k]),
+                f"{tr.translation_error[k]:.6g}",
+                f"{tr.rotation_error[k]:.6g}",
+                f"{tr.condition[k]:.6g}",
+            ]
+        )

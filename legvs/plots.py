@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from legvs.records import replacing
 from legvs.trajectory import Trajectory
 
 AXES = ("x", "y", "z")
@@ -36,7 +37,8 @@ def _figure() -> tuple[Figure, np.ndarray]:
 def _save(fig: Figure, stem: Path, formats: tuple[str, ...]) -> None:
     fig.tight_layout()
     for ext in formats:
-        fig.savefig(stem.with_name(f"{stem.name}.{ext}"), dpi=150)
+        with replacing(stem.with_name(f"{stem.name}.{ext}")) as tmp:  # atomic: never a torn file
+            fig.savefig(tmp, dpi=150)
 
 
 def _image_trajectory(ax: Axes, tr: Trajectory, color: str | None = None, label: str = "") -> None:

@@ -14,7 +14,6 @@ scheduler at ``scheduler``, or a ``LocalCluster``); the rows do not depend on th
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 from collections.abc import Callable, Iterable, Sequence
@@ -25,10 +24,15 @@ from typing import Any
 
 import numpy as np
 
+from legvs import records
 from legvs.errors import InputError, LegvsError
 from legvs.features.registry import parse_feature_spec
+from legvs.records import FolderLock
 from legvs.report import summary_markdown
 from legvs.scenario import Scenario, from_mapping, to_mapping
+from legvs.schema import quote
+from legvs.signals import ignore_stop_signals
+from legvs.table import Appender, TableRead, read_table, write_table
 
 EXECUTORS: tuple[str, ...] = ("processes", "dask")
 
@@ -167,38 +171,57 @@ def plan(
     return jobs
 
 
+def _parse_row(raw: dict[str, str]) -> dict[str, Any]:
+    """One ``sweep.csv`` record with its numbers parsed (an empty number reads as NaN)."""
+    row: dict[str, Any] = dict(raw)
+    for c in ("run", "seed", "iterations"):
+        row[c] = int(row[c])
+    for c in (*COLUMNS[3:10], *COLUMNS[13:18]):
+        row[c] = float(row[c]) if row[c] != "" else float("nan")
+    if row["converged"] not in ("True", "False"):
+        raise ValueError(f"converged: expected True or False, got {row['converged']!r}")
+    row["converged"] = row["converged"] == "True"
+    return row
+
+
+def _read(path: Path) -> TableRead:
+    return read_table(path, COLUMNS, _parse_row, _key)
+
+
 def read_rows(path: Path) -> list[dict[str, Any]]:
-    """Rows of a ``sweep.csv`` (numbers parsed)."""
-    if not path.exists():
-        return []
-    rows = []
-    with path.open(newline="") as fh:
-        for raw in csv.DictReader(fh):
-            row: dict[str, Any] = dict(raw)
-            for c in ("run", "seed", "iterations"):
-                row[c] = int(row[c])
-            for c in (*COLUMNS[3:10], *COLUMNS[13:18]):
-                row[c] = float(row[c])
-            row["converged"] = row["converged"] == "True"
-            rows.append(row)
-    return rows
+    """Rows of a ``sweep.csv`` (numbers parsed), each cell once (see :mod:`legvs.table`).
+
+    A torn last record (a run killed while appending) is dropped; duplicated cells keep
+    their first row; empty numbers (a run that stopped before its first iteration) are NaN.
+
+    Raises:
+        InputError: a damaged header or record before the last, naming the file and line.
+    """
+    return _read(path).rows
 
 
 def _key(row: dict[str, Any]) -> tuple[int, str, float]:
     return (int(row["run"]), str(row["features"]), float(row["noise_px"]))
 
 
-def _csv_row(row: dict[str, Any]) -> dict[str, Any]:
-    """Floats with ``repr`` (round-trips exactly), so equal runs give identical tables."""
-    return {c: repr(row[c]) if isinstance(row[c], float) else row[c] for c in COLUMNS}
-
-
 def _write_rows(path: Path, rows: Iterable[dict[str, Any]]) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS)
-        w.writeheader()
-        for row in rows:
-            w.writerow(_csv_row(row))
+    write_table(path, COLUMNS, rows)  # atomic: a kill leaves the old table or the new one
+
+
+def _read_meta(path: Path) -> dict[str, Any] | None:
+    """The ``sweep.json`` of a folder, or None; a damaged one is refused in one line."""
+    if not path.exists():
+        return None
+    try:
+        old = json.loads(path.read_text(encoding="utf-8"))
+    except (ValueError, RecursionError, OSError):  # JSON, UTF-8 and read errors
+        raise InputError(
+            f"{path}: expected the JSON record of a sweep, got an unreadable file; use "
+            "another --out"
+        ) from None
+    if not isinstance(old, dict):
+        raise InputError(f"{path}: expected a JSON object, got {quote(old)}; use another --out")
+    return old
 
 
 def _results(
@@ -231,10 +254,25 @@ def _results(
         for job in jobs:
             yield run_job(job)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=ignore_stop_signals)
+    try:
         futs = [pool.submit(run_job, job) for job in jobs]
         for fut in as_completed(futs):
             yield fut.result()
+    except BaseException:  # Ctrl-C, SIGTERM, a closed generator: stop the workers now
+        _stop_pool(pool)
+        raise
+    pool.shutdown()
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Cancel the queued jobs and end the workers (whose rows are not kept)."""
+    processes = list(getattr(pool, "_processes", {}).values())  # no public accessor
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        proc.terminate()
+    for proc in processes:
+        proc.join(timeout=5)
 
 
 def run_sweep(
@@ -261,14 +299,30 @@ def run_sweep(
         raise InputError(f"--runs: expected an integer >= 1, got {runs}")
     for spec in features:
         parse_feature_spec(spec)  # reject a bad set or option before any run
-    out.mkdir(parents=True, exist_ok=True)
+    with FolderLock(out, "sweep folder"):  # one writer: a second sweep here is refused
+        return _run_locked(sc, out, runs, features, noises, seed, workers, executor, scheduler,
+                           progress)  # fmt: skip
+
+
+def _run_locked(
+    sc: Scenario,
+    out: Path,
+    runs: int,
+    features: Sequence[str],
+    noises: Sequence[float],
+    seed: int,
+    workers: int,
+    executor: str,
+    scheduler: str | None,
+    progress: Callable[[int, int], None] | None,
+) -> list[dict[str, Any]]:
     # A row depends only on the scenario, the seed and its (run, features, noise) key, so a
     # folder can be resumed, or extended with more runs, sets or noise levels, as long as
     # the scenario and the seed are the same.
     meta = {"scenario": to_mapping(sc), "seed": seed}
     meta_path, table = out / "sweep.json", out / "sweep.csv"
-    if meta_path.exists():
-        old = json.loads(meta_path.read_text())
+    old = _read_meta(meta_path)
+    if old is not None:
         try:  # through today's schema, so that a key added since (with its default) matches
             same = from_mapping(old.get("scenario"), str(meta_path)) == sc
         except InputError:
@@ -278,17 +332,18 @@ def run_sweep(
                 f"{out}: expected the same scenario and seed to resume or extend a sweep, got "
                 "different ones; use another --out"
             )
-    meta_path.write_text(json.dumps(meta, indent=2) + "\n")
-    rows = read_rows(table)
-    done = {_key(r) for r in rows}
-    jobs = [j for j in plan(sc, runs, features, noises, seed) if j.key not in done]
-    if not table.exists():
-        _write_rows(table, [])
-    with table.open("a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS)
+    records.write_json(meta_path, meta)
+    found = _read(table)
+    if not found.clean or not table.exists():  # drop a torn last row and duplicates first
+        _write_rows(table, sorted(found.rows, key=_key))
+    done = {_key(r) for r in found.rows}
+    todo = {j.key: j for j in plan(sc, runs, features, noises, seed) if j.key not in done}
+    jobs = list(todo.values())  # a cell requested twice (--noise 0,0.0) runs once
+    with Appender(table, COLUMNS) as rows_out:
         for k, row in enumerate(_results(jobs, executor, workers, scheduler)):
-            w.writerow(_csv_row(row))
-            fh.flush()  # a row on disk as soon as its run ends: resumable
+            if row["status"] == "interrupted":  # a run in this process saw the Ctrl-C:
+                raise KeyboardInterrupt  # stop the sweep; that cell runs again on resume
+            rows_out.add(row)  # a row on disk as soon as its run ends: resumable
             if progress is not None:
                 progress(k + 1, len(jobs))
     rows = sorted(read_rows(table), key=_key)
@@ -296,8 +351,8 @@ def run_sweep(
     wanted = {(i, f, float(x)) for i in range(runs) for f in features for x in noises}
     rows = [r for r in rows if _key(r) in wanted]  # this request's cells only
     summary = summarize(rows)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (out / "summary.md").write_text(summary_markdown(summary))
+    records.write_json(out / "summary.json", summary)
+    records.write_text(out / "summary.md", summary_markdown(summary))
     return rows
 
 
