@@ -49,16 +49,22 @@ def run_seed(seed: int, run: int) -> int:
     return int(np.random.SeedSequence([seed, run]).generate_state(1)[0])
 
 
-def draw_start(sc: Scenario, seed: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def draw_start(
+    sc: Scenario, seed: int, check_frame: bool = False
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """A random start (translation [m], rpy [deg]) within the sweep ranges, target in view.
 
     The scenario is prepared once; each draw only checks its start (in view, and reachable
-    for the arm: :func:`legvs.experiment.replan_start`).
+    for the arm: :func:`legvs.experiment.replan_start`). With ``check_frame``, a backend
+    that renders also renders each candidate's first frame and redraws it when the target
+    is not found whole in it (a link of the arm in front of it, a dot cut by the border):
+    the draws are the same, so the result is the same in every worker.
     """
     from legvs.experiment import prepare, replan_start
     from legvs.targets import offset_pose
 
     exp = prepare(_with_start(sc, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    check_frame = check_frame and exp.plan.renders
     rng = np.random.default_rng(seed)
     t0, r0 = np.array(sc.start.translation), np.array(sc.start.rpy_deg)
     tr, rr = np.array(sc.sweep.translation_range), np.array(sc.sweep.rotation_range_deg)
@@ -66,14 +72,48 @@ def draw_start(sc: Scenario, seed: int) -> tuple[tuple[float, ...], tuple[float,
         t = t0 + rng.uniform(-1, 1, 3) * tr
         r = r0 + rng.uniform(-1, 1, 3) * rr
         try:
-            replan_start(exp, offset_pose(exp.target, exp.T_oc_star, t, r))
+            candidate = replan_start(exp, offset_pose(exp.target, exp.T_oc_star, t, r))
         except LegvsError:
             continue  # out of view or unreachable: draw again
+        if check_frame and not _first_frame_sees_target(candidate):
+            continue
         return tuple(float(x) for x in t), tuple(float(x) for x in r)
     raise InputError(
         "sweep: expected start ranges that keep the target in view, got 200 "
         "draws out of view or unreachable"
     )
+
+
+def _first_frame_sees_target(exp: Any) -> bool:
+    """Whether the noiseless first frame of a prepared experiment shows the whole target."""
+    from legvs.errors import TargetLost
+
+    backend = exp.plan.build(exp.features.moment_order())
+    try:
+        backend.reset(exp.plan.start)
+        backend.observe(noisy=False)
+    except TargetLost:
+        return False
+    finally:
+        backend.close()
+    return True
+
+
+def _seen_start(job: Job) -> Job:
+    """The job with its start redrawn where its rendered first frame misses the target.
+
+    :func:`plan` draws starts without rendering (cheap, in the main process); a worker of a
+    rendering backend checks its start's first frame here, deterministically.
+    """
+    from legvs.experiment import prepare
+
+    try:
+        if not prepare(_with_start(job.scenario, (0.0,) * 3, (0.0,) * 3)).plan.renders:
+            return job
+        t, r = draw_start(job.scenario, job.seed, check_frame=True)
+    except LegvsError:  # as plan() found no such start: the run reports it
+        return job
+    return dataclasses.replace(job, translation=t, rpy_deg=r)
 
 
 def _with_start(sc: Scenario, t: tuple[float, ...], r: tuple[float, ...]) -> Scenario:
@@ -111,6 +151,7 @@ def run_job(job: Job) -> dict[str, Any]:
     """Run one cell and return its table row (never raises for a failing run)."""
     from legvs.experiment import prepare, simulate
 
+    job = _seen_start(job)  # a rendering backend: redraw a start its first frame misses
     name, options = parse_feature_spec(job.features)
     base = job.scenario
     sc = dataclasses.replace(

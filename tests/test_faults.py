@@ -1,0 +1,310 @@
+"""Faults (issue 12): two writers, damaged tables, signals, hostile inputs, bounded resources.
+
+One test (or a few) per numbered item; each reproduces the fault on a small file or a
+short free-flying run and checks that nothing is lost or corrupted, and that bad input
+exits 2 with one line. Signals are sent to subprocesses that the test starts, every wait
+has a timeout.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from legvs import cli, records, sweep
+from legvs.errors import InputError
+from legvs.scenario import from_mapping
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: A short free-flying scenario (converges in about 200 iterations).
+TINY = {
+    "backend": "kinematic",
+    "target": {"shape": "quadrilateral"},
+    "start": {"translation": [0.02, 0.0, 0.05], "rpy_deg": [0.0, 0.0, 10.0]},
+    "control": {"gain": 2.0, "max_iterations": 400},
+    "output": {"plots": False},
+    "sweep": {"translation_range": [0.05, 0.05, 0.1], "rotation_range_deg": [10, 10, 20]},
+}
+#: The same, never converging (stopped by a signal; 100000 iterations last about 12 s).
+LONG = {**TINY, "control": {"max_iterations": 100000, "feature_tol": 1e-300}}
+
+
+def write_scenario(path: Path, data: dict) -> Path:
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def legvs(*args: str, **kw) -> subprocess.Popen:
+    """``python -m legvs ARGS`` in a subprocess (this checkout first on the path)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
+    return subprocess.Popen(
+        [sys.executable, "-m", "legvs", *args],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
+
+
+def wait_for(predicate, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError("timed out waiting")
+        time.sleep(0.05)
+
+
+def raw(path: Path) -> str:
+    """A file's text with its line ends as written (``\\r\\n`` in CSV files)."""
+    return path.read_bytes().decode()
+
+
+def no_temporaries(folder: Path) -> bool:
+    return not [p for p in folder.iterdir() if ".tmp" in p.name]
+
+
+# -- 1: one writer per folder, atomic files -------------------------------------------------
+def test_1_second_writer_refused_and_a_killed_holder_frees_the_folder(tmp_path, capsys):
+    path = write_scenario(tmp_path / "tiny.yaml", TINY)
+    out = tmp_path / "out"
+    with records.FolderLock(out):
+        assert cli.main(["run", str(path), "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and "in use by process" in err and str(out) in err
+        with pytest.raises(InputError, match="in use by process"):
+            sweep.run_sweep(from_mapping(TINY, "tiny"), out, 1, ("legendre",), workers=1)
+    assert not (out / "summary.json").exists()  # the refused writers wrote nothing
+    # A holder killed with SIGKILL leaves no stale lock (the kernel drops it).
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from pathlib import Path; "
+         "from legvs.records import FolderLock; FolderLock(Path(sys.argv[1])).__enter__(); "
+         "print('held', flush=True); time.sleep(60)", str(out)],
+        env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(InputError, match=f"process {holder.pid}"):
+            records.FolderLock(out).__enter__()
+    finally:
+        holder.kill()
+        holder.wait(timeout=10)
+    assert cli.main(["run", str(path), "--out", str(out)]) == 0
+    assert json.loads((out / "summary.json").read_text())["status"] == "converged"
+    assert no_temporaries(out)
+
+
+def test_1_atomic_files_keep_the_old_content_when_writing_fails(tmp_path):
+    f = tmp_path / "summary.json"
+    records.write_json(f, {"old": 1})
+    with pytest.raises(KeyboardInterrupt), records.atomic_open(f) as fh:
+        fh.write('{"new": ')
+        raise KeyboardInterrupt  # cut while writing
+    assert json.loads(f.read_text()) == {"old": 1} and no_temporaries(tmp_path)
+    rows = [{c: 0.0 for c in sweep.COLUMNS} for _ in range(3)]
+
+    def cut():
+        yield rows[0]
+        raise OSError(28, "No space left on device")
+
+    table = tmp_path / "sweep.csv"
+    sweep._write_rows(table, rows)
+    before = table.read_bytes()
+    with pytest.raises(InputError, match="No space left"):
+        sweep._write_rows(table, cut())  # the final rewrite of a sweep, cut by a full disk
+    assert table.read_bytes() == before and no_temporaries(tmp_path)
+    with pytest.raises(InputError, match="expected a writable run folder, got a file"):
+        records.FolderLock(f, "run folder").__enter__()
+
+
+# -- 2: damaged sweep tables ----------------------------------------------------------------
+@pytest.fixture(scope="module")
+def full_sweep(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("full")
+    sweep.run_sweep(from_mapping(TINY, "tiny"), out, 2, ("legendre",), (0.0, 0.5), 4, 1)
+    return out
+
+
+def resume(folder: Path, monkeypatch, noises=(0.0, 0.5)) -> list:
+    calls = []
+    real = sweep.run_job
+    monkeypatch.setattr(sweep, "run_job", lambda job: calls.append(job.key) or real(job))
+    sweep.run_sweep(from_mapping(TINY, "tiny"), folder, 2, ("legendre",), noises, 4, 1)
+    return calls
+
+
+def damaged(tmp_path: Path, full: Path, text: str) -> Path:
+    folder = tmp_path / "part"
+    folder.mkdir()
+    (folder / "sweep.json").write_text((full / "sweep.json").read_text())
+    (folder / "sweep.csv").write_text(text, newline="")
+    return folder
+
+
+def test_2_torn_last_row_is_redone(tmp_path, monkeypatch, full_sweep):
+    text = raw(full_sweep / "sweep.csv")
+    lines = text.splitlines(keepends=True)
+    cut = lines[-1].index("0.") + 3  # inside a number of the last row (a full disk)
+    folder = damaged(tmp_path, full_sweep, "".join(lines[:-1]) + lines[-1][:cut])
+    assert len(sweep.read_rows(folder / "sweep.csv")) == 3
+    assert len(resume(folder, monkeypatch)) == 1
+    assert raw(folder / "sweep.csv") == text
+
+
+def test_2_torn_message_and_duplicates_count_once(tmp_path, monkeypatch, full_sweep):
+    text = raw(full_sweep / "sweep.csv")
+    lines = text.splitlines(keepends=True)
+    # Two writers appended the same row; the last append was cut inside its message.
+    torn = lines[1] + lines[-1][: lines[-1].rindex(",") + 8]  # ...,400 ite
+    folder = damaged(tmp_path, full_sweep, "".join(lines[:3]) + torn)
+    rows = sweep.read_rows(folder / "sweep.csv")
+    assert len(rows) == 2 and len({sweep._key(r) for r in rows}) == 2
+    assert len(resume(folder, monkeypatch)) == 2
+    assert raw(folder / "sweep.csv") == text
+    assert sweep.summarize(sweep.read_rows(folder / "sweep.csv"))[0]["runs"] == 2
+
+
+def test_2_damaged_middle_is_refused_with_file_and_line(tmp_path, monkeypatch, full_sweep):
+    lines = raw(full_sweep / "sweep.csv").splitlines(keepends=True)
+    lines[2] = lines[2][:30] + "\r\n"  # row 2 lost its end: not the last row
+    folder = damaged(tmp_path, full_sweep, "".join(lines))
+    with pytest.raises(InputError, match=r"sweep\.csv: line 3: expected a complete row"):
+        resume(folder, monkeypatch)
+    lines[2] = lines[2].replace(",", ",x", 1) + lines[3]  # a field that is not a number
+    (folder / "sweep.csv").write_text("".join(lines[:3]) + lines[4], newline="")
+    with pytest.raises(InputError, match="line 3"):
+        sweep.read_rows(folder / "sweep.csv")
+    (folder / "sweep.json").write_text('{"scenario": ')
+    with pytest.raises(InputError, match=r"sweep\.json: expected the JSON record"):
+        resume(folder, monkeypatch)
+
+
+def test_2_repeated_cells_run_once(tmp_path, monkeypatch, full_sweep):
+    folder = damaged(tmp_path, full_sweep, "")
+    (folder / "sweep.csv").unlink()
+    calls = resume(folder, monkeypatch, noises=(0.0, 0.0, 0.5, 0.50))
+    assert len(calls) == 4 == len(set(calls))
+    assert (folder / "sweep.csv").read_text() == (full_sweep / "sweep.csv").read_text()
+
+
+# -- 3: rows with empty fields, starts redrawn until the first frame sees the target --------
+def test_3_empty_numbers_read_back_and_summarize(tmp_path):
+    row = {c: "" for c in sweep.COLUMNS}
+    row.update(run=2, seed=9, features="legendre", noise_px=0.0, status="target_lost",
+               converged=False, iterations=0, message="expected 4 dots, found 11")  # fmt: skip
+    for c in ("tx_m", "ty_m", "tz_m", "roll_deg", "pitch_deg", "yaw_deg"):
+        row[c] = 0.1
+    sweep._write_rows(tmp_path / "sweep.csv", [row])
+    (back,) = sweep.read_rows(tmp_path / "sweep.csv")
+    assert np.isnan(back["final_translation_error_m"]) and back["iterations"] == 0
+    (s,) = sweep.summarize([back])
+    assert s["median_translation_error_m"] is None and s["statuses"] == {"target_lost": 1}
+
+
+def test_3_arm_start_hidden_in_its_first_frame_is_redrawn():
+    """Run 2 of ``er2 --seed 555``: in view by geometry, but an arm link hides the dots."""
+    from legvs import scenario
+
+    sc = scenario.load(ROOT / "scenarios" / "er2.yaml")
+    seed = sweep.run_seed(555, 2)
+    drawn = sweep.draw_start(sc, seed)
+    job = sweep.Job(sc, 2, seed, "legendre", 0.0, *drawn)
+    from legvs.experiment import prepare
+
+    assert not sweep._first_frame_sees_target(prepare(sweep._with_start(sc, *drawn)))
+    seen = sweep._seen_start(job)
+    assert (seen.translation, seen.rpy_deg) != drawn
+    assert sweep._first_frame_sees_target(prepare(sweep._with_start(sc, seen.translation,
+                                                                    seen.rpy_deg)))  # fmt: skip
+    assert sweep._seen_start(job) == seen  # deterministic: every cell of run 2 agrees
+    kin = from_mapping(TINY, "tiny")
+    plain = sweep.Job(kin, 0, seed, "legendre", 0.0, *sweep.draw_start(kin, seed))
+    assert sweep._seen_start(plain) == plain  # nothing rendered, nothing redrawn
+
+
+# -- 4: SIGTERM to a sweep ------------------------------------------------------------------
+def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path):
+    path = write_scenario(tmp_path / "s.yaml", {**LONG, "control": {
+        "max_iterations": 1500, "feature_tol": 1e-300}})  # fmt: skip
+    out = tmp_path / "out"
+    proc = legvs("sweep", str(path), "--runs", "40", "--features", "legendre",
+                 "--workers", "2", "--out", str(out))  # fmt: skip
+    try:
+        table = out / "sweep.csv"
+        wait_for(lambda: table.exists() and table.read_text().count("\n") >= 3)
+        children = [int(p) for p in Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+                    .read_text().split()]  # fmt: skip
+        assert len(children) >= 2
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130 and "Traceback" not in err and "resume" in err
+
+    def gone(pid: int) -> bool:
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().split()[2] == "Z"
+        except FileNotFoundError:
+            return True
+
+    wait_for(lambda: all(gone(p) for p in children), timeout=10)
+    rows = sweep.read_rows(table)
+    assert 2 <= len(rows) < 40 and all(r["status"] != "interrupted" for r in rows)
+    assert not (out / ".legvs.lock").read_text().strip() == ""  # a pid, and no longer held
+    with records.FolderLock(out):
+        pass
+
+
+# -- 5: SIGTERM and interrupts to a run -----------------------------------------------------
+def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path):
+    path = write_scenario(tmp_path / "long.yaml", LONG)
+    out = tmp_path / "out"
+    proc = legvs("run", str(path), "--out", str(out))
+    try:
+        wait_for(lambda: (out / ".legvs.lock").exists() and (out / ".legvs.lock").read_text())
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130 and "Traceback" not in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and "incomplete" not in summary
+    with np.load(out / "trajectory.npz") as npz:
+        assert len(npz["t"]) == summary["iterations"]
+    assert no_temporaries(out)
+
+
+def test_5_interrupt_in_start_up_or_plots_leaves_a_marked_record(tmp_path, monkeypatch, capsys):
+    from legvs import experiment, plots
+
+    path = write_scenario(tmp_path / "tiny.yaml", {**TINY, "output": {"plots": True}})
+
+    def interrupt(*a, **k):
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as m:
+        m.setattr(experiment, "teach", interrupt)  # Ctrl-C while the goal is taught
+        assert cli.main(["run", str(path), "--out", str(tmp_path / "a")]) == 130
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["iterations"] == 0
+    assert "Traceback" not in capsys.readouterr().err
+    with monkeypatch.context() as m:
+        m.setattr(plots, "_plot_run", interrupt)  # Ctrl-C while plotting
+        assert cli.main(["run", str(path), "--out", str(tmp_path / "b")]) == 130
+    err = capsys.readouterr().err
+    assert "while plotting" in err and err.strip().count("\n") == 0
+    summary = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert summary["status"] == "converged" and summary["incomplete"] == ["plots"]
+    assert (tmp_path / "b" / "trajectory.csv").exists() and no_temporaries(tmp_path / "b")
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "c")]) == 0
+    assert (tmp_path / "c" / "run.png").exists() and (tmp_path / "c" / "run.pdf").exists()
