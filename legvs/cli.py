@@ -25,7 +25,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from legvs import __version__
-from legvs.console import EXIT_INTERRUPTED, EXIT_INVALID, Progress, exit_code, exit_code_of_many
+from legvs.console import (
+    EXIT_INTERRUPTED,
+    EXIT_INVALID,
+    Progress,
+    exit_code,
+    exit_code_of_many,
+    one_line,
+)
 from legvs.errors import LegvsError
 from legvs.features.registry import FEATURE_SETS
 from legvs.signals import terminate_as_interrupt
@@ -184,7 +191,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             experiment.prepare(sc, path)
             print(f"{path}: ok ({sc.backend}, {sc.features.set})")
         except LegvsError as exc:
-            print(f"legvs: {exc}", file=sys.stderr)
+            print(f"legvs: {one_line(str(exc))}", file=sys.stderr)
             status = EXIT_INVALID
     return status
 
@@ -341,7 +348,7 @@ def _main(argv: list[str]) -> int:
             use_gl()  # headless off-screen rendering unless MUJOCO_GL says otherwise
         return int(args.func(args))
     except LegvsError as exc:
-        print(f"legvs: {exc}", file=sys.stderr)
+        print(f"legvs: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_INVALID
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (legvs.signals)
         detail = f" {exc}" if str(exc) else ""

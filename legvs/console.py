@@ -12,6 +12,17 @@ from pathlib import Path
 EXIT_CONVERGED, EXIT_NOT_CONVERGED, EXIT_INVALID, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
+#: Longest error line the command line prints [characters] (a safety net: messages quote
+#: at most 80 characters of a received value, see legvs.schema.quote).
+MESSAGE_LIMIT = 500
+
+
+def one_line(message: str) -> str:
+    """An error message as one line of at most :data:`MESSAGE_LIMIT` characters."""
+    text = " ".join(message.split())
+    return text if len(text) <= MESSAGE_LIMIT else text[: MESSAGE_LIMIT - 3] + "..."
+
+
 def exit_code(status: str) -> int:
     """The exit status of a run that ended with ``status``."""
     return {

@@ -38,4 +38,6 @@ def expect(condition: bool, what: str, expected: str, got: object) -> None:
         got: The value received.
     """
     if not condition:
-        raise InputError(f"{what}: expected {expected}, got {got!r}")
+        from legvs.schema import quote  # one quoting rule: at most 80 characters
+
+        raise InputError(f"{what}: expected {expected}, got {quote(got)}")

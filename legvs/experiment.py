@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from legvs import preflight
 from legvs.assets import RobotDescription, robot_description
 from legvs.control import AdaptiveGain, ServoLaw
 from legvs.errors import InputError, TargetLost
@@ -161,9 +162,15 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         c.rotation_tol,
         c.divergence,
     )
-    T_star = offset_pose(
-        target, desired_pose(target, sc.desired.depth), sc.desired.translation, sc.desired.rpy_deg
-    )
+    try:  # the goal is placed from the target's centroid: its moments must exist
+        T_star = offset_pose(
+            target,
+            desired_pose(target, sc.desired.depth),
+            sc.desired.translation,
+            sc.desired.rpy_deg,
+        )
+    except InputError as exc:
+        raise InputError(f"{source}: target.points: {exc}") from None
     T_oc0 = None
     if sc.start.joints is None:
         T_oc0 = offset_pose(target, T_star, sc.start.translation, sc.start.rpy_deg)
@@ -189,6 +196,11 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     start = T_oc0 if T_oc0 is not None else np.array(sc.start.joints)
     plan = _plan(sc.backend, world, T_star, start, settings, source)
     features = make_feature_set(sc.features.set, sc.features.options)
+    try:  # what the run would fail on once started (legvs validate catches it too)
+        preflight.check_target(target, plan.renders)
+        preflight.check_goal(features, target, T_star)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
     o = sc.output
     outputs = Outputs(
         Path(o.directory) if o.directory else None, o.plots, o.video, sc.camera.rate_hz

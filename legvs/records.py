@@ -36,7 +36,8 @@ LOCK_NAME = ".legvs.lock"
 _counter = itertools.count()
 
 
-def _temporary(path: Path) -> Path:
+def temporary_path(path: Path) -> Path:
+    """A fresh temporary name beside ``path``, with its suffix (for :func:`os.replace`)."""
     return path.with_name(f".{path.stem}.tmp{os.getpid()}-{next(_counter)}{path.suffix}")
 
 
@@ -60,7 +61,7 @@ def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
         InputError: the folder cannot be written (full disk, read-only, permissions).
     """
     final = Path(path)
-    tmp = _temporary(final)
+    tmp = temporary_path(final)
     try:
         yield tmp
         _fsync(tmp)

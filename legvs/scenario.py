@@ -41,6 +41,20 @@ from legvs.targets import TARGET_KINDS, TARGETS
 
 SHAPES: tuple[str, ...] = (*TARGETS, "custom")
 
+#: Largest ``control.max_iterations``: a run keeps its whole record in memory.
+MAX_ITERATIONS = 1_000_000
+#: Peak memory of a run's record per iteration: ``(bytes, bytes per target point)``,
+#: measured with tracemalloc on free-flying runs (2.5 kB for 4 points, 5.6 kB for 100).
+RECORD_BYTES: tuple[int, int] = (2500, 32)
+#: Memory a run's record may take [bytes] (``control.max_iterations`` is checked against it).
+RECORD_BUDGET = 2 * 1024**3
+
+
+def _plain_name(v: str) -> bool:
+    """A name usable as one folder-name component (``runs/<name>-...``)."""
+    bad = ("/", "\\", "\0")
+    return len(v) <= 100 and not any(c in v for c in bad) and not v.startswith(".")
+
 
 @dataclass(frozen=True)
 class PoseSpec:
@@ -138,7 +152,9 @@ class TargetSpec:
 class DesiredSpec:
     """The goal: parallel to the target at ``depth``, centred, then offset like a start."""
 
-    depth: float = opt(0.5, "Z* [m]", check=positive, expected="a positive depth")
+    depth: float = opt(
+        0.5, "Z* [m]", check=lambda v: 0 < v <= 100, expected="a depth in (0, 100] m"
+    )
     translation: tuple[float, float, float] = opt(
         (0.0, 0.0, 0.0), "offset along the camera axes [m]"
     )
@@ -200,7 +216,13 @@ class ControlSpec:
     max_angular: float | None = opt(
         None, "|w| limit [rad/s]", check=positive, expected="a positive limit or null"
     )
-    max_iterations: int = opt(1500, "iteration budget", check=positive, expected="an integer >= 1")
+    max_iterations: int = opt(
+        1500,
+        f"iteration budget (at most {MAX_ITERATIONS}; the record holds about "
+        f"{RECORD_BYTES[0] / 1000:g} kB + {RECORD_BYTES[1]} B per point each iteration)",
+        check=lambda v: 1 <= v <= MAX_ITERATIONS,
+        expected=f"an integer in [1, {MAX_ITERATIONS}]",
+    )
     feature_tol: float = opt(
         1e-6, "converged when |s - s*| is below", check=positive, expected="a positive tolerance"
     )
@@ -240,7 +262,12 @@ class NoiseSpec:
         check=non_negative,
         expected="a standard deviation >= 0",
     )
-    seed: int = opt(0, "seed of every random draw")
+    seed: int = opt(
+        0,
+        "seed of every random draw",
+        check=lambda v: 0 <= v < 2**63,
+        expected="an integer in [0, 2^63)",
+    )
 
 
 @dataclass(frozen=True)
@@ -283,7 +310,12 @@ class SweepSpec:
 class Scenario:
     """A complete run description."""
 
-    name: str = opt("", "name in outputs (default: the file name)")
+    name: str = opt(
+        "",
+        "name in outputs (default: the file name)",
+        check=_plain_name,
+        expected="a name of at most 100 characters, no '/' or '\\', no leading '.'",
+    )
     description: str = opt("", "free text")
     backend: str = opt("mujoco", "simulator", choices=tuple(BACKENDS))
     robot: RobotSpec = opt(RobotSpec(), "the arm")
@@ -310,6 +342,16 @@ def _check_consistency(sc: Scenario) -> None:
             raise fail("target.points", f"at least {n_min} points for kind {t.kind}", t.points)
     elif t.points is not None:
         raise fail("target.points", "null unless target.shape is custom", t.points)
+    n_points = len(t.points) if t.points is not None else len(TARGETS[t.shape])
+    per_iteration = RECORD_BYTES[0] + RECORD_BYTES[1] * n_points
+    if sc.control.max_iterations * per_iteration > RECORD_BUDGET:
+        limit = RECORD_BUDGET // per_iteration
+        raise fail(
+            "control.max_iterations",
+            f"at most {limit} iterations for a target of {n_points} points (the record takes "
+            f"about {per_iteration} B per iteration, at most {RECORD_BUDGET // 1024**3} GiB)",
+            sc.control.max_iterations,
+        )
     g = sc.control.gain
     if isinstance(g, GainSpec) and not g.linf < g.l0:
         raise fail("control.gain.linf", f"a gain below l0 = {g.l0:g}", g.linf)

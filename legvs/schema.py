@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
 import types
 import typing
 from collections.abc import Callable, Mapping
@@ -25,9 +26,23 @@ from legvs.errors import InputError
 QUOTE_LIMIT = 80
 
 
+#: Longest string a schema accepts [characters] and most items in one of its lists.
+MAX_STRING, MAX_ITEMS = 10_000, 10_000
+#: Most nodes a YAML document may hold once its aliases (``*anchor``) are expanded.
+MAX_NODES = 100_000
+
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = _SHORT.maxother = QUOTE_LIMIT
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxtuple, _SHORT.maxdict = 3, 8, 8, 8
+
+
 def quote(value: object) -> str:
-    """``repr(value)``, cut to :data:`QUOTE_LIMIT` characters (error messages stay one line)."""
-    text = repr(value)
+    """``repr(value)``, cut to :data:`QUOTE_LIMIT` characters (error messages stay one line).
+
+    The work is bounded too: containers are shown 3 levels deep and 8 items wide, so
+    quoting a huge (or alias-expanded) value costs no more than quoting a small one.
+    """
+    text = _SHORT.repr(value)
     return text if len(text) <= QUOTE_LIMIT else text[: QUOTE_LIMIT - 3] + "..."
 
 
@@ -94,11 +109,15 @@ def _convert(value: Any, tp: Any, path: str) -> Any:
     if origin is dict:
         if not isinstance(value, Mapping):
             raise fail(path, "a mapping", value)
+        if len(value) > MAX_ITEMS:
+            raise fail(path, f"at most {MAX_ITEMS} keys", f"{len(value)} keys")
         return dict(value)
     if origin is tuple:
         if not isinstance(value, list | tuple):
             raise fail(path, _type_name(tp), value)
         if len(args) == 2 and args[1] is Ellipsis:
+            if len(value) > MAX_ITEMS:
+                raise fail(path, f"at most {MAX_ITEMS} items", f"{len(value)} items")
             item_types = [args[0]] * len(value)
         else:
             if len(value) != len(args):
@@ -127,6 +146,8 @@ def _convert(value: Any, tp: Any, path: str) -> Any:
     if tp is str:
         if not isinstance(value, str):
             raise fail(path, "a string", value)
+        if len(value) > MAX_STRING:
+            raise fail(path, f"a string of at most {MAX_STRING} characters", value)
         return value
     raise TypeError(f"unsupported schema type {tp!r}")  # a bug in the schema, not user input
 
@@ -203,7 +224,14 @@ def to_plain(v: Any) -> Any:
 
 
 class _StrictLoader(yaml.SafeLoader):
-    """PyYAML's safe loader refusing duplicated keys (instead of keeping the last)."""
+    """PyYAML's safe loader refusing duplicated keys (instead of keeping the last) and
+    documents whose aliases expand beyond :data:`MAX_NODES` nodes (a "billion laughs")."""
+
+    def compose_document(self) -> yaml.Node | None:
+        node = super().compose_document()  # aliases are shared nodes here: cheap
+        if node is not None:
+            _check_expansion(node)
+        return node
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
         seen: set[object] = set()
@@ -214,6 +242,41 @@ class _StrictLoader(yaml.SafeLoader):
                 raise InputError(f"line {line}: expected each key once, got {quote(key)} twice")
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
+
+
+def _check_expansion(root: yaml.Node) -> None:
+    """Count the nodes of ``root`` with every alias expanded, memoized by node (linear).
+
+    Raises:
+        InputError: more than :data:`MAX_NODES`, or an alias inside its own anchor.
+    """
+    sizes: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    open_: set[int] = set()
+    while stack:
+        node, children_done = stack.pop()
+        if id(node) in sizes:
+            continue
+        kids: list[yaml.Node] = []
+        if isinstance(node, yaml.SequenceNode):
+            kids = list(node.value)
+        elif isinstance(node, yaml.MappingNode):
+            kids = [n for pair in node.value for n in pair]
+        if not children_done:
+            if id(node) in open_:
+                raise InputError("expected no alias inside its own anchor, got a recursive one")
+            open_.add(id(node))
+            stack.append((node, True))
+            stack.extend((k, False) for k in kids if id(k) not in sizes)
+            continue
+        open_.discard(id(node))
+        sizes[id(node)] = total = 1 + sum(sizes.get(id(k), 0) for k in kids)
+        if total > MAX_NODES:
+            line = node.start_mark.line + 1
+            raise InputError(
+                f"line {line}: expected at most {MAX_NODES} values once aliases are expanded, "
+                "got more (nested anchors)"
+            )
 
 
 def _yaml_error(exc: yaml.YAMLError) -> str:

@@ -338,6 +338,8 @@ def run_sweep(
         raise InputError(f"--executor: expected one of {list(EXECUTORS)}, got {executor!r}")
     if runs < 1:
         raise InputError(f"--runs: expected an integer >= 1, got {runs}")
+    if not 0 <= seed < 2**63:  # np.random.SeedSequence takes non-negative integers
+        raise InputError(f"--seed: expected an integer in [0, 2^63), got {seed}")
     for spec in features:
         parse_feature_spec(spec)  # reject a bad set or option before any run
     with FolderLock(out, "sweep folder"):  # one writer: a second sweep here is refused

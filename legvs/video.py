@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import cv2
 
+from legvs.records import temporary_path
 from legvs.sim.base import Backend
 from legvs.sim.observation import Observation
+
+#: The files a :class:`Recorder` writes.
+VIDEOS: tuple[str, ...] = ("camera.mp4", "arm.mp4")
 
 
 class Recorder:
@@ -24,8 +29,11 @@ class Recorder:
         self.sim = sim
         size = (sim.intrinsics.width, sim.intrinsics.height)
         fourcc = cv2.VideoWriter_fourcc(*"mp4v")
-        self.camera = cv2.VideoWriter(str(directory / "camera.mp4"), fourcc, fps, size)
-        self.arm = cv2.VideoWriter(str(directory / "arm.mp4"), fourcc, fps, size)
+        # written under temporary names, renamed when complete (legvs.records: atomic files)
+        self._names = [(temporary_path(directory / n), directory / n) for n in VIDEOS]
+        self.camera, self.arm = (
+            cv2.VideoWriter(str(tmp), fourcc, fps, size) for tmp, _ in self._names
+        )
 
     def add(self, k: int, obs: Observation) -> None:
         """Add the frames of iteration ``k``."""
@@ -45,3 +53,6 @@ class Recorder:
     def close(self) -> None:
         self.camera.release()
         self.arm.release()
+        for tmp, final in self._names:
+            if tmp.exists():
+                os.replace(tmp, final)

@@ -308,3 +308,196 @@ def test_5_interrupt_in_start_up_or_plots_leaves_a_marked_record(tmp_path, monke
     assert (tmp_path / "b" / "trajectory.csv").exists() and no_temporaries(tmp_path / "b")
     assert cli.main(["run", str(path), "--out", str(tmp_path / "c")]) == 0
     assert (tmp_path / "c" / "run.png").exists() and (tmp_path / "c" / "run.pdf").exists()
+
+
+# -- 6, 7: bounded resources ----------------------------------------------------------------
+def alias_bomb(levels: int, key: str) -> str:
+    """Nested YAML anchors: each level repeats the previous one 9 times (9^levels values)."""
+    lines = ["backend: kinematic", "a0: &a0 [x, x, x, x, x, x, x, x, x]"]
+    lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, levels)]
+    return "\n".join(lines) + f"\n{key}: *a{levels - 1}\n"
+
+
+def test_6_alias_bombs_and_huge_values_give_short_errors(tmp_path, capsys):
+    for key in ("description", "features: {options: {rho: *a8}}\nx"):
+        path = tmp_path / "bomb.yaml"
+        path.write_text(alias_bomb(9, key).replace("\nx: *a8", ""))
+        assert cli.main(["validate", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert "aliases are expanded" in err and len(err) < 300
+    levels = ["&a0 [x, x, x, x, x, x, x, x, x]"]
+    levels += [f"&a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 4)]
+    path.write_text(f"description: [{', '.join(levels)}]\n")  # 9^4 values: within budget
+    assert cli.main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "description: expected a string" in err and len(err) < 300
+    path.write_text("a: &a [*a]\n")
+    assert cli.main(["validate", str(path)]) == 2 and "recursive" in capsys.readouterr().err
+    path.write_text(f"backend: kinematic\ndescription: {'x' * 20000}\n")
+    assert cli.main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "at most 10000 characters" in err and len(err) < 300
+    from legvs.features.protocol import serve
+
+    class In:
+        def read(self):
+            return json.dumps({"set": "x" * 10**6})
+
+    assert serve(In(), sys.stdout) == 2 and len(capsys.readouterr().err) < 300
+
+
+def test_7_max_iterations_is_bounded_by_the_record_memory(tmp_path, capsys):
+    from legvs.scenario import MAX_ITERATIONS, RECORD_BUDGET, RECORD_BYTES
+
+    path = write_scenario(tmp_path / "s.yaml", TINY)
+    assert cli.main(["validate", str(path), "--set", "control.max_iterations=1000000000000"]) == 2
+    assert f"[1, {MAX_ITERATIONS}]" in capsys.readouterr().err
+    limit = RECORD_BUDGET // (RECORD_BYTES[0] + 4 * RECORD_BYTES[1])
+    assert cli.main(["validate", str(path), "--set", f"control.max_iterations={limit + 1}"]) == 2
+    assert f"at most {limit} iterations for a target of 4 points" in capsys.readouterr().err
+    assert cli.main(["validate", str(path), "--set", f"control.max_iterations={limit}"]) == 0
+    # The stated memory per iteration is what a run's record takes (within 2x).
+    import tracemalloc
+
+    from legvs import experiment
+
+    sc = from_mapping({**LONG, "control": {"max_iterations": 1000, "feature_tol": 1e-300}})
+    exp = experiment.prepare(sc)
+    experiment.simulate(exp)  # warm (compiled kernels, caches)
+    tracemalloc.start()
+    experiment.simulate(exp)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    stated = RECORD_BYTES[0] + 4 * RECORD_BYTES[1]
+    assert 0.5 * stated < peak / 1000 < 2 * stated
+
+
+# -- 8: tracebacks that became one line and exit 2 ------------------------------------------
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["validate", "{bin}"],
+        ["validate", "{deep}"],
+        ["run", "{tiny}", "--set", "noise.seed=-1"],
+        ["sweep", "{tiny}", "--runs", "1", "--seed", "-1", "--out", "{tmp}/sw"],
+        ["run", "{tiny}", "--out", "{tiny}"],
+        ["run", "{tiny}", "--out", "/proc/legvs-test"],
+        ["sweep", "{tiny}", "--runs", "1", "--out", "{tmp}/bad"],
+    ],
+)
+def test_8_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args):
+    tiny = write_scenario(tmp_path / "tiny.yaml", TINY)
+    (tmp_path / "bin.yaml").write_bytes(bytes(range(256)))
+    (tmp_path / "deep.yaml").write_text("[" * 100000 + "]" * 100000)
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "sweep.json").write_text("{not json")
+    paths = {"bin": tmp_path / "bin.yaml", "deep": tmp_path / "deep.yaml", "tiny": tiny,
+             "tmp": tmp_path}  # fmt: skip
+    assert cli.main([a.format(**paths) for a in args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("legvs: ") and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_8_features_requests_deep_or_with_a_list_set_exit_2(capsys):
+    from legvs.features.protocol import serve
+
+    class In:
+        def __init__(self, text):
+            self.text = text
+
+        def read(self):
+            return self.text
+
+    assert serve(In("[" * 100000 + "]" * 100000), sys.stdout) == 2
+    assert "nesting too deep" in capsys.readouterr().err
+    assert serve(In('{"set": ["legendre"]}'), sys.stdout) == 2
+    assert "set: expected one of" in capsys.readouterr().err
+
+
+# -- 9: validate checks what the run checks -------------------------------------------------
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    [
+        (["target.shape=custom", "target.points=[[0, 0]]"], "features.set"),
+        (["target.shape=custom", "target.points=[[0, 0], [0.1, 0]]"], "features.set"),
+        (["target.shape=custom", "target.points=[[0,0],[0,0],[0.1,0.1],[0.1,0]]"], "distinct"),
+        (["target.shape=custom", "target.points=[[0,0],[0.05,0],[0.1,0],[0.15,0]]"],
+         "features.set"),
+        (["target.shape=custom", "target.kind=region",
+          "target.points=[[0,0],[0.1,0.12],[0.1,0],[0,0.1]]"], "simple polygon"),
+        (["target.shape=custom", "target.kind=region",
+          "target.points=[[0,0],[0.1,0.1],[0.1,0],[0,0.1]]"], "target.points"),
+        (["backend=mujoco", "target.dot_radius=0.5"], "target.dot_radius"),
+        (["features.options.rho=.nan"], "features.options.rho"),
+        (["control.gain={l0: .inf, linf: 1, slope: 1}"], "control.gain.l0"),
+        (["desired.depth=1.0e+308"], "desired.depth"),
+        (["target.shape=square", "features.set=geometric"], "features.set"),
+    ],
+)  # fmt: skip
+def test_9_validate_refuses_what_the_run_would(tmp_path, capsys, overrides, key):
+    path = write_scenario(tmp_path / "s.yaml", {**TINY, "start": {}})
+    sets = [a for o in overrides for a in ("--set", o)]
+    assert cli.main(["validate", str(path), *sets]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: " in err and key in err and err.count("\n") == 1
+
+
+def test_9_shipped_targets_pass_the_preflight():
+    from legvs import preflight
+    from legvs.targets import TARGETS, target_kind
+
+    for pts in TARGETS.values():
+        for kind in ("points", "region"):
+            target = target_kind(kind)(np.asarray(pts, dtype=float))
+            preflight.check_target(target, renders=True)
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
+    assert preflight._crossing_edges(square) is None
+    assert preflight._crossing_edges(square[[0, 2, 1, 3]]) is not None  # a bow tie
+    assert preflight._crossing_edges(np.array([[0, 0], [2, 0], [1, 0], [1, 1]], float))
+
+
+# -- 10: planes behind the camera or at infinity --------------------------------------------
+@pytest.mark.parametrize(("plane", "desired"), [([0, 0, -2], [0, 0, 2]), ([0, 0, 0], [0, 0, 2]),
+                                                ([0, 0, 2], [2, 0, 0])])  # fmt: skip
+def test_10_features_refuses_planes_not_in_front(capsys, plane, desired):
+    from legvs.features.protocol import serve
+
+    sq = [[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]
+    req = {"set": "legendre", "points": sq, "plane": plane,
+           "desired": {"points": sq, "plane": desired, "z": 0.5}}  # fmt: skip
+
+    class In:
+        def read(self):
+            return json.dumps(req)
+
+    assert serve(In(), sys.stdout) == 2
+    err = capsys.readouterr().err
+    field = "plane" if plane != [0, 0, 2] else "desired.plane"
+    assert f"legvs features: {field}: expected a plane in front of the camera" in err
+
+
+# -- 11: YAML and --set details -------------------------------------------------------------
+def test_11_yaml_details_and_names_confined_to_runs(tmp_path, capsys, monkeypatch):
+    path = write_scenario(tmp_path / "s.yaml", TINY)
+    cases = {
+        "control.gain=[1": "--set control.gain: expected valid YAML",
+        "start.translation=[true, 0, 0]": "start.translation[0]: expected a finite number",
+        'start.translation=["0.1", 0, 0]': "start.translation[0]: expected a finite number",
+        "name=/tmp/escaped": "name: expected a name",
+        "name=../up": "name: expected a name",
+    }
+    for override, message in cases.items():
+        assert cli.main(["validate", str(path), "--set", override]) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1, err
+    tab = tmp_path / "tab.yaml"
+    tab.write_text("backend: kinematic\ncontrol:\n\tgain: 1\n")
+    dup = tmp_path / "dup.yaml"
+    dup.write_text("backend: kinematic\nbackend: mujoco\n")
+    assert cli.main(["validate", str(tab), str(dup)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert "line 3, column 1" in err[0] and "'backend' twice" in err[1] and len(err) == 2
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", str(path), "--set", "name=plain"]) == 0
+    (folder,) = (tmp_path / "runs").iterdir()
+    assert folder.name.startswith("plain-legendre-")

@@ -19,6 +19,7 @@ import numpy as np
 from legvs.errors import LegvsError
 from legvs.features.evaluate import SingularInteractionWarning, evaluate_pair
 from legvs.features.registry import FEATURE_SETS, make_feature_set
+from legvs.schema import MAX_ITEMS, quote
 from legvs.targets import KIND_ALIASES, target_kind
 
 #: Kinds whose moments are a function of the image points alone.
@@ -29,26 +30,61 @@ class RequestError(LegvsError):
     """A malformed ``legvs features`` request."""
 
 
-def _points(obj: object, field: str, n_min: int) -> np.ndarray:
+#: Most points in one request (the schema's list bound).
+MAX_POINTS = MAX_ITEMS
+
+
+def _numbers(obj: object) -> np.ndarray | None:
+    """A nested list of JSON numbers (no booleans, no strings) as an array, else None."""
+
+    def ok(v: object) -> bool:
+        if isinstance(v, list):
+            return len(v) <= MAX_POINTS and all(ok(x) for x in v)
+        return isinstance(v, int | float) and not isinstance(v, bool)
+
     try:
-        a = np.asarray(obj, dtype=float)
-    except (TypeError, ValueError):
-        raise RequestError(f"{field}: expected a list of [x, y] pairs, got {obj!r}") from None
-    if a.ndim != 2 or a.shape[1] != 2 or len(a) < n_min or not np.all(np.isfinite(a)):
+        if not ok(obj):
+            return None
+    except RecursionError:
+        return None
+    try:
+        return np.asarray(obj, dtype=float)
+    except (TypeError, ValueError):  # ragged
+        return None
+
+
+def _points(obj: object, field: str, n_min: int) -> np.ndarray:
+    a = _numbers(obj)
+    if a is None or a.ndim != 2 or a.shape[1] != 2 or len(a) < n_min:
         raise RequestError(
-            f"{field}: expected at least {n_min} finite [x, y] pairs, got {json.dumps(obj)[:80]}"
+            f"{field}: expected at least {n_min} (at most {MAX_POINTS}) [x, y] pairs of "
+            f"numbers, got {quote(obj)}"
         )
+    if not np.all(np.isfinite(a)):
+        raise RequestError(f"{field}: expected finite coordinates, got {quote(obj)}")
     return a
 
 
 def _plane(obj: object, field: str) -> np.ndarray:
-    try:
-        a = np.asarray(obj, dtype=float)
-    except (TypeError, ValueError):
-        a = np.zeros(0)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise RequestError(f"{field}: expected [A, B, C] (3 finite numbers), got {obj!r}")
+    a = _numbers(obj)
+    if a is None or a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise RequestError(f"{field}: expected [A, B, C] (3 finite numbers), got {quote(obj)}")
     return a
+
+
+def _check_plane(plane: np.ndarray, xy: np.ndarray, field: str) -> None:
+    """The plane ``1/Z = A x + B y + C`` must be in front of the camera at every point.
+
+    ``1/Z <= 0`` is a plane behind the camera (or seen edge-on), ``1/Z = 0`` one at
+    infinity: depths, and hence the interaction matrix, are undefined there.
+    """
+    inv_z = xy @ plane[:2] + plane[2]
+    if not np.all(inv_z > 0):
+        i = int(np.argmin(inv_z))
+        raise RequestError(
+            f"{field}: expected a plane in front of the camera at every point (1/Z = Ax + By "
+            f"+ C > 0), got 1/Z = {inv_z[i]:.3g} at point {i} for {quote(plane.tolist())}"
+        )
 
 
 def evaluate_request(req: object) -> dict[str, object]:
@@ -58,16 +94,15 @@ def evaluate_request(req: object) -> dict[str, object]:
     allowed = {"set", "kind", "points", "plane", "desired", "options"}
     unknown = sorted(set(req) - allowed)
     if unknown:
-        raise RequestError(f"{unknown[0]}: unknown field, expected one of {sorted(allowed)}")
+        raise RequestError(f"{unknown[0][:80]}: unknown field, expected one of {sorted(allowed)}")
     name = req.get("set")
     if not isinstance(name, str) or name not in FEATURE_SETS:
-        shown = json.dumps(name)[:80]
-        raise RequestError(f"set: expected one of {sorted(FEATURE_SETS)}, got {shown}")
+        raise RequestError(f"set: expected one of {sorted(FEATURE_SETS)}, got {quote(name)}")
     kind = req.get("kind", "points")
     if not isinstance(kind, str) or KIND_ALIASES.get(kind, kind) not in REQUEST_KINDS:
         raise RequestError(
             f"kind: expected one of {list(REQUEST_KINDS)} ('polygon' is an alias of "
-            f"'region'), got {kind!r}"
+            f"'region'), got {quote(kind)}"
         )
     cls = target_kind(kind)
     n_min = cls.min_points
@@ -75,20 +110,24 @@ def evaluate_request(req: object) -> dict[str, object]:
         raise RequestError("points: missing (expected a list of [x, y] pairs)")
     xy = _points(req["points"], "points", n_min)
     plane = _plane(req.get("plane"), "plane")
+    _check_plane(plane, xy, "plane")
     desired = req.get("desired")
     if not isinstance(desired, dict):
-        raise RequestError(f"desired: expected an object with points, plane, z, got {desired!r}")
+        raise RequestError(
+            f"desired: expected an object with points, plane, z, got {quote(desired)}"
+        )
     bad = sorted(set(desired) - {"points", "plane", "z"})
     if bad:
-        raise RequestError(f"desired.{bad[0]}: unknown field, expected points, plane, z")
+        raise RequestError(f"desired.{bad[0][:80]}: unknown field, expected points, plane, z")
     xy_star = _points(desired.get("points"), "desired.points", n_min)
     plane_star = _plane(desired.get("plane"), "desired.plane")
+    _check_plane(plane_star, xy_star, "desired.plane")
     z = desired.get("z")
     if not (isinstance(z, int | float) and not isinstance(z, bool) and z > 0 and math.isfinite(z)):
-        raise RequestError(f"desired.z: expected a positive depth [m], got {z!r}")
+        raise RequestError(f"desired.z: expected a positive depth [m], got {quote(z)}")
     options = req.get("options", {})
     if not isinstance(options, dict):
-        raise RequestError(f"options: expected an object, got {options!r}")
+        raise RequestError(f"options: expected an object, got {quote(options)}")
     try:
         fs = make_feature_set(name, options)
     except LegvsError as exc:
@@ -117,6 +156,9 @@ def serve(stdin=sys.stdin, stdout=sys.stdout) -> int:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         print(f"legvs features: stdin: invalid JSON ({exc})", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print("legvs features: stdin: invalid JSON (nesting too deep)", file=sys.stderr)
         return 2
     try:
         if isinstance(data, list):

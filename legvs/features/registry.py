@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import math
 from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 from legvs.errors import InputError
+from legvs.schema import quote
 
 if TYPE_CHECKING:
     from legvs.features.base import FeatureSet
@@ -31,7 +33,7 @@ def feature_set_class(name: str) -> type[FeatureSet]:
         InputError: for an unknown name, listing the valid ones.
     """
     if not isinstance(name, str) or name not in FEATURE_SETS:
-        raise InputError(f"features: expected one of {sorted(FEATURE_SETS)}, got {name!r}")
+        raise InputError(f"features: expected one of {sorted(FEATURE_SETS)}, got {quote(name)}")
     module, cls = FEATURE_SETS[name].split(":")
     return getattr(importlib.import_module(module), cls)
 
@@ -56,13 +58,17 @@ def make_feature_set(name: str, options: Mapping[str, object] | None = None) -> 
     for key, value in (options or {}).items():
         if key not in fields:
             raise InputError(
-                f"options.{key}: expected one of {sorted(fields)} for set {name!r}, got {key!r}"
+                f"options: expected one of {sorted(fields)} for set {name!r}, got {quote(key)}"
             )
         default = fields[key].default
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         if type(value) is not type(default):
-            raise InputError(f"options.{key}: expected {type(default).__name__}, got {value!r}")
+            raise InputError(
+                f"options.{key}: expected {type(default).__name__}, got {quote(value)}"
+            )
+        if isinstance(value, float) and not math.isfinite(value):
+            raise InputError(f"options.{key}: expected a finite number, got {quote(value)}")
         kwargs[key] = value
     return cls(**kwargs)  # type: ignore[arg-type]
 
@@ -83,7 +89,7 @@ def parse_feature_spec(spec: str) -> tuple[str, dict[str, object]]:
     for part in parts:
         key, sep, value = part.partition("=")
         if not sep or not key:
-            raise InputError(f"features: expected NAME[:key=value...], got {spec!r}")
+            raise InputError(f"features: expected NAME[:key=value...], got {quote(spec)}")
         options[key.strip()] = yaml.safe_load(value)
     make_feature_set(name, options)  # validates the name and the options
     return name, options
