@@ -135,6 +135,9 @@ def run_loop(
         status, message = "interrupted", "interrupted by the user"
     except Exception as exc:  # keep what was recorded; the caller reports the failure
         status, message = "failed", f"{type(exc).__name__}: {exc}"
+        if isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+            # an interrupt re-raised as another error by a library (e.g. while a kernel loads)
+            status, message = "interrupted", "interrupted by the user"
     k = len(features.names())
     n = min(len(values) for values in rec.values())  # an exception may cut a row short
 

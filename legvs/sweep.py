@@ -14,7 +14,6 @@ scheduler at ``scheduler``, or a ``LocalCluster``); the rows do not depend on th
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 from collections.abc import Callable, Iterable, Sequence
@@ -25,10 +24,15 @@ from typing import Any
 
 import numpy as np
 
+from legvs import records
 from legvs.errors import InputError, LegvsError
 from legvs.features.registry import parse_feature_spec
+from legvs.records import FolderLock
 from legvs.report import summary_markdown
 from legvs.scenario import Scenario, from_mapping, to_mapping
+from legvs.schema import quote
+from legvs.signals import ignore_stop_signals
+from legvs.table import Appender, TableRead, read_table, write_table
 
 EXECUTORS: tuple[str, ...] = ("processes", "dask")
 
@@ -45,16 +49,22 @@ def run_seed(seed: int, run: int) -> int:
     return int(np.random.SeedSequence([seed, run]).generate_state(1)[0])
 
 
-def draw_start(sc: Scenario, seed: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def draw_start(
+    sc: Scenario, seed: int, check_frame: bool = False
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """A random start (translation [m], rpy [deg]) within the sweep ranges, target in view.
 
     The scenario is prepared once; each draw only checks its start (in view, and reachable
-    for the arm: :func:`legvs.experiment.replan_start`).
+    for the arm: :func:`legvs.experiment.replan_start`). With ``check_frame``, a backend
+    that renders also renders each candidate's first frame and redraws it when the target
+    is not found whole in it (a link of the arm in front of it, a dot cut by the border):
+    the draws are the same, so the result is the same in every worker.
     """
     from legvs.experiment import prepare, replan_start
     from legvs.targets import offset_pose
 
     exp = prepare(_with_start(sc, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    check_frame = check_frame and exp.plan.renders
     rng = np.random.default_rng(seed)
     t0, r0 = np.array(sc.start.translation), np.array(sc.start.rpy_deg)
     tr, rr = np.array(sc.sweep.translation_range), np.array(sc.sweep.rotation_range_deg)
@@ -62,14 +72,48 @@ def draw_start(sc: Scenario, seed: int) -> tuple[tuple[float, ...], tuple[float,
         t = t0 + rng.uniform(-1, 1, 3) * tr
         r = r0 + rng.uniform(-1, 1, 3) * rr
         try:
-            replan_start(exp, offset_pose(exp.target, exp.T_oc_star, t, r))
+            candidate = replan_start(exp, offset_pose(exp.target, exp.T_oc_star, t, r))
         except LegvsError:
             continue  # out of view or unreachable: draw again
+        if check_frame and not _first_frame_sees_target(candidate):
+            continue
         return tuple(float(x) for x in t), tuple(float(x) for x in r)
     raise InputError(
         "sweep: expected start ranges that keep the target in view, got 200 "
         "draws out of view or unreachable"
     )
+
+
+def _first_frame_sees_target(exp: Any) -> bool:
+    """Whether the noiseless first frame of a prepared experiment shows the whole target."""
+    from legvs.errors import TargetLost
+
+    backend = exp.plan.build(exp.features.moment_order())
+    try:
+        backend.reset(exp.plan.start)
+        backend.observe(noisy=False)
+    except TargetLost:
+        return False
+    finally:
+        backend.close()
+    return True
+
+
+def _seen_start(job: Job) -> Job:
+    """The job with its start redrawn where its rendered first frame misses the target.
+
+    :func:`plan` draws starts without rendering (cheap, in the main process); a worker of a
+    rendering backend checks its start's first frame here, deterministically.
+    """
+    from legvs.experiment import prepare
+
+    try:
+        if not prepare(_with_start(job.scenario, (0.0,) * 3, (0.0,) * 3)).plan.renders:
+            return job
+        t, r = draw_start(job.scenario, job.seed, check_frame=True)
+    except LegvsError:  # as plan() found no such start: the run reports it
+        return job
+    return dataclasses.replace(job, translation=t, rpy_deg=r)
 
 
 def _with_start(sc: Scenario, t: tuple[float, ...], r: tuple[float, ...]) -> Scenario:
@@ -107,6 +151,7 @@ def run_job(job: Job) -> dict[str, Any]:
     """Run one cell and return its table row (never raises for a failing run)."""
     from legvs.experiment import prepare, simulate
 
+    job = _seen_start(job)  # a rendering backend: redraw a start its first frame misses
     name, options = parse_feature_spec(job.features)
     base = job.scenario
     sc = dataclasses.replace(
@@ -167,38 +212,57 @@ def plan(
     return jobs
 
 
+def _parse_row(raw: dict[str, str]) -> dict[str, Any]:
+    """One ``sweep.csv`` record with its numbers parsed (an empty number reads as NaN)."""
+    row: dict[str, Any] = dict(raw)
+    for c in ("run", "seed", "iterations"):
+        row[c] = int(row[c])
+    for c in (*COLUMNS[3:10], *COLUMNS[13:18]):
+        row[c] = float(row[c]) if row[c] != "" else float("nan")
+    if row["converged"] not in ("True", "False"):
+        raise ValueError(f"converged: expected True or False, got {row['converged']!r}")
+    row["converged"] = row["converged"] == "True"
+    return row
+
+
+def _read(path: Path) -> TableRead:
+    return read_table(path, COLUMNS, _parse_row, _key)
+
+
 def read_rows(path: Path) -> list[dict[str, Any]]:
-    """Rows of a ``sweep.csv`` (numbers parsed)."""
-    if not path.exists():
-        return []
-    rows = []
-    with path.open(newline="") as fh:
-        for raw in csv.DictReader(fh):
-            row: dict[str, Any] = dict(raw)
-            for c in ("run", "seed", "iterations"):
-                row[c] = int(row[c])
-            for c in (*COLUMNS[3:10], *COLUMNS[13:18]):
-                row[c] = float(row[c])
-            row["converged"] = row["converged"] == "True"
-            rows.append(row)
-    return rows
+    """Rows of a ``sweep.csv`` (numbers parsed), each cell once (see :mod:`legvs.table`).
+
+    A torn last record (a run killed while appending) is dropped; duplicated cells keep
+    their first row; empty numbers (a run that stopped before its first iteration) are NaN.
+
+    Raises:
+        InputError: a damaged header or record before the last, naming the file and line.
+    """
+    return _read(path).rows
 
 
 def _key(row: dict[str, Any]) -> tuple[int, str, float]:
     return (int(row["run"]), str(row["features"]), float(row["noise_px"]))
 
 
-def _csv_row(row: dict[str, Any]) -> dict[str, Any]:
-    """Floats with ``repr`` (round-trips exactly), so equal runs give identical tables."""
-    return {c: repr(row[c]) if isinstance(row[c], float) else row[c] for c in COLUMNS}
-
-
 def _write_rows(path: Path, rows: Iterable[dict[str, Any]]) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS)
-        w.writeheader()
-        for row in rows:
-            w.writerow(_csv_row(row))
+    write_table(path, COLUMNS, rows)  # atomic: a kill leaves the old table or the new one
+
+
+def _read_meta(path: Path) -> dict[str, Any] | None:
+    """The ``sweep.json`` of a folder, or None; a damaged one is refused in one line."""
+    if not path.exists():
+        return None
+    try:
+        old = json.loads(path.read_text(encoding="utf-8"))
+    except (ValueError, RecursionError, OSError):  # JSON, UTF-8 and read errors
+        raise InputError(
+            f"{path}: expected the JSON record of a sweep, got an unreadable file; use "
+            "another --out"
+        ) from None
+    if not isinstance(old, dict):
+        raise InputError(f"{path}: expected a JSON object, got {quote(old)}; use another --out")
+    return old
 
 
 def _results(
@@ -231,10 +295,25 @@ def _results(
         for job in jobs:
             yield run_job(job)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=ignore_stop_signals)
+    try:
         futs = [pool.submit(run_job, job) for job in jobs]
         for fut in as_completed(futs):
             yield fut.result()
+    except BaseException:  # Ctrl-C, SIGTERM, a closed generator: stop the workers now
+        _stop_pool(pool)
+        raise
+    pool.shutdown()
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Cancel the queued jobs and end the workers (whose rows are not kept)."""
+    processes = list(getattr(pool, "_processes", {}).values())  # no public accessor
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        proc.terminate()
+    for proc in processes:
+        proc.join(timeout=5)
 
 
 def run_sweep(
@@ -259,16 +338,34 @@ def run_sweep(
         raise InputError(f"--executor: expected one of {list(EXECUTORS)}, got {executor!r}")
     if runs < 1:
         raise InputError(f"--runs: expected an integer >= 1, got {runs}")
+    if not 0 <= seed < 2**63:  # np.random.SeedSequence takes non-negative integers
+        raise InputError(f"--seed: expected an integer in [0, 2^63), got {seed}")
     for spec in features:
         parse_feature_spec(spec)  # reject a bad set or option before any run
-    out.mkdir(parents=True, exist_ok=True)
+    with FolderLock(out, "sweep folder"):  # one writer: a second sweep here is refused
+        return _run_locked(sc, out, runs, features, noises, seed, workers, executor, scheduler,
+                           progress)  # fmt: skip
+
+
+def _run_locked(
+    sc: Scenario,
+    out: Path,
+    runs: int,
+    features: Sequence[str],
+    noises: Sequence[float],
+    seed: int,
+    workers: int,
+    executor: str,
+    scheduler: str | None,
+    progress: Callable[[int, int], None] | None,
+) -> list[dict[str, Any]]:
     # A row depends only on the scenario, the seed and its (run, features, noise) key, so a
     # folder can be resumed, or extended with more runs, sets or noise levels, as long as
     # the scenario and the seed are the same.
     meta = {"scenario": to_mapping(sc), "seed": seed}
     meta_path, table = out / "sweep.json", out / "sweep.csv"
-    if meta_path.exists():
-        old = json.loads(meta_path.read_text())
+    old = _read_meta(meta_path)
+    if old is not None:
         try:  # through today's schema, so that a key added since (with its default) matches
             same = from_mapping(old.get("scenario"), str(meta_path)) == sc
         except InputError:
@@ -278,17 +375,18 @@ def run_sweep(
                 f"{out}: expected the same scenario and seed to resume or extend a sweep, got "
                 "different ones; use another --out"
             )
-    meta_path.write_text(json.dumps(meta, indent=2) + "\n")
-    rows = read_rows(table)
-    done = {_key(r) for r in rows}
-    jobs = [j for j in plan(sc, runs, features, noises, seed) if j.key not in done]
-    if not table.exists():
-        _write_rows(table, [])
-    with table.open("a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS)
+    records.write_json(meta_path, meta)
+    found = _read(table)
+    if not found.clean or not table.exists():  # drop a torn last row and duplicates first
+        _write_rows(table, sorted(found.rows, key=_key))
+    done = {_key(r) for r in found.rows}
+    todo = {j.key: j for j in plan(sc, runs, features, noises, seed) if j.key not in done}
+    jobs = list(todo.values())  # a cell requested twice (--noise 0,0.0) runs once
+    with Appender(table, COLUMNS) as rows_out:
         for k, row in enumerate(_results(jobs, executor, workers, scheduler)):
-            w.writerow(_csv_row(row))
-            fh.flush()  # a row on disk as soon as its run ends: resumable
+            if row["status"] == "interrupted":  # a run in this process saw the Ctrl-C:
+                raise KeyboardInterrupt  # stop the sweep; that cell runs again on resume
+            rows_out.add(row)  # a row on disk as soon as its run ends: resumable
             if progress is not None:
                 progress(k + 1, len(jobs))
     rows = sorted(read_rows(table), key=_key)
@@ -296,8 +394,8 @@ def run_sweep(
     wanted = {(i, f, float(x)) for i in range(runs) for f in features for x in noises}
     rows = [r for r in rows if _key(r) in wanted]  # this request's cells only
     summary = summarize(rows)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (out / "summary.md").write_text(summary_markdown(summary))
+    records.write_json(out / "summary.json", summary)
+    records.write_text(out / "summary.md", summary_markdown(summary))
     return rows
 
 
