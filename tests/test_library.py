@@ -171,7 +171,7 @@ CHECKED = [p for p in LEAVES if _field(p).metadata.get("check")]
 def test_a_leaf_out_of_its_range_is_named_by_its_path(path):
     check = _field(path).metadata["check"]
     value = dict(_leaves(resolved()))[path]
-    candidates = (-1, 0, 10**9)
+    candidates = ("a/b", "." * 3) if isinstance(value, str) else (-1, 0, 10**9)
     if isinstance(value, list):
         bad = next(v for v in ([c] * len(value) for c in candidates) if not check(tuple(v)))
     else:
