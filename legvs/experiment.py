@@ -226,8 +226,7 @@ def replan_start(exp: Experiment, T_oc0: pin.SE3) -> Experiment:
         InputError: the start is out of view or unreachable.
     """
     p = exp.plan
-    world = getattr(p, "world")  # noqa: B009  (every plan holds its world)
-    plan = _plan(exp.backend, world, exp.T_oc_star, T_oc0, getattr(p, "settings", None), "start")
+    plan = _plan(exp.backend, p.world, exp.T_oc_star, T_oc0, p.settings, "start")
     return dataclasses.replace(exp, plan=plan, T_oc0=T_oc0)
 
 

@@ -56,7 +56,6 @@ class ArmPlan(BackendPlan):
 
     renders: ClassVar[bool] = True
 
-    world: World
     settings: ArmSettings
     lower: np.ndarray
     upper: np.ndarray

@@ -28,6 +28,7 @@ if TYPE_CHECKING:
     import pinocchio as pin
 
     from legvs.camera import Intrinsics
+    from legvs.sim.models import World
     from legvs.sim.observation import Observation
 
 
@@ -85,11 +86,15 @@ class BackendPlan(ABC):
     Attributes:
         goal: The backend's placement at the desired pose (for :meth:`Backend.reset`).
         start: Its placement at the start.
+        world: Camera, target and noise (:class:`legvs.sim.models.World`).
+        settings: Backend-specific settings given to its planner (None if it has none).
     Properties: ``joint_limits``: ``(lower, upper)`` [rad] of an arm, else None (plots).
     """
 
     goal: Any
     start: Any
+    world: World
+    settings: Any
 
     #: True when the backend renders frames (videos, viewer).
     renders: ClassVar[bool] = False

@@ -107,8 +107,6 @@ class FreeFlyingCamera(Backend):
 class KinematicPlan(BackendPlan):
     """A free-flying camera: goal and start are camera poses in the target frame."""
 
-    world: World
-
     def build(self, order: int) -> FreeFlyingCamera:
         n = self.world.noise
         return FreeFlyingCamera(
@@ -132,4 +130,4 @@ def plan(world: World, T_oc_star: pin.SE3, start: pin.SE3, settings: Any = None)
     """
     if not isinstance(start, pin.SE3):
         raise TypeError("the free-flying camera starts from a pose")  # checked by the schema
-    return KinematicPlan(T_oc_star, start, world)
+    return KinematicPlan(T_oc_star, start, world, settings)
