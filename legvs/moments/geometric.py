@@ -157,6 +157,57 @@ def polygon_moments(vertices: npt.ArrayLike, order: int) -> Moments:
     return Moments(np.where(triangle_mask(order), m, 0.0), "region")
 
 
+@lru_cache(maxsize=16)
+def _gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes on ``[0, 1]`` and weights of the Gauss-Legendre rule exact to degree ``order``."""
+    t, w = np.polynomial.legendre.leggauss(order // 2 + 1)
+    return (t + 1.0) / 2.0, w / 2.0
+
+
+def edge_moments(
+    start: npt.ArrayLike, end: npt.ArrayLike, order: int, weights: npt.ArrayLike | None = None
+) -> np.ndarray:
+    """Green's-theorem sums over directed straight edges (the terms of
+    :func:`polygon_moments`, one per edge, evaluated by quadrature).
+
+    The divergence theorem with ``F = x^p y^q (x, y)`` gives ``m_pq = 1/(p+q+2) ∮ x^p y^q
+    (x dy - y dx)``. On the edge ``e`` from ``a = (x0, y0)`` to ``b = (x1, y1)``, with
+    ``(x, y) = a + t (b - a)``, ``x dy - y dx = (x0 y1 - x1 y0) dt`` is constant, so
+
+        m_pq = sum_e w_e (x0 y1 - x1 y0) / (p + q + 2) ∫_0^1 x(t)^p y(t)^q dt,
+
+    a polynomial of degree ``p + q <= n`` in ``t``, integrated exactly by the
+    ``n // 2 + 1``-node Gauss-Legendre rule. This is the exact moment of any region whose
+    boundary is the set of edges, each with the region on its left (positive orientation),
+    whatever their order and however many rings they form (holes included); with weights
+    ``w_e``, of the piecewise-constant density whose jump across edge ``e`` (left minus
+    right) is ``w_e``. It equals :func:`polygon_moments`' closed form (Steger) to rounding
+    and costs ``O(E n^2)`` instead of ``O(E n^4)``. No sign normalization.
+
+    Args:
+        start: ``(E, 2)`` first points of the edges (normalized coordinates).
+        end: ``(E, 2)`` last points.
+        order: Highest total order.
+        weights: ``(E,)`` jumps across the edges, 1 by default.
+
+    Returns:
+        ``(n + 1, n + 1)`` signed table, zero for ``p + q > n``.
+    """
+    order = _check_order(order)
+    a = np.asarray(start, dtype=float)
+    b = np.asarray(end, dtype=float)
+    cross = a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]
+    if weights is not None:
+        cross = cross * np.asarray(weights, dtype=float)
+    t, g = _gauss_legendre(order)
+    pts = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (E, K, 2)
+    w = (cross[:, None] * g[None, :]).ravel()
+    Vx = np.vander(pts[..., 0].ravel(), order + 1, increasing=True)
+    Vy = np.vander(pts[..., 1].ravel(), order + 1, increasing=True)
+    p, q = table_indices(order)
+    return np.where(triangle_mask(order), (Vx.T * w) @ Vy / (p + q + 2.0), 0.0)
+
+
 def image_moments(image: npt.ArrayLike, intrinsics: Intrinsics, order: int) -> Moments:
     """Moments of a binary or grey image, integrated exactly over each pixel's footprint.
 
