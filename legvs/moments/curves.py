@@ -204,6 +204,34 @@ def superellipse(
     return polar_curve(radius, center, angle, name)
 
 
+def fourier_star(
+    radius: float,
+    harmonics: list[tuple[int, float, float]],
+    center=(0.0, 0.0),
+    angle: float = 0.0,
+    name: str = "fourier_star",
+) -> ClosedCurve:
+    """``r(t) = radius (1 + sum_k a_k cos(n_k t - phi_k))`` for ``(n_k, a_k, phi_k)``.
+
+    Analytic, so the trapezoid rule converges geometrically. With several harmonics it has
+    no symmetry (e.g. ``[(3, 0.22, 0), (2, 0.12, 0.5)]``: a non-convex three-lobed bean).
+    """
+    expect(radius > 0, f"{name}.radius", "a positive radius in metres", radius)
+    for n, a, _ in harmonics:
+        expect(isinstance(n, int | np.integer) and n >= 1, f"{name}.harmonics", "integers >= 1", n)
+        expect(np.isfinite(a), f"{name}.harmonics", "finite amplitudes", a)
+
+    def r(t: np.ndarray):
+        v = np.ones_like(t)
+        dv = np.zeros_like(t)
+        for n, a, phi in harmonics:
+            v = v + a * np.cos(n * t - phi)
+            dv = dv - a * n * np.sin(n * t - phi)
+        return radius * v, radius * dv
+
+    return polar_curve(r, center, angle, name)
+
+
 def rounded_star(
     radius: float,
     amplitude: float,
@@ -214,15 +242,8 @@ def rounded_star(
 ) -> ClosedCurve:
     """``r(t) = radius (1 + amplitude cos(arms t))``: non-convex when
     ``amplitude (arms^2 - 1) > 1`` roughly (the curvature changes sign)."""
-    expect(radius > 0, f"{name}.radius", "a positive radius in metres", radius)
     expect(0 <= amplitude < 1, f"{name}.amplitude", "an amplitude in [0, 1)", amplitude)
     expect(
         isinstance(arms, int | np.integer) and arms >= 2, f"{name}.arms", "an integer >= 2", arms
     )
-
-    def r(t: np.ndarray):
-        return radius * (1 + amplitude * np.cos(arms * t)), -radius * amplitude * arms * np.sin(
-            arms * t
-        )
-
-    return polar_curve(r, center, angle, name)
+    return fourier_star(radius, [(arms, amplitude, 0.0)], center, angle, name)

@@ -1,0 +1,213 @@
+"""Accuracy, continuity and cost of dense moments measured in rendered MuJoCo frames.
+
+For a polygon (the pentagon of ``scenarios/region.yaml``), a curve (a non-convex,
+non-symmetric three-lobed Fourier star) and a grey texture
+(``scenarios/images/blobs.png``), at 640x480, this renders the target seen from a free
+camera (:class:`legvs.sim.probe.FreeCamera`: the plate, the scene's lights and floor, no
+arm) and compares the measured moments with the exact ones (:mod:`legvs.moments`):
+
+* methods: ``binary`` (the target as black geometry, threshold + pixel-footprint moments,
+  :func:`legvs.vision.detect_region`; polygon and curve only), ``texture-1x`` (the target as
+  a texture, grey-level weights, :func:`legvs.dense_vision.dense_moments`), ``texture-2x``
+  (the same rendered at 1280x960 and area-averaged);
+* accuracy at a centre, a tilted and a near-corner pose: centroid error [px], relative
+  ``m00`` error, second-order error ``max |d mu_ij| / (mu20 + mu02)``;
+* continuity: the camera moved in 200 steps along the weakest twist of the legendre ``L*``
+  (goal: parallel at 0.5 m) until the target's image has moved 2 px: largest error of
+  ``xn, yn`` [px] and of the other legendre features;
+* cost: median time per frame (render + measurement).
+
+Prints a Markdown table (``docs/dense-targets.md``). About 2 minutes on 2 cores.
+``--quick``: 40 continuity steps instead of 200.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+import pinocchio as pin
+
+from legvs.camera import Intrinsics
+from legvs.dense_vision import DenseConfig, area_downsample, dense_moments, grey_levels
+from legvs.features import make_feature_set
+from legvs.geometry import plane_parameters
+from legvs.moments import Moments, central_moments, polygon_moments
+from legvs.moments.curves import fourier_star
+from legvs.moments.multipolygon import MultiPolygon
+from legvs.moments.planar import project_plane
+from legvs.moments.raster import RasterTarget, load_grey
+from legvs.sim.probe import FreeCamera
+from legvs.sim.scene import T_WO_DEFAULT, TargetModel
+from legvs.sim.texture import rasterize, textured_target
+from legvs.targets import Target
+from legvs.vision import VisionConfig, detect_region
+
+ROOT = Path(__file__).resolve().parents[1]
+W, H, FOVY, DEPTH = 640, 480, 75.0, 0.5
+INTR = Intrinsics.from_fovy(W, H, FOVY)
+PENTAGON = np.array([[-0.12, 0.08], [0.1, 0.05], [0.15, -0.1], [0.0, -0.02], [-0.1, -0.12]])
+
+
+def targets() -> dict[str, tuple[object, np.ndarray | None]]:
+    """name -> (exact shape, polygon drawn as geometry for the binary method or None)."""
+    star = fourier_star(0.1, [(3, 0.22, 0.0), (2, 0.12, 0.5)], center=(0.01, 0.0))
+    blobs = RasterTarget.texture(load_grey(ROOT / "scenarios/images/blobs.png"), 0.25)
+    return {
+        "polygon": (MultiPolygon.from_rings(PENTAGON), PENTAGON),
+        "curve": (star, star.polygon(384)),
+        "texture": (blobs, None),
+    }
+
+
+def probe(shape: object, ink: np.ndarray | None) -> FreeCamera:
+    """The target as a texture (``ink`` None) or as black geometry, seen by a free camera."""
+    plate = Target(ink if ink is not None else PENTAGON, "region")
+    tm = TargetModel(plate, T_WO_DEFAULT, plate_margin=0.6)
+    hook = None if ink is not None else textured_target(rasterize(shape), 2, (W, H))
+    return FreeCamera(tm, W, H, FOVY, (1, 2), hook)
+
+
+def measure(probe: FreeCamera, method: str, order: int):
+    """Measured moments of the current view, and the time it took [s]."""
+    t0 = time.perf_counter()
+    if method == "binary":
+        m = detect_region(probe.render(1), INTR, order, VisionConfig()).moments
+    else:
+        k = 2 if method == "texture-2x" else 1
+        g = area_downsample(grey_levels(probe.render(k)), k)
+        m = dense_moments(g, INTR, order, DenseConfig(supersample=k)).moments
+    return m, time.perf_counter() - t0
+
+
+def errors(m: np.ndarray, ref: np.ndarray) -> tuple[float, float, float]:
+    """(centroid [px], relative m00, second order relative to mu20 + mu02)."""
+    c, cr = m[[1, 0], [0, 1]] / m[0, 0], ref[[1, 0], [0, 1]] / ref[0, 0]
+    dc = float(np.hypot((c[0] - cr[0]) * INTR.px, (c[1] - cr[1]) * INTR.py))
+    mu, mur = (central_moments(Moments(x, "region")) for x in (m, ref))
+    d2 = np.abs(np.array([mu[2, 0] - mur[2, 0], mu[1, 1] - mur[1, 1], mu[0, 2] - mur[0, 2]]))
+    return dc, float(m[0, 0] / ref[0, 0] - 1), float(d2.max() / (mur[2, 0] + mur[0, 2]))
+
+
+def reference(shape, ink, T_co: pin.SE3, order: int) -> np.ndarray:
+    """Exact moments of what is drawn: the geometry's polygon, or the exact shape."""
+    if ink is not None and not isinstance(shape, MultiPolygon):
+        return polygon_moments(project_plane(T_co, ink), order).m
+    return shape.moments(T_co, order).m
+
+
+def centre_of(shape) -> np.ndarray:
+    m = shape.plane_moments(1).m
+    return np.array([m[1, 0], m[0, 1]]) / m[0, 0]
+
+
+def poses(shape) -> dict[str, pin.SE3]:
+    """``T_oc`` of the centre, tilted and near-corner views."""
+    c = centre_of(shape)
+    centre = pin.SE3(np.eye(3), np.array([c[0], c[1], -DEPTH]))
+    pivot = pin.SE3(np.eye(3), np.array([c[0], c[1], 0.0]))
+    R = pin.rpy.rpyToMatrix(*np.radians([22.0, -17.0, 30.0]))
+    tilted = pivot * pin.SE3(R, np.zeros(3)) * pivot.inverse() * centre
+    # near the top-left corner: the target's bounding box 12 px from the image corner
+    pts = sample_points(shape)
+    uv = INTR.to_pixels(project_plane(centre.inverse(), pts))
+    shift = (uv.min(0) - 12.0) / INTR.px * DEPTH
+    corner = centre * pin.SE3(np.eye(3), np.array([shift[0], shift[1], 0.0]))
+    return {"centre": centre, "tilted": tilted, "corner": corner}
+
+
+def sample_points(shape) -> np.ndarray:
+    if isinstance(shape, RasterTarget):
+        w = shape.weights > 0
+        rows, cols = np.nonzero(w)
+        s = shape.width / w.shape[1]
+        return np.c_[(cols - w.shape[1] / 2) * s, (rows - w.shape[0] / 2) * s]
+    return shape.polygon(256) if hasattr(shape, "polygon") else shape.start
+
+
+def continuity(probe: FreeCamera, method: str, shape, ink, steps: int) -> tuple[float, float]:
+    """Largest ``xn, yn`` error [px] and other-feature error along the weakest twist."""
+    fs = make_feature_set("legendre")
+    order = fs.moment_order() + 1
+    goal = poses(shape)["centre"]
+    desired = Moments(reference(shape, ink, goal.inverse(), order), "region")
+    fs = fs.bind(desired, DEPTH)
+    L = fs.evaluate(desired, plane_parameters(goal.inverse())).L
+    v = np.linalg.svd(L)[2][-1]
+    pts = sample_points(shape)
+    uv0 = INTR.to_pixels(project_plane(goal.inverse(), pts))
+    h = 1e-4
+    uv1 = INTR.to_pixels(project_plane((goal * pin.exp6(v * h)).inverse(), pts))
+    t_end = 2.0 / (np.abs(uv1 - uv0).max() / h)  # 2 px of image motion, to first order
+    err = []
+    for t in np.linspace(0.0, t_end, steps):
+        T_oc = goal * pin.exp6(v * t)
+        probe.place(T_oc)
+        m, _ = measure(probe, method, order)
+        T_co = T_oc.inverse()
+        plane = plane_parameters(T_co)
+        ref = Moments(reference(shape, ink, T_co, order), "region")
+        s, s_ref = fs.evaluate(m, plane).s, fs.evaluate(ref, plane).s
+        d = s - s_ref
+        d[:2] *= INTR.px / s_ref[2]  # xn = an xg: in pixels
+        err.append(d)
+    err = np.array(err)
+    jitter = err - err.mean(axis=0)  # what the controller sees as motion
+    return (
+        float(np.abs(err[:, :2]).max()),
+        float(np.abs(err[:, 2:]).max()),
+        float(np.abs(jitter[:, :2]).max()),
+        float(np.abs(jitter[:, 2:]).max()),
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="40 continuity steps instead of 200")
+    steps = 40 if ap.parse_args().quick else 200
+    rows = []
+    for name, (shape, ink) in targets().items():
+        methods = ["binary"] if ink is not None else []
+        methods += ["texture-1x", "texture-2x"]
+        for method in methods:
+            cam = probe(shape, ink if method == "binary" else None)
+            worst = [0.0, 0.0, 0.0]
+            costs = []
+            for T_oc in poses(shape).values():
+                cam.place(T_oc)
+                for _ in range(5):
+                    m, dt = measure(cam, method, 4)
+                    costs.append(dt)
+                ref = reference(shape, ink if method == "binary" else None, T_oc.inverse(), 4)
+                e = errors(m.m, ref)
+                worst = [max(a, abs(b)) for a, b in zip(worst, e, strict=True)]
+            cont = continuity(cam, method, shape, ink if method == "binary" else None, steps)
+            cam.close()
+            rows.append((name, method, *worst, *cont, 1e3 * float(np.median(costs))))
+            print(f"  {name} {method} done", flush=True)
+    print()
+    print(
+        "| target | method | centroid [px] | m00 | 2nd order | xn, yn [px] | others |"
+        " xn, yn jitter [px] | others jitter | ms / frame |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name, method, c, a, s2, exy, eo, jxy, jo, ms in rows:
+        print(
+            f"| {name} | {method} | {c:.4f} | {100 * a:.4f} % | {100 * s2:.4f} % | {exy:.4f} "
+            f"| {eo:.1e} | {jxy:.4f} | {jo:.1e} | {ms:.1f} |"
+        )
+    print(
+        "\nWorst over the centre, tilted and near-corner poses. Targets of issue 11: centroid"
+        " <= 0.02 px, m00 <= 0.05 %, second order <= 0.1 %, xn/yn <= 0.01 px, others <= 3e-5."
+        "\nAlong the weakest twist: largest error to the exact features, and largest deviation"
+        " of that error from its mean over the path (jitter)."
+    )
+
+
+if __name__ == "__main__":
+    main()

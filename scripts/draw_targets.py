@@ -1,0 +1,57 @@
+"""Draw the shipped target images: ``scenarios/images/letter.png`` and ``blobs.png``.
+
+``letter.png`` is binary (0 / 255): a bold, non-symmetric letter ``R`` with a hole, for
+``kind: region`` (dark = target). ``blobs.png`` is a grey-level texture for
+``kind: texture``: five anisotropic Gaussian blobs of different darkness, quantized to 16
+grey levels (a printer's posterization; it also merges equal jumps into long edges), fading
+to white at the border so the plate's white is the zero level. Deterministic; run from
+anywhere: ``python scripts/draw_targets.py``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+OUT = Path(__file__).resolve().parents[1] / "scenarios" / "images"
+
+
+def letter() -> np.ndarray:
+    """``(200, 160)`` uint8: a black ``R`` on white (binary, no anti-aliasing)."""
+    img = np.full((200, 160), 255, np.uint8)
+    cv2.putText(img, "R", (18, 178), cv2.FONT_HERSHEY_DUPLEX, 6.0, 0, 22, cv2.LINE_8)
+    return img
+
+
+def blobs() -> np.ndarray:
+    """``(96, 128)`` uint8 grey texture: sum of darkness blobs, 16 levels, white border."""
+    v, u = np.mgrid[0:96, 0:128].astype(float)
+    dark = np.zeros_like(u)
+    for cu, cv, su, sv, rot, a in [
+        (40, 38, 14, 8, 0.5, 0.9),
+        (86, 30, 9, 9, 0.0, 0.6),
+        (78, 66, 18, 7, -0.4, 0.75),
+        (34, 70, 7, 11, 0.2, 0.45),
+        (62, 48, 5, 5, 0.0, 0.3),
+    ]:
+        du, dv = u - cu, v - cv
+        x = np.cos(rot) * du + np.sin(rot) * dv
+        y = -np.sin(rot) * du + np.cos(rot) * dv
+        dark += a * np.exp(-0.5 * ((x / su) ** 2 + (y / sv) ** 2))
+    dark = np.clip(dark, 0.0, 1.0)
+    dark[dark < 0.04] = 0.0  # white margin: exactly the plate's zero level
+    grey = 255.0 * (1.0 - np.round(dark * 15) / 15)
+    return grey.astype(np.uint8)
+
+
+def main() -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    for name, img in (("letter.png", letter()), ("blobs.png", blobs())):
+        cv2.imwrite(str(OUT / name), img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+        print(f"{OUT / name}: {img.shape[1]}x{img.shape[0]}, {(OUT / name).stat().st_size} bytes")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,102 @@
+"""Targets drawn as textures: exact rasterization, the MuJoCo plate, and grey-level moments
+measured in rendered frames against the exact moments (the accuracy targets of
+``docs/dense-targets.md`` at a centre and a tilted pose)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from legvs.dense_vision import DenseConfig, area_downsample, dense_moments, grey_levels
+from legvs.errors import InputError, TargetLost
+from legvs.moments import Moments, central_moments
+from legvs.moments.curves import fourier_star
+from legvs.moments.multipolygon import MultiPolygon
+from legvs.moments.raster import RasterTarget
+from legvs.sim.scene import T_WO_DEFAULT, TargetModel
+from legvs.sim.texture import exact_texture_target, rasterize, textured_target
+from legvs.targets import Target
+
+OUTER = np.array([[-0.12, 0.08], [0.1, 0.05], [0.15, -0.1], [0.0, -0.02], [-0.1, -0.12]])
+HOLE = np.array([[-0.08, 0.0], [-0.03, -0.01], [-0.06, 0.05]])
+
+
+def test_rasterize_is_exact_coverage():
+    shape = MultiPolygon.from_rings([(OUTER, [HOLE])])
+    tex = rasterize(shape, texel=1e-3, supersample=4)
+    printed = exact_texture_target(tex).plane_moments(2).m
+    exact = shape.plane_moments(2).m
+    assert printed[0, 0] == pytest.approx(exact[0, 0], rel=1e-12)  # area: exact
+    c, ce = printed[[1, 0], [0, 1]] / printed[0, 0], exact[[1, 0], [0, 1]] / exact[0, 0]
+    assert np.abs(c - ce).max() < 5e-7  # 5e-4 texel: rows sampled at their centres
+    assert tex.darkness.min() >= 0 and tex.darkness.max() <= 1
+
+
+def test_rasterize_image_target_keeps_its_texels():
+    grey = np.random.default_rng(3).uniform(0, 1, (6, 9))
+    target = RasterTarget.texture(grey, 0.09)
+    tex = rasterize(target, texel=2.5e-3)  # texels of 1 cm -> blocks of 4 x 4
+    assert tex.darkness.shape == (6 * 4 + 8, 9 * 4 + 8)
+    m, ref = exact_texture_target(tex).plane_moments(3).m, target.plane_moments(3).m
+    assert np.max(np.abs(m - ref)) < 1e-15
+
+
+@pytest.fixture(scope="module")
+def camera():
+    from legvs.sim.probe import FreeCamera
+
+    shape = fourier_star(0.1, [(3, 0.22, 0.0), (2, 0.12, 0.5)])
+    tm = TargetModel(Target(OUTER, "region"), T_WO_DEFAULT, plate_margin=0.6)
+    cam = FreeCamera(tm, supersamples=(1, 2), add_target=textured_target(rasterize(shape), 2))
+    yield cam, shape
+    cam.close()
+
+
+@pytest.mark.parametrize("rpy_deg", [(0.0, 0.0, 0.0), (22.0, -17.0, 30.0)])
+def test_rendered_texture_moments_are_accurate(camera, rpy_deg):
+    cam, shape = camera
+    pivot = pin.SE3(np.eye(3), np.zeros(3))
+    R = pin.rpy.rpyToMatrix(*np.radians(rpy_deg))
+    T_oc = pivot * pin.SE3(R, np.zeros(3)) * pin.SE3(np.eye(3), np.array([0, 0, -0.5]))
+    cam.place(T_oc)
+    grey = area_downsample(grey_levels(cam.render(2)), 2)
+    det = dense_moments(grey, cam.intrinsics, 4, DenseConfig(supersample=2))
+    m, ref = det.moments.m, shape.moments(T_oc.inverse(), 4).m
+    px = cam.intrinsics.px
+    dc = (m[[1, 0], [0, 1]] / m[0, 0] - ref[[1, 0], [0, 1]] / ref[0, 0]) * px
+    assert np.abs(dc).max() < 0.02  # px
+    assert abs(m[0, 0] / ref[0, 0] - 1) < 5e-4
+    mu, mur = central_moments(det.moments), central_moments(Moments(ref, "region"))
+    d2 = [mu[2, 0] - mur[2, 0], mu[1, 1] - mur[1, 1], mu[0, 2] - mur[0, 2]]
+    assert np.abs(d2).max() / (mur[2, 0] + mur[0, 2]) < 1e-3
+    assert det.white == pytest.approx(240.0, abs=1.0)
+
+
+def test_dense_moments_lost_and_config_errors():
+    grey = np.full((48, 64), 240.0, np.float32)
+    with pytest.raises(TargetLost, match="no dark target"):
+        dense_moments(grey, _intr(), 2)
+    grey[:10, :10] = 0.0  # a dark patch cut by the border is not the target
+    with pytest.raises(TargetLost, match="no dark target"):
+        dense_moments(grey, _intr(), 2)
+    grey[20:30, 4:14] = 0.0  # inside, but its margin reaches the border
+    with pytest.raises(TargetLost, match="touches the image border"):
+        dense_moments(grey, _intr(), 2)
+    with pytest.raises(InputError, match=r"vision\.supersample"):
+        DenseConfig(supersample=0)
+
+
+def test_dense_moments_of_a_synthetic_frame_are_its_weights():
+    grey = np.full((48, 64), 200.0, np.float32)
+    grey[20:26, 30:40] = 50.0  # darkness 0.75
+    grey[26, 30:40] = 150.0  # 0.25
+    det = dense_moments(grey, _intr(), 1)
+    assert det.white == 200.0
+    assert det.moments.m[0, 0] == pytest.approx((60 * 0.75 + 10 * 0.25) / _intr().px ** 2)
+
+
+def _intr():
+    from legvs.camera import Intrinsics
+
+    return Intrinsics(50.0, 50.0, 31.5, 23.5, 64, 48)
