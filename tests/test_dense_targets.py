@@ -102,9 +102,13 @@ def test_curve_closed_forms_on_the_plane():
 def richardson_polygon(curve, T: pin.SE3, order: int, n: int) -> np.ndarray:
     """Polygon moments of the projected N-gon and 2N-gon extrapolated (error N^-2 -> N^-4)."""
     T_co = T_co_of(T)
-    m1 = polygon_moments(project_plane(T_co, curve.polygon(n)), order).m
-    m2 = polygon_moments(project_plane(T_co, curve.polygon(2 * n)), order).m
-    return (4 * m2 - m1) / 3
+
+    def ngon(k: int) -> np.ndarray:
+        xy = project_plane(T_co, curve.polygon(k))
+        m = edge_moments(np.roll(xy, 1, axis=0), xy, order)
+        return m * np.sign(m[0, 0])
+
+    return (4 * ngon(2 * n) - ngon(n)) / 3
 
 
 @pytest.mark.parametrize(

@@ -25,34 +25,67 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from legvs.errors import DegenerateError, expect
-from legvs.moments.geometric import Moments, table_indices, triangle_mask
+from legvs.errors import DegenerateError, TargetLost, expect
+from legvs.kernel import kernel
+from legvs.moments.geometric import Moments
 from legvs.moments.multipolygon import MultiPolygon
-from legvs.moments.planar import project_plane
+from legvs.moments.planar import plane_homography
 
 #: ``t -> (c(t), c'(t))``, both ``(N, 2)`` [m], [m/rad].
 CurveFunction = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
-def trapezoid_moments(xy: np.ndarray, dxy: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
-    """Trapezoid rule of the integral above on equispaced samples of one period.
+@kernel
+def curve_sums(
+    c: np.ndarray, dc: np.ndarray, H: np.ndarray, order: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Trapezoid rule of the integral above on ``N`` equispaced samples of one period.
 
-    Args:
-        xy, dxy: ``(N, 2)`` curve points and derivatives ``d/dt`` at ``t_k = 2 pi k / N``.
-        order: Highest total order.
+    Each plane sample ``c_k`` (tangent ``c'_k``) is mapped through the homography ``H``:
+    ``P = H (X, Y, 1)``, ``dP = H (dX, dY, 0)``, ``x = P_x / P_z``, and
+    ``x y' - y x' = (P_x dP_y - P_y dP_x) / P_z^2``.
 
     Returns:
-        ``(m, scale)``: the signed table and the same sum of absolute values (error scale).
+        ``(m, half, scale, z_min)``: the signed table with ``N`` nodes, with the ``N / 2``
+        even nodes, the sum of absolute terms (error scale) and the smallest ``P_z``.
     """
     n1 = order + 1
-    w = (2 * np.pi / len(xy)) * (xy[:, 0] * dxy[:, 1] - xy[:, 1] * dxy[:, 0])
-    Vx = np.vander(xy[:, 0], n1, increasing=True)
-    Vy = np.vander(xy[:, 1], n1, increasing=True)
-    p, q = table_indices(order)
-    den = p + q + 2.0
-    m = (Vx.T * w) @ Vy / den
-    scale = (np.abs(Vx).T * np.abs(w)) @ np.abs(Vy) / den
-    return m, scale
+    m = np.zeros((n1, n1))
+    half = np.zeros((n1, n1))
+    scale = np.zeros((n1, n1))
+    xp = np.empty(n1)
+    yp = np.empty(n1)
+    w0 = 2.0 * np.pi / c.shape[0]
+    z_min = np.inf
+    for k in range(c.shape[0]):
+        X, Y, dX, dY = c[k, 0], c[k, 1], dc[k, 0], dc[k, 1]
+        Px = H[0, 0] * X + H[0, 1] * Y + H[0, 2]
+        Py = H[1, 0] * X + H[1, 1] * Y + H[1, 2]
+        Pz = H[2, 0] * X + H[2, 1] * Y + H[2, 2]
+        dPx = H[0, 0] * dX + H[0, 1] * dY
+        dPy = H[1, 0] * dX + H[1, 1] * dY
+        z_min = min(z_min, Pz)
+        w = w0 * (Px * dPy - Py * dPx) / (Pz * Pz)
+        xp[0] = 1.0
+        yp[0] = 1.0
+        for i in range(1, n1):
+            xp[i] = xp[i - 1] * Px / Pz
+            yp[i] = yp[i - 1] * Py / Pz
+        even = k % 2 == 0
+        for p in range(n1):
+            for q in range(n1 - p):
+                v = xp[p] * yp[q] * w
+                m[p, q] += v
+                scale[p, q] += abs(v)
+                if even:
+                    half[p, q] += 2.0 * v
+    for p in range(n1):
+        for q in range(n1 - p):
+            d = p + q + 2.0
+            m[p, q] /= d
+            half[p, q] /= d
+            scale[p, q] /= d
+    return m, half, scale, z_min
 
 
 @dataclass
@@ -71,7 +104,7 @@ class ClosedCurve:
     name: str = "curve"
     tol: float = 1e-10
     nodes: int = 64
-    max_nodes: int = 1 << 16
+    max_nodes: int = 1 << 14
     _cache: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -91,14 +124,13 @@ class ClosedCurve:
             self._cache[n] = (np.asarray(c, dtype=float), np.asarray(dc, dtype=float))
         return self._cache[n]
 
-    def _moments(self, project, order: int) -> np.ndarray:
+    def _moments(self, H: np.ndarray, order: int) -> np.ndarray:
         while True:
             c, dc = self.samples(self.nodes)
-            xy, dxy = project(c, dc)
-            m, scale = trapezoid_moments(xy, dxy, order)
-            half, _ = trapezoid_moments(xy[::2], dxy[::2], order)
-            ok = triangle_mask(order)
-            if np.all(np.abs(m - half)[ok] <= self.tol * scale[ok]):
+            m, half, scale, z_min = curve_sums(c, dc, H, order)
+            if not z_min > 1e-9:
+                raise TargetLost(f"{self.name}: curve point behind the camera (Z = {z_min:.3g} m)")
+            if np.all(np.abs(m - half) <= self.tol * scale):
                 return m * np.sign(m[0, 0])
             if self.nodes >= self.max_nodes:
                 raise DegenerateError(
@@ -113,14 +145,15 @@ class ClosedCurve:
         Args:
             T_co: Pose of the object frame in the camera frame.
             order: Highest total order.
+
+        Raises:
+            TargetLost: when a curve point is behind the camera.
         """
-        m = self._moments(lambda c, dc: project_plane(T_co, c, dc), order)
-        return Moments(np.where(triangle_mask(order), m, 0.0), "region")
+        return Moments(self._moments(plane_homography(T_co), order), "region")
 
     def plane_moments(self, order: int) -> Moments:
         """Moments of the region on its own plane [m]."""
-        m = self._moments(lambda c, dc: (c, dc), order)
-        return Moments(np.where(triangle_mask(order), m, 0.0), "region")
+        return Moments(self._moments(np.eye(3), order), "region")
 
     def polygon(self, n: int) -> np.ndarray:
         """``(n, 2)`` vertices at equispaced parameters (drawing, meshes, comparisons)."""
