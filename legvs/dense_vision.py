@@ -83,11 +83,15 @@ class DenseDetection:
 
 
 def grey_levels(rgb: npt.ArrayLike) -> np.ndarray:
-    """``(H, W)`` float32 grey levels of an RGB (or grey) frame, not rounded."""
+    """``(H, W)`` float32 grey levels of an RGB (or grey) frame.
+
+    ``cv2.cvtColor`` on the uint8 frame (5x faster than on float32): for the grey plate and
+    ink (``R = G = B``) the weights sum to 1, so the grey level is the channel value, exact.
+    """
     img = np.asarray(rgb)
-    if img.ndim == 2:
-        return img.astype(np.float32)
-    return cv2.cvtColor(img.astype(np.float32), cv2.COLOR_RGB2GRAY)
+    if img.ndim == 3:
+        img = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
+    return img.astype(np.float32)
 
 
 def area_downsample(grey: np.ndarray, k: int) -> np.ndarray:

@@ -18,7 +18,9 @@ arm) and compares the measured moments with the exact ones (:mod:`legvs.moments`
 * cost: median time per frame (render + measurement).
 
 Prints a Markdown table (``docs/dense-targets.md``). About 2 minutes on 2 cores.
-``--quick``: 40 continuity steps instead of 200.
+``--quick``: 40 continuity steps instead of 200. ``--exact``: instead, the convergence of
+the curve moments (trapezoid rule against polygonization) and the cost of the exact
+moments of each kind.
 """
 
 from __future__ import annotations
@@ -38,9 +40,9 @@ from legvs.dense_vision import DenseConfig, area_downsample, dense_moments, grey
 from legvs.features import make_feature_set
 from legvs.geometry import plane_parameters
 from legvs.moments import Moments, central_moments, polygon_moments
-from legvs.moments.curves import fourier_star
+from legvs.moments.curves import curve_sums, ellipse, fourier_star, superellipse
 from legvs.moments.multipolygon import MultiPolygon
-from legvs.moments.planar import project_plane
+from legvs.moments.planar import plane_homography, project_plane
 from legvs.moments.raster import RasterTarget, load_grey
 from legvs.sim.probe import FreeCamera
 from legvs.sim.scene import T_WO_DEFAULT, TargetModel
@@ -166,10 +168,70 @@ def continuity(probe: FreeCamera, method: str, shape, ink, steps: int) -> tuple[
     )
 
 
+def median_us(fn, n: int = 30) -> float:
+    fn()
+    ts = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return 1e6 * float(np.median(ts))
+
+
+def exact_tables() -> None:
+    """Curve convergence (trapezoid vs polygon) and the cost of exact moments."""
+    T_co = pin.SE3(pin.rpy.rpyToMatrix(*np.radians([35, -25, 30])), np.array([0.03, -0.02, 0.5]))
+    H = plane_homography(T_co)
+    curves = [
+        ellipse(0.12, 0.06, angle=0.4),
+        superellipse(0.1, 0.07, 6),
+        fourier_star(0.1, [(3, 0.22, 0.0), (2, 0.12, 0.5)]),
+    ]
+    ns = (32, 64, 128, 256, 1024)
+    print(
+        "| curve | "
+        + " | ".join(f"N = {n}" for n in ns)
+        + " | polygon N = 1024 | adaptive N | us |"
+    )
+    print("|---|" + "---|" * (len(ns) + 3))
+    for c in curves:
+        c.tol, c.nodes = 1e-14, 4096
+        ref = c.moments(T_co, 6).m
+        scale = np.abs(ref).max()
+        errs = []
+        for n in ns:
+            m = curve_sums(*c.samples(n), H, 6)[0]
+            errs.append(np.abs(m * np.sign(m[0, 0]) - ref).max() / scale)
+        xy = project_plane(T_co, c.polygon(1024))
+        poly = polygon_moments(xy, 6).m
+        c.tol, c.nodes = 1e-10, 64
+        us = median_us(lambda c=c: c.moments(T_co, 6))
+        cells = " | ".join(f"{e:.1e}" for e in [*errs, np.abs(poly - ref).max() / scale])
+        print(f"| {c.name} | {cells} | {c.nodes} | {us:.0f} |")
+    print("\n| target | edges | us per call (order 7) |\n|---|---|---|")
+    kinds = {
+        "pentagon": MultiPolygon.from_rings(PENTAGON),
+        "letter.png binary 0.2 m": RasterTarget.binary(
+            load_grey(ROOT / "scenarios/images/letter.png"), 0.2
+        ),
+        "blobs.png texture 0.25 m": RasterTarget.texture(
+            load_grey(ROOT / "scenarios/images/blobs.png"), 0.25
+        ),
+    }
+    for name, k in kinds.items():
+        edges = len(k.jump) if isinstance(k, RasterTarget) else len(k.start)
+        print(f"| {name} | {edges} | {median_us(lambda k=k: k.moments(T_co, 7)):.0f} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="40 continuity steps instead of 200")
-    steps = 40 if ap.parse_args().quick else 200
+    ap.add_argument("--exact", action="store_true", help="exact-moment convergence and cost")
+    args = ap.parse_args()
+    if args.exact:
+        exact_tables()
+        return
+    steps = 40 if args.quick else 200
     rows = []
     for name, (shape, ink) in targets().items():
         methods = ["binary"] if ink is not None else []
