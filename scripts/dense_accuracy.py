@@ -9,7 +9,9 @@ arm) and compares the measured moments with the exact ones (:mod:`legvs.moments`
 * methods: ``binary`` (the target as black geometry, threshold + pixel-footprint moments,
   :func:`legvs.vision.detect_region`; polygon and curve only), ``texture-1x`` (the target as
   a texture, grey-level weights, :func:`legvs.dense_vision.dense_moments`), ``texture-2x``
-  (the same rendered at 1280x960 and area-averaged);
+  (the same rendered at 1280x960 and area-averaged), ``texture-*-blur`` (the print blurred
+  by a Gaussian of one pixel at the goal, compared with the printed texture's exact
+  moments);
 * accuracy at a centre, a tilted and a near-corner pose: centroid error [px], relative
   ``m00`` error, second-order error ``max |d mu_ij| / (mu20 + mu02)``;
 * continuity: the camera moved in 200 steps along the weakest twist of the legendre ``L*``
@@ -17,7 +19,7 @@ arm) and compares the measured moments with the exact ones (:mod:`legvs.moments`
   ``xn, yn`` [px] and of the other legendre features;
 * cost: median time per frame (render + measurement).
 
-Prints a Markdown table (``docs/dense-targets.md``). About 2 minutes on 2 cores.
+Prints a Markdown table (``docs/dense-targets.md``). About 5 minutes on 2 cores.
 ``--quick``: 40 continuity steps instead of 200. ``--exact``: instead, the convergence of
 the curve moments (trapezoid rule against polygonization) and the cost of the exact
 moments of each kind.
@@ -46,7 +48,7 @@ from legvs.moments.planar import plane_homography, project_plane
 from legvs.moments.raster import RasterTarget, load_grey
 from legvs.sim.probe import FreeCamera
 from legvs.sim.scene import T_WO_DEFAULT, TargetModel
-from legvs.sim.texture import rasterize, textured_target
+from legvs.sim.texture import exact_texture_target, rasterize, textured_target
 from legvs.targets import Target
 from legvs.vision import VisionConfig, detect_region
 
@@ -56,23 +58,34 @@ INTR = Intrinsics.from_fovy(W, H, FOVY)
 PENTAGON = np.array([[-0.12, 0.08], [0.1, 0.05], [0.15, -0.1], [0.0, -0.02], [-0.1, -0.12]])
 
 
-def targets() -> dict[str, tuple[object, np.ndarray | None]]:
-    """name -> (exact shape, polygon drawn as geometry for the binary method or None)."""
+def targets() -> dict[str, object]:
+    """The three test targets: a polygon, a curve, a grey texture."""
     star = fourier_star(0.1, [(3, 0.22, 0.0), (2, 0.12, 0.5)], center=(0.01, 0.0))
     blobs = RasterTarget.texture(load_grey(ROOT / "scenarios/images/blobs.png"), 0.25)
-    return {
-        "polygon": (MultiPolygon.from_rings(PENTAGON), PENTAGON),
-        "curve": (star, star.polygon(384)),
-        "texture": (blobs, None),
-    }
+    return {"polygon": MultiPolygon.from_rings(PENTAGON), "curve": star, "texture": blobs}
 
 
-def probe(shape: object, ink: np.ndarray | None) -> FreeCamera:
-    """The target as a texture (``ink`` None) or as black geometry, seen by a free camera."""
-    plate = Target(ink if ink is not None else PENTAGON, "region")
-    tm = TargetModel(plate, T_WO_DEFAULT, plate_margin=0.6)
-    hook = None if ink is not None else textured_target(rasterize(shape), 2, (W, H))
-    return FreeCamera(tm, W, H, FOVY, (1, 2), hook)
+#: Blur of the band-limited print: one pixel at the goal depth [m].
+BLUR = DEPTH / INTR.px
+
+
+def probe(shape: object, method: str) -> tuple[FreeCamera, object]:
+    """The free camera for a method, and the exact model of what it sees.
+
+    ``binary``: the shape as black geometry (curves as 384-gons: the model is that
+    polygon). ``texture-*``: the shape as a texture (model: the shape). ``*-blur``: the
+    print blurred by :data:`BLUR` (model: the printed texture, exactly).
+    """
+    if method == "binary":
+        ink = shape.start if isinstance(shape, MultiPolygon) else shape.polygon(384)
+        tm = TargetModel(Target(ink, "region"), T_WO_DEFAULT, plate_margin=0.6)
+        exact = shape if isinstance(shape, MultiPolygon) else MultiPolygon.from_rings(ink)
+        return FreeCamera(tm, W, H, FOVY, (1,)), exact
+    blur = BLUR if method.endswith("blur") else 0.0
+    tex = rasterize(shape, texel=5e-4 if blur else 2.5e-4, blur=blur)
+    tm = TargetModel(Target(PENTAGON, "region"), T_WO_DEFAULT, plate_margin=0.6)
+    exact = exact_texture_target(tex) if blur else shape
+    return FreeCamera(tm, W, H, FOVY, (1, 2), textured_target(tex, 2, (W, H))), exact
 
 
 def measure(probe: FreeCamera, method: str, order: int):
@@ -81,9 +94,10 @@ def measure(probe: FreeCamera, method: str, order: int):
     if method == "binary":
         m = detect_region(probe.render(1), INTR, order, VisionConfig()).moments
     else:
-        k = 2 if method == "texture-2x" else 1
+        k = 2 if method.startswith("texture-2x") else 1
         g = area_downsample(grey_levels(probe.render(k)), k)
-        m = dense_moments(g, INTR, order, DenseConfig(supersample=k)).moments
+        margin = 8 if method.endswith("blur") else 4
+        m = dense_moments(g, INTR, order, DenseConfig(supersample=k, margin_px=margin)).moments
     return m, time.perf_counter() - t0
 
 
@@ -94,13 +108,6 @@ def errors(m: np.ndarray, ref: np.ndarray) -> tuple[float, float, float]:
     mu, mur = (central_moments(Moments(x, "region")) for x in (m, ref))
     d2 = np.abs(np.array([mu[2, 0] - mur[2, 0], mu[1, 1] - mur[1, 1], mu[0, 2] - mur[0, 2]]))
     return dc, float(m[0, 0] / ref[0, 0] - 1), float(d2.max() / (mur[2, 0] + mur[0, 2]))
-
-
-def reference(shape, ink, T_co: pin.SE3, order: int) -> np.ndarray:
-    """Exact moments of what is drawn: the geometry's polygon, or the exact shape."""
-    if ink is not None and not isinstance(shape, MultiPolygon):
-        return polygon_moments(project_plane(T_co, ink), order).m
-    return shape.moments(T_co, order).m
 
 
 def centre_of(shape) -> np.ndarray:
@@ -132,12 +139,13 @@ def sample_points(shape) -> np.ndarray:
     return shape.polygon(256) if hasattr(shape, "polygon") else shape.start
 
 
-def continuity(probe: FreeCamera, method: str, shape, ink, steps: int) -> tuple[float, float]:
-    """Largest ``xn, yn`` error [px] and other-feature error along the weakest twist."""
+def continuity(probe: FreeCamera, method: str, shape, exact, steps: int) -> tuple[float, ...]:
+    """Largest ``xn, yn`` error [px] and other-feature error along the weakest twist, and
+    their largest deviations from their means along the path."""
     fs = make_feature_set("legendre")
     order = fs.moment_order() + 1
     goal = poses(shape)["centre"]
-    desired = Moments(reference(shape, ink, goal.inverse(), order), "region")
+    desired = exact.moments(goal.inverse(), order)
     fs = fs.bind(desired, DEPTH)
     L = fs.evaluate(desired, plane_parameters(goal.inverse())).L
     v = np.linalg.svd(L)[2][-1]
@@ -153,7 +161,7 @@ def continuity(probe: FreeCamera, method: str, shape, ink, steps: int) -> tuple[
         m, _ = measure(probe, method, order)
         T_co = T_oc.inverse()
         plane = plane_parameters(T_co)
-        ref = Moments(reference(shape, ink, T_co, order), "region")
+        ref = exact.moments(T_co, order)
         s, s_ref = fs.evaluate(m, plane).s, fs.evaluate(ref, plane).s
         d = s - s_ref
         d[:2] *= INTR.px / s_ref[2]  # xn = an xg: in pixels
@@ -233,11 +241,11 @@ def main() -> None:
         return
     steps = 40 if args.quick else 200
     rows = []
-    for name, (shape, ink) in targets().items():
-        methods = ["binary"] if ink is not None else []
-        methods += ["texture-1x", "texture-2x"]
+    for name, shape in targets().items():
+        methods = [] if isinstance(shape, RasterTarget) else ["binary"]
+        methods += ["texture-1x", "texture-2x", "texture-1x-blur", "texture-2x-blur"]
         for method in methods:
-            cam = probe(shape, ink if method == "binary" else None)
+            cam, exact = probe(shape, method)
             worst = [0.0, 0.0, 0.0]
             costs = []
             for T_oc in poses(shape).values():
@@ -245,10 +253,9 @@ def main() -> None:
                 for _ in range(5):
                     m, dt = measure(cam, method, 4)
                     costs.append(dt)
-                ref = reference(shape, ink if method == "binary" else None, T_oc.inverse(), 4)
-                e = errors(m.m, ref)
+                e = errors(m.m, exact.moments(T_oc.inverse(), 4).m)
                 worst = [max(a, abs(b)) for a, b in zip(worst, e, strict=True)]
-            cont = continuity(cam, method, shape, ink if method == "binary" else None, steps)
+            cont = continuity(cam, method, shape, exact, steps)
             cam.close()
             rows.append((name, method, *worst, *cont, 1e3 * float(np.median(costs))))
             print(f"  {name} {method} done", flush=True)

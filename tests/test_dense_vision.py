@@ -15,26 +15,39 @@ from legvs.moments.curves import fourier_star
 from legvs.moments.multipolygon import MultiPolygon
 from legvs.moments.raster import RasterTarget
 from legvs.sim.scene import T_WO_DEFAULT, TargetModel
-from legvs.sim.texture import exact_texture_target, rasterize, textured_target
+from legvs.sim.texture import (
+    PlateTexture,
+    coverage,
+    exact_texture_target,
+    rasterize,
+    textured_target,
+)
 from legvs.targets import Target
 
 OUTER = np.array([[-0.12, 0.08], [0.1, 0.05], [0.15, -0.1], [0.0, -0.02], [-0.1, -0.12]])
 HOLE = np.array([[-0.08, 0.0], [-0.03, -0.01], [-0.06, 0.05]])
 
 
-def test_rasterize_is_exact_coverage():
+def test_coverage_is_exact_and_the_print_is_8_bit():
     shape = MultiPolygon.from_rings([(OUTER, [HOLE])])
-    tex = rasterize(shape, texel=1e-3, supersample=4)
-    printed = exact_texture_target(tex).plane_moments(2).m
+    lo, texel = np.array([-0.13, -0.13]), 1e-3
+    cover = coverage(shape.start, shape.end, lo, texel, (270, 300), 4)
+    tex = PlateTexture(cover, lo, np.array([300, 270]) * texel)
+    m = exact_texture_target(tex).plane_moments(2).m
     exact = shape.plane_moments(2).m
-    assert printed[0, 0] == pytest.approx(exact[0, 0], rel=1e-12)  # area: exact
-    c, ce = printed[[1, 0], [0, 1]] / printed[0, 0], exact[[1, 0], [0, 1]] / exact[0, 0]
+    assert m[0, 0] == pytest.approx(exact[0, 0], rel=1e-12)  # area: exact
+    c, ce = m[[1, 0], [0, 1]] / m[0, 0], exact[[1, 0], [0, 1]] / exact[0, 0]
     assert np.abs(c - ce).max() < 5e-7  # 5e-4 texel: rows sampled at their centres
-    assert tex.darkness.min() >= 0 and tex.darkness.max() <= 1
+    assert cover.min() >= -1e-12 and cover.max() <= 1 + 1e-12
+    with pytest.raises(InputError, match="texture: expected edges inside the grid"):
+        coverage(shape.start, shape.end, lo, texel, (200, 300), 4)
+    printed = rasterize(shape, texel=texel, supersample=4).darkness
+    assert np.allclose(np.round(255 * printed), 255 * printed, atol=1e-9)
+    assert np.abs(printed.sum() * texel**2 / exact[0, 0] - 1) < 1e-4
 
 
 def test_rasterize_image_target_keeps_its_texels():
-    grey = np.random.default_rng(3).uniform(0, 1, (6, 9))
+    grey = np.random.default_rng(3).integers(0, 256, (6, 9)) / 255.0  # as read from a PNG
     target = RasterTarget.texture(grey, 0.09)
     tex = rasterize(target, texel=2.5e-3)  # texels of 1 cm -> blocks of 4 x 4
     assert tex.darkness.shape == (6 * 4 + 8, 9 * 4 + 8)

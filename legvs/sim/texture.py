@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from legvs.errors import expect
+from legvs.errors import InputError, expect
 from legvs.moments.curves import ClosedCurve
 from legvs.moments.multipolygon import MultiPolygon, signed_area
 from legvs.moments.raster import RasterTarget
@@ -74,6 +74,9 @@ def coverage(
     H, W = shape
     a = (np.asarray(start) - lo) / texel * [1.0, k]
     b = (np.asarray(end) - lo) / texel * [1.0, k]
+    pts = np.r_[a, b]
+    if pts.min() < 0 or pts[:, 0].max() > W or pts[:, 1].max() > H * k:
+        raise InputError(f"texture: expected edges inside the grid of {W}x{H} texels, got some out")
     ya, yb = a[:, 1] - 0.5, b[:, 1] - 0.5  # fine row j has its centre at j + 0.5
     j0 = np.ceil(np.minimum(ya, yb)).astype(int)
     j1 = np.ceil(np.maximum(ya, yb)).astype(int)  # rows j0 .. j1 - 1 are crossed
@@ -91,41 +94,61 @@ def coverage(
     return np.cumsum(D.reshape(H, W + 2), axis=1)[:, :W]
 
 
+def printed(darkness: np.ndarray) -> np.ndarray:
+    """Darkness as the 8-bit texture holds it: ``1 - round(255 (1 - d)) / 255``."""
+    return 1.0 - np.round(255.0 * (1.0 - np.clip(darkness, 0.0, 1.0))) / 255.0
+
+
 def rasterize(
-    shape: DenseShape, texel: float = 2.5e-4, margin: float = 0.01, supersample: int = 8
+    shape: DenseShape,
+    texel: float = 2.5e-4,
+    margin: float = 0.01,
+    supersample: int = 8,
+    blur: float = 0.0,
 ) -> PlateTexture:
-    """Darkness image of a dense target: each texel's exact ink coverage.
+    """Darkness image of a dense target: each texel's exact ink coverage, as printed.
 
     Polygons (and curves, as 8192-gons: their chord error is far below a texel) by
     :func:`coverage` (exact along ``X``, ``supersample`` rows per texel along ``Y``). A
     :class:`RasterTarget` is its own texture: each of its texels repeated into blocks of
     at most ``texel`` (the renderer interpolates texels bilinearly: the blocks keep the
     printed image piecewise constant up to a blur of one small texel), white border.
+    ``blur > 0`` prints the image convolved with a Gaussian of that standard deviation
+    (a band-limited print; its exact moments are those of the blurred texture,
+    :func:`exact_texture_target`). The darkness is quantized to the texture's 8 bits.
 
     Args:
         shape: The target.
-        texel: Texel side [m] (polygons and curves).
-        margin: White border around the target [m].
+        texel: Texel side [m] (polygons and curves; at most, for images).
+        margin: White border around the target [m] (at least ``4 blur``).
         supersample: Sample rows per texel.
+        blur: Standard deviation of the print's Gaussian blur [m].
     """
+    import cv2
+
+    expect(texel > 0, "texture.texel", "a texel size > 0 m", texel)
+    expect(blur >= 0, "texture.blur", "a blur >= 0 m", blur)
+    margin = max(margin, 4.0 * blur)
     if isinstance(shape, RasterTarget):
         rep = max(1, int(np.ceil(shape.width / shape.weights.shape[1] / texel)))
         s = shape.width / shape.weights.shape[1] / rep
         pad = int(np.ceil(margin / s))
         dark = np.pad(np.repeat(np.repeat(shape.weights, rep, axis=0), rep, axis=1), pad)
         lo = -np.array([shape.width, shape.height]) / 2 - pad * s
-        return PlateTexture(dark, lo, np.array(dark.shape[::-1]) * s)
-    expect(texel > 0, "texture.texel", "a texel size > 0 m", texel)
-    if isinstance(shape, ClosedCurve):
-        ring = shape.polygon(8192)
-        ring = ring if signed_area(ring) > 0 else ring[::-1]
-        start, end = ring, np.roll(ring, -1, axis=0)
     else:
-        start, end = shape.start, shape.end
-    lo, hi = start.min(0) - margin, start.max(0) + margin
-    W, H = (int(np.ceil(v)) for v in (hi - lo) / texel)
-    dark = coverage(start, end, lo, texel, (H, W), supersample)
-    return PlateTexture(np.clip(dark, 0.0, 1.0), lo, np.array([W, H]) * texel)
+        if isinstance(shape, ClosedCurve):
+            ring = shape.polygon(8192)
+            ring = ring if signed_area(ring) > 0 else ring[::-1]
+            start, end = ring, np.roll(ring, -1, axis=0)
+        else:
+            start, end = shape.start, shape.end
+        lo, hi = start.min(0) - margin, start.max(0) + margin
+        W, H = (int(np.ceil(v)) for v in (hi - lo) / texel)
+        dark = coverage(start, end, lo, texel, (H, W), supersample)
+        s = texel
+    if blur > 0:
+        dark = cv2.GaussianBlur(dark.astype(np.float64), (0, 0), blur / s)
+    return PlateTexture(printed(dark), lo, np.array(dark.shape[::-1]) * s)
 
 
 def exact_texture_target(tex: PlateTexture) -> RasterTarget:
@@ -165,7 +188,7 @@ def add_textured_plate(
         name: Name of the body (and prefix of its assets).
     """
     H, W = tex.darkness.shape
-    grey = np.round(255.0 * (1.0 - np.clip(tex.darkness, 0.0, 1.0))).astype(np.uint8)
+    grey = np.round(255.0 * (1.0 - printed(tex.darkness))).astype(np.uint8)
     t = spec.add_texture(name=f"{name}_tex", type=mujoco.mjtTexture.mjTEXTURE_2D)
     t.width, t.height, t.nchannel = W, H, 3
     t.colorspace = mujoco.mjtColorSpace.mjCOLORSPACE_LINEAR
