@@ -113,3 +113,23 @@ def _intr():
     from legvs.camera import Intrinsics
 
     return Intrinsics(50.0, 50.0, 31.5, 23.5, 64, 48)
+
+
+def test_shipped_images_are_the_scripts_drawings():
+    import importlib.util
+    from pathlib import Path
+
+    import cv2
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("draw", root / "scripts" / "draw_targets.py")
+    draw = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(draw)
+    for name, img in (("letter.png", draw.letter()), ("blobs.png", draw.blobs())):
+        shipped = cv2.imread(str(root / "scenarios" / "images" / name), cv2.IMREAD_GRAYSCALE)
+        assert np.array_equal(shipped, img), name
+    letter = RasterTarget.binary(draw.letter() / 255.0, 0.2)
+    assert 0.1 < letter.weights.mean() < 0.5  # a bold letter
+    # the R's hole: a white component not connected to the border
+    n, _ = cv2.connectedComponents((draw.letter() > 127).astype(np.uint8), connectivity=4)
+    assert n == 3  # background + hole (+ label 0 for the ink)
