@@ -133,3 +133,33 @@ def test_shipped_images_are_the_scripts_drawings():
     # the R's hole: a white component not connected to the border
     n, _ = cv2.connectedComponents((draw.letter() > 127).astype(np.uint8), connectivity=4)
     assert n == 3  # background + hole (+ label 0 for the ink)
+
+
+def test_plate_renders_grey_levels_linearly():
+    """Every printed level k renders as round(G (1 - k/255)): linear, no clipping, uniform."""
+    from legvs.sim.probe import FreeCamera
+
+    ks = np.arange(256).reshape(16, 16)
+    dark = np.repeat(np.repeat(ks / 255.0, 20, axis=0), 20, axis=1)  # 16 x 16 patches of 1 cm
+    tex = PlateTexture(dark, np.array([-0.08, -0.08]), np.array([0.16, 0.16]))
+    tm = TargetModel(Target(OUTER, "region"), T_WO_DEFAULT, plate_margin=0.3)
+    cam = FreeCamera(tm, add_target=textured_target(tex))
+    try:
+        cam.place(pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.3])))
+        grey = grey_levels(cam.render())
+    finally:
+        cam.close()
+    white = float(np.median(grey[::8, ::8]))
+    assert white == 240.0  # rounded: the gain is 255 RGB (EMISSION + lights) = 239.6..240.5
+    levels, rendered = [], []
+    for k in range(0, 256, 5):
+        r, c = divmod(k, 16)
+        xy = (np.array([c, r]) + 0.5) * 0.01 - 0.08
+        u, v = cam.intrinsics.to_pixels(xy / 0.3)
+        patch = grey[int(v) - 3 : int(v) + 4, int(u) - 3 : int(u) + 4]
+        assert np.ptp(patch) == 0, k  # uniform: the lights do not show
+        levels.append(1 - k / 255)
+        rendered.append(float(patch[0, 0]))
+    gain = np.dot(levels, rendered) / np.dot(levels, levels)
+    assert 239.5 <= gain <= 240.5
+    assert np.abs(np.array(rendered) - gain * np.array(levels)).max() <= 0.5 + 1e-2  # rounding
