@@ -150,7 +150,7 @@ def test_plate_renders_grey_levels_linearly():
     finally:
         cam.close()
     white = float(np.median(grey[::8, ::8]))
-    assert white == 240.0  # rounded: the gain is 255 RGB (EMISSION + lights) = 239.6..240.5
+    assert white == 240.0  # the gain 255 RGB (EMISSION + lights) is 240.0 +- 0.03
     levels, rendered = [], []
     for k in range(0, 256, 5):
         r, c = divmod(k, 16)
@@ -161,5 +161,5 @@ def test_plate_renders_grey_levels_linearly():
         levels.append(1 - k / 255)
         rendered.append(float(patch[0, 0]))
     gain = np.dot(levels, rendered) / np.dot(levels, levels)
-    assert 239.5 <= gain <= 240.5
+    assert abs(gain - 240.0) < 0.1
     assert np.abs(np.array(rendered) - gain * np.array(levels)).max() <= 0.5 + 1e-2  # rounding

@@ -27,12 +27,14 @@ from legvs.moments.curves import ClosedCurve
 from legvs.moments.multipolygon import MultiPolygon, signed_area
 from legvs.moments.raster import RasterTarget
 
-#: Emission of the plate material and its colour scale: ``G = RGB * (EMISSION + lights)``.
-#: The scene's lights add at most about 1 (headlight ambient 0.5 + diffuse, key light), so
-#: ``G = 0.94`` (240 grey levels) and the lights' variations over the plate (the key
-#: spotlight's cone edge: 0.4) change it by 1e-4 of G at most.
+#: Emission of the plate material and its colour scale: the rendered grey is
+#: ``255 RGB (EMISSION + lights) (1 - darkness)``. The scene's lights add about 1
+#: (headlight ambient 0.5 + diffuse 0.4, key light), so the plate's white renders at
+#: 240.0 +- 0.03 grey levels (no clipping, and a white level that is an integer, so the
+#: rounded plate white is the true gain), and the lights' variations over the plate (the
+#: key spotlight's cone edge: 0.4) change the gain by 1e-4 at most.
 EMISSION = 4000.0
-RGB = 0.94 / EMISSION
+RGB = 240.0 / 255.0 / (EMISSION + 1.0)
 
 DenseShape = MultiPolygon | ClosedCurve | RasterTarget
 
