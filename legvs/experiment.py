@@ -139,7 +139,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         InputError: ``"<source>: key.path: ..."`` for an unreachable or out-of-view pose.
     """
     t = sc.target
-    pts = np.array(t.points if t.shape == "custom" else TARGETS[t.shape], dtype=float)
+    pts = t.points if t.shape == "custom" else TARGETS.get(t.shape)  # None: a curve or image
     try:
         target = target_kind(t.kind).from_spec(pts, t)
     except InputError as exc:
@@ -182,7 +182,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     else:
         w, h = calibrated.width, calibrated.height
         fovy = math.degrees(2.0 * math.atan(h / (2.0 * calibrated.py)))
-    camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated)
+    camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated, sc.camera.supersample)
     world = World(
         camera,
         TargetModel(target, sc.target.pose.se3()),

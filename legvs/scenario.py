@@ -39,7 +39,9 @@ from legvs.sim.base import BACKENDS
 from legvs.sim.models import HAND_EYE_DEFAULT, T_WO_DEFAULT
 from legvs.targets import TARGET_KINDS, TARGETS
 
-SHAPES: tuple[str, ...] = (*TARGETS, "custom")
+#: Point-set shapes (dots or polygon vertices), then the dense-only shapes.
+POINT_SHAPES: tuple[str, ...] = (*TARGETS, "custom")
+SHAPES: tuple[str, ...] = (*POINT_SHAPES, "ellipse", "superellipse", "star", "image")
 
 #: Largest ``control.max_iterations``: a run keeps its whole record in memory.
 MAX_ITERATIONS = 1_000_000
@@ -118,6 +120,12 @@ class CameraSpec:
         check=lambda v: 1 < v < 170,
         expected="an angle in (1, 170) deg",
     )
+    supersample: int = opt(
+        1,
+        "render k times larger and area-average to the resolution (mujoco, dense targets)",
+        check=lambda v: 1 <= v <= 4,
+        expected="an integer in 1..4",
+    )
     rate_hz: float = opt(
         30.0,
         "frame (control) rate [Hz]",
@@ -135,20 +143,64 @@ class CameraSpec:
 
 
 @dataclass(frozen=True)
+class ComponentSpec:
+    """One component of a region: an outer ring and its holes (vertices [m], any order)."""
+
+    outer: tuple[tuple[float, float], ...] = opt((), "[[x, y], ...] outer boundary [m]")
+    holes: tuple[tuple[tuple[float, float], ...], ...] = opt((), "[[[x, y], ...], ...] holes [m]")
+
+
+@dataclass(frozen=True)
 class TargetSpec:
     """The planar target, on the plane z = 0 of its frame (z into the plate)."""
 
-    shape: str = opt("quadrilateral", "the paper's targets, or custom points", choices=SHAPES)
+    shape: str = opt(
+        "quadrilateral",
+        "the paper's point sets, custom points or components, a curve, or an image file",
+        choices=SHAPES,
+    )
     kind: str = opt(
         "points",
-        "dots (discrete moments) or a filled polygon (region)",
+        "dots (discrete moments), a printed region, or a grey-level texture (photometric)",
         choices=tuple(TARGET_KINDS),
     )
     points: tuple[tuple[float, float], ...] | None = opt(
         None, "[[x, y], ...] [m] when shape is custom (dot centres or polygon vertices)"
     )
+    components: tuple[ComponentSpec, ...] | None = opt(
+        None,
+        "[{outer: [[x, y], ...], holes: [...]}, ...] [m]: polygons with holes (shape custom, "
+        "kind region)",
+    )
     dot_radius: float = opt(
         0.02, "dot radius [m] (mujoco)", check=positive, expected="a positive radius"
+    )
+    semi_axes: tuple[float, float] = opt(
+        (0.12, 0.08),
+        "semi-axes [m] (shape ellipse, superellipse)",
+        check=lambda v: min(v) > 0,
+        expected="positive semi-axes",
+    )
+    exponent: int = opt(
+        4,
+        "|x/a|^n + |y/b|^n = 1 (shape superellipse)",
+        check=lambda v: v >= 2 and v % 2 == 0,
+        expected="an even integer >= 2",
+    )
+    radius: float = opt(0.1, "mean radius [m] (shape star)", check=positive, expected="> 0 m")
+    harmonics: tuple[tuple[float, float, float], ...] = opt(
+        ((3.0, 0.22, 0.0), (2.0, 0.12, 0.5)),
+        "[[n, a, phase], ...]: r(t) = radius (1 + sum a cos(n t - phase)) (shape star)",
+    )
+    image: str | None = opt(None, "PNG or JPEG file, relative to the scenario file (shape image)")
+    width: float = opt(
+        0.3, "printed width of the image [m] (shape image)", check=positive, expected="> 0 m"
+    )
+    threshold: float = opt(
+        0.5,
+        "grey level in (0, 1) below which the image is ink (shape image, kind region)",
+        check=lambda v: 0 < v < 1,
+        expected="a level in (0, 1)",
     )
     pose: PoseSpec = opt(PoseSpec.of(T_WO_DEFAULT), "target frame in the world (mujoco)")
 
@@ -339,15 +391,28 @@ class Scenario:
 def _check_consistency(sc: Scenario) -> None:
     """Rules that involve several keys."""
     t = sc.target
+    if t.kind == "points" and t.shape not in POINT_SHAPES:
+        raise fail("target.shape", f"one of {list(POINT_SHAPES)} for kind points", t.shape)
+    if t.kind == "texture" and t.shape != "image":
+        raise fail("target.shape", "image for kind texture", t.shape)
+    if t.shape == "image" and t.image is None:
+        raise fail("target.image", "an image file when target.shape is image", None)
+    if t.components is not None and (t.shape != "custom" or t.kind != "region"):
+        raise fail("target.components", "null unless shape is custom and kind region", "...")
     if t.shape == "custom":
-        if t.points is None:
+        if t.points is None and t.components is None:
             raise fail("target.points", "a list of [x, y] when target.shape is custom", None)
-        n_min = 3 if t.kind == "region" else 1
-        if len(t.points) < n_min:
+        if t.points is not None and t.components is not None:
+            raise fail("target.points", "null when target.components is given", t.points)
+        n_min = TARGET_KINDS[t.kind].min_points
+        if t.points is not None and len(t.points) < n_min:
             raise fail("target.points", f"at least {n_min} points for kind {t.kind}", t.points)
     elif t.points is not None:
         raise fail("target.points", "null unless target.shape is custom", t.points)
-    n_points = len(t.points) if t.points is not None else len(TARGETS[t.shape])
+    for i, (n, _, _) in enumerate(t.harmonics):
+        if n != int(n) or n < 1:
+            raise fail(f"target.harmonics[{i}][0]", "an integer order >= 1", n)
+    n_points = len(t.points) if t.points is not None else len(TARGETS.get(t.shape, ()))
     per_iteration = RECORD_BYTES[0] + RECORD_BYTES[1] * n_points
     if sc.control.max_iterations * per_iteration > RECORD_BUDGET:
         limit = RECORD_BUDGET // per_iteration
@@ -398,6 +463,11 @@ def from_mapping(data: Any, source: str = "<scenario>") -> Scenario:
         from legvs.calibration import resolve_calibration
 
         sc = resolve_calibration(sc, source)
+    if sc.target.image is not None:  # relative to the scenario file
+        rel = Path(sc.target.image)
+        base = Path(source).parent if source != "<scenario>" else Path.cwd()
+        path = rel if rel.is_absolute() else base / rel
+        sc = dataclasses.replace(sc, target=dataclasses.replace(sc.target, image=str(path)))
     return sc
 
 

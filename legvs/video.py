@@ -16,6 +16,7 @@ import numpy as np
 from legvs.errors import LegvsError
 from legvs.sim.base import Backend
 from legvs.sim.observation import Observation
+from legvs.vision import area_resize
 
 #: x264 settings: constant quality 18 (visually lossless), fast preset.
 X264_PARAMS = ("-crf", "18", "-preset", "veryfast", "-movflags", "+faststart")
@@ -103,7 +104,7 @@ class Recorder:
                 cv2.drawMarker(frame, (round(u), round(v)), (0, 160, 0), cv2.MARKER_CROSS, 12)
         cv2.putText(frame, f"k={k}", (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 200), 1)
         self.camera.write(frame)
-        self.arm.write(self.sim.render("overview"))
+        self.arm.write(area_resize(self.sim.render("overview"), intr))
 
     def close(self) -> None:
         self.camera.close()

@@ -80,6 +80,14 @@ class Detection:
     mask: np.ndarray
 
 
+def area_resize(rgb: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+    """A frame rendered at a multiple of the camera's resolution, area-averaged to it."""
+    img = np.asarray(rgb)
+    if img.shape[1] == intrinsics.width:
+        return img
+    return cv2.resize(img, (intrinsics.width, intrinsics.height), interpolation=cv2.INTER_AREA)
+
+
 def ink_mask(
     rgb: npt.ArrayLike, config: VisionConfig, rng: np.random.Generator | None = None
 ) -> np.ndarray:
@@ -167,7 +175,7 @@ def detect_dots(
         TargetLost: when the number of dots found differs from ``n_dots``.
     """
     rng = rng or np.random.default_rng(0)
-    mask, blobs = _expected_blobs(rgb, config, rng, n_dots, "dots")
+    mask, blobs = _expected_blobs(area_resize(rgb, intrinsics), config, rng, n_dots, "dots")
     uv = np.array([b.centroid for b in blobs]).reshape(-1, 2)
     if config.centroid_noise_px > 0:
         uv = uv + rng.normal(0.0, config.centroid_noise_px, uv.shape)

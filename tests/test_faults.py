@@ -249,7 +249,10 @@ def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path):
         _, err = proc.communicate(timeout=30)
     finally:
         proc.kill()
-    assert proc.returncode == 130 and "Traceback" not in err and "resume" in err
+    assert proc.returncode == 130 and "Traceback" not in err, (
+        err,
+        (out / "summary.json").read_text() if (out / "summary.json").exists() else None,
+    ) and "resume" in err
 
     def gone(pid: int) -> bool:
         try:
@@ -276,7 +279,10 @@ def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path):
         _, err = proc.communicate(timeout=30)
     finally:
         proc.kill()
-    assert proc.returncode == 130 and "Traceback" not in err
+    assert proc.returncode == 130 and "Traceback" not in err, (
+        err,
+        (out / "summary.json").read_text() if (out / "summary.json").exists() else None,
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and "incomplete" not in summary
     with np.load(out / "trajectory.npz") as npz:

@@ -53,3 +53,43 @@ def project_plane(T_co: pin.SE3, XY: npt.ArrayLike, dXY: npt.ArrayLike | None = 
     dP = np.asarray(dXY, dtype=float) @ H[:, :2].T
     dxy = (dP[:, :2] - xy * dP[:, 2:3]) / z[:, None]
     return xy, dxy
+
+
+def fit_homography(XY: npt.ArrayLike, xy: npt.ArrayLike) -> np.ndarray:
+    """The plane-to-image homography ``H`` (3x3) with ``xy ~ H (X, Y, 1)``, from N >= 4 points.
+
+    Direct linear transform (least squares over all points, exact for exact images), with
+    the scale of a rigid pose: ``|H e1| = 1``, so that ``H = [r1 r2 t]`` when the images come
+    from a camera pose (:func:`plane_homography`) and ``P_z`` is the depth [m].
+
+    Args:
+        XY: ``(N, 2)`` plane points [m], not all on one line.
+        xy: ``(N, 2)`` their normalized images.
+    """
+    XY = np.asarray(XY, dtype=float)
+    xy = np.asarray(xy, dtype=float)
+    n = len(XY)
+    A = np.zeros((2 * n, 9))
+    X1 = np.c_[XY, np.ones(n)]
+    A[0::2, 0:3] = X1
+    A[0::2, 6:9] = -xy[:, :1] * X1
+    A[1::2, 3:6] = X1
+    A[1::2, 6:9] = -xy[:, 1:] * X1
+    H = np.linalg.svd(A)[2][-1].reshape(3, 3)
+    H = H / np.linalg.norm(H[:, 0])
+    if np.mean(X1 @ H[2]) < 0:  # points in front of the camera: P_z > 0
+        H = -H
+    return H
+
+
+def project_homography(H: np.ndarray, XY: npt.ArrayLike) -> np.ndarray:
+    """Normalized images ``(N, 2)`` of plane points through ``H`` (:func:`fit_homography`).
+
+    Raises:
+        TargetLost: when a point is not in front of the camera.
+    """
+    XY = np.asarray(XY, dtype=float)
+    P = XY @ H[:, :2].T + H[:, 2]
+    if not np.min(P[:, 2]) > 1e-9:
+        raise TargetLost(f"target point behind the camera (min Z = {np.min(P[:, 2]):.3g} m)")
+    return P[:, :2] / P[:, 2:]

@@ -36,6 +36,8 @@ class CameraModel:
         T_tool_c: Hand-eye transform, the camera's vision frame in the tool frame.
         calibrated: Intrinsics from a calibration file, used instead of those of
             ``fovy_deg`` (same resolution); None for an ideal centred pinhole.
+        supersample: Frames rendered this many times larger (then area-averaged by the
+            measurement of dense targets).
     """
 
     width: int = 640
@@ -43,9 +45,16 @@ class CameraModel:
     fovy_deg: float = 75.0
     T_tool_c: pin.SE3 = field(default_factory=lambda: HAND_EYE_DEFAULT)
     calibrated: Intrinsics | None = None
+    supersample: int = 1
 
     def __post_init__(self) -> None:
         self.intrinsics  # noqa: B018  (validates the resolution and the field of view)
+        expect(
+            isinstance(self.supersample, int) and 1 <= self.supersample <= 4,
+            "camera.supersample",
+            "an integer in 1..4",
+            self.supersample,
+        )
         expect(
             self.width <= 4096 and self.height <= 4096,
             "camera.resolution",

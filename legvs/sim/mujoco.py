@@ -31,7 +31,7 @@ from legvs.sim.base import Backend
 from legvs.sim.models import ArmDynamics, CameraModel, TargetModel
 from legvs.sim.observation import Observation
 from legvs.sim.scene import Scene, build_arm_scene, camera_pose
-from legvs.vision import Detection, VisionConfig
+from legvs.vision import Detection, VisionConfig, area_resize
 
 
 @lru_cache(maxsize=8)
@@ -74,7 +74,8 @@ class EyeInHand(Backend):
         self.mode = mode
         self.intrinsics = camera.intrinsics
         self.data = mujoco.MjData(scene.model)
-        self.renderer = mujoco.Renderer(scene.model, camera.height, camera.width)
+        k = camera.supersample
+        self.renderer = mujoco.Renderer(scene.model, camera.height * k, camera.width * k)
         self._rng = np.random.default_rng(seed)
         self._last_uv: np.ndarray | None = None
         self._last_q_dot = np.zeros(len(scene.joint_names))
@@ -105,7 +106,8 @@ class EyeInHand(Backend):
 
     # -- sensing -------------------------------------------------------------------------
     def render(self, view: int | str | None = None) -> np.ndarray:
-        """``(H, W, 3)`` uint8 RGB frame of the hand camera (or of another scene camera)."""
+        """``(kH, kW, 3)`` uint8 RGB frame of the hand camera (or of another scene camera),
+        ``k`` the camera's ``supersample``."""
         self.renderer.update_scene(self.data, camera=self.scene.camera_id if view is None else view)
         return self.renderer.render()
 
@@ -120,8 +122,10 @@ class EyeInHand(Backend):
 
     def observe(self, noisy: bool = True) -> Observation:
         """Render, segment, and return the moments and the (simulated) plane parameters."""
-        self.last_frame = self.render()
-        det = self.detect(self.last_frame, noisy)
+        frame = self.render()  # supersampled frames go to the measurement as rendered
+        det = self.detect(frame, noisy)
+        k = self.camera.supersample
+        self.last_frame = frame if k == 1 else area_resize(frame, self.intrinsics)
         T_co = self.T_wc.actInv(self.target.T_wo)
         xy = self._consistent_order(det.uv, det.xy)
         return Observation(xy, plane_parameters(T_co), det.moments)

@@ -139,8 +139,8 @@ def build_scene(
     spec = mujoco.MjSpec.from_file(str(scene_file()))
     spec.option.timestep = dynamics.timestep
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT  # nothing collides here
-    spec.visual.global_.offwidth = max(camera.width, 640)
-    spec.visual.global_.offheight = max(camera.height, 480)
+    spec.visual.global_.offwidth = max(camera.width * camera.supersample, 640)
+    spec.visual.global_.offheight = max(camera.height * camera.supersample, 480)
 
     arm = mujoco.MjSpec.from_string(urdf_for_mujoco(robot.urdf_path))
     for j in list(arm.joints):

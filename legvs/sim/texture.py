@@ -166,29 +166,23 @@ def _quat_wxyz(R: np.ndarray) -> list[float]:
     return [q.w, q.x, q.y, q.z]
 
 
-def add_textured_plate(
-    spec: mujoco.MjSpec,
-    tex: PlateTexture,
-    T_wo: pin.SE3,
-    plate_margin: float = 0.25,
-    plate_thickness: float = 0.01,
-    name: str = "target",
+def add_texture_quad(
+    spec: mujoco.MjSpec, body: mujoco.MjsBody, tex: PlateTexture, plate: object = None
 ) -> None:
-    """Add body ``name``: a white plate below ``z_o = 0`` and the texture on its top face.
+    """Print ``tex`` on ``body``: a quad mesh at ``z_o = 0`` with the texture, and the
+    emissive white material (:data:`EMISSION`) given to ``plate`` too, if set, so texture
+    white and plate white render alike (no seam).
 
-    The texture is a quad mesh at ``z_o = 0`` (``z_o`` points into the plate, so its face
-    normal is ``-z_o``) with texture coordinates at its corners; the plate box, slightly
-    below, has the same material without the texture, so texture white and plate white
-    render alike (no seam).
+    The quad's face normal is ``-z_o`` (``z_o`` points into the plate, towards the camera's
+    back). Assets are named after the body.
 
     Args:
         spec: The scene being built.
+        body: The target body.
         tex: The texture (:func:`rasterize`).
-        T_wo: Target frame in the world.
-        plate_margin: Plate border around the texture [m].
-        plate_thickness: [m].
-        name: Name of the body (and prefix of its assets).
+        plate: The plate geom (``mujoco.MjsGeom``) below the texture, or None.
     """
+    name = body.name
     H, W = tex.darkness.shape
     grey = np.round(255.0 * (1.0 - printed(tex.darkness))).astype(np.uint8)
     t = spec.add_texture(name=f"{name}_tex", type=mujoco.mjtTexture.mjTEXTURE_2D)
@@ -204,9 +198,6 @@ def add_textured_plate(
         mat.reflectance = 0.0
         if with_tex:
             mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{name}_tex"
-    body = spec.worldbody.add_body(
-        name=name, pos=T_wo.translation.tolist(), quat=_quat_wxyz(T_wo.rotation)
-    )
     x0, y0 = tex.lo
     x1, y1 = tex.lo + tex.size
     quad = [x0, y0, 0, x1, y0, 0, x1, y1, 0, x0, y1, 0]
@@ -224,18 +215,44 @@ def add_textured_plate(
         conaffinity=0,
         mass=1e-3,
     )
+    if plate is not None:
+        plate.material = f"{name}_plate"
+
+
+def add_textured_plate(
+    spec: mujoco.MjSpec,
+    tex: PlateTexture,
+    T_wo: pin.SE3,
+    plate_margin: float = 0.25,
+    plate_thickness: float = 0.01,
+    name: str = "target",
+) -> None:
+    """Add body ``name``: a white plate below ``z_o = 0`` and the texture on its top face
+    (:func:`add_texture_quad`).
+
+    Args:
+        spec: The scene being built.
+        tex: The texture (:func:`rasterize`).
+        T_wo: Target frame in the world.
+        plate_margin: Plate border around the texture [m].
+        plate_thickness: [m].
+        name: Name of the body (and prefix of its assets).
+    """
+    body = spec.worldbody.add_body(
+        name=name, pos=T_wo.translation.tolist(), quat=_quat_wxyz(T_wo.rotation)
+    )
     c = tex.lo + tex.size / 2
     half = tex.size / 2 + plate_margin
     h = plate_thickness / 2
-    body.add_geom(
+    plate = body.add_geom(
         name=f"{name}_plate",
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        material=f"{name}_plate",
         pos=[c[0], c[1], 1e-4 + h],
         size=[half[0], half[1], h],
         contype=0,
         conaffinity=0,
     )
+    add_texture_quad(spec, body, tex, plate)
 
 
 def textured_target(

@@ -15,6 +15,7 @@ from legvs.targets.base import Target
 from legvs.targets.points import PointsTarget
 from legvs.targets.poses import desired_pose, offset_pose
 from legvs.targets.region import RegionTarget
+from legvs.targets.texture import TextureTarget
 
 #: Symmetric target of the paper's simulations: a square of side 0.2 m.
 SQUARE = np.array([[-0.1, 0.1], [0.1, 0.1], [0.1, -0.1], [-0.1, -0.1]])
@@ -31,6 +32,7 @@ TARGETS: dict[str, np.ndarray] = {"square": SQUARE, "quadrilateral": QUADRILATER
 TARGET_KINDS: dict[str, type[Target]] = {
     PointsTarget.kind: PointsTarget,
     RegionTarget.kind: RegionTarget,
+    TextureTarget.kind: TextureTarget,
 }
 
 #: Other words accepted for a kind (the features JSON's historical ``polygon``).
@@ -63,6 +65,7 @@ __all__ = [
     "PointsTarget",
     "RegionTarget",
     "Target",
+    "TextureTarget",
     "desired_pose",
     "make_target",
     "offset_pose",

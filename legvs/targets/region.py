@@ -1,67 +1,79 @@
-"""A filled polygon: dense moments of its interior (Green's theorem)."""
+"""Filled regions: polygons (several components, holes), smooth closed curves, or a printed
+binary image; dense moments of the region's interior."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
-import numpy.typing as npt
 
-from legvs.moments.geometric import Moments, polygon_moments
-from legvs.targets.base import Target
-
-if TYPE_CHECKING:
-    from legvs.camera import Intrinsics
-    from legvs.vision import Detection, VisionConfig
+from legvs.errors import InputError
+from legvs.moments.curves import ellipse, fourier_star, superellipse
+from legvs.moments.multipolygon import MultiPolygon
+from legvs.moments.raster import RasterTarget, load_grey
+from legvs.targets.dense import DenseTarget, Shape
 
 
 @dataclass(frozen=True)
-class RegionTarget(Target):
-    """A black simple polygon on the plate (vertices in either orientation).
+class RegionTarget(DenseTarget):
+    """A black region printed on the plate (its moments are those of its interior).
+
+    ``RegionTarget(vertices)`` is a simple polygon (either orientation);
+    ``RegionTarget.of(shape)`` any :data:`~legvs.targets.dense.Shape`.
 
     Attributes:
-        points: ``(N, 2)`` polygon vertices [m], not closed, N >= 3.
+        points: Polygon vertices [m] (or the anchors of ``shape``).
     """
 
     kind: ClassVar[str] = "region"
-    dense: ClassVar[bool] = True
-    min_points: ClassVar[int] = 3
 
-    def moments(self, xy: npt.ArrayLike, order: int) -> Moments:
-        """Moments of the polygon's interior (a straight edge projects to a straight edge)."""
-        return polygon_moments(xy, order)
+    def __post_init__(self) -> None:
+        if self.shape is None:  # a simple polygon given by its vertices
+            # the vertices stay in the caller's order (image points are recorded in it)
+            object.__setattr__(self, "shape", simple_polygon(self.points))
+        super().__post_init__()
 
-    def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
-        """One thin prism per ear-clipping triangle (convex, so MuJoCo's convex-hull meshes
-        are exact)."""
-        import mujoco
+    @classmethod
+    def from_spec(cls, points: Any, spec: Any) -> RegionTarget:
+        """The region of ``target.shape``: polygon points or components, a curve, an image."""
+        return cls.of(region_shape(points, spec))
 
-        from legvs.geometry import triangulate_polygon
 
-        pts = self.points
-        top = 2 * ink_half_thickness
-        for k, tri in enumerate(triangulate_polygon(pts)):
-            v = np.vstack([np.c_[pts[tri], np.zeros(3)], np.c_[pts[tri], np.full(3, top)]])
-            spec.add_mesh(name=f"region{k}", uservert=v.ravel().tolist())
-            body.add_geom(
-                name=f"region{k}",
-                type=mujoco.mjtGeom.mjGEOM_MESH,
-                meshname=f"region{k}",
-                material="ink",
-                contype=0,
-                conaffinity=0,
-            )
+def region_shape(points: Any, spec: Any) -> Shape:
+    """The shape a scenario's ``target`` section describes (see ``docs/scenarios.md``).
 
-    def measure(
-        self,
-        rgb: npt.ArrayLike,
-        intrinsics: Intrinsics,
-        order: int,
-        config: VisionConfig,
-        rng: np.random.Generator | None = None,
-    ) -> Detection:
-        """Segment the one dark region and integrate its pixels' moments exactly."""
-        from legvs.vision import detect_region
+    Raises:
+        InputError: naming the key (``target.components[0].holes[1]``, ``target.image``...).
+    """
+    shape = spec.shape
+    if shape == "ellipse":
+        return ellipse(*spec.semi_axes, name="target.semi_axes")
+    if shape == "superellipse":
+        return superellipse(*spec.semi_axes, spec.exponent, name="target")
+    if shape == "star":
+        harmonics = [(int(n), float(a), float(phi)) for n, a, phi in spec.harmonics]
+        curve = fourier_star(spec.radius, harmonics, name="target")
+        curve.check_simple()
+        return curve
+    if shape == "image":
+        return RasterTarget.binary(load_grey(spec.image), spec.width, spec.threshold)
+    if spec.components is not None:
+        rings = [(c.outer, list(c.holes)) for c in spec.components]
+        return MultiPolygon.from_rings(rings, "target")
+    if points is None:
+        raise InputError(f"target.shape: expected a region shape, got {shape!r}")
+    return simple_polygon(points)
 
-        return detect_region(rgb, intrinsics, order, config, rng)
+
+def simple_polygon(points: Any, key: str = "target.points") -> MultiPolygon:
+    """One simple polygon from its vertices (either orientation).
+
+    Raises:
+        InputError: ``target.points: expected a simple polygon, got ...``.
+    """
+    try:
+        return MultiPolygon.from_rings(np.asarray(points, dtype=float), "ring")
+    except InputError as exc:
+        detail = str(exc).split(": expected ", 1)[-1].removeprefix("a simple ring, ")
+        raise InputError(f"{key}: expected a simple polygon, {detail}") from None

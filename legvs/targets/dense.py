@@ -1,0 +1,143 @@
+"""Printed dense targets: drawn as a texture on the plate, measured by grey-level weights.
+
+A dense kind holds a planar shape (:class:`~legvs.moments.multipolygon.MultiPolygon`,
+:class:`~legvs.moments.curves.ClosedCurve` or :class:`~legvs.moments.raster.RasterTarget`)
+with exact moments from any view. Its :attr:`~legvs.targets.Target.points` are anchors:
+the polygon vertices (their images give the moments exactly, edges project to edges), or
+four or more points of a curve or of the printed image, whose images fix the homography
+of the plane (:func:`~legvs.moments.planar.fit_homography`), from which the moments
+follow exactly.
+
+In MuJoCo the shape is printed as a texture on the plate (:mod:`legvs.sim.texture`: the
+renderer area-filters it, so its edges move continuously under sub-pixel motion), and a
+frame is measured by grey-level moments (:mod:`legvs.dense_vision`), optionally rendered
+``k`` times larger and area-averaged. The choice and its accuracy: ``docs/dense-targets.md``.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+import numpy.typing as npt
+
+from legvs.moments.curves import ClosedCurve
+from legvs.moments.geometric import Moments, edge_moments, polygon_moments, triangle_mask
+from legvs.moments.multipolygon import MultiPolygon
+from legvs.moments.planar import fit_homography, project_homography
+from legvs.moments.raster import RasterTarget
+from legvs.targets.base import Target
+
+if TYPE_CHECKING:
+    from legvs.camera import Intrinsics
+    from legvs.sim.texture import PlateTexture
+    from legvs.vision import Detection, VisionConfig
+
+Shape = MultiPolygon | ClosedCurve | RasterTarget
+
+#: Anchor points sampled on a curve (their images fix the homography; a view check uses them).
+CURVE_ANCHORS = 64
+
+
+def anchors(shape: Shape) -> np.ndarray:
+    """The anchor points of a shape [m] (see the module docstring)."""
+    if isinstance(shape, MultiPolygon):
+        return shape.start.copy()
+    if isinstance(shape, ClosedCurve):
+        return shape.polygon(CURVE_ANCHORS)
+    w, h = shape.width / 2, shape.height / 2
+    return np.array([[-w, -h], [w, -h], [w, h], [-w, h]])
+
+
+@dataclass(frozen=True)
+class DenseTarget(Target):
+    """Base of the printed kinds (``region``, ``texture``).
+
+    Attributes:
+        points: Anchor points [m] (:func:`anchors` of ``shape``).
+        shape: The planar shape and its exact moments.
+        texel: Side of the printed texture's texels [m].
+    """
+
+    dense: ClassVar[bool] = True
+    min_points: ClassVar[int] = 3
+
+    shape: Shape | None = None
+    texel: float = 2.5e-4
+
+    @classmethod
+    def of(cls, shape: Shape, texel: float = 2.5e-4) -> DenseTarget:
+        """The target printing ``shape``."""
+        return cls(anchors(shape), shape, texel)
+
+    @functools.cached_property
+    def _edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """For a multi-polygon: indices in ``points`` of each directed edge's two vertices
+        (``points`` may be in the caller's order, the edges are oriented region-left)."""
+        index = {tuple(p): i for i, p in enumerate(self.points)}
+        s = self.shape
+        start = [index[tuple(p)] for p in s.start]  # type: ignore[union-attr]
+        end = [index[tuple(p)] for p in s.end]  # type: ignore[union-attr]
+        return np.array(start), np.array(end)
+
+    def moments(self, xy: npt.ArrayLike, order: int) -> Moments:
+        """Exact moments of the printed shape whose anchors are seen at ``xy``."""
+        xy = np.asarray(xy, dtype=float)
+        s = self.shape
+        if isinstance(s, MultiPolygon):
+            i, j = self._edges
+            if len(s.components) == 1 and not s.components[0].holes:
+                # one simple polygon: Steger's closed form, as before multi-polygons existed
+                return polygon_moments(xy, order)
+            m = edge_moments(xy[i], xy[j], order)
+        else:
+            H = fit_homography(self.points, xy)
+            if isinstance(s, ClosedCurve):
+                return Moments(s._moments(H, order), "region")
+            start, end = project_homography(H, s.start), project_homography(H, s.end)
+            m = edge_moments(start, end, order, s.jump)
+        return Moments(np.where(triangle_mask(order), m * np.sign(m[0, 0]), 0.0), "region")
+
+    @functools.cached_property
+    def texture(self) -> PlateTexture:
+        """The printed texture (rasterized once)."""
+        from legvs.sim.texture import rasterize
+
+        return rasterize(self.shape, self.texel)  # type: ignore[arg-type]
+
+    def extent(self) -> tuple[np.ndarray, np.ndarray]:
+        t = self.texture
+        return t.lo.copy(), t.lo + t.size
+
+    def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
+        """The texture on a quad at ``z_o = 0``; the plate takes the same emissive white."""
+        from legvs.sim.texture import add_texture_quad
+
+        add_texture_quad(spec, body, self.texture, plate=spec.geom("plate"))
+
+    def measure(
+        self,
+        rgb: npt.ArrayLike,
+        intrinsics: Intrinsics,
+        order: int,
+        config: VisionConfig,
+        rng: np.random.Generator | None = None,
+    ) -> Detection:
+        """Grey-level moments of the frame (rendered ``k`` times larger when supersampled)."""
+        from legvs.dense_vision import DenseConfig, area_downsample, dense_moments, grey_levels
+        from legvs.vision import Detection
+
+        img = np.asarray(rgb)
+        k = max(1, img.shape[1] // intrinsics.width)
+        grey = area_downsample(grey_levels(img), k)
+        det = dense_moments(
+            grey, intrinsics, order, DenseConfig(supersample=k, frame_noise=config.frame_noise), rng
+        )
+        m = det.moments.m
+        xy = np.array([[m[1, 0] / m[0, 0], m[0, 1] / m[0, 0]]])
+        u0, v0, u1, v1 = det.window
+        mask = np.zeros(grey.shape, bool)
+        mask[v0:v1, u0:u1] = True
+        return Detection(intrinsics.to_pixels(xy), xy, det.moments, mask)
