@@ -163,3 +163,25 @@ def test_plate_renders_grey_levels_linearly():
     gain = np.dot(levels, rendered) / np.dot(levels, levels)
     assert abs(gain - 240.0) < 0.1
     assert np.abs(np.array(rendered) - gain * np.array(levels)).max() <= 0.5 + 1e-2  # rounding
+
+
+def test_blurred_print_keeps_area_and_centroid():
+    shape = MultiPolygon.from_rings([(OUTER, [HOLE])])
+    tex = rasterize(shape, texel=1e-3, supersample=4, blur=2e-3)
+    assert tex.lo[0] <= OUTER[:, 0].min() - 8e-3  # margin >= 4 blur
+    m = exact_texture_target(tex).plane_moments(1).m
+    exact = shape.plane_moments(1).m
+    assert m[0, 0] == pytest.approx(exact[0, 0], rel=2e-4)  # 8-bit print of the tails
+    c, ce = m[[1, 0], [0, 1]] / m[0, 0], exact[[1, 0], [0, 1]] / exact[0, 0]
+    assert np.abs(c - ce).max() < 2e-6
+
+
+def test_frame_noise_leaves_the_moments_unbiased():
+    grey = np.full((48, 64), 240.0, np.float32)
+    grey[18:30, 24:44] = 0.0
+    exact = dense_moments(grey, _intr(), 2).moments.m
+    rng = np.random.default_rng(7)
+    cfg = DenseConfig(frame_noise=4.0)
+    noisy = np.mean([dense_moments(grey, _intr(), 2, cfg, rng).moments.m for _ in range(40)], 0)
+    assert noisy[0, 0] == pytest.approx(exact[0, 0], rel=5e-3)
+    assert noisy[1, 0] / noisy[0, 0] == pytest.approx(exact[1, 0] / exact[0, 0], abs=2e-3)
