@@ -5,11 +5,11 @@ so the rendered edges are area-filtered and move continuously under sub-pixel mo
 geometry (meshes) is point-sampled and its moments move in steps (``docs/dense-targets.md``).
 
 :func:`rasterize` turns any dense target (multi-polygon, parametric curve, printed image)
-into a darkness image (1 = black ink, 0 = white) on a metric grid, anti-aliased by exact
-supersampled coverage; :func:`add_textured_plate` puts it on a plate with the MjSpec API.
+into a darkness image (1 = black ink, 0 = white) on a metric grid, anti-aliased by its exact
+scanline coverage; :func:`add_textured_plate` puts it on a plate with the MjSpec API.
 The plate and the texture share one material whose light is almost all *emission*
-(:data:`EMISSION`): the rendered grey level is then ``G * (1 - darkness)`` with a gain ``G``
-below 1 (no clipping) and uniform to about 1e-4 over the plate whatever the scene's lights,
+(:data:`EMISSION`): the rendered grey level is then ``G (1 - darkness)`` with a gain ``G``
+of 240.0 grey levels (no clipping) uniform to about 1e-4 over the plate whatever the lights,
 which is what grey-level weights need (:mod:`legvs.dense_vision`).
 """
 
