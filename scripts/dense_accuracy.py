@@ -1,10 +1,11 @@
 """Accuracy, continuity and cost of dense moments measured in rendered MuJoCo frames.
 
 For a polygon (the pentagon of ``scenarios/region.yaml``), a curve (a non-convex,
-non-symmetric three-lobed Fourier star) and a grey texture
-(``scenarios/images/blobs.png``), at 640x480, this renders the target seen from a free
-camera (:class:`legvs.sim.probe.FreeCamera`: the plate, the scene's lights and floor, no
-arm) and compares the measured moments with the exact ones (:mod:`legvs.moments`):
+non-symmetric three-lobed Fourier star), a binary image (``scenarios/images/letter.png``)
+and a grey texture (``scenarios/images/blobs.png``), at 640x480, this renders the target
+seen from a free camera (:class:`legvs.sim.probe.FreeCamera`: the plate, the scene's
+lights and floor, no arm) and compares the measured moments with the exact ones
+(:mod:`legvs.moments`):
 
 * methods: ``binary`` (the target as black geometry, threshold + pixel-footprint moments,
   :func:`legvs.vision.detect_region`; polygon and curve only), ``texture-1x`` (the target as
@@ -19,7 +20,7 @@ arm) and compares the measured moments with the exact ones (:mod:`legvs.moments`
   ``xn, yn`` [px] and of the other legendre features;
 * cost: median time per frame (render + measurement).
 
-Prints a Markdown table (``docs/dense-targets.md``). About 5 minutes on 2 cores.
+Prints a Markdown table (``docs/dense-targets.md``). About 7 minutes on 2 cores.
 ``--quick``: 40 continuity steps instead of 200. ``--exact``: instead, the convergence of
 the curve moments (trapezoid rule against polygonization) and the cost of the exact
 moments of each kind.
@@ -59,10 +60,16 @@ PENTAGON = np.array([[-0.12, 0.08], [0.1, 0.05], [0.15, -0.1], [0.0, -0.02], [-0
 
 
 def targets() -> dict[str, object]:
-    """The three test targets: a polygon, a curve, a grey texture."""
+    """The test targets: a polygon, a curve, a binary image, a grey texture."""
     star = fourier_star(0.1, [(3, 0.22, 0.0), (2, 0.12, 0.5)], center=(0.01, 0.0))
+    letter = RasterTarget.binary(load_grey(ROOT / "scenarios/images/letter.png"), 0.2)
     blobs = RasterTarget.texture(load_grey(ROOT / "scenarios/images/blobs.png"), 0.25)
-    return {"polygon": MultiPolygon.from_rings(PENTAGON), "curve": star, "texture": blobs}
+    return {
+        "polygon": MultiPolygon.from_rings(PENTAGON),
+        "curve": star,
+        "letter.png": letter,
+        "texture": blobs,
+    }
 
 
 #: Blur of the band-limited print: one pixel at the goal depth [m].
