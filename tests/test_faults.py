@@ -249,10 +249,7 @@ def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path):
         _, err = proc.communicate(timeout=30)
     finally:
         proc.kill()
-    assert proc.returncode == 130 and "Traceback" not in err, (
-        err,
-        (out / "summary.json").read_text() if (out / "summary.json").exists() else None,
-    ) and "resume" in err
+    assert proc.returncode == 130 and "Traceback" not in err and "resume" in err
 
     def gone(pid: int) -> bool:
         try:
@@ -268,6 +265,25 @@ def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path):
         pass
 
 
+def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path):
+    path = write_scenario(tmp_path / "s.yaml", {**LONG, "control": {
+        "max_iterations": 1500, "feature_tol": 1e-300}})  # fmt: skip
+    out = tmp_path / "out"
+    proc = legvs("sweep", str(path), "--runs", "40", "--features", "legendre",
+                 "--workers", "2", "--out", str(out))  # fmt: skip
+    try:
+        table = out / "sweep.csv"
+        wait_for(lambda: table.exists() and table.read_text().count("\n") >= 2)
+        worker = int(Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()[0])
+        os.kill(worker, signal.SIGKILL)  # e.g. the out-of-memory killer
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 3 and "Traceback" not in err and "worker process died" in err
+    assert err.strip().count("\n") == 0
+    assert 1 <= len(sweep.read_rows(table)) < 40
+
+
 # -- 5: SIGTERM and interrupts to a run -----------------------------------------------------
 def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path):
     path = write_scenario(tmp_path / "long.yaml", LONG)
@@ -279,10 +295,7 @@ def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path):
         _, err = proc.communicate(timeout=30)
     finally:
         proc.kill()
-    assert proc.returncode == 130 and "Traceback" not in err, (
-        err,
-        (out / "summary.json").read_text() if (out / "summary.json").exists() else None,
-    )
+    assert proc.returncode == 130 and "Traceback" not in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and "incomplete" not in summary
     with np.load(out / "trajectory.npz") as npz:
@@ -507,3 +520,21 @@ def test_11_yaml_details_and_names_confined_to_runs(tmp_path, capsys, monkeypatc
     assert cli.main(["run", str(path), "--set", "name=plain"]) == 0
     (folder,) = (tmp_path / "runs").iterdir()
     assert folder.name.startswith("plain-legendre-")
+
+
+def test_5_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(monkeypatch):
+    """Numba turns a KeyboardInterrupt landing in a kernel into a SystemError."""
+    from legvs import experiment, signals
+
+    def loop(*args, **kw):
+        with pytest.raises(KeyboardInterrupt):
+            signals._raise_interrupt(signal.SIGTERM, None)  # what the handler does
+        return experiment.empty_trajectory("failed", "SystemError: ... with an exception set")
+
+    exp = experiment.prepare(from_mapping(TINY, "tiny"))
+    monkeypatch.setattr(experiment, "run_loop", loop)
+    assert experiment.simulate(exp).status == "interrupted"
+    monkeypatch.setattr(
+        experiment, "run_loop", lambda *a, **k: experiment.empty_trajectory("failed", "bug")
+    )
+    assert experiment.simulate(exp).status == "failed"  # a real failure stays one
