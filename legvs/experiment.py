@@ -185,7 +185,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated, sc.camera.supersample)
     world = World(
         camera,
-        TargetModel(target, sc.target.pose.se3()),
+        TargetModel(target, sc.target.pose.se3(), sc.target.plate_margin),
         NoiseModel(sc.noise.pixel_sigma, sc.noise.frame_sigma, sc.noise.seed),
     )
     settings = None

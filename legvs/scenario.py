@@ -202,6 +202,13 @@ class TargetSpec:
         check=lambda v: 0 < v < 1,
         expected="a level in (0, 1)",
     )
+    plate_margin: float = opt(
+        0.25,
+        "white plate around the target [m] (mujoco; dense targets need plate all around them "
+        "in view)",
+        check=lambda v: 0 <= v <= 2,
+        expected="a margin in [0, 2] m",
+    )
     pose: PoseSpec = opt(PoseSpec.of(T_WO_DEFAULT), "target frame in the world (mujoco)")
 
 

@@ -1,7 +1,11 @@
-# A filled, non-symmetric pentagon (dense moments), UR5 eye-in-hand in MuJoCo, ER2-like start.
+# A filled, non-convex pentagon (dense moments), UR5 eye-in-hand in MuJoCo, ER2-like start.
+# Printed as a texture on the plate, rendered at 2x and measured by grey-level moments.
 description: region target - black non-symmetric polygon on a white plate
 backend: mujoco
+camera:
+  supersample: 2
 target:
+  plate_margin: 0.6
   shape: custom
   kind: region
   points: [[-0.12, 0.08], [0.1, 0.05], [0.15, -0.1], [0.0, -0.02], [-0.1, -0.12]]
