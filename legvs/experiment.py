@@ -116,6 +116,8 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Prepared:
         c.translation_tol,
         c.rotation_tol,
         c.divergence,
+        c.goal_translation_tol,
+        c.goal_rotation_tol,
     )
     T_star = offset_pose(
         target, desired_pose(target, sc.desired.depth), sc.desired.translation, sc.desired.rpy_deg

@@ -7,6 +7,8 @@ Poses are :class:`pinocchio.SE3` objects. ``T_ab`` maps coordinates in frame ``b
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -36,8 +38,74 @@ def integrate(T_wc: pin.SE3, v_c: npt.ArrayLike, dt: float) -> pin.SE3:
     """Move a frame by a constant body twist ``v_c`` [m/s, rad/s] during ``dt`` [s].
 
     ``T_wc(t + dt) = T_wc(t) exp6(v_c dt)``: exact for a twist held constant over the period.
+    Computed by the compiled :func:`exp6` and :func:`compose` (the batched free-flying loop
+    calls the same kernels, so both loops follow the same poses to the last bit).
     """
-    return T_wc * pin.exp6(np.asarray(v_c, dtype=float) * dt)
+    nu = np.ascontiguousarray(v_c, dtype=float).reshape(6) * dt
+    return pin.SE3(compose(T_wc.homogeneous, exp6(nu)))
+
+
+@kernel
+def exp6(nu: np.ndarray) -> np.ndarray:
+    """``exp([nu])`` of a twist ``nu = (v, w) dt`` [m, rad] as a ``(4, 4)`` matrix.
+
+    ``R = I + a [w]x + b [w]x^2``, ``t = (I + b [w]x + c [w]x^2) v`` with
+    ``a = sin(t)/t``, ``b = (1 - cos t)/t^2``, ``c = (t - sin t)/t^3``, ``t = |w|``
+    (Taylor series below ``t = 1e-4`` for ``a, b`` and ``t = 1e-2`` for ``c``, where the
+    closed forms lose digits).
+    """
+    w0, w1, w2 = nu[3], nu[4], nu[5]
+    t2 = w0 * w0 + w1 * w1 + w2 * w2
+    t = math.sqrt(t2)
+    if t2 < 1e-8:
+        a = 1.0 - t2 / 6.0
+        b = 0.5 - t2 / 24.0
+    else:
+        h = math.sin(0.5 * t) / t
+        a = math.sin(t) / t
+        b = 2.0 * h * h  # (1 - cos t) / t^2 without cancellation
+    if t2 < 1e-4:
+        c = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0
+    else:
+        c = (t - math.sin(t)) / (t2 * t)
+    W = np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])
+    W2 = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            for m in range(3):
+                W2[i, j] += W[i, m] * W[m, j]
+    H = np.eye(4)
+    for i in range(3):
+        for j in range(3):
+            H[i, j] += a * W[i, j] + b * W2[i, j]
+        for j in range(3):
+            V = (1.0 if i == j else 0.0) + b * W[i, j] + c * W2[i, j]
+            H[i, 3] += V * nu[j]
+    return H
+
+
+@kernel
+def inverse_pose(H: np.ndarray) -> np.ndarray:
+    """``[[R^T, -R^T t], [0, 1]]`` of ``H = [[R, t], [0, 1]]``."""
+    out = np.eye(4)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = H[j, i]
+        out[i, 3] = -(H[0, i] * H[0, 3] + H[1, i] * H[1, 3] + H[2, i] * H[2, 3])
+    return out
+
+
+@kernel
+def compose(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A B`` of two ``(4, 4)`` rigid transforms: ``[[R_A R_B, R_A t_B + t_A], [0, 1]]``."""
+    out = np.eye(4)
+    for i in range(3):
+        for j in range(4):
+            s = 0.0
+            for m in range(3):
+                s += A[i, m] * B[m, j]
+            out[i, j] = s + (A[i, 3] if j == 3 else 0.0)
+    return out
 
 
 @kernel

@@ -22,11 +22,11 @@ from legvs.camera import Intrinsics
 from legvs.control import ServoLaw, interaction_estimate, servo
 from legvs.errors import DegenerateError, TargetLost, expect
 from legvs.features.base import FeatureSet
-from legvs.geometry import pose_error, pose_errors
 from legvs.linalg import condition_numbers
 from legvs.sim.kinematic import FreeFlyingCamera
 from legvs.sim.mujoco import EyeInHand
 from legvs.sim.observation import Observation
+from legvs.status import backend_goals, classify, goal_error, goal_errors, goal_tolerance
 from legvs.targets import Target, desired_pose
 
 #: 640x480, 75 deg vertical field of view: the paper's quadrilateral spans y in [-0.6, 0.5]
@@ -35,6 +35,7 @@ DEFAULT_INTRINSICS = Intrinsics.from_fovy(640, 480, 75.0)
 
 STATUSES: tuple[str, ...] = (
     "converged",
+    "false_equilibrium",
     "max_iterations",
     "target_lost",
     "diverged",
@@ -69,6 +70,8 @@ class RunConfig:
         translation_tol: Also converged when the pose is within this [m] ...
         rotation_tol: ... and this [deg] (both must be set to be used).
         divergence: Diverged when ``|e|`` exceeds this multiple of the initial ``|e|``.
+        goal_translation_tol, goal_rotation_tol: Goal tolerances [m], [deg] of
+            :func:`legvs.status.classify` (None: the backend's default).
     """
 
     dt: float = 0.04
@@ -77,6 +80,8 @@ class RunConfig:
     translation_tol: float | None = None
     rotation_tol: float | None = None
     divergence: float = 100.0
+    goal_translation_tol: float | None = None
+    goal_rotation_tol: float | None = None
 
     def __post_init__(self) -> None:
         expect(self.dt > 0, "run.dt", "a positive period in seconds", self.dt)
@@ -205,6 +210,7 @@ def run_loop(
     status, message = "max_iterations", f"{config.max_iterations} iterations without converging"
     pose_tol = config.translation_tol is not None and config.rotation_tol is not None
     e0 = None
+    goals = backend_goals(backend, T_wc_star)  # the goal and its symmetric equivalents
     extras: dict[str, list[np.ndarray]] = {}
     start = time.perf_counter()
     try:
@@ -234,7 +240,7 @@ def run_loop(
                 on_iteration(k, obs)
             converged = norm_e < config.feature_tol
             if pose_tol and not converged:
-                et, er = pose_error(backend.T_wc, T_wc_star)
+                et, er = goal_error(backend.T_wc, goals)
                 converged = et < config.translation_tol and er < config.rotation_tol  # type: ignore[operator]
             if converged:
                 status, message = "converged", f"converged after {k + 1} iterations"
@@ -256,7 +262,20 @@ def run_loop(
     n_pts = len(rec["xy"][0]) if n else 0
     T = arr("T", (4, 4))
     L = arr("L", (k, 6))
-    et, er = pose_errors(T, T_wc_star)
+    et, er = goal_errors(T, goals)
+    status, message = classify(
+        status,
+        message,
+        float(np.linalg.norm(rec["e"][n - 1])) if n else None,
+        config.feature_tol,
+        float(et[-1]) if n else None,
+        float(er[-1]) if n else None,
+        goal_tolerance(
+            "kinematic" if isinstance(backend, FreeFlyingCamera) else "mujoco",
+            config.goal_translation_tol,
+            config.goal_rotation_tol,
+        ),
+    )
     # L^ of every iteration; "desired" is the one L*, repeated
     L_hat = np.broadcast_to(interaction_estimate(L, np.asarray(L_star), law.interaction), L.shape)
     condition = condition_numbers(L_hat)

@@ -220,6 +220,18 @@ class ControlSpec:
         check=lambda v: v > 1,
         expected="a factor > 1",
     )
+    goal_translation_tol: float | None = opt(
+        None,
+        "false_equilibrium when |s - s*| < feature_tol this far [m] or more from the goal ...",
+        check=positive,
+        expected="a positive tolerance or null (backend default: 0.001 kinematic, 0.005 mujoco)",
+    )
+    goal_rotation_tol: float | None = opt(
+        None,
+        "... or this [deg] (docs/statuses.md)",
+        check=positive,
+        expected="a positive tolerance or null (backend default: 0.1 kinematic, 0.5 mujoco)",
+    )
 
 
 @dataclass(frozen=True)

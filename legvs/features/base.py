@@ -14,6 +14,7 @@ import dataclasses
 import functools
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -97,6 +98,12 @@ class FeatureSet(ABC):
             plane: ``(A, B, C)`` [1/m].
             a_star, z_star: The bound ``a*`` and ``Z*``.
         """
+
+    def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
+        """The set's kernel and its trailing arguments: ``kernel(m, dense, plane, a_star,
+        z_star, *args)`` is :meth:`_features` (callable from other compiled code, e.g. the
+        batched free-flying loop :mod:`legvs.sim.batched`)."""
+        raise InputError(f"feature set {self.name!r}: expected a set with a compiled kernel")
 
     def _resolve(self, mj: np.ndarray, dense: bool) -> FeatureSet:
         """Resolve automatic options from the desired moment jet (default: nothing to do).

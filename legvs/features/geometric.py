@@ -31,6 +31,7 @@ is undefined when ``c50 = 0`` (the square). These show as a rank-deficient ``L*`
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar, Literal
 
@@ -176,8 +177,12 @@ class GeometricFeatures(FeatureSet):
         alpha = float(disambiguated_alpha(centred(mj), 0.0)[0])
         return dataclasses.replace(self, invariants=inv, alpha_ref=alpha)
 
+    def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
+        ref = np.nan if self.alpha_ref is None else self.alpha_ref
+        return geometric_features, (self.invariants, ref)
+
     def _features(
         self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
     ) -> tuple[np.ndarray, bool]:
-        ref = np.nan if self.alpha_ref is None else self.alpha_ref
-        return geometric_features(m, dense, plane, a_star, z_star, self.invariants, ref)
+        fn, args = self.compiled()
+        return fn(m, dense, plane, a_star, z_star, *args)

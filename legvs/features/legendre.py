@@ -21,6 +21,7 @@ invariant to 2-D translation and scale, hence to ``vx, vy, vz`` at fronto-parall
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -197,10 +198,14 @@ class LegendrePaperFeatures(FeatureSet):
         num, den = beta_terms(paper_phi(mj, centred(mj), self.rho, self.sigma))
         return dataclasses.replace(self, beta_ref=float(np.arctan2(num[0], den[0])))
 
+    def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
+        return paper_features, (self.rho, self.sigma, self.beta_ref)
+
     def _features(
         self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
     ) -> tuple[np.ndarray, bool]:
-        return paper_features(m, dense, plane, a_star, z_star, self.rho, self.sigma, self.beta_ref)
+        fn, args = self.compiled()
+        return fn(m, dense, plane, a_star, z_star, *args)
 
 
 @dataclass(frozen=True)
@@ -286,17 +291,16 @@ class LegendreFeatures(FeatureSet):
         ref = float(orientation(mu, choice == "theta4", 0.0)[0])
         return dataclasses.replace(self, orientation=choice, angle_ref=ref)
 
-    def _features(
-        self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
-    ) -> tuple[np.ndarray, bool]:
-        return legendre_features(
-            m,
-            dense,
-            plane,
-            a_star,
-            z_star,
+    def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
+        return legendre_features, (
             self.rho,
             self.sigma,
             self.orientation == "theta4",
             self.angle_ref,
         )
+
+    def _features(
+        self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
+    ) -> tuple[np.ndarray, bool]:
+        fn, args = self.compiled()
+        return fn(m, dense, plane, a_star, z_star, *args)

@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from legvs.camera import Intrinsics, pixels_inside
 from legvs.errors import TargetLost, expect
-from legvs.geometry import integrate, perspective, plane_of, rigid_transform
+from legvs.geometry import integrate, inverse_pose, perspective, plane_of, rigid_transform
 from legvs.kernel import kernel
 from legvs.sim.observation import Observation
 from legvs.targets import Target
@@ -70,7 +70,7 @@ class FreeFlyingCamera:
     def observe(self, noisy: bool = True) -> Observation:
         """Project the target; raise :class:`TargetLost` if it is not fully in view."""
         xy, plane, d, z_min, inside = view(
-            self.T_wc.inverse().homogeneous, self.target.points_3d, *self._box
+            inverse_pose(self.T_wc.homogeneous), self.target.points_3d, *self._box
         )
         if z_min <= 1e-6:
             raise TargetLost("target behind the camera")
