@@ -201,6 +201,10 @@ def _write_rows(path: Path, rows: Iterable[dict[str, Any]]) -> None:
 def _results(
     jobs: list[Job], executor: str, workers: int, scheduler: str | None
 ) -> Iterable[dict[str, Any]]:
+    # free-flying noise-free cells run in batches of the compiled loop (legvs.sweep_batch)
+    from legvs.sweep_batch import group_jobs, run_unit
+
+    units = group_jobs(jobs, workers)
     if executor == "dask":
         try:
             from dask.distributed import Client, LocalCluster
@@ -218,20 +222,20 @@ def _results(
             )
         )
         with Client(scheduler or cluster) as client:
-            futures = client.map(run_job, jobs, pure=False)
+            futures = client.map(run_unit, units, pure=False)
             for fut in dask_completed(futures):
-                yield fut.result()
+                yield from fut.result()
         if cluster is not None:
             cluster.close()
         return
     if workers <= 1:
-        for job in jobs:
-            yield run_job(job)
+        for unit in units:
+            yield from run_unit(unit)
         return
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futs = [pool.submit(run_job, job) for job in jobs]
+        futs = [pool.submit(run_unit, unit) for unit in units]
         for fut in as_completed(futs):
-            yield fut.result()
+            yield from fut.result()
 
 
 def run_sweep(

@@ -9,6 +9,13 @@ numbers at the end), median of ``--repeats`` runs of ``simulate_kinematic``. The
 target is >= 12,000 it/s on the 2-core CI machine. ``kinematic_*_us`` break one iteration
 down by stage (medians of many calls; kernels compiled beforehand).
 
+``batched_it_per_s``: run-iterations per second of the batched free-flying loop
+(:mod:`legvs.sim.batched`, ``legendre`` on the quadrilateral, 600 iterations per run, no
+early stop) over ``--batched-workers`` processes (default 2) with ``--batched-runs`` runs
+each, wall clock including the processes' start and the goal binding; median of
+``--repeats``. ``batched_geometric_it_per_s``: the same with the geometric set. The
+issue's target is >= 500,000 on 2 cores.
+
 ``mujoco_640x480_it_per_s`` and ``mujoco_320x240_it_per_s``: the eye-in-hand closed loop in
 wall-clock time (render, segmentation, moments, features, servo law, Pinocchio's damped
 least squares, 1/30 s of MuJoCo physics), from the ER2-like start. ``mujoco_*_ms`` break one
@@ -50,6 +57,38 @@ def kinematic_rate(features: str, iterations: int) -> float:
     t = time.perf_counter()
     tr = simulate_kinematic(make_feature_set(features), tg, T0, ServoLaw(), cfg)
     return tr.iterations / (time.perf_counter() - t)
+
+
+def _batch_worker(features: str, runs: int, iterations: int) -> int:
+    """One worker of :func:`batched_rate`: ``runs`` runs of ``iterations``; returns the count."""
+    from legvs.sim.batched import simulate_batch
+
+    tg = Target(QUADRILATERAL)
+    Ts = desired_pose(tg)
+    rng = np.random.default_rng(runs)
+    starts = [
+        offset_pose(
+            tg, Ts, np.array([0.1, -0.1, -0.3]) + rng.uniform(-0.01, 0.01, 3), [15, -10, 30]
+        )
+        for _ in range(runs)
+    ]
+    cfg = RunConfig(dt=0.01, max_iterations=iterations, feature_tol=1e-300)
+    return sum(
+        r.iterations for r in simulate_batch(make_feature_set(features), tg, starts, config=cfg)
+    )
+
+
+def batched_rate(features: str, workers: int, runs: int, iterations: int = 600) -> float:
+    """Run-iterations per second of the batched loop on ``workers`` processes."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    t = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        counts = pool.map(
+            _batch_worker, [features] * workers, [runs] * workers, [iterations] * workers
+        )
+        done = sum(counts)
+    return done / (time.perf_counter() - t)
 
 
 def kinematic_stages(features: str) -> dict[str, float]:
@@ -129,6 +168,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--iterations", type=int, default=400)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--batched-workers", type=int, default=2)
+    ap.add_argument("--batched-runs", type=int, default=500, help="runs per batched worker")
     ap.add_argument("--skip-mujoco", action="store_true", help="only the free-flying loop")
     args = ap.parse_args()
     res = {}
@@ -138,6 +179,13 @@ def main() -> None:
         key = "kinematic_it_per_s" if name == "legendre" else f"kinematic_{name}_it_per_s"
         res[key] = statistics.median(rates)
     res.update(kinematic_stages("legendre"))
+    for name in ("legendre", "geometric"):
+        _batch_worker(name, 2, 10)  # compile or load the kernels once
+        rates = [
+            batched_rate(name, args.batched_workers, args.batched_runs) for _ in range(args.repeats)
+        ]
+        key = "batched_it_per_s" if name == "legendre" else f"batched_{name}_it_per_s"
+        res[key] = statistics.median(rates)
     if not args.skip_mujoco:
         for w, h in ((640, 480), (320, 240)):
             res.update(mujoco_rate(w, h, 150, args.repeats))

@@ -1,0 +1,143 @@
+"""Sweep cells run by the batched free-flying loop (:mod:`legvs.sim.batched`).
+
+:func:`group_jobs` gathers the cells of a sweep that the compiled loop covers (kinematic
+backend, point target, no image noise, damped pseudo-inverse) into :class:`BatchJob` s of
+one feature set each; :func:`run_unit` runs a job or a batch on a worker and returns its
+table rows, equal to those of :func:`legvs.sweep.run_job` for the same cells (the same
+statuses, messages and final errors, to rounding). Cells it does not cover, and a batch
+whose goal cannot be bound, run one by one through :func:`legvs.sweep.run_job`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from legvs.errors import LegvsError
+from legvs.sim.batched import CHUNK, BatchRun, simulate_batch, supported
+from legvs.sweep import COLUMNS, Job, run_job, velocity_noise
+from legvs.targets import offset_pose
+
+
+@dataclass(frozen=True)
+class BatchJob:
+    """Cells of one sweep with the same feature set and no noise, run in one compiled call."""
+
+    jobs: tuple[Job, ...]
+
+
+def _scenario(job: Job) -> Any:
+    """The scenario of a cell, as :func:`legvs.sweep.run_job` builds it."""
+    from legvs.features.registry import parse_feature_spec
+    from legvs.scenario import from_mapping
+
+    data = json.loads(json.dumps(job.scenario))
+    name, options = parse_feature_spec(job.features)
+    data["features"] = {"set": name, "options": {**data["features"]["options"], **options}}
+    data["noise"]["pixel_sigma"] = job.noise_px
+    data["noise"]["seed"] = job.seed
+    data["start"] = {
+        "translation": list(job.translation),
+        "rpy_deg": list(job.rpy_deg),
+        "joints": None,
+    }
+    return from_mapping(data, str(data.get("name") or "sweep"))
+
+
+def eligible(job: Job) -> bool:
+    """True when the batched loop runs this cell."""
+    sc = job.scenario
+    return (
+        sc.get("backend") == "kinematic"
+        and job.noise_px == 0.0
+        and sc.get("target", {}).get("kind", "points") == "points"
+        and sc.get("control", {}).get("pseudo_inverse", "damped") == "damped"
+    )
+
+
+def group_jobs(jobs: Sequence[Job], workers: int = 2) -> list[Job | BatchJob]:
+    """Batches of eligible cells (one feature set each, in order), the others unchanged.
+
+    Batches hold up to :data:`~legvs.sim.batched.CHUNK` cells, fewer when that gives each of
+    the ``workers`` at least two batches.
+    """
+    by_set: dict[str, list[Job]] = {}
+    out: list[Job | BatchJob] = []
+    for job in jobs:
+        if eligible(job):
+            by_set.setdefault(job.features, []).append(job)
+        else:
+            out.append(job)
+    n = sum(len(v) for v in by_set.values())
+    size = max(8, min(CHUNK, math.ceil(n / max(2 * workers, 1))))
+    for cells in by_set.values():
+        for lo in range(0, len(cells), size):
+            out.append(BatchJob(tuple(cells[lo : lo + size])))
+    return out
+
+
+def run_unit(unit: Job | BatchJob) -> list[dict[str, Any]]:
+    """Rows of one cell or one batch (never raises for a failing run)."""
+    if isinstance(unit, Job):
+        return [run_job(unit)]
+    return run_batch_job(unit)
+
+
+def run_batch_job(batch: BatchJob) -> list[dict[str, Any]]:
+    """Rows of a batch, equal to :func:`legvs.sweep.run_job` of each of its cells."""
+    from legvs.experiment import prepare
+
+    jobs = batch.jobs
+    try:
+        prep = prepare(_scenario(jobs[0]))
+        sc = prep.scenario
+        if not supported(prep.target, prep.law, sc.noise.pixel_sigma):
+            return [run_job(j) for j in jobs]
+        starts = [offset_pose(prep.target, prep.T_oc_star, j.translation, j.rpy_deg) for j in jobs]
+        runs = list(
+            simulate_batch(
+                prep.features,
+                prep.target,
+                starts,
+                prep.law,
+                prep.config,
+                prep.intrinsics,
+                sc.desired.depth,
+                prep.T_oc_star,
+            )
+        )
+    except LegvsError:  # e.g. a feature undefined at the goal: each cell reports it
+        return [run_job(j) for j in jobs]
+    return [
+        _row(j, r, sc.sweep.success_translation_m, sc.sweep.success_rotation_deg)
+        for j, r in zip(jobs, runs, strict=True)
+    ]
+
+
+def _row(job: Job, run: BatchRun, tol_t: float, tol_r: float) -> dict[str, Any]:
+    """The table row of :func:`legvs.sweep.run_job` from a batched run."""
+    row: dict[str, Any] = {
+        "run": job.run,
+        "seed": job.seed,
+        "features": job.features,
+        "noise_px": job.noise_px,
+    }
+    row.update(zip(COLUMNS[4:10], (*job.translation, *job.rpy_deg), strict=True))
+    et, er = run.final_translation_error_m, run.final_rotation_error_deg
+    ok = et is not None and er is not None and et < tol_t and er < tol_r
+    vl, va = velocity_noise(run.v_c)
+    row.update(
+        status=run.status,
+        converged=bool(ok),
+        iterations=run.iterations,
+        final_feature_error=run.final_feature_error,
+        final_translation_error_m=et,
+        final_rotation_error_deg=er,
+        velocity_noise_linear_m_s=vl,
+        velocity_noise_angular_rad_s=va,
+        message=run.message,
+    )
+    return row
