@@ -469,6 +469,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", **overrides)
     p.set_defaults(func=cmd_sweep)
 
+    from legvs.basin import add_parser as add_basin
+
+    add_basin(sub)
+
     p = sub.add_parser(
         "validate",
         help="check scenario files without running them",

@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from legvs.errors import LegvsError
@@ -88,33 +88,36 @@ def run_unit(unit: Job | BatchJob) -> list[dict[str, Any]]:
 
 def run_batch_job(batch: BatchJob) -> list[dict[str, Any]]:
     """Rows of a batch, equal to :func:`legvs.sweep.run_job` of each of its cells."""
-    from legvs.experiment import prepare
+    from legvs.experiment import _in_view, prepare
 
     jobs = batch.jobs
-    try:
-        prep = prepare(_scenario(jobs[0]))
+    at_goal = replace(jobs[0], translation=(0.0, 0.0, 0.0), rpy_deg=(0.0, 0.0, 0.0))
+    try:  # what the cells share, from the scenario with its start at the goal (in view)
+        prep = prepare(_scenario(at_goal))
         sc = prep.scenario
         if not supported(prep.target, prep.law, sc.noise.pixel_sigma):
             return [run_job(j) for j in jobs]
-        starts = [offset_pose(prep.target, prep.T_oc_star, j.translation, j.rpy_deg) for j in jobs]
-        runs = list(
-            simulate_batch(
-                prep.features,
-                prep.target,
-                starts,
-                prep.law,
-                prep.config,
-                prep.intrinsics,
-                sc.desired.depth,
-                prep.T_oc_star,
-            )
+        starts = {}
+        for k, j in enumerate(jobs):
+            T = offset_pose(prep.target, prep.T_oc_star, j.translation, j.rpy_deg)
+            if _in_view(prep.intrinsics, prep.target, T):
+                starts[k] = T
+        runs = simulate_batch(
+            prep.features,
+            prep.target,
+            list(starts.values()),
+            prep.law,
+            prep.config,
+            prep.intrinsics,
+            sc.desired.depth,
+            prep.T_oc_star,
         )
+        done = dict(zip(starts, runs, strict=True))
     except LegvsError:  # e.g. a feature undefined at the goal: each cell reports it
         return [run_job(j) for j in jobs]
-    return [
-        _row(j, r, sc.sweep.success_translation_m, sc.sweep.success_rotation_deg)
-        for j, r in zip(jobs, runs, strict=True)
-    ]
+    tol = (sc.sweep.success_translation_m, sc.sweep.success_rotation_deg)
+    # a start out of view is refused by prepare, as in run_job: its "undefined" row
+    return [_row(j, done[k], *tol) if k in done else run_job(j) for k, j in enumerate(jobs)]
 
 
 def _row(job: Job, run: BatchRun, tol_t: float, tol_r: float) -> dict[str, Any]:

@@ -4,7 +4,8 @@
 :class:`~legvs.sim.kinematic.FreeFlyingCamera`, compiled whole: for each start it projects
 the target (:func:`~legvs.sim.kinematic.view`), takes the point moments
 (:func:`~legvs.moments.geometric.power_sums`), evaluates the bound feature set's own kernel
-(:meth:`~legvs.features.base.FeatureSet.compiled`: values and exact ``L_s`` on jets), solves
+(:meth:`~legvs.features.base.FeatureSet.compiled`, through :func:`set_features`: values
+and exact ``L_s`` on jets), solves
 the servo law with the same normal-equations kernel as :func:`~legvs.linalg.damped_solve`,
 applies the same stopping rules, and integrates the pose exactly (the same compiled
 :func:`~legvs.geometry.exp6` and :func:`~legvs.geometry.compose` as
@@ -37,6 +38,8 @@ from legvs.camera import Intrinsics
 from legvs.control import AdaptiveGain, ServoLaw
 from legvs.errors import InputError
 from legvs.features.base import FeatureSet
+from legvs.features.geometric import geometric_features
+from legvs.features.legendre import legendre_features, paper_features
 from legvs.geometry import compose, exp6, inverse_pose
 from legvs.kernel import kernel
 from legvs.linalg import normal_equations_solve
@@ -61,6 +64,57 @@ _INTERACTION = {"current": 0, "desired": 1, "mean": 2}
 
 
 @kernel
+def set_features(
+    code: int,
+    m: np.ndarray,
+    plane: np.ndarray,
+    a_star: float,
+    z_star: float,
+    f0: float,
+    f1: float,
+    flag: bool,
+    ref: float,
+    which: str,
+) -> tuple[np.ndarray, bool]:
+    """The kernel of :meth:`~legvs.features.base.FeatureSet.compiled` for point moments,
+    chosen by ``code`` (:data:`KERNELS`) with its arguments packed by :func:`pack`.
+
+    A switch on an integer rather than the kernel passed as an argument: numba keys a
+    kernel taking another kernel on that kernel's address, so its disk cache would miss in
+    every new process (measured: 13 s of compilation per worker).
+    """
+    if code == 0:
+        return legendre_features(m, False, plane, a_star, z_star, f0, f1, flag, ref)
+    if code == 1:
+        return geometric_features(m, False, plane, a_star, z_star, which, ref)
+    return paper_features(m, False, plane, a_star, z_star, f0, f1, ref)
+
+
+#: The compiled feature kernels :func:`set_features` can call, by code.
+KERNELS = {legendre_features: 0, geometric_features: 1, paper_features: 2}
+
+
+def pack(fs: FeatureSet) -> tuple[int, float, float, bool, float, str] | None:
+    """``(code, f0, f1, flag, ref, which)`` of a bound set for :func:`set_features`, or None
+    when its kernel is not one of :data:`KERNELS` (the caller then runs it unbatched)."""
+    try:
+        fn, args = fs.compiled()
+    except InputError:
+        return None
+    code = KERNELS.get(fn)
+    if code == 0:
+        rho, sigma, theta4, ref = args
+        return 0, float(rho), float(sigma), bool(theta4), float(ref), ""
+    if code == 1:
+        which, ref = args
+        return 1, 0.0, 0.0, False, float(ref), str(which)
+    if code == 2:
+        rho, sigma, ref = args
+        return 2, float(rho), float(sigma), False, float(ref), ""
+    return None
+
+
+@kernel
 def _norm(x: np.ndarray) -> float:
     s = 0.0
     for v in x:
@@ -75,8 +129,7 @@ def run_batch(
     intr: np.ndarray,
     box: np.ndarray,
     order: int,
-    fn: object,
-    args: tuple,
+    packed: tuple,
     a_star: float,
     z_star: float,
     s_star: np.ndarray,
@@ -98,6 +151,7 @@ def run_batch(
     The loop of :func:`legvs.runner.run_loop` (same order of operations and rules).
 
     Args:
+        packed: :func:`pack` of the bound feature set.
         gain: ``(4,)``: ``[0, lambda, 0, 0]`` constant or ``[1, l0, linf, l0_slope]`` adaptive.
         interaction: 0 current, 1 desired, 2 mean ``L^``.
         limits: ``(2,)`` ``|v|`` [m/s] and ``|w|`` [rad/s] limits, ``<= 0`` for none.
@@ -137,7 +191,18 @@ def run_batch(
                 code[b] = _OUT_OF_VIEW
                 break
             m = power_sums(xy, order)
-            out, finite = fn(m[:n1, :n1].copy(), False, plane, a_star, z_star, *args)
+            out, finite = set_features(
+                packed[0],
+                m[:n1, :n1].copy(),
+                plane,
+                a_star,
+                z_star,
+                packed[1],
+                packed[2],
+                packed[3],
+                packed[4],
+                packed[5],
+            )
             if not finite:
                 for i in range(k):
                     for j in range(7):
@@ -261,7 +326,11 @@ def simulate_batch(
             yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
         return
     fs, s_star, L_star = goal.features, goal.s_star, goal.L_star
-    fn, args = fs.compiled()
+    packed = pack(fs)
+    if packed is None:
+        for T0 in starts:
+            yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
+        return
     names, angles = fs.names(), np.array(fs.angles(), dtype=np.bool_)
     g = law.gain
     gain = (
@@ -280,7 +349,7 @@ def simulate_batch(
         H0 = np.ascontiguousarray([T.homogeneous for T in part])
         try:
             code, iters, enorm, H_last, bad, v_hist = run_batch(
-                H0, target.points_3d, *box, fs.moment_order(), fn, args, float(fs.a_star),
+                H0, target.points_3d, *box, fs.moment_order(), packed, float(fs.a_star),
                 float(fs.z_star), np.ascontiguousarray(s_star), np.ascontiguousarray(L_star),
                 angles, gain, _INTERACTION[law.interaction], float(law.damping), limits,
                 float(config.dt), int(config.max_iterations), float(config.feature_tol),
