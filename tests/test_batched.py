@@ -60,6 +60,11 @@ CASES = {
         "legendre", SQUARE, 40, (0.1, 0.1, 0.2), (15, 15, 60),
         ServoLaw(gain=1.0, interaction="desired"), RunConfig(dt=0.1, max_iterations=150),
     ),
+    # redundant features (8 features, least squares)
+    "redundant": (
+        "legendre-redundant", QUADRILATERAL, 20, (0.2, 0.2, 0.3), (30, 30, 90),
+        ServoLaw(gain=1.0), RunConfig(dt=0.1, max_iterations=150),
+    ),
 }  # fmt: skip
 
 
@@ -83,7 +88,7 @@ def compared():
 
 def test_batched_runs_equal_single_runs(compared):
     pairs, statuses = compared
-    assert len(pairs) == 290
+    assert len(pairs) == 310
     assert statuses >= {
         "converged",
         "false_equilibrium",

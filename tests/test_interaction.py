@@ -26,6 +26,8 @@ CASES = [
     ("geometric", {"invariants": "pxpy"}),
     ("geometric", {"invariants": "sxsy"}),
     ("geometric", {"invariants": "points5"}),
+    ("legendre-redundant", {}),
+    ("legendre-redundant", {"extra": 3, "orientation": "theta4"}),
 ]
 
 

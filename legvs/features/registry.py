@@ -9,11 +9,13 @@ from legvs.errors import InputError
 from legvs.features.base import FeatureSet
 from legvs.features.geometric import GeometricFeatures
 from legvs.features.legendre import LegendreFeatures, LegendrePaperFeatures
+from legvs.features.redundant import LegendreRedundantFeatures
 
 FEATURE_SETS: dict[str, type[FeatureSet]] = {
     "legendre": LegendreFeatures,
     "legendre-paper": LegendrePaperFeatures,
     "geometric": GeometricFeatures,
+    "legendre-redundant": LegendreRedundantFeatures,
 }
 
 

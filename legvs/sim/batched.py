@@ -40,6 +40,7 @@ from legvs.errors import InputError
 from legvs.features.base import FeatureSet
 from legvs.features.geometric import geometric_features
 from legvs.features.legendre import legendre_features, paper_features
+from legvs.features.redundant import redundant_features
 from legvs.geometry import compose, exp6, inverse_pose
 from legvs.kernel import kernel
 from legvs.linalg import normal_equations_solve
@@ -75,6 +76,7 @@ def set_features(
     flag: bool,
     ref: float,
     which: str,
+    extra: int,
 ) -> tuple[np.ndarray, bool]:
     """The kernel of :meth:`~legvs.features.base.FeatureSet.compiled` for point moments,
     chosen by ``code`` (:data:`KERNELS`) with its arguments packed by :func:`pack`.
@@ -87,15 +89,22 @@ def set_features(
         return legendre_features(m, False, plane, a_star, z_star, f0, f1, flag, ref)
     if code == 1:
         return geometric_features(m, False, plane, a_star, z_star, which, ref)
-    return paper_features(m, False, plane, a_star, z_star, f0, f1, ref)
+    if code == 2:
+        return paper_features(m, False, plane, a_star, z_star, f0, f1, ref)
+    return redundant_features(m, False, plane, a_star, z_star, f0, f1, flag, ref, extra)
 
 
 #: The compiled feature kernels :func:`set_features` can call, by code.
-KERNELS = {legendre_features: 0, geometric_features: 1, paper_features: 2}
+KERNELS = {
+    legendre_features: 0,
+    geometric_features: 1,
+    paper_features: 2,
+    redundant_features: 3,
+}
 
 
-def pack(fs: FeatureSet) -> tuple[int, float, float, bool, float, str] | None:
-    """``(code, f0, f1, flag, ref, which)`` of a bound set for :func:`set_features`, or None
+def pack(fs: FeatureSet) -> tuple[int, float, float, bool, float, str, int] | None:
+    """``(code, f0, f1, flag, ref, which, extra)`` of a bound set for :func:`set_features`, or None
     when its kernel is not one of :data:`KERNELS` (the caller then runs it unbatched)."""
     try:
         fn, args = fs.compiled()
@@ -104,13 +113,16 @@ def pack(fs: FeatureSet) -> tuple[int, float, float, bool, float, str] | None:
     code = KERNELS.get(fn)
     if code == 0:
         rho, sigma, theta4, ref = args
-        return 0, float(rho), float(sigma), bool(theta4), float(ref), ""
+        return 0, float(rho), float(sigma), bool(theta4), float(ref), "", 0
     if code == 1:
         which, ref = args
-        return 1, 0.0, 0.0, False, float(ref), str(which)
+        return 1, 0.0, 0.0, False, float(ref), str(which), 0
     if code == 2:
         rho, sigma, ref = args
-        return 2, float(rho), float(sigma), False, float(ref), ""
+        return 2, float(rho), float(sigma), False, float(ref), "", 0
+    if code == 3:
+        rho, sigma, theta4, ref, extra = args
+        return 3, float(rho), float(sigma), bool(theta4), float(ref), "", int(extra)
     return None
 
 
@@ -202,6 +214,7 @@ def run_batch(
                 packed[3],
                 packed[4],
                 packed[5],
+                packed[6],
             )
             if not finite:
                 for i in range(k):
