@@ -6,7 +6,7 @@ the ``legendre`` set's servo stops where ``s = s*`` exactly, 0.1-0.35 m from the
 *false equilibrium*, docs/statuses.md). There the two sums ``r1 = Lambda21 + Lambda03`` and
 ``r2 = Lambda12 + Lambda30`` agree with the goal while the moments themselves do not (at the
 issue's start: ``Lambda30`` 4.19 vs 4.17, ``Lambda12`` -0.362 vs -0.342, ``Lambda04`` 0.26
-vs 0.12): the image differs by up to 25 px. Adding the complementary combinations
+vs 0.12): the image differs by up to 13 px. Adding the complementary combinations
 ``r3 = Lambda12 - Lambda30`` and ``r4 = Lambda21 - Lambda03`` (and, with ``extra=3``,
 ``r5 = Lambda20 - Lambda02``, the anisotropy in the target's own frame) makes ``s`` an
 (almost) injective function of the pose; the servo law solves the ``(k, 6)`` system by
