@@ -15,6 +15,7 @@ scheduler at ``scheduler``, or a ``LocalCluster``); the rows do not depend on th
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -45,14 +46,22 @@ def run_seed(seed: int, run: int) -> int:
 
 def draw_start(sc: Scenario, seed: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """A random start (translation [m], rpy [deg]) within the sweep ranges, target in view."""
-    from legvs.experiment import prepare
+    from legvs.experiment import _in_view, prepare
+    from legvs.targets import offset_pose
 
     rng = np.random.default_rng(seed)
     t0, r0 = np.array(sc.start.translation), np.array(sc.start.rpy_deg)
     tr, rr = np.array(sc.sweep.translation_range), np.array(sc.sweep.rotation_range_deg)
+    at_goal = dataclasses.replace(sc.start, translation=(0.0,) * 3, rpy_deg=(0.0,) * 3)
+    base = prepare(dataclasses.replace(sc, start=at_goal)) if sc.backend == "kinematic" else None
     for _ in range(200):
         t = t0 + rng.uniform(-1, 1, 3) * tr
         r = r0 + rng.uniform(-1, 1, 3) * rr
+        if base is not None:  # the free-flying camera: prepare's only start check, in view
+            T = offset_pose(base.target, base.T_oc_star, t, r)
+            if not _in_view(base.intrinsics, base.target, T):
+                continue
+            return tuple(float(x) for x in t), tuple(float(x) for x in r)
         cand = _with_start(sc, tuple(t), tuple(r))
         try:
             prepare(cand)
