@@ -116,8 +116,9 @@ def plot_comparison(
 ) -> None:
     """Overlay several runs of one scenario (one per feature set) on shared axes."""
     fig, axs = plt.subplots(2, 3, figsize=(10, 5.6))
-    for k, (name, tr) in enumerate(runs.items()):
+    for k, (key, tr) in enumerate(runs.items()):
         c, t = f"C{k}", tr.t
+        name = f"{key} ({tr.status})"  # e.g. false_equilibrium shows in every legend
         axs[0, 0].semilogy(t, np.maximum(np.linalg.norm(tr.error, axis=1), 1e-12), c, label=name)
         axs[0, 1].semilogy(t, np.maximum(tr.translation_error * 1e3, 1e-6), c, label=name)
         axs[0, 2].semilogy(t, np.maximum(tr.rotation_error, 1e-6), c, label=name)
