@@ -1,11 +1,12 @@
 """The "Convergence domain" section of docs/RESULTS.md: basins of attraction per feature set.
 
     python scripts/basin_report.py [--grid 21] [--rings 10] [--ring-runs 50] [--runs 200]
-                                   [--workers 2] [--quick] [--options legendre:...]
+                                   [--workers 2] [--quick] [--features A,B] [--set K=V] [--no-docs]
 
 For the quadrilateral and the square of four points (free-flying camera, noise-free, start
 0.1 m behind the goal, gain 0.5, L^ mean, |s - s*| < 1e-6, 1,500 iterations), and for
-``legendre`` against both geometric sets:
+``legendre`` (and ``legendre-redundant``, docs/false-equilibria.md) against both geometric
+sets:
 
 1. ``legvs basin`` over the slices tx:pitch, tz:yaw, roll:pitch of +-(0.2, 0.2, 0.3) m and
    +-(30, 30, 90) deg, and rings of random starts up to that box (heat maps and rates);
@@ -68,7 +69,9 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="grid 7, 3 rings of 10, 30 runs")
     ap.add_argument("--out", default=str(ROOT / "runs" / "basin-report"))
-    ap.add_argument("--features", default="legendre,geometric,geometric:invariants=pxpy")
+    ap.add_argument(
+        "--features", default="legendre,legendre-redundant,geometric,geometric:invariants=pxpy"
+    )
     ap.add_argument("--set", action="append", default=[], help="scenario override")
     ap.add_argument("--no-docs", action="store_true", help="do not touch docs/")
     args = ap.parse_args()
