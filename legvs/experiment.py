@@ -106,9 +106,14 @@ def _robot(sc: Scenario) -> RobotDescription:
     return desc
 
 
-def _check_in_view(world: World, T_oc: pin.SE3, key: str, source: str) -> None:
+def in_view(world: World, T_oc: pin.SE3) -> bool:
+    """True when the camera at ``T_oc`` (target frame) sees every point of the target."""
     p = transform_points(T_oc.inverse(), world.target.target.points_3d)
-    if not (bool(np.all(p[:, 2] > 1e-3)) and world.camera.intrinsics.in_view(project(p))):
+    return bool(np.all(p[:, 2] > 1e-3)) and world.camera.intrinsics.in_view(project(p))
+
+
+def _check_in_view(world: World, T_oc: pin.SE3, key: str, source: str) -> None:
+    if not in_view(world, T_oc):
         raise InputError(
             f"{source}: {key}: expected a pose with the whole target in view, "
             f"got camera at {np.round(T_oc.translation, 3).tolist()} m (target frame)"
@@ -163,6 +168,8 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         c.translation_tol,
         c.rotation_tol,
         c.divergence,
+        c.goal_translation_tol,
+        c.goal_rotation_tol,
     )
     try:  # the goal is placed from the target's centroid: its moments must exist
         T_star = offset_pose(

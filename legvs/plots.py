@@ -139,8 +139,9 @@ def _plot_comparison(
     runs: Mapping[str, Trajectory], stem: Path, title: str, formats: tuple[str, ...]
 ) -> None:
     fig, axs = _figure()
-    for k, (name, tr) in enumerate(runs.items()):
+    for k, (key, tr) in enumerate(runs.items()):
         c, t = f"C{k}", tr.t
+        name = f"{key} ({tr.status})"  # e.g. false_equilibrium shows in every legend
         axs[0, 0].semilogy(t, np.maximum(np.linalg.norm(tr.error, axis=1), 1e-12), c, label=name)
         axs[0, 1].semilogy(t, np.maximum(tr.translation_error * 1e3, 1e-6), c, label=name)
         axs[0, 2].semilogy(t, np.maximum(tr.rotation_error, 1e-6), c, label=name)

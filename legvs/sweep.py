@@ -147,20 +147,25 @@ def velocity_noise(v_c: np.ndarray) -> tuple[float, float]:
     return float(np.linalg.norm(sd[:3])), float(np.linalg.norm(sd[3:]))
 
 
-def run_job(job: Job) -> dict[str, Any]:
-    """Run one cell and return its table row (never raises for a failing run)."""
-    from legvs.experiment import prepare, simulate
-
-    job = _seen_start(job)  # a rendering backend: redraw a start its first frame misses
+def job_scenario(job: Job) -> Scenario:
+    """The scenario of one cell: its features, noise level, seed and start."""
     name, options = parse_feature_spec(job.features)
     base = job.scenario
-    sc = dataclasses.replace(
+    return dataclasses.replace(
         _with_start(base, job.translation, job.rpy_deg),
         features=dataclasses.replace(
             base.features, set=name, options={**base.features.options, **options}
         ),
         noise=dataclasses.replace(base.noise, pixel_sigma=job.noise_px, seed=job.seed),
     )
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Run one cell and return its table row (never raises for a failing run)."""
+    from legvs.experiment import prepare, simulate
+
+    job = _seen_start(job)  # a rendering backend: redraw a start its first frame misses
+    sc = job_scenario(job)
     row: dict[str, Any] = {
         "run": job.run,
         "seed": job.seed,
@@ -268,6 +273,10 @@ def _read_meta(path: Path) -> dict[str, Any] | None:
 def _results(
     jobs: list[Job], executor: str, workers: int, scheduler: str | None
 ) -> Iterable[dict[str, Any]]:
+    # free-flying noise-free cells run in batches of the compiled loop (legvs.sweep_batch)
+    from legvs.sweep_batch import group_jobs, run_unit
+
+    units = group_jobs(jobs, workers)
     if executor == "dask":
         try:
             from dask.distributed import Client, LocalCluster
@@ -285,21 +294,21 @@ def _results(
             )
         )
         with Client(scheduler or cluster) as client:
-            futures = client.map(run_job, jobs, pure=False)
+            futures = client.map(run_unit, units, pure=False)
             for fut in dask_completed(futures):
-                yield fut.result()
+                yield from fut.result()
         if cluster is not None:
             cluster.close()
         return
     if workers <= 1:
-        for job in jobs:
-            yield run_job(job)
+        for unit in units:
+            yield from run_unit(unit)
         return
     pool = ProcessPoolExecutor(max_workers=workers, initializer=ignore_stop_signals)
     try:
-        futs = [pool.submit(run_job, job) for job in jobs]
+        futs = [pool.submit(run_unit, unit) for unit in units]
         for fut in as_completed(futs):
-            yield fut.result()
+            yield from fut.result()
     except BaseException:  # Ctrl-C, SIGTERM, a closed generator: stop the workers now
         _stop_pool(pool)
         raise
@@ -376,26 +385,45 @@ def _run_locked(
                 "different ones; use another --out"
             )
     records.write_json(meta_path, meta)
-    found = _read(table)
-    if not found.clean or not table.exists():  # drop a torn last row and duplicates first
-        _write_rows(table, sorted(found.rows, key=_key))
-    done = {_key(r) for r in found.rows}
-    todo = {j.key: j for j in plan(sc, runs, features, noises, seed) if j.key not in done}
-    jobs = list(todo.values())  # a cell requested twice (--noise 0,0.0) runs once
-    with Appender(table, COLUMNS) as rows_out:
-        for k, row in enumerate(_results(jobs, executor, workers, scheduler)):
-            if row["status"] == "interrupted":  # a run in this process saw the Ctrl-C:
-                raise KeyboardInterrupt  # stop the sweep; that cell runs again on resume
-            rows_out.add(row)  # a row on disk as soon as its run ends: resumable
-            if progress is not None:
-                progress(k + 1, len(jobs))
-    rows = sorted(read_rows(table), key=_key)
-    _write_rows(table, rows)
+    done = {_key(r) for r in _read(table).rows}
+    jobs = [j for j in plan(sc, runs, features, noises, seed) if j.key not in done]
+    rows = run_table(table, jobs, executor, workers, scheduler, progress)
     wanted = {(i, f, float(x)) for i in range(runs) for f in features for x in noises}
     rows = [r for r in rows if _key(r) in wanted]  # this request's cells only
     summary = summarize(rows)
     records.write_json(out / "summary.json", summary)
     records.write_text(out / "summary.md", summary_markdown(summary))
+    return rows
+
+
+def run_table(
+    table: Path,
+    jobs: Sequence[Job],
+    executor: str = "processes",
+    workers: int = 2,
+    scheduler: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run the cells of ``jobs`` missing from the CSV ``table``; returns all its rows, sorted.
+
+    A torn last row and duplicates are dropped first; each row is appended as soon as its
+    run ends (resumable); a cell requested twice runs once; the table is rewritten sorted,
+    atomically. The caller holds the folder's lock.
+    """
+    found = _read(table)
+    if not found.clean or not table.exists():  # drop a torn last row and duplicates first
+        _write_rows(table, sorted(found.rows, key=_key))
+    done = {_key(r) for r in found.rows}
+    todo = list({j.key: j for j in jobs if j.key not in done}.values())
+    with Appender(table, COLUMNS) as rows_out:
+        for k, row in enumerate(_results(todo, executor, workers, scheduler)):
+            if row["status"] == "interrupted":  # a run in this process saw the Ctrl-C:
+                raise KeyboardInterrupt  # stop; that cell runs again on resume
+            rows_out.add(row)  # a row on disk as soon as its run ends: resumable
+            if progress is not None:
+                progress(k + 1, len(todo))
+    rows = sorted(read_rows(table), key=_key)
+    _write_rows(table, rows)
     return rows
 
 

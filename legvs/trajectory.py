@@ -8,6 +8,7 @@ import numpy as np
 
 STATUSES: tuple[str, ...] = (
     "converged",
+    "false_equilibrium",
     "max_iterations",
     "target_lost",
     "diverged",

@@ -136,9 +136,17 @@ def full_sweep(tmp_path_factory) -> Path:
 
 
 def resume(folder: Path, monkeypatch, noises=(0.0, 0.5)) -> list:
+    from legvs import sweep_batch
+
     calls = []
-    real = sweep.run_job
-    monkeypatch.setattr(sweep, "run_job", lambda job: calls.append(job.key) or real(job))
+    real = sweep_batch.run_unit  # every cell runs through it (alone or in a batch)
+
+    def counted(unit):
+        rows = real(unit)
+        calls.extend(sweep._key(r) for r in rows)
+        return rows
+
+    monkeypatch.setattr(sweep_batch, "run_unit", counted)
     sweep.run_sweep(from_mapping(TINY, "tiny"), folder, 2, ("legendre",), noises, 4, 1)
     return calls
 

@@ -23,6 +23,7 @@ FEATURE_SETS: dict[str, str] = {
     "legendre": "legvs.features.legendre:LegendreFeatures",
     "legendre-paper": "legvs.features.legendre:LegendrePaperFeatures",
     "geometric": "legvs.features.geometric:GeometricFeatures",
+    "legendre-redundant": "legvs.features.redundant:LegendreRedundantFeatures",
 }
 
 
