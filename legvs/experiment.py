@@ -254,6 +254,7 @@ def simulate(
     ends, and the backend is closed after them (with interrupts held: an interrupt during
     the closing is the end of a finished run, and does not lose its record).
     """
+    from legvs import signals
     from legvs.signals import deferred
 
     backend = exp.plan.build(exp.features.moment_order())
@@ -275,7 +276,12 @@ def simulate(
                 f"desired: expected the target measured at the desired pose, got: {exc}"
             ) from None
         backend.reset(exp.plan.start)
+        before = signals.received()
         tr = run_loop(backend, goal, exp.law, exp.config, step)
+        if tr.status == "failed" and signals.received() > before:
+            # an interrupt that landed in compiled code, which raised "SystemError: ...
+            # returned a result with an exception set" instead of KeyboardInterrupt
+            tr = dataclasses.replace(tr, status="interrupted", message="interrupted by the user")
     finally:
         with contextlib.suppress(KeyboardInterrupt), deferred():  # closing is not cut short
             try:
@@ -306,6 +312,7 @@ def execute(
         legvs.signals.Interrupted: an interrupt cut the plots short (the record is written
             and ``summary.json`` lists ``"incomplete": ["plots"]``).
     """
+    from legvs import signals
     from legvs.records import FolderLock
 
     def on_iteration(k: int, obs: Observation) -> None:
@@ -321,9 +328,15 @@ def execute(
                 return Recorder(backend, directory, exp.outputs.fps)
 
             factories.append(recorder)
+        before = signals.received()
         try:
             tr = simulate(exp, on_iteration, factories)
         except KeyboardInterrupt:  # while the backend starts or the goal is taught
+            tr = empty_trajectory("interrupted", "interrupted during start-up (nothing ran)")
+        except Exception:
+            if signals.received() == before:
+                raise
+            # the interrupt landed in compiled code, which raised something else instead
             tr = empty_trajectory("interrupted", "interrupted during start-up (nothing ran)")
         limits = exp.plan.joint_limits
         summary = write_outputs(exp, tr, directory)

@@ -5,10 +5,10 @@ Two guarantees, one helper each:
 * **Atomic files.** Every file legvs writes goes to a temporary file in the same folder
   (``.<stem>.tmp<pid>-<n><suffix>``, same suffix so that libraries choosing a format by
   extension still do), is flushed to disk, then renamed over the final name with
-  :func:`os.replace`, which POSIX makes atomic: a reader, a crash or a full disk leaves
-  either the previous file or the new one, never a torn one. :func:`replacing` gives the
-  temporary path (for NumPy, Matplotlib, OpenCV), :func:`atomic_open` a text handle and
-  :func:`write_text` / :func:`write_json` one call.
+  :func:`os.replace` (and the folder flushed), which POSIX makes atomic: a reader, a
+  crash or a full disk leaves either the previous file or the new one, never a torn one.
+  :func:`replacing` gives the temporary path (for NumPy, Matplotlib, OpenCV),
+  :func:`atomic_open` a text handle and :func:`write_text` / :func:`write_json` one call.
 * **One writer per folder.** :class:`FolderLock` holds an exclusive ``flock`` on
   ``<folder>/.legvs.lock`` for as long as a run or a sweep writes there. A second writer is
   refused at once with a one-line :class:`~legvs.errors.InputError` naming the folder and
@@ -66,6 +66,7 @@ def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
         yield tmp
         _fsync(tmp)
         os.replace(tmp, final)
+        _fsync(final.parent)  # the rename itself survives a power cut
     except OSError as exc:
         raise InputError(f"{final}: expected a writable file, got {_reason(exc)}") from None
     finally:

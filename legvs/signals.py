@@ -24,8 +24,22 @@ class Interrupted(KeyboardInterrupt):
     """An interrupt that says what it cut short (its message is shown on stderr)."""
 
 
+_received = [0]  # stop signals seen by terminate_as_interrupt's handler
+
+
 def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
+    _received[0] += 1
     raise KeyboardInterrupt
+
+
+def received() -> int:
+    """How many stop signals the handler of :func:`terminate_as_interrupt` has raised.
+
+    Compiled code (Numba) that a :class:`KeyboardInterrupt` lands in may turn it into
+    another exception (``SystemError: ... returned a result with an exception set``);
+    comparing this count before and after tells that such a failure was an interrupt.
+    """
+    return _received[0]
 
 
 def _main_thread() -> bool:
@@ -36,17 +50,19 @@ def _main_thread() -> bool:
 def terminate_as_interrupt() -> Iterator[None]:
     """Within the block, SIGTERM raises :class:`KeyboardInterrupt` like Ctrl-C does.
 
-    The previous handler is restored on exit. Outside the main thread this does nothing
-    (Python delivers signals to the main thread only).
+    Both signals are counted (:func:`received`). The previous handlers are restored on
+    exit. Outside the main thread this does nothing (Python delivers signals to the main
+    thread only).
     """
     if not _main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    previous = {s: signal.signal(s, _raise_interrupt) for s in STOP_SIGNALS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 @contextlib.contextmanager

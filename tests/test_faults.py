@@ -501,3 +501,21 @@ def test_11_yaml_details_and_names_confined_to_runs(tmp_path, capsys, monkeypatc
     assert cli.main(["run", str(path), "--set", "name=plain"]) == 0
     (folder,) = (tmp_path / "runs").iterdir()
     assert folder.name.startswith("plain-legendre-")
+
+
+def test_5_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(monkeypatch):
+    """Numba turns a KeyboardInterrupt landing in a kernel into a SystemError."""
+    from legvs import experiment, signals
+
+    def loop(*args, **kw):
+        with pytest.raises(KeyboardInterrupt):
+            signals._raise_interrupt(signal.SIGTERM, None)  # what the handler does
+        return experiment.empty_trajectory("failed", "SystemError: ... with an exception set")
+
+    exp = experiment.prepare(from_mapping(TINY, "tiny"))
+    monkeypatch.setattr(experiment, "run_loop", loop)
+    assert experiment.simulate(exp).status == "interrupted"
+    monkeypatch.setattr(
+        experiment, "run_loop", lambda *a, **k: experiment.empty_trajectory("failed", "bug")
+    )
+    assert experiment.simulate(exp).status == "failed"  # a real failure stays one

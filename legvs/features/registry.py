@@ -58,7 +58,8 @@ def make_feature_set(name: str, options: Mapping[str, object] | None = None) -> 
     for key, value in (options or {}).items():
         if key not in fields:
             raise InputError(
-                f"options: expected one of {sorted(fields)} for set {name!r}, got {quote(key)}"
+                f"options.{str(key)[:80]}: expected one of {sorted(fields)} for set {name!r}, "
+                f"got {quote(key)}"
             )
         default = fields[key].default
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
