@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
-from test_interaction import moments_of, observe
+from helpers import moments_of, observe
 
 from legvs.errors import DegenerateError, InputError
 from legvs.features import make_feature_set

@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import generic_pose, random_polygon
+from helpers import generic_pose, moments_of, observe, random_polygon
 
 from legvs.features import FEATURE_SETS, make_feature_set, wrap_angle
-from legvs.moments import moment_interaction, points_moments, polygon_moments
+from legvs.moments import moment_interaction
 from legvs.targets import QUADRILATERAL
 
 N_POSES = 20
@@ -27,21 +27,6 @@ CASES = [
     ("geometric", {"invariants": "sxsy"}),
     ("geometric", {"invariants": "points5"}),
 ]
-
-
-def observe(T_wc: pin.SE3, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Independent projection: normalized points and plane (A, B, C) of z_w = 0."""
-    R, t = T_wc.rotation, T_wc.translation
-    P = np.c_[pts, np.zeros(len(pts))]
-    Pc = (P - t) @ R  # R^T (P - t)
-    xy = Pc[:, :2] / Pc[:, 2:]
-    n = R.T @ np.array([0.0, 0.0, 1.0])
-    d = n @ (-(R.T @ t))
-    return xy, n / d
-
-
-def moments_of(xy: np.ndarray, kind: str, order: int):
-    return points_moments(xy, order) if kind == "points" else polygon_moments(xy, order)
 
 
 def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:

@@ -35,7 +35,7 @@ def test_condition_numbers_of_a_stack(rng):
 
 
 def test_batched_pose_errors_match_the_rotation_angle(rng):
-    T_star = pin.SE3.Random()
+    T_star = pin.exp6(pin.Motion(rng.normal(size=6)))  # seeded (SE3.Random is not)
     poses = [T_star * pin.exp6(pin.Motion(rng.normal(size=6) * 0.3)) for _ in range(8)]
     et, er = pose_errors(np.array([T.homogeneous for T in poses]), T_star)
     for T, t_err, r_err in zip(poses, et, er, strict=True):

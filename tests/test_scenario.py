@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import shutil
 import subprocess
 import sys
@@ -197,6 +198,8 @@ def test_view_runs_the_servo_in_mujocos_viewer(tmp_path):
         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
     )  # fmt: skip
     try:
+        ready, _, _ = select.select([xvfb.stdout], [], [], 60)  # Xvfb may fail to start
+        assert ready, "Xvfb printed no display within 60 s"
         display = ":" + xvfb.stdout.readline().strip()
         env = dict(os.environ, DISPLAY=display)
         env.pop("MUJOCO_GL", None)
@@ -207,7 +210,7 @@ def test_view_runs_the_servo_in_mujocos_viewer(tmp_path):
         )  # fmt: skip
     finally:
         xvfb.terminate()
-        xvfb.wait()
+        xvfb.wait(timeout=30)
     assert res.returncode == 1, res.stderr  # 20 iterations: not converged, but ran
     assert "max_iterations: 20 iterations" in res.stdout
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())  # recorded as `run`

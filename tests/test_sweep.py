@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import threading
 
 import pytest
 import yaml
@@ -90,9 +91,21 @@ def test_dask_local_cluster_gives_the_same_rows(tmp_path):
     pytest.importorskip("dask.distributed")
     sc = scenario()
     sweep.run_sweep(sc, tmp_path / "p", 2, ("legendre",), (0.0, 1.0), seed=3, workers=2)
-    sweep.run_sweep(
-        sc, tmp_path / "d", 2, ("legendre",), (0.0, 1.0), seed=3, workers=2, executor="dask"
-    )
+    errors = []
+
+    def dask_sweep():
+        try:
+            sweep.run_sweep(
+                sc, tmp_path / "d", 2, ("legendre",), (0.0, 1.0), seed=3, workers=2, executor="dask"
+            )
+        except BaseException as exc:  # reported below
+            errors.append(exc)
+
+    worker = threading.Thread(target=dask_sweep, daemon=True)  # a hung cluster fails the test
+    worker.start()
+    worker.join(timeout=300)
+    assert not worker.is_alive(), "the Dask sweep did not finish within 300 s"
+    assert not errors, errors
     assert table(tmp_path / "p") == table(tmp_path / "d")
 
 

@@ -1,0 +1,50 @@
+"""Helpers shared by several test modules (generic poses and targets, an independent projection).
+
+Imported as ``helpers`` (``conftest.py`` puts this folder on ``sys.path``), never from another
+test module, so that collection works under every pytest import mode.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from legvs.moments import points_moments, polygon_moments
+
+
+def random_rotation(rng: np.random.Generator, max_deg: float) -> np.ndarray:
+    """A rotation of random axis and angle up to ``max_deg``."""
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    return pin.exp3(axis * np.radians(rng.uniform(0.3 * max_deg, max_deg)))
+
+
+def generic_pose(rng: np.random.Generator, center: np.ndarray, max_deg: float = 40.0) -> pin.SE3:
+    """Camera looking at ``center`` (on the plane z = 0) from 0.5-1 m, tilted up to ``max_deg``."""
+    R = random_rotation(rng, max_deg)
+    depth = rng.uniform(0.5, 1.0)
+    offset = rng.uniform(-0.05, 0.05, 3)
+    p = np.array([center[0], center[1], 0.0]) - R[:, 2] * depth + offset
+    return pin.SE3(R, p)
+
+
+def random_polygon(rng: np.random.Generator, n: int = 6) -> np.ndarray:
+    """A random star-shaped (hence simple) polygon around the origin, CCW, ~0.15 m."""
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+    r = rng.uniform(0.08, 0.2, n)
+    return np.c_[r * np.cos(ang), r * np.sin(ang)] + rng.uniform(-0.03, 0.03, 2)
+
+
+def observe(T_wc: pin.SE3, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Independent projection: normalized points and plane (A, B, C) of z_w = 0."""
+    R, t = T_wc.rotation, T_wc.translation
+    P = np.c_[pts, np.zeros(len(pts))]
+    Pc = (P - t) @ R  # R^T (P - t)
+    xy = Pc[:, :2] / Pc[:, 2:]
+    n = R.T @ np.array([0.0, 0.0, 1.0])
+    d = n @ (-(R.T @ t))
+    return xy, n / d
+
+
+def moments_of(xy: np.ndarray, kind: str, order: int):
+    return points_moments(xy, order) if kind == "points" else polygon_moments(xy, order)
