@@ -19,7 +19,9 @@ from legvs.targets import (
     offset_pose,
 )
 
-TOL_T, TOL_R = 5e-4, 0.05  # [m], [deg]
+# Converged means |s - s*| < 1e-6; these runs then end within 1e-7 m and 7e-6 deg of the
+# goal (measured: 4e-8 .. 1e-7 m, 0 .. 6.6e-6 deg), so a goal biased by a micrometre fails.
+TOL_T, TOL_R = 5e-7, 5e-5  # [m], [deg]
 
 
 def test_integration_is_exact_for_a_constant_twist():
@@ -74,7 +76,7 @@ def test_geometric_converges_for_the_quadrilateral(start):
 
 def test_legendre_region_converges():
     tr = run("legendre", QUADRILATERAL, "region", starts(QUADRILATERAL, "region")["ER2"], gain=0.5)
-    assert tr.converged and tr.translation_error[-1] < TOL_T
+    assert tr.converged and tr.translation_error[-1] < TOL_T and tr.rotation_error[-1] < TOL_R
 
 
 def test_target_lost_is_a_status():
@@ -106,3 +108,23 @@ def test_record_has_one_row_per_iteration(interaction):
     assert tr.L.shape == (n, 6, 6)
     L_hat = {"current": tr.L, "desired": tr.L_star, "mean": 0.5 * (tr.L + tr.L_star)}[interaction]
     assert np.allclose(tr.condition, np.linalg.cond(np.broadcast_to(L_hat, tr.L.shape)))
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.5, 2.0])
+def test_image_noise_has_the_requested_standard_deviation(sigma):
+    """The free-flying camera's pixel noise: zero-mean, standard deviation sigma [px]."""
+    from legvs.runner import DEFAULT_INTRINSICS
+    from legvs.sim.kinematic import FreeFlyingCamera
+
+    tg = PointsTarget(QUADRILATERAL)
+    T = offset_pose(tg, desired_pose(tg), [0.02, -0.01, -0.2], [5, -5, 10])
+    cam = FreeFlyingCamera(tg, T, DEFAULT_INTRINSICS, 2, noise_px=sigma, seed=11)
+    exact = DEFAULT_INTRINSICS.to_pixels(cam.observe(noisy=False).xy)
+    d = np.array([DEFAULT_INTRINSICS.to_pixels(cam.observe().xy) - exact for _ in range(500)])
+    if sigma == 0:
+        assert np.array_equal(d, np.zeros_like(d))
+        return
+    # 4000 samples: the sample sd is within 3 % of sigma (5 standard errors), mean ~ 0.
+    assert d.std() == pytest.approx(sigma, rel=0.03)
+    assert abs(d.mean()) < 5 * sigma / np.sqrt(d.size)
+    assert d[..., 0].std() == pytest.approx(d[..., 1].std(), rel=0.08)  # same in u and v

@@ -66,3 +66,33 @@ def test_noise_is_seeded():
     b = detect_dots(img, 4, INTR, 3, cfg, np.random.default_rng(3))
     c = detect_dots(img, 4, INTR, 3, cfg, np.random.default_rng(4))
     assert np.array_equal(a.uv, b.uv) and not np.array_equal(a.uv, c.uv)
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.5])
+def test_centroid_noise_has_the_requested_standard_deviation(sigma):
+    uv = np.array([[100.3, 120.7], [400.55, 80.2], [300.1, 400.9], [550.8, 300.4]])
+    img = frame_with_discs(uv)
+    cfg = VisionConfig(centroid_noise_px=sigma)
+    rng = np.random.default_rng(5)
+    exact = detect_dots(img, 4, INTR, 3, VisionConfig()).uv
+    d = np.array([detect_dots(img, 4, INTR, 3, cfg, rng).uv - exact for _ in range(300)])
+    if sigma == 0:
+        assert np.array_equal(d, np.zeros_like(d))
+    else:  # 2400 samples: within 4 % of sigma (about 5 standard errors)
+        assert d.std() == pytest.approx(sigma, rel=0.04) and abs(d.mean()) < 0.05 * sigma
+
+
+def test_frame_noise_has_the_requested_standard_deviation():
+    """Grey-level noise of sigma on a flat grey frame: with a fixed threshold 20 levels below,
+    the ink fraction is the Gaussian tail P(n < -19) (levels are floored), which gives sigma."""
+    from math import erf, sqrt
+
+    from legvs.vision import ink_mask
+
+    grey = np.full((480, 640, 3), 128, np.uint8)
+    assert not ink_mask(grey, VisionConfig(threshold=108)).any()  # sigma = 0: nothing
+    for sigma in (8.0, 12.0):
+        cfg = VisionConfig(frame_noise=sigma, threshold=108)
+        mask = ink_mask(grey, cfg, np.random.default_rng(9))
+        tail = 0.5 * (1 + erf(-19 / (sigma * sqrt(2))))
+        assert mask.mean() == pytest.approx(tail, rel=0.06)  # about 4 standard errors
