@@ -15,7 +15,7 @@ from helpers import generic_pose, moments_of, observe, random_polygon
 
 from legvs.features import FEATURE_SETS, make_feature_set, wrap_angle
 from legvs.moments import moment_interaction
-from legvs.targets import QUADRILATERAL
+from legvs.targets import QUADRILATERAL, SQUARE
 
 N_POSES = 20
 
@@ -72,9 +72,13 @@ def test_raw_moment_interaction(kind, rng):
         assert np.all(np.abs(L - L_fd) <= 1e-6 * np.abs(L_fd) + 1e-9 * scale), kind
 
 
-def check_feature_set(fs, kind: str, rng: np.random.Generator, label: str) -> None:
-    """Bind ``fs`` at the quadrilateral's goal; ``L_s`` vs finite differences at N_POSES poses."""
-    pts = QUADRILATERAL if kind == "region" else np.r_[QUADRILATERAL, [[0.05, 0.02]]]
+def check_feature_set(
+    fs, kind: str, rng: np.random.Generator, label: str, pts: np.ndarray | None = None
+) -> None:
+    """Bind ``fs`` at the goal of ``pts`` (default: the quadrilateral, plus a fifth dot for
+    points); ``L_s`` vs finite differences at N_POSES poses."""
+    if pts is None:
+        pts = QUADRILATERAL if kind == "region" else np.r_[QUADRILATERAL, [[0.05, 0.02]]]
     T_star = pin.SE3(np.eye(3), np.r_[pts.mean(0), -0.5])
     xy_star, _ = observe(T_star, pts)
     bound = fs.bind(moments_of(xy_star, kind, fs.moment_order()), 0.5)
@@ -86,8 +90,9 @@ def check_feature_set(fs, kind: str, rng: np.random.Generator, label: str) -> No
         fv = bound.evaluate(moments_of(xy, kind, bound.moment_order()), plane)
         ang = np.asarray(fv.angles)
 
-        def value(Tm, fv=fv, ang=ang, plane=plane):
-            s = bound.evaluate(moments_of(observe(Tm, pts)[0], kind, bound.moment_order()), plane).s
+        def value(Tm, fv=fv, ang=ang):
+            xy_m, plane_m = observe(Tm, pts)  # the moved pose's own image and plane
+            s = bound.evaluate(moments_of(xy_m, kind, bound.moment_order()), plane_m).s
             d = s - fv.s
             d[ang] = wrap_angle(d[ang])
             return fv.s + d
@@ -101,6 +106,17 @@ def check_feature_set(fs, kind: str, rng: np.random.Generator, label: str) -> No
 @pytest.mark.parametrize("kind", ["points", "region"])
 def test_feature_interaction_matrices(name, options, kind, rng):
     check_feature_set(make_feature_set(name, options), kind, rng, f"{name} {options}")
+
+
+@pytest.mark.parametrize("kind", ["points", "region"])
+def test_theta4_interaction_on_the_square(kind, rng):
+    """The square's set (orientation theta4, chosen by auto) against finite differences."""
+    fs = make_feature_set("legendre")
+    pts = SQUARE
+    bound = fs.bind(moments_of(observe(pin.SE3(np.eye(3), np.r_[pts.mean(0), -0.5]), pts)[0],
+                               kind, 5), 0.5)  # fmt: skip
+    assert bound.names()[-1] == "theta4"
+    check_feature_set(fs, kind, rng, f"legendre theta4 {kind}", pts=pts)
 
 
 def test_every_registered_set_is_checked():
