@@ -48,3 +48,19 @@ def observe(T_wc: pin.SE3, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def moments_of(xy: np.ndarray, kind: str, order: int):
     return points_moments(xy, order) if kind == "points" else polygon_moments(xy, order)
+
+
+def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
+    """d value(T_wc exp6(t e_j)) / dt at t = 0, Richardson-extrapolated central differences."""
+
+    def central(step: float) -> np.ndarray:
+        cols = []
+        for j in range(6):
+            e = np.zeros(6)
+            e[j] = step
+            fp = value(T_wc * pin.exp6(pin.Motion(e)))
+            fm = value(T_wc * pin.exp6(pin.Motion(-e)))
+            cols.append((fp - fm) / (2 * step))
+        return np.array(cols).T
+
+    return (4 * central(h / 2) - central(h)) / 3

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import generic_pose, moments_of, observe
+from helpers import fd_jacobian, generic_pose, moments_of, observe
 from numpy.polynomial import legendre as npleg
 
 from legvs.features import make_feature_set
@@ -116,3 +116,56 @@ def test_theta4_and_r1_on_the_square_rolled_about_the_optical_axis():
     r1, r2 = legendre_r(xy, s["theta"], 0.1, 0.1)
     assert (s["r1"], s["r2"]) == pytest.approx((r1, r2), rel=1e-9, abs=1e-12)
     assert (s["r1"], s["r2"]) == pytest.approx((s_star["r1"], s_star["r2"]), abs=1e-9)  # a roll
+
+
+def features_json(req: dict) -> dict:
+    """``legvs features --json`` on one request, in process."""
+    import io
+    import json
+
+    from legvs.features.protocol import serve
+
+    out = io.StringIO()
+    assert serve(io.StringIO(json.dumps(req)), out) == 0
+    return json.loads(out.getvalue())
+
+
+@pytest.mark.parametrize("kind", ["points", "region"])
+def test_features_json_values_and_L_at_a_generic_pose(kind):
+    """A current view that differs from the desired one: s and s* by definition, error = s - s*,
+    and L against finite differences of the response's own s over camera motions."""
+    rng = np.random.default_rng(3)
+    pts = QUADRILATERAL
+    T_star = goal(pts)
+    T = generic_pose(rng, pts.mean(0))
+    xy_star, plane_star = observe(T_star, pts)
+
+    def request(Tm: pin.SE3) -> dict:
+        xy, plane = observe(Tm, pts)
+        return {"set": "geometric", "kind": kind, "points": xy.tolist(), "plane": plane.tolist(),
+                "options": {"invariants": "pxpy"},
+                "desired": {"points": xy_star.tolist(), "plane": plane_star.tolist(),
+                            "z": 0.5}}  # fmt: skip
+
+    r = features_json(request(T))
+    s, s_star = np.array(r["s"]), np.array(r["s_star"])
+    assert r["names"] == ["xn", "yn", "an", "Px", "Py", "alpha"]
+    assert np.linalg.norm(s - s_star) > 0.05  # really another view
+    err = s - s_star
+    err[5] = wrapped(err[5], 2 * np.pi)
+    assert np.allclose(r["error"], err, atol=1e-12)
+    xy, _ = observe(T, pts)
+    if kind == "points":  # the discrete definitions (regions: tested in test_moments)
+        c1, s1 = central(xy, 2, 0) - central(xy, 0, 2), 2 * central(xy, 1, 1)
+        assert s[3] == pytest.approx((c1**2 + s1**2) / (central(xy, 2, 0) + central(xy, 0, 2)) ** 2)
+        a, a_star = (central(v, 2, 0) + central(v, 0, 2) for v in (xy, xy_star))
+        assert s[2] == pytest.approx(0.5 * np.sqrt(a_star / a), rel=1e-12)
+
+    def value(Tm: pin.SE3) -> np.ndarray:
+        v = np.array(features_json(request(Tm))["s"])
+        v[5] = s[5] + wrapped(v[5] - s[5], 2 * np.pi)
+        return v
+
+    L, L_fd = np.array(r["L"]), fd_jacobian(value, T)
+    assert np.all(np.abs(L - L_fd) <= 1e-5 * np.abs(L_fd) + 1e-8), (L, L_fd)
+    assert np.linalg.matrix_rank(np.array(r["L_star"])) == 6

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import generic_pose, moments_of, observe, random_polygon
+from helpers import fd_jacobian, generic_pose, moments_of, observe, random_polygon
 
 from legvs.features import FEATURE_SETS, make_feature_set, wrap_angle
 from legvs.moments import moment_interaction
@@ -27,22 +27,6 @@ CASES = [
     ("geometric", {"invariants": "sxsy"}),
     ("geometric", {"invariants": "points5"}),
 ]
-
-
-def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
-    """d value(T_wc exp6(t e_j)) / dt at t = 0, Richardson-extrapolated central differences."""
-
-    def central(step: float) -> np.ndarray:
-        cols = []
-        for j in range(6):
-            e = np.zeros(6)
-            e[j] = step
-            fp = value(T_wc * pin.exp6(pin.Motion(e)))
-            fm = value(T_wc * pin.exp6(pin.Motion(-e)))
-            cols.append((fp - fm) / (2 * step))
-        return np.array(cols).T
-
-    return (4 * central(h / 2) - central(h)) / 3
 
 
 def assert_close(L: np.ndarray, L_fd: np.ndarray, label: str) -> None:

@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 import yaml
@@ -170,12 +171,24 @@ def test_compare_and_arm_video_at_320(tmp_path):
     )
     out = tmp_path / "arm"
     assert cli.main(["run", str(path), "--out", str(out), "--video"]) == 1  # 30 its: not yet
-    assert (out / "camera.mp4").stat().st_size > 1000 and (out / "arm.mp4").stat().st_size > 1000
+    for name in ("camera.mp4", "arm.mp4"):  # one frame per iteration, at the run's size
+        video = cv2.VideoCapture(str(out / name))
+        try:
+            assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == 30, name
+            assert (video.get(cv2.CAP_PROP_FRAME_WIDTH), video.get(cv2.CAP_PROP_FRAME_HEIGHT)) == (
+                320,
+                240,
+            )
+            ok, frame = video.read()
+            assert ok and frame.std() > 5, name  # a picture, not a blank frame
+        finally:
+            video.release()
     assert "q" in np.load(out / "trajectory.npz")
     cmp_dir = tmp_path / "cmp"
-    assert cli.main(["compare", str(small(tmp_path)), "--out", str(cmp_dir)]) in (0, 1)
+    assert cli.main(["compare", str(small(tmp_path)), "--out", str(cmp_dir)]) == 0  # both converge
     rows = json.loads((cmp_dir / "comparison.json").read_text())
     assert [r["features"] for r in rows] == ["legendre", "geometric"]
+    assert [r["status"] for r in rows] == ["converged", "converged"]
     assert (cmp_dir / "comparison.png").exists() and "| legendre |" in (
         cmp_dir / "comparison.md"
     ).read_text()

@@ -47,13 +47,16 @@ def test_wrong_count_and_border_blobs_are_target_lost():
 def test_region_moments_match_the_polygon():
     uv = np.array([[200.0, 150.0], [420.0, 170.0], [380.0, 330.0], [300.0, 260.0], [230.0, 340.0]])
     img = rasterize(Path(uv).contains_points)
-    det = detect_region(img, INTR, 4, VisionConfig())
-    exact = polygon_moments(INTR.to_normalized(uv), 4)
+    det = detect_region(img, INTR, 5, VisionConfig())  # order 5: what the legendre set uses
+    exact = polygon_moments(INTR.to_normalized(uv), 5)
     assert abs(det.moments.m[0, 0] / exact.m[0, 0] - 1) < 0.01
     mu, mu_ex = central_moments(det.moments), central_moments(exact)
-    scale = mu_ex[2, 0] + mu_ex[0, 2]
-    for p, q in ((2, 0), (1, 1), (0, 2)):
-        assert abs(mu[p, q] - mu_ex[p, q]) < 0.01 * scale
+    m00 = exact.m[0, 0]
+    size = np.sqrt((mu_ex[2, 0] + mu_ex[0, 2]) / m00)
+    for n in range(2, 6):  # normalized: mu_pq / (m00 size^n); measured errors <= 3.3e-3
+        for p in range(n + 1):
+            err = abs(mu[p, n - p] - mu_ex[p, n - p]) / (m00 * size**n)
+            assert err < 0.006, (p, n - p, err)
     with pytest.raises(TargetLost, match="1 region"):
         detect_region(np.full((480, 640, 3), 255, np.uint8), INTR, 4, VisionConfig())
 
