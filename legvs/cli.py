@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 from legvs import __version__
 from legvs.console import (
+    EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_INVALID,
     Progress,
@@ -138,6 +139,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``legvs sweep FILE --runs N``."""
+    from concurrent.futures.process import BrokenProcessPool
+
     from legvs import experiment, sweep
     from legvs.features.registry import parse_feature_spec
     from legvs.report import summary_markdown
@@ -174,6 +177,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
+    except BrokenProcessPool:  # a worker was killed (SIGKILL, out of memory)
+        bar.done()
+        print(
+            f"legvs sweep: a worker process died; the finished rows are in {out}/sweep.csv; "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     bar.done()
     print(summary_markdown(sweep.summarize(rows)))
     print(f"written    {out}/ (sweep.csv, summary.md, summary.json)")

@@ -265,6 +265,25 @@ def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path):
         pass
 
 
+def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path):
+    path = write_scenario(tmp_path / "s.yaml", {**LONG, "control": {
+        "max_iterations": 1500, "feature_tol": 1e-300}})  # fmt: skip
+    out = tmp_path / "out"
+    proc = legvs("sweep", str(path), "--runs", "40", "--features", "legendre",
+                 "--workers", "2", "--out", str(out))  # fmt: skip
+    try:
+        table = out / "sweep.csv"
+        wait_for(lambda: table.exists() and table.read_text().count("\n") >= 2)
+        worker = int(Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()[0])
+        os.kill(worker, signal.SIGKILL)  # e.g. the out-of-memory killer
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 3 and "Traceback" not in err and "worker process died" in err
+    assert err.strip().count("\n") == 0
+    assert 1 <= len(sweep.read_rows(table)) < 40
+
+
 # -- 5: SIGTERM and interrupts to a run -----------------------------------------------------
 def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path):
     path = write_scenario(tmp_path / "long.yaml", LONG)
