@@ -44,6 +44,15 @@ def write_scenario(path: Path, data: dict) -> Path:
     return path
 
 
+@pytest.fixture(scope="module")
+def warm() -> None:
+    """Compile (or load) the run's kernels here first: subprocesses then load them from the
+    disk cache in about a second instead of compiling for 15 s or more."""
+    from legvs import experiment
+
+    experiment.simulate(experiment.prepare(from_mapping(TINY, "tiny")))
+
+
 def legvs(*args: str, **kw) -> subprocess.Popen:
     """``python -m legvs ARGS`` in a subprocess (this checkout first on the path)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
@@ -57,7 +66,7 @@ def legvs(*args: str, **kw) -> subprocess.Popen:
     )
 
 
-def wait_for(predicate, timeout: float = 60.0) -> None:
+def wait_for(predicate, timeout: float = 120.0) -> None:
     deadline = time.monotonic() + timeout
     while not predicate():
         if time.monotonic() > deadline:
@@ -233,7 +242,7 @@ def test_3_arm_start_hidden_in_its_first_frame_is_redrawn():
 
 
 # -- 4: SIGTERM to a sweep ------------------------------------------------------------------
-def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path):
+def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path, warm):
     path = write_scenario(tmp_path / "s.yaml", {**LONG, "control": {
         "max_iterations": 1500, "feature_tol": 1e-300}})  # fmt: skip
     out = tmp_path / "out"
@@ -265,7 +274,7 @@ def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path):
         pass
 
 
-def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path):
+def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path, warm):
     path = write_scenario(tmp_path / "s.yaml", {**LONG, "control": {
         "max_iterations": 1500, "feature_tol": 1e-300}})  # fmt: skip
     out = tmp_path / "out"
@@ -285,7 +294,7 @@ def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path):
 
 
 # -- 5: SIGTERM and interrupts to a run -----------------------------------------------------
-def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path):
+def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path, warm):
     path = write_scenario(tmp_path / "long.yaml", LONG)
     out = tmp_path / "out"
     proc = legvs("run", str(path), "--out", str(out))
