@@ -24,7 +24,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from legvs import __version__
+from legvs import __version__, signals
 from legvs.console import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
@@ -36,7 +36,6 @@ from legvs.console import (
 )
 from legvs.errors import LegvsError
 from legvs.features.registry import FEATURE_SETS
-from legvs.signals import terminate_as_interrupt
 
 if TYPE_CHECKING:
     from legvs import experiment
@@ -344,11 +343,12 @@ def _first_use_note() -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    with terminate_as_interrupt():  # SIGTERM stops a command like Ctrl-C does
+    with signals.terminate_as_interrupt():  # SIGTERM stops a command like Ctrl-C does
         return _main(argv)
 
 
 def _main(argv: list[str]) -> int:
+    before = signals.received()
     try:
         args = build_parser().parse_args(argv)
         if args.func in (cmd_run, cmd_compare, cmd_sweep):
@@ -364,6 +364,12 @@ def _main(argv: list[str]) -> int:
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (legvs.signals)
         detail = f" {exc}" if str(exc) else ""
         print(f"legvs: interrupted{detail}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception:
+        if signals.received() == before:
+            raise
+        # the interrupt landed in compiled code (Numba), which raised another error instead
+        print("legvs: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
 
 

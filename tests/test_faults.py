@@ -547,3 +547,20 @@ def test_5_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(
         experiment, "run_loop", lambda *a, **k: experiment.empty_trajectory("failed", "bug")
     )
     assert experiment.simulate(exp).status == "failed"  # a real failure stays one
+
+
+def test_5_an_interrupt_turned_into_an_error_exits_130(tmp_path, capsys, monkeypatch):
+    from legvs import experiment, signals
+
+    def prepare(*args, **kw):
+        with pytest.raises(KeyboardInterrupt):
+            signals._raise_interrupt(signal.SIGINT, None)
+        raise SystemError("returned a result with an exception set")
+
+    monkeypatch.setattr(experiment, "prepare", prepare)
+    path = write_scenario(tmp_path / "s.yaml", TINY)
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "o")]) == 130
+    assert capsys.readouterr().err == "legvs: interrupted\n"
+    monkeypatch.setattr(experiment, "prepare", lambda *a, **k: 1 / 0)
+    with pytest.raises(ZeroDivisionError):  # a bug stays a bug
+        cli.main(["run", str(path), "--out", str(tmp_path / "o")])
