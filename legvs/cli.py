@@ -128,6 +128,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         res = _run_one(sc, args.file, root / name, False)
         runs[name] = res.trajectory
         rows.append(res.summary)
+        if res.summary["status"] == "interrupted":  # Ctrl-C / SIGTERM stops the comparison
+            break
     plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
     records.write_json(root / "comparison.json", rows)  # atomic (legvs.records)
     records.write_text(root / "comparison.md", comparison_table(rows))
