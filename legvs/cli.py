@@ -126,7 +126,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for name in names:
         sc = _load(args.file, args.set, features=name)
         res = _run_one(sc, args.file, root / name, False)
-        runs[name] = res.trajectory
+        if res.trajectory.iterations:  # a run stopped before its first iteration: no curve
+            runs[name] = res.trajectory
         rows.append(res.summary)
         if res.summary["status"] == "interrupted":  # Ctrl-C / SIGTERM stops the comparison
             break

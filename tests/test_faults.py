@@ -564,3 +564,17 @@ def test_5_an_interrupt_turned_into_an_error_exits_130(tmp_path, capsys, monkeyp
     monkeypatch.setattr(experiment, "prepare", lambda *a, **k: 1 / 0)
     with pytest.raises(ZeroDivisionError):  # a bug stays a bug
         cli.main(["run", str(path), "--out", str(tmp_path / "o")])
+
+
+def test_5_an_interrupted_compare_stops_and_writes_what_ran(tmp_path, monkeypatch):
+    from legvs import experiment
+
+    def interrupt(*a, **k):
+        raise KeyboardInterrupt
+
+    path = write_scenario(tmp_path / "s.yaml", TINY)
+    monkeypatch.setattr(experiment, "teach", interrupt)
+    assert cli.main(["compare", str(path), "--out", str(tmp_path / "c")]) == 130
+    rows = json.loads((tmp_path / "c" / "comparison.json").read_text())
+    assert [r["status"] for r in rows] == ["interrupted"]  # the second set did not start
+    assert not (tmp_path / "c" / "geometric").exists()
