@@ -131,7 +131,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         rows.append(res.summary)
         if res.summary["status"] == "interrupted":  # Ctrl-C / SIGTERM stops the comparison
             break
-    plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
+    if runs:
+        plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
     records.write_json(root / "comparison.json", rows)  # atomic (legvs.records)
     records.write_text(root / "comparison.md", comparison_table(rows))
     print(comparison_table(rows))
