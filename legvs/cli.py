@@ -25,8 +25,9 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from legvs import __version__
+from legvs import __version__, signals
 from legvs.console import (
+    EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_INVALID,
     Progress,
@@ -36,7 +37,6 @@ from legvs.console import (
 )
 from legvs.errors import LegvsError
 from legvs.features.registry import FEATURE_SETS
-from legvs.signals import terminate_as_interrupt
 
 if TYPE_CHECKING:
     from legvs import experiment
@@ -127,9 +127,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for name in names:
         sc = _load(args.file, args.set, features=name)
         res = _run_one(sc, args.file, root / name, False)
-        runs[name] = res.trajectory
+        if res.trajectory.iterations:  # a run stopped before its first iteration: no curve
+            runs[name] = res.trajectory
         rows.append(res.summary)
-    plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
+        if res.summary["status"] == "interrupted":  # Ctrl-C / SIGTERM stops the comparison
+            break
+    if runs:
+        plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
     records.write_json(root / "comparison.json", rows)  # atomic (legvs.records)
     records.write_text(root / "comparison.md", comparison_table(rows))
     print(comparison_table(rows))
@@ -139,6 +143,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``legvs sweep FILE --runs N``."""
+    from concurrent.futures.process import BrokenProcessPool
+
     from legvs import experiment, sweep
     from legvs.features.registry import parse_feature_spec
     from legvs.report import summary_markdown
@@ -175,6 +181,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
+    except BrokenProcessPool:  # a worker was killed (SIGKILL, out of memory)
+        bar.done()
+        print(
+            f"legvs sweep: a worker process died; the finished rows are in {out}/sweep.csv; "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     bar.done()
     print(summary_markdown(sweep.summarize(rows)))
     print(f"written    {out}/ (sweep.csv, summary.md, summary.json)")
@@ -342,11 +356,12 @@ def _first_use_note() -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    with terminate_as_interrupt():  # SIGTERM stops a command like Ctrl-C does
+    with signals.terminate_as_interrupt():  # SIGTERM stops a command like Ctrl-C does
         return _main(argv)
 
 
 def _main(argv: list[str]) -> int:
+    before = signals.received()
     try:
         args = build_parser().parse_args(argv)
         if args.func in (cmd_run, cmd_compare, cmd_sweep):
@@ -362,6 +377,12 @@ def _main(argv: list[str]) -> int:
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (legvs.signals)
         detail = f" {exc}" if str(exc) else ""
         print(f"legvs: interrupted{detail}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception:
+        if signals.received() == before:
+            raise
+        # the interrupt landed in compiled code (Numba), which raised another error instead
+        print("legvs: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
 
 

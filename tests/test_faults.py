@@ -44,6 +44,15 @@ def write_scenario(path: Path, data: dict) -> Path:
     return path
 
 
+@pytest.fixture(scope="module")
+def warm() -> None:
+    """Compile (or load) the run's kernels here first: subprocesses then load them from the
+    disk cache in about a second instead of compiling for 15 s or more."""
+    from legvs import experiment
+
+    experiment.simulate(experiment.prepare(from_mapping(TINY, "tiny")))
+
+
 def legvs(*args: str, **kw) -> subprocess.Popen:
     """``python -m legvs ARGS`` in a subprocess (this checkout first on the path)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
@@ -57,7 +66,7 @@ def legvs(*args: str, **kw) -> subprocess.Popen:
     )
 
 
-def wait_for(predicate, timeout: float = 60.0) -> None:
+def wait_for(predicate, timeout: float = 120.0) -> None:
     deadline = time.monotonic() + timeout
     while not predicate():
         if time.monotonic() > deadline:
@@ -241,7 +250,7 @@ def test_3_arm_start_hidden_in_its_first_frame_is_redrawn():
 
 
 # -- 4: SIGTERM to a sweep ------------------------------------------------------------------
-def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path):
+def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path, warm):
     path = write_scenario(tmp_path / "s.yaml", {**LONG, "control": {
         "max_iterations": 1500, "feature_tol": 1e-300}})  # fmt: skip
     out = tmp_path / "out"
@@ -273,7 +282,7 @@ def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path):
         pass
 
 
-def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path):
+def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path, warm):
     path = write_scenario(tmp_path / "s.yaml", {**LONG, "control": {
         "max_iterations": 1500, "feature_tol": 1e-300}})  # fmt: skip
     out = tmp_path / "out"
@@ -293,7 +302,7 @@ def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path):
 
 
 # -- 5: SIGTERM and interrupts to a run -----------------------------------------------------
-def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path):
+def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path, warm):
     path = write_scenario(tmp_path / "long.yaml", LONG)
     out = tmp_path / "out"
     proc = legvs("run", str(path), "--out", str(out))
@@ -546,3 +555,34 @@ def test_5_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(
         experiment, "run_loop", lambda *a, **k: experiment.empty_trajectory("failed", "bug")
     )
     assert experiment.simulate(exp).status == "failed"  # a real failure stays one
+
+
+def test_5_an_interrupt_turned_into_an_error_exits_130(tmp_path, capsys, monkeypatch):
+    from legvs import experiment, signals
+
+    def prepare(*args, **kw):
+        with pytest.raises(KeyboardInterrupt):
+            signals._raise_interrupt(signal.SIGINT, None)
+        raise SystemError("returned a result with an exception set")
+
+    monkeypatch.setattr(experiment, "prepare", prepare)
+    path = write_scenario(tmp_path / "s.yaml", TINY)
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "o")]) == 130
+    assert capsys.readouterr().err == "legvs: interrupted\n"
+    monkeypatch.setattr(experiment, "prepare", lambda *a, **k: 1 / 0)
+    with pytest.raises(ZeroDivisionError):  # a bug stays a bug
+        cli.main(["run", str(path), "--out", str(tmp_path / "o")])
+
+
+def test_5_an_interrupted_compare_stops_and_writes_what_ran(tmp_path, monkeypatch):
+    from legvs import experiment
+
+    def interrupt(*a, **k):
+        raise KeyboardInterrupt
+
+    path = write_scenario(tmp_path / "s.yaml", TINY)
+    monkeypatch.setattr(experiment, "teach", interrupt)
+    assert cli.main(["compare", str(path), "--out", str(tmp_path / "c")]) == 130
+    rows = json.loads((tmp_path / "c" / "comparison.json").read_text())
+    assert [r["status"] for r in rows] == ["interrupted"]  # the second set did not start
+    assert not (tmp_path / "c" / "geometric").exists()

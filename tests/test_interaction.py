@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import generic_pose, random_polygon
+from helpers import fd_jacobian, generic_pose, moments_of, observe, random_polygon
 
 from legvs.features import FEATURE_SETS, make_feature_set, wrap_angle
-from legvs.moments import moment_interaction, points_moments, polygon_moments
-from legvs.targets import QUADRILATERAL
+from legvs.moments import moment_interaction
+from legvs.targets import QUADRILATERAL, SQUARE
 
 N_POSES = 20
 
@@ -29,37 +29,6 @@ CASES = [
     ("legendre-redundant", {}),
     ("legendre-redundant", {"extra": 3, "orientation": "theta4"}),
 ]
-
-
-def observe(T_wc: pin.SE3, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Independent projection: normalized points and plane (A, B, C) of z_w = 0."""
-    R, t = T_wc.rotation, T_wc.translation
-    P = np.c_[pts, np.zeros(len(pts))]
-    Pc = (P - t) @ R  # R^T (P - t)
-    xy = Pc[:, :2] / Pc[:, 2:]
-    n = R.T @ np.array([0.0, 0.0, 1.0])
-    d = n @ (-(R.T @ t))
-    return xy, n / d
-
-
-def moments_of(xy: np.ndarray, kind: str, order: int):
-    return points_moments(xy, order) if kind == "points" else polygon_moments(xy, order)
-
-
-def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
-    """d value(T_wc exp6(t e_j)) / dt at t = 0, Richardson-extrapolated central differences."""
-
-    def central(step: float) -> np.ndarray:
-        cols = []
-        for j in range(6):
-            e = np.zeros(6)
-            e[j] = step
-            fp = value(T_wc * pin.exp6(pin.Motion(e)))
-            fm = value(T_wc * pin.exp6(pin.Motion(-e)))
-            cols.append((fp - fm) / (2 * step))
-        return np.array(cols).T
-
-    return (4 * central(h / 2) - central(h)) / 3
 
 
 def assert_close(L: np.ndarray, L_fd: np.ndarray, label: str) -> None:
@@ -89,9 +58,13 @@ def test_raw_moment_interaction(kind, rng):
         assert np.all(np.abs(L - L_fd) <= 1e-6 * np.abs(L_fd) + 1e-9 * scale), kind
 
 
-def check_feature_set(fs, kind: str, rng: np.random.Generator, label: str) -> None:
-    """Bind ``fs`` at the quadrilateral's goal; ``L_s`` vs finite differences at N_POSES poses."""
-    pts = QUADRILATERAL if kind == "region" else np.r_[QUADRILATERAL, [[0.05, 0.02]]]
+def check_feature_set(
+    fs, kind: str, rng: np.random.Generator, label: str, pts: np.ndarray | None = None
+) -> None:
+    """Bind ``fs`` at the goal of ``pts`` (default: the quadrilateral, plus a fifth dot for
+    points); ``L_s`` vs finite differences at N_POSES poses."""
+    if pts is None:
+        pts = QUADRILATERAL if kind == "region" else np.r_[QUADRILATERAL, [[0.05, 0.02]]]
     T_star = pin.SE3(np.eye(3), np.r_[pts.mean(0), -0.5])
     xy_star, _ = observe(T_star, pts)
     bound = fs.bind(moments_of(xy_star, kind, fs.moment_order()), 0.5)
@@ -103,8 +76,9 @@ def check_feature_set(fs, kind: str, rng: np.random.Generator, label: str) -> No
         fv = bound.evaluate(moments_of(xy, kind, bound.moment_order()), plane)
         ang = np.asarray(fv.angles)
 
-        def value(Tm, fv=fv, ang=ang, plane=plane):
-            s = bound.evaluate(moments_of(observe(Tm, pts)[0], kind, bound.moment_order()), plane).s
+        def value(Tm, fv=fv, ang=ang):
+            xy_m, plane_m = observe(Tm, pts)  # the moved pose's own image and plane
+            s = bound.evaluate(moments_of(xy_m, kind, bound.moment_order()), plane_m).s
             d = s - fv.s
             d[ang] = wrap_angle(d[ang])
             return fv.s + d
@@ -118,6 +92,17 @@ def check_feature_set(fs, kind: str, rng: np.random.Generator, label: str) -> No
 @pytest.mark.parametrize("kind", ["points", "region"])
 def test_feature_interaction_matrices(name, options, kind, rng):
     check_feature_set(make_feature_set(name, options), kind, rng, f"{name} {options}")
+
+
+@pytest.mark.parametrize("kind", ["points", "region"])
+def test_theta4_interaction_on_the_square(kind, rng):
+    """The square's set (orientation theta4, chosen by auto) against finite differences."""
+    fs = make_feature_set("legendre")
+    pts = SQUARE
+    bound = fs.bind(moments_of(observe(pin.SE3(np.eye(3), np.r_[pts.mean(0), -0.5]), pts)[0],
+                               kind, 5), 0.5)  # fmt: skip
+    assert bound.names()[-1] == "theta4"
+    check_feature_set(fs, kind, rng, f"legendre theta4 {kind}", pts=pts)
 
 
 def test_every_registered_set_is_checked():
