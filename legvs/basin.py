@@ -31,14 +31,19 @@ import json
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from legvs import sweep
 from legvs.errors import InputError
 from legvs.features.registry import parse_feature_spec
-from legvs.scenario import Scenario, from_mapping, to_mapping
+
+if TYPE_CHECKING:
+    from legvs import sweep
+    from legvs.scenario import Scenario
+
+#: Where runs execute (as ``legvs sweep``).
+EXECUTORS: tuple[str, ...] = ("processes", "dask")
 
 AXES: tuple[str, ...] = ("tx", "ty", "tz", "roll", "pitch", "yaw")
 UNITS = {"tx": "mm", "ty": "mm", "tz": "mm", "roll": "deg", "pitch": "deg", "yaw": "deg"}
@@ -106,11 +111,14 @@ class Cell:
 
 def half_widths(sc: Scenario, scale: float) -> np.ndarray:
     """``(6,)`` half-width of each axis: ``scale x`` the sweep ranges [m, deg]."""
+
     return scale * np.r_[sc.sweep.translation_range, sc.sweep.rotation_range_deg]
 
 
 def cells(sc: Scenario, plan: BasinPlan) -> list[Cell]:
     """Every cell of the map, numbered in a fixed order (slices, then rings)."""
+    from legvs import sweep
+
     hw = half_widths(sc, plan.scale)
     out: list[Cell] = []
     axis = np.linspace(-1.0, 1.0, plan.grid)
@@ -132,6 +140,8 @@ def cells(sc: Scenario, plan: BasinPlan) -> list[Cell]:
 
 
 def _job(sc: Scenario, cell: Cell, features: str) -> sweep.Job:
+    from legvs import sweep
+
     t = tuple(float(x) for x in np.add(sc.start.translation, cell.offset[:3]))
     r = tuple(float(x) for x in np.add(sc.start.rpy_deg, cell.offset[3:]))
     return sweep.Job(sc, cell.run, 0, features, 0.0, t, r)
@@ -153,9 +163,12 @@ def run_basin(
         InputError: a bad feature set, executor or plan, or an ``out`` folder holding
             another map.
     """
+    from legvs import sweep
+    from legvs.scenario import from_mapping, to_mapping
+
     plan = plan or BasinPlan()
-    if executor not in sweep.EXECUTORS:
-        raise InputError(f"--executor: expected one of {list(sweep.EXECUTORS)}, got {executor!r}")
+    if executor not in EXECUTORS:
+        raise InputError(f"--executor: expected one of {list(EXECUTORS)}, got {executor!r}")
     for spec in features:
         parse_feature_spec(spec)
     if sc.backend != "kinematic":
@@ -372,6 +385,7 @@ def cmd_basin(args: argparse.Namespace) -> int:
 
 def add_parser(subparsers: Any) -> None:
     """Register ``legvs basin`` on the CLI's subparsers."""
+
     p = subparsers.add_parser(
         "basin",
         help="basins of attraction: status heat maps over 2-D slices and rings of starts",
@@ -381,7 +395,7 @@ def add_parser(subparsers: Any) -> None:
         "radii. Axes span +-SCALE x the scenario's sweep ranges. Writes basin.csv (resumable: "
         "rerun the same command), basin-*.png, rings.png, summary.md/json. See docs/basin.md.",
     )
-    p.add_argument("file")
+    p.add_argument("file", help="scenario YAML file (kinematic backend)")
     p.add_argument("--features", default="legendre,geometric", help="comma-separated sets")
     p.add_argument("--slices", default=",".join(DEFAULT_SLICES), help="e.g. tx:pitch,tz:yaw")
     p.add_argument("--grid", type=int, default=21, help="cells per slice axis")
@@ -389,9 +403,17 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--ring-runs", type=int, default=50, help="random starts per radius")
     p.add_argument("--scale", type=float, default=1.0, help="half-width in sweep ranges")
     p.add_argument("--seed", type=int, default=0, help="seed of the ring starts")
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--executor", default="processes", choices=list(sweep.EXECUTORS))
+    p.add_argument("--workers", type=int, default=2, help="parallel workers")
+    p.add_argument(
+        "--executor", default="processes", choices=list(EXECUTORS), help="where runs execute"
+    )
     p.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
     p.add_argument("--out", help="output directory (default runs/<scenario>-basin)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a scenario value (YAML syntax); repeatable",
+    )
     p.set_defaults(func=cmd_basin)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import generic_pose
+from helpers import generic_pose
 
 from legvs.camera import Intrinsics
 from legvs.errors import InputError

@@ -60,7 +60,7 @@ def test_dot_centroids_are_the_projected_centres(dots_640, pose):
 
 @pytest.mark.parametrize("pose", list(POSES))
 def test_region_moments_match_the_projected_polygon(pose):
-    tm = TargetModel(RegionTarget(REGION), T_WO_DEFAULT)
+    tm = TargetModel(RegionTarget(REGION), T_WO_DEFAULT, plate_margin=0.6)  # plate all around
     sim = make_eye_in_hand(UR5, CameraModel(640, 480), tm, order=3)
     try:
         place(sim, pose)
