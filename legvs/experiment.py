@@ -27,11 +27,11 @@ from legvs import preflight
 from legvs.assets import RobotDescription, robot_description
 from legvs.calibration import camera_geometry, camera_intrinsics
 from legvs.control import AdaptiveGain, ServoLaw
-from legvs.errors import InputError, TargetLost
+from legvs.errors import DegenerateError, InputError, TargetLost
 from legvs.features.base import FeatureSet
 from legvs.features.registry import make_feature_set
 from legvs.geometry import project, transform_points
-from legvs.runner import RunConfig, run_loop, teach
+from legvs.runner import RunConfig, feature_floor, run_loop, teach
 from legvs.scenario import Scenario, to_mapping
 from legvs.sim.base import Backend, BackendPlan, backend_planner
 from legvs.sim.models import ArmDynamics, CameraModel, NoiseModel, TargetModel, World
@@ -170,6 +170,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         c.divergence,
         c.goal_translation_tol,
         c.goal_rotation_tol,
+        c.floor_factor,
     )
     try:  # the goal is placed from the target's centroid: its moments must exist
         T_star = offset_pose(
@@ -205,6 +206,8 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
                 _robot(sc),
                 ArmDynamics(r.armature, r.damping, r.gravity_compensation, r.kv_scale, r.timestep),
                 r.mode,
+                sc.vision.threshold,
+                sc.vision.centroid,
             )
         except InputError as exc:
             raise InputError(f"{source}: {exc}") from None
@@ -289,9 +292,19 @@ def simulate(
             raise InputError(
                 f"desired: expected the target measured at the desired pose, got: {exc}"
             ) from None
+        config, floor = exp.config, None
+        if config.floor_factor > 0:  # a stopping tolerance above what can be measured
+            try:
+                floor = feature_floor(backend, goal, exp.plan.goal)
+            except (TargetLost, DegenerateError):  # lost a pixel away from the goal: unknown
+                floor = None
+            if floor is not None:
+                tol = max(config.feature_tol, config.floor_factor * floor)
+                config = dataclasses.replace(config, feature_tol=tol)
         backend.reset(exp.plan.start)
         before = signals.received()
-        tr = run_loop(backend, goal, exp.law, exp.config, step)
+        tr = run_loop(backend, goal, exp.law, config, step)
+        tr = dataclasses.replace(tr, feature_floor=floor, feature_tol=config.feature_tol)
         if tr.status == "failed" and signals.received() > before:
             # an interrupt that landed in compiled code, which raised "SystemError: ...
             # returned a result with an exception set" instead of KeyboardInterrupt

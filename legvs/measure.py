@@ -41,12 +41,16 @@ import numpy.typing as npt
 from legvs.calibration import Calibration
 from legvs.errors import InputError, TargetLost
 from legvs.moments.geometric import Moments, image_moments, points_moments
-from legvs.vision import Blob, VisionConfig, components, ink_mask
-
-CENTROIDS: tuple[str, ...] = ("weighted", "binary")
-
-#: Width of the ring of pixels around a dot included in its weighted centroid [pixel].
-RING_PX = 2
+from legvs.vision import (
+    CENTROIDS,
+    RING_PX,
+    Blob,
+    VisionConfig,
+    centroids,
+    components,
+    coverage,
+    ink_mask,
+)
 
 
 @dataclass(frozen=True)
@@ -74,24 +78,6 @@ def _grey(frame: npt.ArrayLike) -> np.ndarray:
     if img.ndim == 2:
         return img
     raise InputError(f"frame: expected an (H, W) or (H, W, 3) image, got shape {img.shape}")
-
-
-def _coverage(grey: np.ndarray, blob: Blob, ring: int) -> tuple[int, int, np.ndarray]:
-    """Ink coverage ``(h, w)`` in [0, 1] of a blob's window (its bbox grown by ``ring``)."""
-    H, W = grey.shape
-    h, w = blob.mask.shape
-    x0, y0 = max(blob.x0 - ring - 1, 0), max(blob.y0 - ring - 1, 0)
-    x1, y1 = min(blob.x0 + w + ring + 1, W), min(blob.y0 + h + ring + 1, H)
-    win = grey[y0:y1, x0:x1].astype(float)
-    inside = np.zeros(win.shape, np.uint8)
-    inside[blob.y0 - y0 : blob.y0 - y0 + h, blob.x0 - x0 : blob.x0 - x0 + w] = blob.mask
-    border = np.r_[win[0], win[-1], win[1:-1, 0], win[1:-1, -1]]
-    g_bg = float(np.median(border))
-    g_ink = float(np.median(win[inside.astype(bool)]))
-    near = cv2.dilate(inside, np.ones((2 * ring + 1, 2 * ring + 1), np.uint8)).astype(bool)
-    span = max(g_bg - g_ink, 1.0)
-    cov = np.clip((g_bg - win) / span, 0.0, 1.0) * near
-    return x0, y0, cov
 
 
 @dataclass(frozen=True)
@@ -145,16 +131,7 @@ class TargetMeasurer:
 
     def _dots(self, grey: np.ndarray) -> Measurement:
         blobs = self._blobs(grey, self.n_points, "dots")
-        if self.centroid == "binary":
-            uv = np.array([b.centroid for b in blobs]).reshape(-1, 2)
-        else:
-            rows = []
-            for b in blobs:
-                x0, y0, cov = _coverage(grey, b, RING_PX)
-                v, u = np.mgrid[0 : cov.shape[0], 0 : cov.shape[1]]
-                total = cov.sum()
-                rows.append([x0 + (cov * u).sum() / total, y0 + (cov * v).sum() / total])
-            uv = np.array(rows)
+        uv = centroids(grey, blobs, self.centroid)
         xy = self.calibration.undistort_points(uv)
         return Measurement(uv, xy, points_moments(xy, self.order))
 
@@ -165,7 +142,7 @@ class TargetMeasurer:
         if self.centroid == "binary":
             x0, y0, weights = b.x0, b.y0, b.mask.astype(float)
         else:
-            x0, y0, weights = _coverage(pin_grey, b, RING_PX)
+            x0, y0, weights = coverage(pin_grey, b, RING_PX)
         h, w = weights.shape
         crop = type(intr)(intr.px, intr.py, intr.u0 - x0, intr.v0 - y0, w, h)
         m = image_moments(weights, crop, self.order)

@@ -51,6 +51,9 @@ class RunConfig:
         divergence: Diverged when ``|e|`` exceeds this multiple of the initial ``|e|``.
         goal_translation_tol, goal_rotation_tol: Goal tolerances [m], [deg] of
             :func:`legvs.status.classify` (None: the backend's default).
+        floor_factor: The stopping tolerance is ``max(feature_tol, floor_factor * floor)``,
+            ``floor`` the measured feature floor of the backend and target at the goal
+            (:func:`feature_floor`); 0 keeps ``feature_tol`` alone.
     """
 
     dt: float = 0.04
@@ -61,6 +64,7 @@ class RunConfig:
     divergence: float = 100.0
     goal_translation_tol: float | None = None
     goal_rotation_tol: float | None = None
+    floor_factor: float = 0.0
 
     def __post_init__(self) -> None:
         expect(self.dt > 0, "run.dt", "a positive period in seconds", self.dt)
@@ -230,6 +234,49 @@ def teach(backend: Backend, features: FeatureSet, placement: object) -> Goal:
     goal = bind_goal(features, backend.observe(noisy=False), backend.T_wc)
     backend.goal_xy = goal.xy_star
     return goal
+
+
+#: Camera displacement used to measure the feature floor, in pixels of image motion.
+FLOOR_STEP_PX = 0.25
+
+
+def feature_floor(
+    backend: Backend, goal: Goal, placement: object, step_px: float = FLOOR_STEP_PX
+) -> float:
+    """How far measured features stray from their linear model at the goal [feature units].
+
+    The camera is moved from the goal by ``+-step_px`` of image motion along each twist
+    axis, and each measured ``s`` is compared with ``s* + L* xi``, ``xi`` the displacement
+    actually made (from the true poses). The symmetric difference cancels the second-order
+    term, so what remains is the measurement's own error under sub-pixel motion: pixel
+    quantization of a segmentation, a renderer's texture filtering, rounding. Returns the
+    largest residual norm (about 1e-15 for exact projections).
+
+    Args:
+        backend: The backend, used at ``placement`` (the goal's) and left there.
+        goal: The taught goal.
+        placement: The backend's goal placement.
+        step_px: Image motion of each displacement [pixel].
+    """
+    z = float(goal.features.z_star or 1.0)
+    d = step_px / backend.intrinsics.py  # normalized image motion
+    worst = 0.0
+    for j in range(6):
+        amplitude = d * z if j < 3 else d  # [m] or [rad] for ~ step_px of image motion
+        errors, twists = [], []
+        for sign in (1.0, -1.0):
+            backend.reset(placement)
+            v = np.zeros(6)
+            v[j] = sign * amplitude
+            backend.step(v, 1.0)
+            obs = backend.observe(noisy=False)
+            fv = goal.features.evaluate(obs.moments, obs.plane)
+            errors.append(fv.error(goal.s_star))
+            twists.append(pin.log6(goal.T_wc_star.actInv(backend.T_wc)).vector)
+        r = (errors[0] - errors[1]) / 2 - goal.L_star @ (twists[0] - twists[1]) / 2
+        worst = max(worst, float(np.linalg.norm(r)))
+    backend.reset(placement)
+    return worst
 
 
 def desired_state(

@@ -288,7 +288,16 @@ class ControlSpec:
         expected=f"an integer in [1, {MAX_ITERATIONS}]",
     )
     feature_tol: float = opt(
-        1e-6, "converged when |s - s*| is below", check=positive, expected="a positive tolerance"
+        1e-6,
+        "stop when |s - s*| is below this, or below floor_factor x the measured feature floor",
+        check=positive,
+        expected="a positive tolerance",
+    )
+    floor_factor: float = opt(
+        3.0,
+        "stopping tolerance in units of the feature floor measured at the goal (0: none)",
+        check=lambda v: 0 <= v <= 1000,
+        expected="a factor in [0, 1000]",
     )
     translation_tol: float | None = opt(
         None,
@@ -343,6 +352,23 @@ class NoiseSpec:
         "seed of every random draw",
         check=lambda v: 0 <= v < 2**63,
         expected="an integer in [0, 2^63)",
+    )
+
+
+@dataclass(frozen=True)
+class VisionSpec:
+    """How a rendered (or real) frame is measured (mujoco)."""
+
+    centroid: str = opt(
+        "weighted",
+        "dot centroids weighted by ink coverage (sub-pixel) or of the thresholded pixels",
+        choices=("weighted", "binary"),
+    )
+    threshold: float = opt(
+        128.0,
+        "grey level below which a pixel is ink (dots)",
+        check=lambda v: 0 < v < 255,
+        expected="a grey level in (0, 255)",
     )
 
 
@@ -402,6 +428,7 @@ class Scenario:
     features: FeaturesSpec = opt(FeaturesSpec(), "the features")
     control: ControlSpec = opt(ControlSpec(), "the control law")
     noise: NoiseSpec = opt(NoiseSpec(), "image noise")
+    vision: VisionSpec = opt(VisionSpec(), "frame measurement")
     output: OutputSpec = opt(OutputSpec(), "outputs")
     sweep: SweepSpec = opt(SweepSpec(), "random starts for legvs sweep")
 

@@ -33,6 +33,8 @@ class Trajectory:
         extra: Backend-specific ``(n, ...)`` series (joint positions for the arm).
         xy_star: ``(N, 2)`` image points seen at the desired pose.
         L: ``(n, k, 6)`` interaction matrices at the current pose.
+        feature_floor: The measured feature floor at the goal, when measured
+            (:func:`legvs.runner.feature_floor`); feature_tol: the stopping tolerance used.
     """
 
     names: tuple[str, ...]
@@ -53,6 +55,8 @@ class Trajectory:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     xy_star: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     L: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 6)))
+    feature_floor: float | None = None
+    feature_tol: float | None = None
 
     @property
     def iterations(self) -> int:
@@ -77,6 +81,8 @@ class Trajectory:
             "sim_time_s": float(self.t[-1]) if len(self.t) else 0.0,
             "wall_time_s": self.wall_time_s,
             "final_feature_error": float(np.linalg.norm(self.error[-1])) if len(self.t) else None,
+            "feature_floor": self.feature_floor,
+            "feature_tol": self.feature_tol,
             "final_translation_error_m": last(self.translation_error),
             "final_rotation_error_deg": last(self.rotation_error),
             "min_condition_number": float(cond.min()) if len(cond) else None,

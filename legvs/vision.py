@@ -26,6 +26,12 @@ from legvs.camera import Intrinsics
 from legvs.errors import TargetLost, expect
 from legvs.moments.geometric import Moments, image_moments, points_moments
 
+#: Ways of locating a dot: grey-level coverage weights, or thresholded pixels.
+CENTROIDS: tuple[str, ...] = ("weighted", "binary")
+
+#: Width of the ring of pixels around a dot included in its weighted centroid [pixel].
+RING_PX = 2
+
 
 @dataclass(frozen=True)
 class VisionConfig:
@@ -36,12 +42,16 @@ class VisionConfig:
         min_area_px: Smallest component kept [pixel].
         frame_noise: Standard deviation of Gaussian noise added to the grey frame [grey levels].
         centroid_noise_px: Standard deviation of Gaussian noise on dot centroids [pixel].
+        centroid: Dot centroids ``weighted`` by each pixel's ink coverage (grey level, in
+            the dot and a ring around it: sub-pixel, continuous under motion) or
+            ``binary`` (the mean of the thresholded pixels' centres).
     """
 
     threshold: float | str = 128.0
     min_area_px: int = 4
     frame_noise: float = 0.0
     centroid_noise_px: float = 0.0
+    centroid: str = "weighted"
 
     def __post_init__(self) -> None:
         if isinstance(self.threshold, str):
@@ -49,6 +59,12 @@ class VisionConfig:
         else:
             expect(0 < self.threshold < 255, "vision.threshold", "0..255 or 'otsu'", self.threshold)
         expect(self.min_area_px >= 1, "vision.min_area_px", "an integer >= 1", self.min_area_px)
+        expect(
+            self.centroid in CENTROIDS,
+            "vision.centroid",
+            f"one of {list(CENTROIDS)}",
+            self.centroid,
+        )
         expect(
             self.frame_noise >= 0,
             "noise.frame_sigma",
@@ -92,12 +108,23 @@ def ink_mask(
     rgb: npt.ArrayLike, config: VisionConfig, rng: np.random.Generator | None = None
 ) -> np.ndarray:
     """Boolean ``(H, W)`` mask of the dark pixels of an RGB (or grey) frame."""
-    img = np.asarray(rgb)
-    grey = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY) if img.ndim == 3 else img
+    return threshold(noisy_grey(rgb, config, rng), config)
+
+
+def noisy_grey(
+    rgb: npt.ArrayLike, config: VisionConfig, rng: np.random.Generator | None = None
+) -> np.ndarray:
+    """``(H, W)`` uint8 grey frame, with the configured Gaussian frame noise added."""
+    grey = grey_frame(rgb)
     if config.frame_noise > 0:
         rng = rng or np.random.default_rng(0)
         noisy = grey.astype(np.float32) + rng.normal(0.0, config.frame_noise, grey.shape)
         grey = np.clip(noisy, 0, 255).astype(np.uint8)
+    return grey
+
+
+def threshold(grey: np.ndarray, config: VisionConfig) -> np.ndarray:
+    """Boolean mask of the grey frame's ink (below the threshold, or Otsu's)."""
     if config.threshold == "otsu":
         _, binary = cv2.threshold(grey, 0, 1, cv2.THRESH_BINARY_INV + cv2.THRESH_OTSU)
     else:
@@ -146,6 +173,47 @@ def components(mask: np.ndarray, min_area_px: int) -> list[Blob]:
     return blobs
 
 
+def grey_frame(rgb: npt.ArrayLike) -> np.ndarray:
+    """``(H, W)`` uint8 grey levels of an RGB (or grey) frame."""
+    img = np.asarray(rgb)
+    return cv2.cvtColor(img, cv2.COLOR_RGB2GRAY) if img.ndim == 3 else img
+
+
+def coverage(grey: np.ndarray, blob: Blob, ring: int = RING_PX) -> tuple[int, int, np.ndarray]:
+    """Ink coverage in ``[0, 1]`` of a blob's window (its box grown by ``ring`` pixels).
+
+    The white level is the median of the window's border, the ink level the median of the
+    blob's pixels; a pixel's coverage is its darkness between them, kept within ``ring``
+    pixels of the blob. Returns ``(x0, y0, coverage)``, the window's top-left pixel.
+    """
+    H, W = grey.shape
+    h, w = blob.mask.shape
+    x0, y0 = max(blob.x0 - ring - 1, 0), max(blob.y0 - ring - 1, 0)
+    x1, y1 = min(blob.x0 + w + ring + 1, W), min(blob.y0 + h + ring + 1, H)
+    win = grey[y0:y1, x0:x1].astype(float)
+    inside = np.zeros(win.shape, np.uint8)
+    inside[blob.y0 - y0 : blob.y0 - y0 + h, blob.x0 - x0 : blob.x0 - x0 + w] = blob.mask
+    border = np.r_[win[0], win[-1], win[1:-1, 0], win[1:-1, -1]]
+    g_bg = float(np.median(border))
+    g_ink = float(np.median(win[inside.astype(bool)]))
+    near = cv2.dilate(inside, np.ones((2 * ring + 1, 2 * ring + 1), np.uint8)).astype(bool)
+    span = max(g_bg - g_ink, 1.0)
+    return x0, y0, np.clip((g_bg - win) / span, 0.0, 1.0) * near
+
+
+def centroids(grey: np.ndarray, blobs: list[Blob], how: str = "weighted") -> np.ndarray:
+    """``(N, 2)`` dot centroids ``(u, v)`` [pixel]: coverage-weighted or binary."""
+    if how == "binary":
+        return np.array([b.centroid for b in blobs]).reshape(-1, 2)
+    rows = []
+    for b in blobs:
+        x0, y0, cov = coverage(grey, b)
+        v, u = np.mgrid[0 : cov.shape[0], 0 : cov.shape[1]]
+        total = cov.sum()
+        rows.append([x0 + (cov * u).sum() / total, y0 + (cov * v).sum() / total])
+    return np.array(rows).reshape(-1, 2)
+
+
 def _expected_blobs(
     rgb: npt.ArrayLike,
     config: VisionConfig,
@@ -153,12 +221,14 @@ def _expected_blobs(
     expected: int,
     what: str,
 ) -> tuple[np.ndarray, list[Blob]]:
-    """Ink mask and its components, which must number ``expected`` (else TargetLost)."""
-    mask = ink_mask(rgb, config, rng)
+    """Noisy grey frame, ink mask and its components, which must number ``expected``
+    (else TargetLost)."""
+    grey = noisy_grey(rgb, config, rng)
+    mask = threshold(grey, config)
     blobs = components(mask, config.min_area_px)
     if len(blobs) != expected:
         raise TargetLost(f"expected {expected} {what} inside the image, found {len(blobs)}")
-    return mask, blobs
+    return grey, mask, blobs
 
 
 def detect_dots(
@@ -175,8 +245,8 @@ def detect_dots(
         TargetLost: when the number of dots found differs from ``n_dots``.
     """
     rng = rng or np.random.default_rng(0)
-    mask, blobs = _expected_blobs(area_resize(rgb, intrinsics), config, rng, n_dots, "dots")
-    uv = np.array([b.centroid for b in blobs]).reshape(-1, 2)
+    grey, mask, blobs = _expected_blobs(area_resize(rgb, intrinsics), config, rng, n_dots, "dots")
+    uv = centroids(grey, blobs, config.centroid)
     if config.centroid_noise_px > 0:
         uv = uv + rng.normal(0.0, config.centroid_noise_px, uv.shape)
     xy = intrinsics.to_normalized(uv)
@@ -195,7 +265,7 @@ def detect_region(
     Raises:
         TargetLost: when no region (or more than one) lies fully inside the image.
     """
-    mask, (b,) = _expected_blobs(rgb, config, rng, 1, "region")
+    _, mask, (b,) = _expected_blobs(rgb, config, rng, 1, "region")
     h, w = b.mask.shape
     # Integrate over the bounding box only: shift the principal point into the crop.
     crop = Intrinsics(

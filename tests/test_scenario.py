@@ -151,7 +151,8 @@ def test_interrupted_or_failed_run_still_writes_its_record(
 
     monkeypatch.setattr(FreeFlyingCamera, "step", step)
     out = tmp_path / "o"
-    assert cli.main(["run", str(small(tmp_path)), "--out", str(out)]) == code
+    no_floor = ["--set", "control.floor_factor=0"]  # its measurement steps the camera too
+    assert cli.main(["run", str(small(tmp_path)), "--out", str(out), *no_floor]) == code
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == status and summary["iterations"] == 20
     assert len(np.load(out / "trajectory.npz")["t"]) == 20

@@ -32,12 +32,14 @@ class ArmSettings:
         dynamics: Joint and actuator settings.
         mode: ``dynamic`` (actuated physics) or ``kinematic`` (``q`` integrated exactly).
         threshold: Grey level (or ``"otsu"``) below which a pixel is ink.
+        centroid: Dot centroids ``weighted`` or ``binary`` (:class:`legvs.vision.VisionConfig`).
     """
 
     robot: RobotDescription
     dynamics: ArmDynamics = field(default_factory=ArmDynamics)
     mode: str = "dynamic"
     threshold: float | str = 128.0
+    centroid: str = "weighted"
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -71,6 +73,7 @@ class ArmPlan(BackendPlan):
         w, s = self.world, self.settings
         vision = VisionConfig(
             threshold=s.threshold,
+            centroid=s.centroid,
             frame_noise=w.noise.frame_sigma,
             centroid_noise_px=w.noise.pixel_sigma,
         )
