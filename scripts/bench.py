@@ -25,9 +25,11 @@ iteration down by stage at the start pose (target >= 150 it/s at 640x480).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -46,6 +48,8 @@ from legvs.runner import (
 from legvs.sim.kinematic import FreeFlyingCamera
 from legvs.sim.models import T_WO_DEFAULT, CameraModel, TargetModel
 from legvs.targets import QUADRILATERAL, PointsTarget, desired_pose, offset_pose
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def kinematic_rate(features: str, iterations: int) -> float:
@@ -167,6 +171,38 @@ def mujoco_rate(width: int, height: int, iterations: int, repeats: int) -> dict[
     return res
 
 
+def mujoco_region_rate(iterations: int, repeats: int, supersample: int = 2) -> dict[str, float]:
+    """The dense-target closed loop of ``scenarios/region.yaml`` (textured pentagon, 2x
+    supersampled, grey-level moments), everything included, from its ER2-like start."""
+    from legvs import experiment, scenario
+    from legvs.runner import teach
+    from legvs.sim.gl import use_gl
+
+    use_gl()
+    sc = scenario.load(ROOT / "scenarios" / "region.yaml")
+    camera = dataclasses.replace(sc.camera, supersample=supersample)
+    control = dataclasses.replace(sc.control, max_iterations=iterations, feature_tol=1e-300)
+    sc = dataclasses.replace(sc, camera=camera, control=control)
+    exp = experiment.prepare(sc, "region.yaml")
+    backend = exp.plan.build(exp.features.moment_order())
+    goal = teach(backend, exp.features, exp.plan.goal)
+    rates = []
+    for _ in range(repeats):
+        backend.reset(exp.plan.start)
+        t = time.perf_counter()
+        tr = run_loop(backend, goal, exp.law, exp.config)
+        rates.append(tr.iterations / (time.perf_counter() - t))
+    frame = backend.render()
+    key = "mujoco_region_640x480"
+    res = {
+        f"{key}_it_per_s": statistics.median(rates),
+        f"{key}_render_ms": stage_ms(backend.render),
+        f"{key}_measure_ms": stage_ms(lambda: backend.detect(frame)),
+    }
+    backend.close()
+    return res
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=5)
@@ -193,6 +229,7 @@ def main() -> None:
     if not args.skip_mujoco:
         for w, h in ((640, 480), (320, 240)):
             res.update(mujoco_rate(w, h, 150, args.repeats))
+        res.update(mujoco_region_rate(150, args.repeats))
     if args.json:
         print(json.dumps(res))
     else:
