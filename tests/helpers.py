@@ -51,7 +51,10 @@ def moments_of(xy: np.ndarray, kind: str, order: int):
 
 
 def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
-    """d value(T_wc exp6(t e_j)) / dt at t = 0, Richardson-extrapolated central differences."""
+    """d value(T_wc exp6(t e_j)) / dt at t = 0, Richardson-extrapolated central differences.
+
+    ``value`` returns an array of any shape ``S``; the result has shape ``(*S, 6)``.
+    """
 
     def central(step: float) -> np.ndarray:
         cols = []
@@ -61,6 +64,6 @@ def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
             fp = value(T_wc * pin.exp6(pin.Motion(e)))
             fm = value(T_wc * pin.exp6(pin.Motion(-e)))
             cols.append((fp - fm) / (2 * step))
-        return np.array(cols).T
+        return np.stack(cols, axis=-1)
 
     return (4 * central(h / 2) - central(h)) / 3

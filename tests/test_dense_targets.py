@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import generic_pose
+from helpers import fd_jacobian, generic_pose
 
 from legvs.camera import Intrinsics
 from legvs.errors import InputError
@@ -190,22 +190,6 @@ def test_image_file_errors(tmp_path):
 
 
 # -- the dense interaction matrix against finite differences of the exact moments ----------
-def fd_moments(moments_at, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
-    """d m(T_wc exp6(t e_j)) / dt, Richardson-extrapolated central differences: (n1, n1, 6)."""
-
-    def central(step: float) -> np.ndarray:
-        cols = []
-        for j in range(6):
-            e = np.zeros(6)
-            e[j] = step
-            fp = moments_at(T_wc * pin.exp6(pin.Motion(e)))
-            fm = moments_at(T_wc * pin.exp6(pin.Motion(-e)))
-            cols.append((fp - fm) / (2 * step))
-        return np.stack(cols, axis=-1)
-
-    return (4 * central(h / 2) - central(h)) / 3
-
-
 def plane_of(T_wc: pin.SE3) -> np.ndarray:
     R, t = T_wc.rotation, T_wc.translation
     n = R.T @ np.array([0.0, 0.0, 1.0])
@@ -237,7 +221,7 @@ def test_dense_interaction_matches_finite_differences(make, rng):
     for _ in range(6):
         T = generic_pose(rng, np.array([0.02, 0.0]))
         L = moment_interaction(target.moments(T_co_of(T), n), plane_of(T))
-        L_fd = fd_moments(lambda Tm: target.moments(T_co_of(Tm), n).m, T)
+        L_fd = fd_jacobian(lambda Tm: target.moments(T_co_of(Tm), n).m, T)
         err = np.abs(L - L_fd)[rows]
         bound = 1e-6 * np.abs(L_fd[rows]) + 1e-7 * np.abs(L_fd[0, 0]).max()
         assert np.all(err <= bound), f"max excess {np.max(err - bound):.3g}"
