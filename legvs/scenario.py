@@ -360,8 +360,9 @@ class VisionSpec:
     """How a rendered (or real) frame is measured (mujoco)."""
 
     centroid: str = opt(
-        "weighted",
-        "dot centroids weighted by ink coverage (sub-pixel) or of the thresholded pixels",
+        "binary",
+        "dot centroids of the thresholded pixels, or weighted by ink coverage (sub-pixel: "
+        "for anti-aliased frames, e.g. camera.supersample >= 2)",
         choices=("weighted", "binary"),
     )
     threshold: float = opt(

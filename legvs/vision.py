@@ -42,16 +42,17 @@ class VisionConfig:
         min_area_px: Smallest component kept [pixel].
         frame_noise: Standard deviation of Gaussian noise added to the grey frame [grey levels].
         centroid_noise_px: Standard deviation of Gaussian noise on dot centroids [pixel].
-        centroid: Dot centroids ``weighted`` by each pixel's ink coverage (grey level, in
-            the dot and a ring around it: sub-pixel, continuous under motion) or
-            ``binary`` (the mean of the thresholded pixels' centres).
+        centroid: Dot centroids ``binary`` (the mean of the thresholded pixels' centres) or
+            ``weighted`` by each pixel's ink coverage (grey level, in the dot and a ring
+            around it): sub-pixel where the frame is anti-aliased (supersampled renders,
+            real cameras), the same as binary on aliased geometry, at 0.15 ms per dot.
     """
 
     threshold: float | str = 128.0
     min_area_px: int = 4
     frame_noise: float = 0.0
     centroid_noise_px: float = 0.0
-    centroid: str = "weighted"
+    centroid: str = "binary"
 
     def __post_init__(self) -> None:
         if isinstance(self.threshold, str):

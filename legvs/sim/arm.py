@@ -39,7 +39,7 @@ class ArmSettings:
     dynamics: ArmDynamics = field(default_factory=ArmDynamics)
     mode: str = "dynamic"
     threshold: float | str = 128.0
-    centroid: str = "weighted"
+    centroid: str = "binary"
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
