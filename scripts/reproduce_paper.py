@@ -507,7 +507,12 @@ def main() -> None:
         else ""
     )
     body = "\n".join(text).replace("{elapsed}", elapsed).replace("{reused}", note)
-    (out_dir / "RESULTS.md").write_text(body + "\n")
+    path = out_dir / "RESULTS.md"
+    start, end = "<!-- basin:start -->", "<!-- basin:end -->"  # scripts/basin_report.py's
+    previous = path.read_text() if path.exists() else ""
+    if start in previous and end in previous:  # keep the convergence-domain section
+        body += "\n\n" + previous[previous.index(start) : previous.index(end) + len(end)]
+    path.write_text(body + "\n")
     print(f"wrote {out_dir / 'RESULTS.md'} in {elapsed}")
 
 
