@@ -147,6 +147,18 @@ def velocity_noise(v_c: np.ndarray) -> tuple[float, float]:
     return float(np.linalg.norm(sd[:3])), float(np.linalg.norm(sd[3:]))
 
 
+def job_row(job: Job) -> dict[str, Any]:
+    """The columns of a cell's row that its job fixes (key, seed and start)."""
+    row: dict[str, Any] = {
+        "run": job.run,
+        "seed": job.seed,
+        "features": job.features,
+        "noise_px": job.noise_px,
+    }
+    row.update(zip(COLUMNS[4:10], (*job.translation, *job.rpy_deg), strict=True))
+    return row
+
+
 def job_scenario(job: Job) -> Scenario:
     """The scenario of one cell: its features, noise level, seed and start."""
     name, options = parse_feature_spec(job.features)
@@ -166,13 +178,7 @@ def run_job(job: Job) -> dict[str, Any]:
 
     job = _seen_start(job)  # a rendering backend: redraw a start its first frame misses
     sc = job_scenario(job)
-    row: dict[str, Any] = {
-        "run": job.run,
-        "seed": job.seed,
-        "features": job.features,
-        "noise_px": job.noise_px,
-    }
-    row.update(zip(COLUMNS[4:10], (*job.translation, *job.rpy_deg), strict=True))
+    row = job_row(job)
     try:
         tr = simulate(prepare(sc))
     except LegvsError as exc:  # e.g. a feature undefined at the goal (geometric alpha, square)

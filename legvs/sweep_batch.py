@@ -17,7 +17,7 @@ from typing import Any
 
 from legvs.errors import LegvsError
 from legvs.sim.batched import CHUNK, BatchRun, simulate_batch, supported
-from legvs.sweep import COLUMNS, Job, job_scenario, run_job, velocity_noise
+from legvs.sweep import Job, job_row, job_scenario, run_job, velocity_noise
 from legvs.targets import offset_pose
 
 
@@ -104,13 +104,7 @@ def run_batch_job(batch: BatchJob) -> list[dict[str, Any]]:
 
 def _row(job: Job, run: BatchRun, tol_t: float, tol_r: float) -> dict[str, Any]:
     """The table row of :func:`legvs.sweep.run_job` from a batched run."""
-    row: dict[str, Any] = {
-        "run": job.run,
-        "seed": job.seed,
-        "features": job.features,
-        "noise_px": job.noise_px,
-    }
-    row.update(zip(COLUMNS[4:10], (*job.translation, *job.rpy_deg), strict=True))
+    row = job_row(job)
     et, er = run.final_translation_error_m, run.final_rotation_error_deg
     ok = et is not None and er is not None and et < tol_t and er < tol_r
     vl, va = velocity_noise(run.v_c)

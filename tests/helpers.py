@@ -67,3 +67,19 @@ def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
         return np.stack(cols, axis=-1)
 
     return (4 * central(h / 2) - central(h)) / 3
+
+
+def count_cells(monkeypatch) -> list:
+    """Record the key of every sweep cell run from now on (alone or in a batch)."""
+    from legvs import sweep, sweep_batch
+
+    calls: list = []
+    real = sweep_batch.run_unit  # every cell runs through it
+
+    def counted(unit):
+        rows = real(unit)
+        calls.extend(sweep._key(r) for r in rows)
+        return rows
+
+    monkeypatch.setattr(sweep_batch, "run_unit", counted)
+    return calls

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import count_cells
 
 from legvs import cli, records, sweep
 from legvs.errors import InputError
@@ -145,17 +146,7 @@ def full_sweep(tmp_path_factory) -> Path:
 
 
 def resume(folder: Path, monkeypatch, noises=(0.0, 0.5)) -> list:
-    from legvs import sweep_batch
-
-    calls = []
-    real = sweep_batch.run_unit  # every cell runs through it (alone or in a batch)
-
-    def counted(unit):
-        rows = real(unit)
-        calls.extend(sweep._key(r) for r in rows)
-        return rows
-
-    monkeypatch.setattr(sweep_batch, "run_unit", counted)
+    calls = count_cells(monkeypatch)
     sweep.run_sweep(from_mapping(TINY, "tiny"), folder, 2, ("legendre",), noises, 4, 1)
     return calls
 

@@ -8,8 +8,9 @@ import threading
 
 import pytest
 import yaml
+from helpers import count_cells
 
-from legvs import cli, sweep, sweep_batch
+from legvs import cli, sweep
 from legvs.scenario import from_mapping
 
 SCENARIO = {
@@ -73,15 +74,7 @@ def test_resume_runs_only_the_missing_rows(tmp_path, monkeypatch):
     lines = table(full).splitlines(keepends=True)
     (part / "sweep.csv").write_text("".join(lines[:4]))  # header + 3 of 6 rows: interrupted
     (part / "sweep.json").write_text((full / "sweep.json").read_text())
-    calls = []
-    real = sweep_batch.run_unit  # every cell runs through it (alone or in a batch)
-
-    def counted(unit):
-        rows = real(unit)
-        calls.extend(sweep._key(r) for r in rows)
-        return rows
-
-    monkeypatch.setattr(sweep_batch, "run_unit", counted)
+    calls = count_cells(monkeypatch)
     sweep.run_sweep(sc, part, 3, ("legendre",), (0.0, 0.5), seed=1, workers=1)
     assert len(calls) == 3
     assert table(part) == table(full)
