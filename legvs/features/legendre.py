@@ -145,6 +145,25 @@ def paper_features(
 
 
 @kernel
+def legendre_core(
+    m: np.ndarray,
+    dense: bool,
+    plane: np.ndarray,
+    a_star: float,
+    z_star: float,
+    rho: float,
+    sigma: float,
+    order4: bool,
+    ref: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What every legendre set computes: ``(xn, yn, an, theta, Lambda)``, the normalized
+    Legendre moments ``Lambda`` taken in the frame turned by the orientation ``theta``."""
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
+    theta = orientation(mu, order4, ref)
+    return xn, yn, an, theta, normalized_legendre(mj, mu, theta, rho, sigma)
+
+
+@kernel
 def legendre_features(
     m: np.ndarray,
     dense: bool,
@@ -157,9 +176,8 @@ def legendre_features(
     ref: float,
 ) -> tuple[np.ndarray, bool]:
     """``[xn, yn, an, r1, r2, theta]`` of :class:`LegendreFeatures`."""
-    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
-    theta = orientation(mu, order4, ref)
-    r1, r2 = beta_terms(normalized_legendre(mj, mu, theta, rho, sigma))
+    xn, yn, an, theta, lam = legendre_core(m, dense, plane, a_star, z_star, rho, sigma, order4, ref)
+    r1, r2 = beta_terms(lam)
     return finite_rows(np.vstack((xn, yn, an, r1, r2, theta)))
 
 

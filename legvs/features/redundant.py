@@ -26,13 +26,8 @@ from typing import ClassVar
 import numpy as np
 
 from legvs.errors import expect
-from legvs.features.base import finite_rows, position_features
-from legvs.features.legendre import (
-    LegendreFeatures,
-    beta_terms,
-    normalized_legendre,
-    orientation,
-)
+from legvs.features.base import finite_rows
+from legvs.features.legendre import LegendreFeatures, beta_terms, legendre_core
 from legvs.kernel import kernel
 
 
@@ -50,9 +45,7 @@ def redundant_features(
     extra: int,
 ) -> tuple[np.ndarray, bool]:
     """``[xn, yn, an, r1, r2, theta, r3, r4(, r5)]`` of :class:`LegendreRedundantFeatures`."""
-    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
-    theta = orientation(mu, order4, ref)
-    lam = normalized_legendre(mj, mu, theta, rho, sigma)
+    xn, yn, an, theta, lam = legendre_core(m, dense, plane, a_star, z_star, rho, sigma, order4, ref)
     r1, r2 = beta_terms(lam)
     r3 = lam[1, 2] - lam[3, 0]
     r4 = lam[2, 1] - lam[0, 3]
