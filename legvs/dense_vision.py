@@ -29,6 +29,7 @@ import numpy.typing as npt
 from legvs.camera import Intrinsics
 from legvs.errors import TargetLost, expect
 from legvs.moments.geometric import Moments, image_moments
+from legvs.vision import grey_frame
 
 
 @dataclass(frozen=True)
@@ -83,15 +84,12 @@ class DenseDetection:
 
 
 def grey_levels(rgb: npt.ArrayLike) -> np.ndarray:
-    """``(H, W)`` float32 grey levels of an RGB (or grey) frame.
+    """``(H, W)`` float32 grey levels of an RGB (or grey) frame (:func:`legvs.vision.grey_frame`).
 
     ``cv2.cvtColor`` on the uint8 frame (5x faster than on float32): for the grey plate and
     ink (``R = G = B``) the weights sum to 1, so the grey level is the channel value, exact.
     """
-    img = np.asarray(rgb)
-    if img.ndim == 3:
-        img = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
-    return img.astype(np.float32)
+    return grey_frame(rgb).astype(np.float32)
 
 
 def area_downsample(grey: np.ndarray, k: int) -> np.ndarray:

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 import numpy.typing as npt
 
@@ -49,6 +48,7 @@ from legvs.vision import (
     centroids,
     components,
     coverage,
+    grey_frame,
     ink_mask,
 )
 
@@ -67,17 +67,6 @@ class Measurement:
     uv: np.ndarray
     xy: np.ndarray
     moments: Moments
-
-
-def _grey(frame: npt.ArrayLike) -> np.ndarray:
-    img = np.asarray(frame)
-    if img.ndim == 3 and img.shape[2] == 4:
-        img = img[..., :3]
-    if img.ndim == 3 and img.shape[2] == 3:
-        return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_RGB2GRAY)
-    if img.ndim == 2:
-        return img
-    raise InputError(f"frame: expected an (H, W) or (H, W, 3) image, got shape {img.shape}")
 
 
 @dataclass(frozen=True)
@@ -117,7 +106,7 @@ class TargetMeasurer:
             InputError: for a frame of another size than the calibration's.
             TargetLost: when the target is not found (wrong number of dots, no region).
         """
-        grey = _grey(frame)
+        grey = grey_frame(frame)
         self.calibration.check_frame(grey.shape, what)
         if self.kind == "points":
             return self._dots(grey)

@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.camera import Intrinsics
-from legvs.errors import TargetLost, expect
+from legvs.errors import InputError, TargetLost, expect
 from legvs.moments.geometric import Moments, image_moments, points_moments
 
 #: Ways of locating a dot: grey-level coverage weights, or thresholded pixels.
@@ -175,9 +175,19 @@ def components(mask: np.ndarray, min_area_px: int) -> list[Blob]:
 
 
 def grey_frame(rgb: npt.ArrayLike) -> np.ndarray:
-    """``(H, W)`` uint8 grey levels of an RGB (or grey) frame."""
+    """``(H, W)`` grey levels of an RGB, RGBA (alpha ignored) or grey frame.
+
+    Raises:
+        InputError: for an array that is not an image.
+    """
     img = np.asarray(rgb)
-    return cv2.cvtColor(img, cv2.COLOR_RGB2GRAY) if img.ndim == 3 else img
+    if img.ndim == 3 and img.shape[2] == 4:
+        img = img[..., :3]
+    if img.ndim == 3 and img.shape[2] == 3:
+        return cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_RGB2GRAY)
+    if img.ndim == 2:
+        return img
+    raise InputError(f"frame: expected an (H, W) or (H, W, 3) image, got shape {img.shape}")
 
 
 def coverage(grey: np.ndarray, blob: Blob, ring: int = RING_PX) -> tuple[int, int, np.ndarray]:
