@@ -92,11 +92,12 @@ class Recorder:
 
     def add(self, k: int, obs: Observation) -> None:
         """Add the frames of iteration ``k``."""
-        if self.sim.last_frame is None:
+        raw = self.sim.last_frame  # read once: a supersampling backend resizes on demand
+        if raw is None:
             return
         intr = self.sim.intrinsics
-        self.raw.write(self.sim.last_frame)
-        frame = self.sim.last_frame.copy()  # RGB: colours below are (r, g, b)
+        self.raw.write(raw)
+        frame = raw.copy()  # RGB: colours below are (r, g, b)
         for u, v in intr.to_pixels(obs.xy):
             cv2.circle(frame, (round(u), round(v)), 6, (255, 0, 0), 1, cv2.LINE_AA)
         if self.sim.goal_xy is not None:

@@ -79,6 +79,7 @@ class EyeInHand(Backend):
         self._rng = np.random.default_rng(seed)
         self._last_uv: np.ndarray | None = None
         self._last_q_dot = np.zeros(len(scene.joint_names))
+        self._frame: np.ndarray | None = None  # the latest observe()'s render, as rendered
 
     # -- state ---------------------------------------------------------------------------
     @property
@@ -105,6 +106,14 @@ class EyeInHand(Backend):
         self._last_q_dot[:] = 0.0
 
     # -- sensing -------------------------------------------------------------------------
+    @property
+    def last_frame(self) -> np.ndarray | None:  # type: ignore[override]
+        """The latest :meth:`observe`'s frame at the camera's resolution (area-averaged on
+        demand when supersampled: only videos and viewers ask for it)."""
+        if self._frame is None:
+            return None
+        return area_resize(self._frame, self.intrinsics)
+
     def render(self, view: int | str | None = None) -> np.ndarray:
         """``(kH, kW, 3)`` uint8 RGB frame of the hand camera (or of another scene camera),
         ``k`` the camera's ``supersample``."""
@@ -122,10 +131,8 @@ class EyeInHand(Backend):
 
     def observe(self, noisy: bool = True) -> Observation:
         """Render, segment, and return the moments and the (simulated) plane parameters."""
-        frame = self.render()  # supersampled frames go to the measurement as rendered
+        frame = self._frame = self.render()  # measured as rendered (supersampled or not)
         det = self.detect(frame, noisy)
-        k = self.camera.supersample
-        self.last_frame = frame if k == 1 else area_resize(frame, self.intrinsics)
         T_co = self.T_wc.actInv(self.target.T_wo)
         xy = self._consistent_order(det.uv, det.xy)
         return Observation(xy, plane_parameters(T_co), det.moments)
