@@ -16,7 +16,6 @@ Built with MuJoCo's model-editing API (:class:`mujoco.MjSpec`):
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -119,7 +118,6 @@ def build_scene(
     kv: np.ndarray,
     effort_limits: np.ndarray,
     velocity_limits: np.ndarray,
-    add_target: Callable[[mujoco.MjSpec, TargetModel], None] | None = None,
 ) -> Scene:
     """Compile the complete scene.
 
@@ -133,8 +131,6 @@ def build_scene(
         kv: Velocity-servo gain of each [N m s/rad].
         effort_limits, velocity_limits: Per joint, from the URDF (actuator force and control
             ranges) [N m], [rad/s].
-        add_target: Builds the target into the spec instead of the default black geometry
-            (e.g. :func:`legvs.sim.texture.textured_target`).
     """
     spec = mujoco.MjSpec.from_file(str(scene_file()))
     spec.option.timestep = dynamics.timestep
@@ -166,7 +162,7 @@ def build_scene(
     )
     mount.attach_body(cam.body("camera_mount"), "camera/", "")
 
-    (add_target or _add_target)(spec, target)
+    _add_target(spec, target)
 
     for k, name in enumerate(joint_names):
         act = spec.add_actuator(
@@ -200,7 +196,6 @@ def build_arm_scene(
     camera: CameraModel,
     target: TargetModel,
     dynamics: ArmDynamics | None = None,
-    add_target: Callable[[mujoco.MjSpec, TargetModel], None] | None = None,
 ) -> tuple[Scene, Arm]:
     """The compiled scene and the matching Pinocchio arm (its base at the scene's mount)."""
     arm = Arm(robot, camera.T_tool_c)
@@ -213,7 +208,6 @@ def build_arm_scene(
         arm.kv,
         arm.model.effortLimit.copy(),
         arm.model.velocityLimit.copy(),
-        add_target,
     )
     arm.T_w_base = scene.T_w_base
     return scene, arm
