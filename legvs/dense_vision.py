@@ -65,7 +65,12 @@ class DenseConfig:
         expect(
             0 < self.detect_level < 1, "vision.detect_level", "a level in (0, 1)", self.detect_level
         )
-        expect(self.frame_noise >= 0, "noise.frame", "a standard deviation >= 0", self.frame_noise)
+        expect(
+            self.frame_noise >= 0,
+            "noise.frame_sigma",
+            "a standard deviation >= 0",
+            self.frame_noise,
+        )
 
 
 @dataclass(frozen=True)
