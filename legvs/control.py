@@ -68,6 +68,11 @@ class ServoLaw:
     max_linear: float | None = None
     max_angular: float | None = None
 
+    @property
+    def gain_at_goal(self) -> float:
+        """``lambda(0)`` [1/s]: the gain that sets the decrease near the goal."""
+        return self.gain.l0 if isinstance(self.gain, AdaptiveGain) else float(self.gain)
+
     def __post_init__(self) -> None:
         if not isinstance(self.gain, AdaptiveGain):
             expect(self.gain > 0, "control.gain", "a positive gain", self.gain)

@@ -31,7 +31,7 @@ from legvs.errors import DegenerateError, InputError, TargetLost
 from legvs.features.base import FeatureSet
 from legvs.features.registry import make_feature_set
 from legvs.geometry import project, transform_points
-from legvs.runner import RunConfig, feature_floor, run_loop, teach
+from legvs.runner import RunConfig, feature_floor, run_loop, settle_iterations, teach
 from legvs.scenario import Scenario, to_mapping
 from legvs.sim.base import Backend, BackendPlan, backend_planner
 from legvs.sim.models import ArmDynamics, CameraModel, NoiseModel, TargetModel, World
@@ -171,6 +171,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         c.goal_translation_tol,
         c.goal_rotation_tol,
         c.floor_factor,
+        None if c.settle_time is None else max(1, math.ceil(c.settle_time * sc.camera.rate_hz)),
     )
     try:  # the goal is placed from the target's centroid: its moments must exist
         T_star = offset_pose(
@@ -298,13 +299,23 @@ def simulate(
                 floor = feature_floor(backend, goal, exp.plan.goal)
             except (TargetLost, DegenerateError):  # lost a pixel away from the goal: unknown
                 floor = None
-            if floor is not None:
-                tol = max(config.feature_tol, config.floor_factor * floor)
-                config = dataclasses.replace(config, feature_tol=tol)
+            if floor is not None and config.floor_factor * floor > config.feature_tol:
+                # the floor sets the tolerance: wait below it (runner.settle_iterations)
+                settle = config.settle_iterations
+                if settle is None:
+                    settle = settle_iterations(config.floor_factor, exp.law.gain_at_goal, config.dt)
+                config = dataclasses.replace(
+                    config, feature_tol=config.floor_factor * floor, settle_iterations=settle
+                )
         backend.reset(exp.plan.start)
         before = signals.received()
         tr = run_loop(backend, goal, exp.law, config, step)
-        tr = dataclasses.replace(tr, feature_floor=floor, feature_tol=config.feature_tol)
+        tr = dataclasses.replace(
+            tr,
+            feature_floor=floor,
+            feature_tol=config.feature_tol,
+            settle_iterations=config.settle_iterations or 1,
+        )
         if tr.status == "failed" and signals.received() > before:
             # an interrupt that landed in compiled code, which raised "SystemError: ...
             # returned a result with an exception set" instead of KeyboardInterrupt

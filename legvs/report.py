@@ -26,14 +26,14 @@ def comparison_table(rows: list[dict[str, object]]) -> str:
     return "\n".join(out) + "\n"
 
 
-def summary_markdown(summary: list[dict[str, Any]]) -> str:
-    """The summary as a Markdown table."""
+def summary_markdown(summary: list[dict[str, Any]], noise: str = "noise [px]") -> str:
+    """The summary as a Markdown table (``noise``: the header of the noise column)."""
 
     def f(v: Any, scale: float = 1.0) -> str:
         return "n/a" if v is None else f"{v * scale:.3g}"
 
     lines = [
-        "| features | noise [px] | runs | converged | median / p95 translation [mm] | "
+        f"| features | {noise} | runs | converged | median / p95 translation [mm] | "
         "median / p95 rotation [deg] | velocity noise v [mm/s], w [mrad/s] | statuses |",
         "|---|---|---|---|---|---|---|---|",
     ]

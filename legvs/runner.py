@@ -54,6 +54,11 @@ class RunConfig:
         floor_factor: The stopping tolerance is ``max(feature_tol, floor_factor * floor)``,
             ``floor`` the measured feature floor of the backend and target at the goal
             (:func:`feature_floor`); 0 keeps ``feature_tol`` alone.
+        settle_iterations: Converged once ``|s - s*| < feature_tol`` has held for this many
+            consecutive iterations (None or 1: at the first crossing). With a tolerance set
+            by a measured floor, one crossing is not the goal: the error is still
+            decreasing, and measurement jitter can dip below the tolerance; None lets
+            :func:`legvs.experiment.simulate` choose :func:`settle_iterations` then.
     """
 
     dt: float = 0.04
@@ -65,6 +70,7 @@ class RunConfig:
     goal_translation_tol: float | None = None
     goal_rotation_tol: float | None = None
     floor_factor: float = 0.0
+    settle_iterations: int | None = None
 
     def __post_init__(self) -> None:
         expect(self.dt > 0, "run.dt", "a positive period in seconds", self.dt)
@@ -72,6 +78,12 @@ class RunConfig:
             self.max_iterations >= 1, "run.max_iterations", "an integer >= 1", self.max_iterations
         )
         expect(self.feature_tol > 0, "run.feature_tol", "a positive tolerance", self.feature_tol)
+        expect(
+            self.settle_iterations is None or self.settle_iterations >= 1,
+            "run.settle_iterations",
+            "an integer >= 1 or None",
+            self.settle_iterations,
+        )
 
 
 def run_loop(
@@ -101,6 +113,8 @@ def run_loop(
     status, message = "max_iterations", f"{config.max_iterations} iterations without converging"
     pose_tol = config.translation_tol is not None and config.rotation_tol is not None
     e0 = None
+    below = 0  # consecutive iterations with |e| < feature_tol
+    settle = config.settle_iterations or 1
     goals = backend_goals(backend, T_wc_star)  # the goal and its symmetric equivalents
     extras: dict[str, list[np.ndarray]] = {}
     start = time.perf_counter()
@@ -129,7 +143,8 @@ def run_loop(
                 extras.setdefault(key, []).append(value)
             if on_iteration is not None:
                 on_iteration(k, obs)
-            converged = norm_e < config.feature_tol
+            below = below + 1 if norm_e < config.feature_tol else 0
+            converged = below >= settle
             if pose_tol and not converged:
                 et, er = goal_error(backend.T_wc, goals)
                 converged = et < config.translation_tol and er < config.rotation_tol  # type: ignore[operator]
@@ -277,6 +292,25 @@ def feature_floor(
         worst = max(worst, float(np.linalg.norm(r)))
     backend.reset(placement)
     return worst
+
+
+def settle_iterations(floor_factor: float, gain_at_goal: float, dt: float) -> int:
+    """Iterations the error must stay below ``floor_factor x floor`` before converged.
+
+    Near the goal the error decreases as ``e(t) = e(0) exp(-lambda t)`` (``lambda`` the gain
+    at ``|e| = 0``): from ``floor_factor x floor`` it reaches the floor itself after
+    ``ln(floor_factor) / lambda`` seconds. Waiting that long below the tolerance brings
+    the deterministic part of the error down to the floor, where only the measurement's
+    jitter is left; a jitter spike above the tolerance restarts the count.
+
+    Args:
+        floor_factor: Tolerance over floor (> 1 for any wait).
+        gain_at_goal: ``lambda(0)`` [1/s].
+        dt: Control period [s].
+    """
+    if floor_factor <= 1.0:
+        return 1
+    return max(1, math.ceil(math.log(floor_factor) / (gain_at_goal * dt)))
 
 
 def desired_state(

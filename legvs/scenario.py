@@ -299,6 +299,13 @@ class ControlSpec:
         check=lambda v: 0 <= v <= 1000,
         expected="a factor in [0, 1000]",
     )
+    settle_time: float | None = opt(
+        None,
+        "converged once |s - s*| stayed below the tolerance this long [s]; null: ln(floor_factor)"
+        " / gain when the measured floor sets the tolerance, else at the first crossing",
+        check=lambda v: 0 < v <= 60,
+        expected="a time in (0, 60] s or null",
+    )
     translation_tol: float | None = opt(
         None,
         "also converged within this [m] ...",
@@ -477,6 +484,13 @@ def _check_consistency(sc: Scenario) -> None:
             "control.translation_tol/rotation_tol",
             "both set or both null",
             (sc.control.translation_tol, sc.control.rotation_tol),
+        )
+    if sc.noise.frame_sigma > 0 and sc.backend == "kinematic" and t.kind == "points":
+        raise fail(
+            "noise.frame_sigma",
+            "0 for a point target on the kinematic backend (frame noise is modelled for "
+            "dense targets there; use noise.pixel_sigma)",
+            sc.noise.frame_sigma,
         )
     if sc.start.joints is not None and sc.backend != "mujoco":
         raise fail("start.joints", "null for the kinematic backend (give a pose)", sc.start.joints)

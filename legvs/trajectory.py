@@ -34,7 +34,8 @@ class Trajectory:
         xy_star: ``(N, 2)`` image points seen at the desired pose.
         L: ``(n, k, 6)`` interaction matrices at the current pose.
         feature_floor: The measured feature floor at the goal, when measured
-            (:func:`legvs.runner.feature_floor`); feature_tol: the stopping tolerance used.
+            (:func:`legvs.runner.feature_floor`); feature_tol: the stopping tolerance used;
+            settle_iterations: how many consecutive iterations below it made ``converged``.
     """
 
     names: tuple[str, ...]
@@ -57,6 +58,7 @@ class Trajectory:
     L: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 6)))
     feature_floor: float | None = None
     feature_tol: float | None = None
+    settle_iterations: int | None = None
 
     @property
     def iterations(self) -> int:
@@ -83,6 +85,7 @@ class Trajectory:
             "final_feature_error": float(np.linalg.norm(self.error[-1])) if len(self.t) else None,
             "feature_floor": self.feature_floor,
             "feature_tol": self.feature_tol,
+            "settle_iterations": self.settle_iterations,
             "final_translation_error_m": last(self.translation_error),
             "final_rotation_error_deg": last(self.rotation_error),
             "min_condition_number": float(cond.min()) if len(cond) else None,

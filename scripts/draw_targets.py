@@ -18,10 +18,18 @@ import numpy as np
 OUT = Path(__file__).resolve().parents[1] / "scenarios" / "images"
 
 
-def letter() -> np.ndarray:
-    """``(200, 160)`` uint8: a black ``R`` on white (binary, no anti-aliasing)."""
-    img = np.full((200, 160), 255, np.uint8)
-    cv2.putText(img, "R", (18, 178), cv2.FONT_HERSHEY_DUPLEX, 6.0, 0, 22, cv2.LINE_8)
+#: Texels per unit of the letter's 160 x 200 design: 4 makes its staircase 0.39 mm at 0.25 m
+#: wide, a quarter of a 640x480 pixel at the goal (1.6 mm). At 1 (1.56 mm steps, about a
+#: pixel) the rendered steps alias and the feature floor was 4.1e-4 against 2.9e-4.
+LETTER_SCALE = 4
+
+
+def letter(f: int = LETTER_SCALE) -> np.ndarray:
+    """``(200 f, 160 f)`` uint8: a black ``R`` on white (binary, no anti-aliasing)."""
+    img = np.full((200 * f, 160 * f), 255, np.uint8)
+    cv2.putText(
+        img, "R", (18 * f, 178 * f), cv2.FONT_HERSHEY_DUPLEX, 6.0 * f, 0, 22 * f, cv2.LINE_8
+    )
     return img
 
 

@@ -348,7 +348,81 @@ def paper_literal(noise: dict[str, list[dict[str, Any]]]) -> str:
     return "; ".join(parts) or "not run"
 
 
-def verdicts(devs: dict[str, float], noise: dict[str, list[dict[str, Any]]]) -> list[str]:
+#: The medians compared by the noise-robustness rule (claim 3).
+NOISE_METRICS = (
+    "median_translation_error_m",
+    "median_rotation_error_deg",
+    "median_velocity_noise_linear_m_s",
+    "median_velocity_noise_angular_rad_s",
+)
+
+
+def noise_claim(
+    summ: list[dict[str, Any]], sigmas: tuple[float, ...], label: str
+) -> tuple[str, list[str], list[str]]:
+    """Claim 3's rule on one target: at every noise level in ``sigmas``, legendre has lower
+    median final translation and rotation errors and velocity noise than a geometric set,
+    and a convergence rate at least as high; checked against ``PXPY`` and ``geometric``.
+
+    Returns the verdict, the ratio sentences and one detail line per (set, level).
+    """
+
+    def cell(name: str, sigma: float) -> dict[str, Any] | None:
+        return next((c for c in summ if c["features"] == name and c["noise_px"] == sigma), None)
+
+    beaten, detail, ratios = {}, [], []
+    for geo in (PXPY, "geometric"):
+        wins_all = True
+        r_t, r_v = [], []
+        for sigma in sigmas:
+            lq, gq = cell("legendre", sigma), cell(geo, sigma)
+            if lq is None or gq is None:
+                continue
+            wins = [
+                lq[m] is not None and gq[m] is not None and lq[m] < gq[m] for m in NOISE_METRICS
+            ]
+            wins.append(lq["convergence_rate"] >= gq["convergence_rate"])
+            wins_all &= all(wins)
+            detail.append(
+                f"vs {geo} at {label} {sigma:g}: "
+                + ", ".join(
+                    f"{m.replace('median_', '')} {fmt(lq[m])} vs {fmt(gq[m])}"
+                    for m in NOISE_METRICS
+                )
+                + f", converged {100 * lq['convergence_rate']:.0f}% vs "
+                f"{100 * gq['convergence_rate']:.0f}% ({'better' if all(wins) else 'not better'})"
+            )
+            if gq["median_translation_error_m"] and lq["median_translation_error_m"]:
+                r_t.append(lq["median_translation_error_m"] / gq["median_translation_error_m"])
+                r_v.append(
+                    lq["median_velocity_noise_linear_m_s"] / gq["median_velocity_noise_linear_m_s"]
+                )
+        beaten[geo] = wins_all
+        if r_t:
+            ratios.append(
+                f"against `{geo}`, legendre's median final translation error is "
+                f"{min(r_t):.2f}-{max(r_t):.2f} times, and its linear velocity noise "
+                f"{min(r_v):.2f}-{max(r_v):.2f} times, the geometric set's"
+            )
+    verdict = (
+        "supported"
+        if all(beaten.values())
+        else "not supported"
+        if not any(beaten.values())
+        else "supported only against "
+        + ", ".join(g for g, b in beaten.items() if b)
+        + " (not against "
+        + ", ".join(g for g, b in beaten.items() if not b)
+        + ")"
+    )
+    return verdict, ratios, detail
+
+
+def verdicts(
+    devs: dict[str, float],
+    noise: dict[str, list[dict[str, Any]]],
+    dense: dict[str, list[dict[str, Any]]] | None = None,
+) -> list[str]:
     def cell(target: str, name: str, sigma: float) -> dict[str, Any] | None:
         return next(
             (s for s in noise[target] if s["features"] == name and s["noise_px"] == sigma), None
@@ -397,59 +471,7 @@ def verdicts(devs: dict[str, float], noise: dict[str, list[dict[str, Any]]]) -> 
         "",
     ]
     # Claim 3: more robust to image noise (quadrilateral, where every set is defined).
-    metrics = (
-        "median_translation_error_m",
-        "median_rotation_error_deg",
-        "median_velocity_noise_linear_m_s",
-        "median_velocity_noise_angular_rad_s",
-    )
-    beaten = {}
-    detail = []
-    for geo in (PXPY, "geometric"):
-        wins_all = True
-        for sigma in NOISES[1:]:
-            lq, gq = cell("quadrilateral", "legendre", sigma), cell("quadrilateral", geo, sigma)
-            if lq is None or gq is None:
-                continue
-            wins = [lq[m] is not None and gq[m] is not None and lq[m] < gq[m] for m in metrics]
-            wins.append(lq["convergence_rate"] >= gq["convergence_rate"])
-            wins_all &= all(wins)
-            detail.append(
-                f"vs {geo} at sigma {sigma:g}: "
-                + ", ".join(
-                    f"{m.replace('median_', '')} {fmt(lq[m])} vs {fmt(gq[m])}" for m in metrics
-                )
-                + f", converged {100 * lq['convergence_rate']:.0f}% vs "
-                f"{100 * gq['convergence_rate']:.0f}% ({'better' if all(wins) else 'not better'})"
-            )
-        beaten[geo] = wins_all
-    ratios = []
-    for geo in (PXPY, "geometric"):
-        r_t, r_v = [], []
-        for sigma in NOISES[1:]:
-            lq, gq = cell("quadrilateral", "legendre", sigma), cell("quadrilateral", geo, sigma)
-            if lq and gq and gq["median_translation_error_m"]:
-                r_t.append(lq["median_translation_error_m"] / gq["median_translation_error_m"])
-                r_v.append(
-                    lq["median_velocity_noise_linear_m_s"] / gq["median_velocity_noise_linear_m_s"]
-                )
-        if r_t:
-            ratios.append(
-                f"against `{geo}`, legendre's median final translation error is "
-                f"{min(r_t):.2f}-{max(r_t):.2f} times, and its linear velocity noise "
-                f"{min(r_v):.2f}-{max(r_v):.2f} times, the geometric set's"
-            )
-    c3 = (
-        "supported"
-        if all(beaten.values())
-        else "not supported"
-        if not any(beaten.values())
-        else "supported only against "
-        + ", ".join(g for g, b in beaten.items() if b)
-        + " (not against "
-        + ", ".join(g for g, b in beaten.items() if not b)
-        + ")"
-    )
+    c3, ratios, detail = noise_claim(noise["quadrilateral"], NOISES[1:], "sigma")
     out += [
         f"**Claim 3 — s_lambda is more robust to image noise than s_m: {c3}.** Rule: on "
         "the quadrilateral (the target where every set is defined), at every sigma > 0, "
@@ -462,7 +484,118 @@ def verdicts(devs: dict[str, float], noise: dict[str, list[dict[str, Any]]]) -> 
         *(f"- {d}" for d in detail),
         "",
     ]
+    for target, summ in (dense or {}).items():
+        c3d, ratios, detail = noise_claim(summ, FRAME_NOISES[1:], "frame sigma")
+        out += [
+            f"**Claim 3 on a dense target, {DENSE_TARGETS[target][0]}, with grey-level frame "
+            f"noise: {c3d}.** Same rule, at every frame sigma > 0 (section 6). Over frame "
+            "sigma > 0, " + ("; ".join(ratios) or "no comparable cell") + ". Measured:",
+            "",
+            *(f"- {d}" for d in detail),
+            "",
+        ]
     return out
+
+
+#: Dense targets of the frame-noise study: (description, ``target`` mapping); the shapes
+#: of scenarios/region.yaml and scenarios/texture.yaml.
+DENSE_TARGETS = {
+    "region": (
+        "the pentagon of `region.yaml` (binary ink)",
+        {"shape": "custom", "kind": "region",
+         "points": [[-0.12, 0.08], [0.1, 0.05], [0.15, -0.1], [0.0, -0.02], [-0.1, -0.12]]},
+    ),
+    "texture": (
+        "the grey-level image of `texture.yaml`",
+        {"shape": "image", "kind": "texture",
+         "image": str(ROOT / "scenarios" / "images" / "blobs.png"), "width": 0.3},
+    ),
+}  # fmt: skip
+#: Frame noise levels [grey levels of a 240 white]: a good camera to a poor one.
+FRAME_NOISES = (0.0, 2.0, 4.0, 8.0)
+
+
+def section_dense_noise(
+    runs: int, workers: int, data_dir: Path, figures: Path
+) -> tuple[list[str], dict[str, list[dict[str, Any]]], float]:
+    out = [
+        "## 6. Dense targets: noise robustness with grey-level frame noise (free-flying camera)",
+        "",
+        f"{runs} random starts per cell, the starts, iterations and success box of section 4. "
+        "The camera sees a printed dense target; each frame gets i.i.d. Gaussian noise of "
+        "`frame sigma` grey levels (plate white 240), measured by grey-level moments over the "
+        "target's window. The free-flying camera applies this noise to the exact moments in "
+        "moment space, with the distribution the measurement of a noisy frame has (window, "
+        "white level from the window's border and all; `legvs/sim/frame_noise.py`, checked "
+        "against the grey-level moments of noisy frames in `tests/test_frame_noise.py`): "
+        "`legvs sweep FILE --set noise.frame_sigma=S` on the kinematic backend. Each level "
+        "is its own sweep folder (same seed, hence the same starts).",
+        "",
+    ]
+    summaries: dict[str, list[dict[str, Any]]] = {}
+    reused = 0.0
+    for target, (label, spec) in DENSE_TARGETS.items():
+        cells: list[dict[str, Any]] = []
+        seconds = computed = 0.0
+        for sigma in FRAME_NOISES:
+            data = noise_scenario("quadrilateral", 600)
+            data.update(name=f"dense-noise-{target}", target=spec)
+            data["noise"] = {"frame_sigma": sigma}
+            sc = from_mapping(data, f"dense-noise-{target}")
+            folder = data_dir / f"dense-noise-{target}" / f"frame-sigma-{sigma:g}"
+            before = len(sweep.read_rows(folder / "sweep.csv"))
+            t0 = time.perf_counter()
+            rows = sweep.run_sweep(sc, folder, runs, SETS, (0.0,), seed=2012, workers=workers)
+            timing_path = folder / "timing.json"
+            timing = json.loads(timing_path.read_text()) if timing_path.exists() else {}
+            done = len(sweep.read_rows(folder / "sweep.csv")) - before
+            if done:
+                timing = {
+                    "rows": timing.get("rows", 0) + done,
+                    "seconds": timing.get("seconds", 0.0) + time.perf_counter() - t0,
+                }
+                timing_path.write_text(json.dumps(timing) + "\n")
+            else:
+                reused += timing.get("seconds", 0.0)
+            seconds += timing.get("seconds", 0.0)
+            computed += done
+            cells += [{**c, "noise_px": sigma} for c in sweep.summarize(rows)]
+            print(f"dense noise {target} sigma {sigma:g}: {len(rows)} rows", flush=True)
+        cells.sort(key=lambda c: (c["features"], c["noise_px"]))
+        summaries[target] = cells
+        out += [
+            f"### {label}",
+            "",
+            f"{sum(c['runs'] for c in cells)} runs; computing them took {seconds:.0f} s with "
+            f"{workers} workers ({computed:.0f} of them in this invocation); rows in "
+            f"`results-data/dense-noise-{target}/frame-sigma-*/sweep.csv`.",
+            "",
+            sweep.summary_markdown(cells, "frame noise [grey levels]"),
+        ]
+    fig, axs = plt.subplots(1, 3, figsize=(10, 2.8))
+    for k, (target, cells) in enumerate(summaries.items()):
+        for j, name in enumerate(SETS):
+            cs = [c for c in cells if c["features"] == name]
+            x = [c["noise_px"] for c in cs]
+            style = dict(color=f"C{j}", ls="-" if k else "--", marker="o", ms=3,
+                         label=f"{name}, {target}")  # fmt: skip
+            axs[0].plot(x, [100 * c["convergence_rate"] for c in cs], **style)
+            axs[1].plot(x, [1e3 * (c["median_translation_error_m"] or np.nan) for c in cs], **style)
+            axs[2].plot(
+                x, [1e3 * (c["median_velocity_noise_linear_m_s"] or np.nan) for c in cs], **style
+            )
+    for ax, lab in zip(
+        axs,
+        ("converged [%]", "median final translation [mm]", "velocity noise |sd v| [mm/s]"),
+        strict=True,
+    ):
+        ax.set(xlabel="frame noise sigma [grey levels]", ylabel=lab)
+    axs[2].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(figures / "dense-noise-robustness.png", dpi=150)
+    plt.close(fig)
+    out += ["![dense noise robustness](figures/dense-noise-robustness.png)", ""]
+    return out, summaries, reused
 
 
 def main() -> None:
@@ -484,6 +617,10 @@ def main() -> None:
     arm, devs2 = section_arm(figures)
     eq30 = section_eq30()
     noise, summaries, reused = section_noise(runs, args.workers, data_dir, figures)
+    dense, dense_summaries, reused_dense = section_dense_noise(
+        runs, args.workers, data_dir, figures
+    )
+    reused += reused_dense
     text = [
         "# Reproducing Tamtsia et al. (2012): results",
         "",
@@ -492,11 +629,12 @@ def main() -> None:
         f"{{elapsed}} on a 2-core CPU{{reused}}; every number below was printed by that run. "
         "The paper's claims are hypotheses; the verdicts follow fixed rules stated with them.",
         "",
-        *verdicts({**devs1, **devs2}, summaries),
+        *verdicts({**devs1, **devs2}, summaries, dense_summaries),
         *sims,
         *arm,
         *eq30,
         *noise,
+        *dense,
     ]
     seconds = time.perf_counter() - t0
     elapsed = f"{seconds:.0f} s"

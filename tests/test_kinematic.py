@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from legvs.control import ServoLaw
+from legvs.errors import LegvsError
 from legvs.features import make_feature_set
 from legvs.geometry import integrate, plane_parameters, transform_points
 from legvs.runner import RunConfig, simulate_kinematic
@@ -128,3 +131,29 @@ def test_image_noise_has_the_requested_standard_deviation(sigma):
     assert d.std() == pytest.approx(sigma, rel=0.03)
     assert abs(d.mean()) < 5 * sigma / np.sqrt(d.size)
     assert d[..., 0].std() == pytest.approx(d[..., 1].std(), rel=0.08)  # same in u and v
+
+
+def test_settle_waits_below_the_tolerance_and_gets_closer():
+    # A loose tolerance (as a measured floor would set): crossing it is not the goal yet.
+    tg = PointsTarget(QUADRILATERAL)
+    T0 = starts(QUADRILATERAL, "points")["ER2"]
+    fs = make_feature_set("legendre")
+    cfg = RunConfig(dt=0.05, feature_tol=1e-2, goal_translation_tol=0.05, goal_rotation_tol=5.0)
+    once = simulate_kinematic(fs, tg, T0, config=cfg)
+    wait = simulate_kinematic(fs, tg, T0, config=dataclasses.replace(cfg, settle_iterations=25))
+    first = int(np.argmax(np.linalg.norm(wait.error, axis=1) < 1e-2))
+    assert once.converged and wait.converged
+    assert once.iterations == first + 1  # the same trajectory up to the first crossing
+    assert wait.iterations == first + 25
+    assert np.array_equal(wait.v_c[: once.iterations], once.v_c)
+    assert wait.translation_error[-1] < 0.6 * once.translation_error[-1]
+
+
+def test_settle_time_rule():
+    from legvs.runner import settle_iterations
+
+    # ln(3) / (0.5 / s) = 2.197 s = 65.9 periods of 1/30 s: the decrease from 3 x floor to floor
+    assert settle_iterations(3.0, 0.5, 1 / 30) == 66
+    assert settle_iterations(1.0, 0.5, 1 / 30) == 1  # the tolerance is the floor: no wait
+    with pytest.raises(LegvsError, match=r"run\.settle_iterations"):
+        RunConfig(settle_iterations=0)

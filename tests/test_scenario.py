@@ -35,6 +35,13 @@ def test_docs_table_is_generated_from_the_schema():
     assert out.returncode == 0, "docs/scenarios.md is stale: run scripts/scenario_docs.py"
 
 
+def test_exponent_floats_read_as_numbers():
+    # PyYAML (YAML 1.1) alone reads 1e-6 as a string
+    sc = scenario.load(ROOT / "scenarios" / "er2.yaml", ["control.feature_tol=1e-9"])
+    assert sc.control.feature_tol == 1e-9
+    assert scenario.load(ROOT / "scenarios" / "er2.yaml", ["name=1e5x"]).name == "1e5x"
+
+
 def test_resolved_scenario_round_trips():
     sc = scenario.load(ROOT / "scenarios" / "er2.yaml")
     again = scenario.from_mapping(yaml.safe_load(yaml.safe_dump(scenario.to_mapping(sc))))

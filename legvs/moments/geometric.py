@@ -208,6 +208,22 @@ def edge_moments(
     return np.where(triangle_mask(order), (Vx.T * w) @ Vy / (p + q + 2.0), 0.0)
 
 
+def pixel_integrals(n_pix: int, c0: float, f: float, order: int) -> np.ndarray:
+    """``(n_pix, order + 1)`` table of ``∫ x^p dx`` over each pixel's extent along one axis.
+
+    Pixel ``i`` spans ``x in [(i - 0.5 - c0) / f, (i + 0.5 - c0) / f]`` (normalized), so the
+    entry is ``(x1^(p+1) - x0^(p+1)) / (p + 1)``. The moments of an image are
+    ``X^T I^T Y`` with ``X``, ``Y`` these tables of its columns and rows.
+
+    Args:
+        n_pix: Pixels along the axis; c0: principal point [pixel]; f: focal length [pixel].
+        order: Highest power ``p``.
+    """
+    edges = (np.arange(n_pix + 1) - 0.5 - c0) / f
+    P = np.vander(edges, order + 2, increasing=True)[:, 1:]  # e^(p+1)
+    return (P[1:] - P[:-1]) / np.arange(1, order + 2)
+
+
 def image_moments(image: npt.ArrayLike, intrinsics: Intrinsics, order: int) -> Moments:
     """Moments of a binary or grey image, integrated exactly over each pixel's footprint.
 
@@ -225,14 +241,8 @@ def image_moments(image: npt.ArrayLike, intrinsics: Intrinsics, order: int) -> M
     expect(img.ndim == 2, "image", "a 2-D (H, W) array", img.shape)
     img = img.astype(float)
     H, W = img.shape
-
-    def edge_integrals(n_pix: int, c0: float, f: float) -> np.ndarray:
-        edges = (np.arange(n_pix + 1) - 0.5 - c0) / f
-        P = np.vander(edges, order + 2, increasing=True)[:, 1:]  # e^(p+1)
-        return (P[1:] - P[:-1]) / np.arange(1, order + 2)  # (n_pix, n+1)
-
-    Xi = edge_integrals(W, intrinsics.u0, intrinsics.px)
-    Yi = edge_integrals(H, intrinsics.v0, intrinsics.py)
+    Xi = pixel_integrals(W, intrinsics.u0, intrinsics.px, order)
+    Yi = pixel_integrals(H, intrinsics.v0, intrinsics.py, order)
     m = Xi.T @ img.T @ Yi
     return Moments(np.where(triangle_mask(order), m, 0.0), "region")
 

@@ -53,6 +53,9 @@ class FreeFlyingCamera(Backend):
         noise_px: Standard deviation of Gaussian image noise [pixel], 0 for none.
         seed: Seed of the noise generator.
         order: Order of the moment tables produced by :meth:`observe`.
+        frame_sigma: Grey-level noise of the frames of a dense target [grey levels], applied
+            to its moments as the measurement of a noisy frame would see it
+            (:mod:`legvs.sim.frame_noise`), 0 for none.
     """
 
     def __init__(
@@ -63,8 +66,15 @@ class FreeFlyingCamera(Backend):
         order: int,
         noise_px: float = 0.0,
         seed: int = 0,
+        frame_sigma: float = 0.0,
     ) -> None:
         expect(noise_px >= 0, "noise.pixel_sigma", "a standard deviation >= 0 px", noise_px)
+        expect(
+            frame_sigma == 0 or target.dense,
+            "noise.frame_sigma",
+            "0 for a point target (frame noise is modelled for dense targets)",
+            frame_sigma,
+        )
         self.target = target
         self._T_wc = T_wc
         self.intrinsics = intrinsics
@@ -73,6 +83,13 @@ class FreeFlyingCamera(Backend):
         self._rng = np.random.default_rng(seed)
         self._box = intrinsics.view_box()
         self._sigma = noise_px / np.array([intrinsics.px, intrinsics.py])
+        self._frame = None
+        if frame_sigma > 0:
+            from legvs.sim.frame_noise import FrameNoise
+
+            self._frame = FrameNoise(frame_sigma)
+            ink = target.ink_outline  # type: ignore[attr-defined]
+            self._ink_3d = np.c_[ink, np.zeros(len(ink))]
 
     @property
     def T_wc(self) -> pin.SE3:
@@ -96,7 +113,15 @@ class FreeFlyingCamera(Backend):
             raise TargetLost("target left the field of view")
         if noisy and self.noise_px > 0:
             xy = xy + self._rng.normal(size=xy.shape) * self._sigma
-        return Observation(xy, plane, self.target.moments(xy, self.order))
+        m = self.target.moments(xy, self.order)
+        if noisy and self._frame is not None:
+            from legvs.sim.frame_noise import measurement_window, noisy_moments
+
+            H_cw = inverse_pose(self.T_wc.homogeneous)
+            ink, _ = perspective(rigid_transform(H_cw, self._ink_3d))
+            window = measurement_window(ink, self.intrinsics, self._frame.growth_px)
+            m = noisy_moments(m, window, self.intrinsics, self._frame, self._rng)
+        return Observation(xy, plane, m)
 
     def step(self, v_c: npt.ArrayLike, dt: float) -> None:
         """Apply the body twist ``v_c`` [m/s, rad/s] during ``dt`` [s] (exact integration)."""
@@ -116,6 +141,7 @@ class KinematicPlan(BackendPlan):
             order,
             n.pixel_sigma,
             n.seed,
+            n.frame_sigma,
         )
 
 

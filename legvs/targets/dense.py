@@ -101,6 +101,23 @@ class DenseTarget(Target):
         return Moments(np.where(triangle_mask(order), m * np.sign(m[0, 0]), 0.0), "region")
 
     @functools.cached_property
+    def ink_outline(self) -> np.ndarray:
+        """``(N, 2)`` plane points [m] whose convex hull holds all the ink.
+
+        The polygon vertices, 256 points of a curve (chord sag 7.5e-5 of its radius), or the
+        corners of the bounding box of an image's ink (its jump edges). Their images bound
+        the window a measurement of the frame uses (:mod:`legvs.sim.frame_noise`).
+        """
+        s = self.shape
+        if isinstance(s, MultiPolygon):
+            return s.start.copy()
+        if isinstance(s, ClosedCurve):
+            return s.polygon(256)
+        ends = np.concatenate([s.start, s.end])  # type: ignore[union-attr]
+        (x0, y0), (x1, y1) = ends.min(axis=0), ends.max(axis=0)
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+
+    @functools.cached_property
     def texture(self) -> PlateTexture:
         """The printed texture (rasterized once)."""
         from legvs.sim.texture import rasterize
