@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 
 from legvs import __version__, signals
 from legvs.console import (
+    EXIT_BROKEN_PIPE,
     EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_INVALID,
@@ -378,6 +379,10 @@ def _main(argv: list[str]) -> int:
         detail = f" {exc}" if str(exc) else ""
         print(f"legvs: interrupted{detail}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # e.g. `legvs features --json | head`: the reader has enough
+        # Python flushes stdout again at exit: point it at /dev/null so that it is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except Exception:
         if signals.received() == before:
             raise

@@ -10,6 +10,8 @@ from pathlib import Path
 #: 3 internal failure (an exception in the loop), 130 interrupted (as a shell reports
 #: SIGINT). Invalid input exits 2 before anything runs.
 EXIT_CONVERGED, EXIT_NOT_CONVERGED, EXIT_INVALID, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+#: stdout closed by its reader (`legvs features --json | head`): 128 + SIGPIPE, as a shell
+EXIT_BROKEN_PIPE = 141
 
 
 #: Longest error line the command line prints [characters] (a safety net: messages quote

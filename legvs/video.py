@@ -8,6 +8,7 @@ carries (``opencv-python-headless`` cannot write H.264 and there may be no ``ffm
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import cv2
@@ -26,7 +27,8 @@ class H264Writer:
     """An H.264 MP4 file written frame by frame from ``(H, W, 3)`` uint8 RGB images.
 
     Odd widths or heights (``yuv420p`` needs even sizes) are padded by one white pixel
-    on the right or bottom.
+    on the right or bottom. ffmpeg writes ``.<name>.part.mp4`` beside ``path``, renamed to
+    ``path`` once :meth:`close` has finished it: a killed run leaves no torn ``path``.
 
     Args:
         path: Output ``.mp4`` file.
@@ -44,8 +46,10 @@ class H264Writer:
             ) from None
         self.size = (int(size[0]), int(size[1]))
         self.padded = (self.size[0] + self.size[0] % 2, self.size[1] + self.size[1] % 2)
+        self.path = Path(path)
+        self._part = self.path.with_name(f".{self.path.stem}.part{self.path.suffix}")
         self._gen = imageio_ffmpeg.write_frames(
-            str(path),
+            str(self._part),
             self.padded,
             fps=float(fps),
             codec="libx264",
@@ -67,8 +71,10 @@ class H264Writer:
         self._gen.send(np.ascontiguousarray(frame))
 
     def close(self) -> None:
-        """Finish the file (ffmpeg writes the index)."""
+        """Finish the file (ffmpeg writes the index), then give it its name."""
         self._gen.close()
+        if self._part.exists():
+            os.replace(self._part, self.path)
 
 
 class Recorder:

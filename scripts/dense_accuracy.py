@@ -242,15 +242,22 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="40 continuity steps instead of 200")
     ap.add_argument("--exact", action="store_true", help="exact-moment convergence and cost")
+    ap.add_argument("--targets", help="comma-separated subset of: " + ", ".join(targets()))
+    ap.add_argument("--methods", help="comma-separated subset of the methods (texture-2x, ...)")
     args = ap.parse_args()
     if args.exact:
         exact_tables()
         return
     steps = 40 if args.quick else 200
     rows = []
-    for name, shape in targets().items():
+    chosen = targets()
+    if args.targets:
+        chosen = {k: chosen[k] for k in args.targets.split(",")}
+    for name, shape in chosen.items():
         methods = [] if isinstance(shape, RasterTarget) else ["binary"]
         methods += ["texture-1x", "texture-2x", "texture-1x-blur", "texture-2x-blur"]
+        if args.methods:
+            methods = [m for m in methods if m in args.methods.split(",")]
         for method in methods:
             cam, exact = probe(shape, method)
             worst = [0.0, 0.0, 0.0]

@@ -92,3 +92,21 @@ def test_invalid_request_in_array_names_its_index():
 def test_invalid_json():
     rc, _, err = call("{not json", raw=True)
     assert rc == 2 and "invalid JSON" in err
+
+
+def test_a_reader_that_closes_the_pipe_gets_no_traceback():
+    # `legvs features --json < many.json | head -c 100`: the reader stops early
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "legvs.cli", "features", "--json"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert proc.stdin is not None and proc.stdout is not None and proc.stderr is not None
+    proc.stdin.write(json.dumps([request()] * 3000).encode())
+    proc.stdin.close()
+    head = proc.stdout.read(100)
+    proc.stdout.close()  # the reader is gone: the next writes raise BrokenPipeError
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141, err
+    assert len(head) == 100 and "Traceback" not in err and err == ""

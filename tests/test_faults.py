@@ -137,6 +137,25 @@ def test_1_atomic_files_keep_the_old_content_when_writing_fails(tmp_path):
         records.FolderLock(f, "run folder").__enter__()
 
 
+def test_1_a_video_gets_its_name_only_when_finished(tmp_path):
+    import cv2
+
+    from legvs.video import H264Writer
+
+    path = tmp_path / "camera.mp4"
+    writer = H264Writer(path, (33, 21), 30.0)  # odd sizes: padded
+    for i in range(5):
+        writer.write(np.full((21, 33, 3), 40 * i, np.uint8))
+    assert not path.exists()  # a run killed now leaves no torn camera.mp4
+    writer.close()
+    assert path.exists() and not list(tmp_path.glob(".*.part.mp4"))
+    video = cv2.VideoCapture(str(path))
+    try:
+        assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == 5
+    finally:
+        video.release()
+
+
 # -- 2: damaged sweep tables ----------------------------------------------------------------
 @pytest.fixture(scope="module")
 def full_sweep(tmp_path_factory) -> Path:

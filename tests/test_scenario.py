@@ -192,6 +192,7 @@ def test_compare_and_arm_video_at_320(tmp_path):
         finally:
             video.release()
     assert "q" in np.load(out / "trajectory.npz")
+    assert not list(out.glob(".*.part.mp4"))  # written beside, renamed when finished
     cmp_dir = tmp_path / "cmp"
     assert cli.main(["compare", str(small(tmp_path)), "--out", str(cmp_dir)]) == 0  # both converge
     rows = json.loads((cmp_dir / "comparison.json").read_text())
