@@ -38,7 +38,8 @@ from legvs.camera import Intrinsics
 from legvs.errors import TargetLost, expect
 from legvs.moments.geometric import Moments, pixel_integrals, triangle_mask
 
-#: Grey level of the printed plate's white in rendered frames (``legvs.sim.texture``).
+#: Grey level of the printed plate's white in rendered frames (``legvs.sim.texture`` renders
+#: it so) and in the frames this module models.
 PLATE_WHITE = 240.0
 
 #: Pixels the window of ``dense_moments`` reaches beyond the ink: its 5x5 box blur (2 px,

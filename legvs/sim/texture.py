@@ -26,6 +26,7 @@ from legvs.errors import InputError, expect
 from legvs.moments.curves import ClosedCurve
 from legvs.moments.multipolygon import MultiPolygon, signed_area
 from legvs.moments.raster import RasterTarget
+from legvs.sim.frame_noise import PLATE_WHITE
 
 #: Emission of the plate material and its colour scale: the rendered grey is
 #: ``255 RGB (EMISSION + lights) (1 - darkness)``. The scene's lights add about 1
@@ -34,7 +35,7 @@ from legvs.moments.raster import RasterTarget
 #: rounded plate white is the true gain), and the lights' variations over the plate (the
 #: key spotlight's cone edge: 0.4) change the gain by 1e-4 at most.
 EMISSION = 4000.0
-RGB = 240.0 / 255.0 / (EMISSION + 1.0)
+RGB = PLATE_WHITE / 255.0 / (EMISSION + 1.0)
 
 DenseShape = MultiPolygon | ClosedCurve | RasterTarget
 
