@@ -69,6 +69,11 @@ class Intrinsics:
         f = 0.5 * height / math.tan(math.radians(fovy_deg) / 2.0)
         return cls(f, f, (width - 1) / 2.0, (height - 1) / 2.0, int(width), int(height))
 
+    def crop(self, u0: int, v0: int, u1: int, v1: int) -> Intrinsics:
+        """The intrinsics of the sub-image of columns ``[u0, u1)`` and rows ``[v0, v1)``: the
+        principal point shifted into it, so normalized coordinates are unchanged."""
+        return Intrinsics(self.px, self.py, self.u0 - u0, self.v0 - v0, u1 - u0, v1 - v0)
+
     def to_normalized(self, uv: npt.ArrayLike) -> np.ndarray:
         """Pixels ``(N, 2)`` -> normalized coordinates ``(N, 2)``."""
         uv = np.asarray(uv, dtype=float)

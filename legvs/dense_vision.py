@@ -111,6 +111,7 @@ def dense_moments(
     order: int,
     config: DenseConfig | None = None,
     rng: np.random.Generator | None = None,
+    white0: float | None = None,
 ) -> DenseDetection:
     """Grey-level moments of the dark target on a white plate in a grey frame.
 
@@ -121,6 +122,9 @@ def dense_moments(
         order: Highest total order.
         config: Settings.
         rng: Generator of the frame noise.
+        white0: Plate white of the dark test [grey levels]; None: the frame's median (the
+            plate fills most of the view). A region of interest passes its border's white,
+            since the target may fill most of it.
 
     Raises:
         TargetLost: no dark pixel, or the neighbourhood reaches the image border.
@@ -131,7 +135,8 @@ def dense_moments(
         rng = rng or np.random.default_rng(0)
         g = g + rng.normal(0.0, config.frame_noise, g.shape).astype(np.float32)
     H, W = g.shape
-    white0 = float(np.median(g[::8, ::8]))  # the plate fills most of the view
+    if white0 is None:
+        white0 = float(np.median(g[::8, ::8]))  # the plate fills most of the view
     smooth = cv2.blur(g, (5, 5))  # noise / 5: a low level finds faint ink, not noise
     dark = (smooth < (1.0 - config.detect_level) * white0).astype(np.uint8)
     contours, _ = cv2.findContours(dark, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
@@ -151,6 +156,5 @@ def dense_moments(
     ring = np.concatenate([win[0], win[-1], win[1:-1, 0], win[1:-1, -1]])
     white = float(np.median(ring))
     weights = (white - win) / white
-    du, dv = u1 - u0, v1 - v0
-    crop = Intrinsics(intrinsics.px, intrinsics.py, intrinsics.u0 - u0, intrinsics.v0 - v0, du, dv)
+    crop = intrinsics.crop(u0, v0, u1, v1)
     return DenseDetection(image_moments(weights, crop, order), (u0, v0, u1, v1), white)

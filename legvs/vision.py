@@ -279,9 +279,6 @@ def detect_region(
     _, mask, (b,) = _expected_blobs(rgb, config, rng, 1, "region")
     h, w = b.mask.shape
     # Integrate over the bounding box only: shift the principal point into the crop.
-    crop = Intrinsics(
-        intrinsics.px, intrinsics.py, intrinsics.u0 - b.x0, intrinsics.v0 - b.y0, w, h
-    )
-    m = image_moments(b.mask, crop, order)
+    m = image_moments(b.mask, intrinsics.crop(b.x0, b.y0, b.x0 + w, b.y0 + h), order)
     uv = b.centroid[None, :]
     return Detection(uv, intrinsics.to_normalized(uv), m, mask)

@@ -124,8 +124,10 @@ class DenseTarget(Target):
         order: int,
         config: VisionConfig,
         rng: np.random.Generator | None = None,
+        white0: float | None = None,
     ) -> Detection:
-        """Grey-level moments of the frame (rendered ``k`` times larger when supersampled)."""
+        """Grey-level moments of the frame (rendered ``k`` times larger when supersampled);
+        ``white0`` the plate white of the dark test when known (:func:`dense_moments`)."""
         from legvs.dense_vision import DenseConfig, area_downsample, dense_moments, grey_levels
         from legvs.vision import Detection
 
@@ -133,7 +135,12 @@ class DenseTarget(Target):
         k = max(1, img.shape[1] // intrinsics.width)
         grey = area_downsample(grey_levels(img), k)
         det = dense_moments(
-            grey, intrinsics, order, DenseConfig(supersample=k, frame_noise=config.frame_noise), rng
+            grey,
+            intrinsics,
+            order,
+            DenseConfig(supersample=k, frame_noise=config.frame_noise),
+            rng,
+            white0,
         )
         m = det.moments.m
         xy = np.array([[m[1, 0] / m[0, 0], m[0, 1] / m[0, 0]]])
