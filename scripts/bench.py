@@ -20,6 +20,11 @@ issue's target is >= 500,000 on 2 cores.
 wall-clock time (render, segmentation, moments, features, servo law, Pinocchio's damped
 least squares, 1/30 s of MuJoCo physics), from the ER2-like start. ``mujoco_*_ms`` break one
 iteration down by stage at the start pose (target >= 150 it/s at 640x480).
+
+``mujoco_region_640x480_it_per_s``: the dense-target loop of ``scenarios/region.yaml`` (the
+printed pentagon rendered at 2x and measured by grey-level moments), 150 iterations from
+its start, the target tracked in a region of interest; ``_full_frame_it_per_s`` the same
+loop rendering every frame in full, interleaved with it (target >= 100 it/s).
 """
 
 from __future__ import annotations
@@ -173,7 +178,9 @@ def mujoco_rate(width: int, height: int, iterations: int, repeats: int) -> dict[
 
 def mujoco_region_rate(iterations: int, repeats: int, supersample: int = 2) -> dict[str, float]:
     """The dense-target closed loop of ``scenarios/region.yaml`` (textured pentagon, 2x
-    supersampled, grey-level moments), everything included, from its ER2-like start."""
+    supersampled, grey-level moments), everything included, from its ER2-like start: the
+    target tracked in a region of interest (``EyeInHand.observe``), and (``_full_frame``)
+    every frame rendered in full."""
     from legvs import experiment, scenario
     from legvs.runner import teach
     from legvs.sim.gl import use_gl
@@ -186,17 +193,24 @@ def mujoco_region_rate(iterations: int, repeats: int, supersample: int = 2) -> d
     exp = experiment.prepare(sc, "region.yaml")
     backend = exp.plan.build(exp.features.moment_order())
     goal = teach(backend, exp.features, exp.plan.goal)
-    rates = []
+    rates: dict[bool, list[float]] = {True: [], False: []}
     for _ in range(repeats):
-        backend.reset(exp.plan.start)
-        t = time.perf_counter()
-        tr = run_loop(backend, goal, exp.law, exp.config)
-        rates.append(tr.iterations / (time.perf_counter() - t))
-    frame = backend.render()
+        for roi in (True, False):  # interleaved: the machine's load hits both alike
+            backend.roi = roi
+            backend.reset(exp.plan.start)
+            t = time.perf_counter()
+            tr = run_loop(backend, goal, exp.law, exp.config)
+            rates[roi].append(tr.iterations / (time.perf_counter() - t))
+    backend.roi = True
+    backend.reset(exp.plan.start)
+    backend.observe()
+    frame, window = backend.render(), backend.next_window
     key = "mujoco_region_640x480"
     res = {
-        f"{key}_it_per_s": statistics.median(rates),
+        f"{key}_it_per_s": statistics.median(rates[True]),
+        f"{key}_full_frame_it_per_s": statistics.median(rates[False]),
         f"{key}_render_ms": stage_ms(backend.render),
+        f"{key}_render_window_ms": stage_ms(lambda: backend.render(window=window)),
         f"{key}_measure_ms": stage_ms(lambda: backend.detect(frame)),
     }
     backend.close()
