@@ -67,8 +67,8 @@ def render_window(renderer: mujoco.Renderer, window: Window) -> np.ndarray:
     on a ``(x1 - x0) x (y1 - y0)`` viewport (off-axis: MuJoCo's ``frustum_center =
     (l' + r') / 2`` and ``frustum_width = (r' - l') / 2``, a half-width) samples the scene at
     the same points as the full frame, so the result equals the full frame's crop up to
-    the float32 rounding of the projection (measured: at most 1 grey level on about 2e-4
-    of the pixels, ``tests/test_mujoco.py``).
+    the float32 rounding of the projection (measured: at most 1 grey level on 0 to 1.3e-4
+    of the pixels, ``tests/test_mujoco_roi.py``).
 
     Args:
         renderer: The renderer, its scene updated.
@@ -249,7 +249,7 @@ class EyeInHand(Backend):
         Raises:
             TargetLost: as the target's measurement of the full frame.
         """
-        found = self._observe_roi(noisy) if self._roi is not None else None
+        found = self._observe_roi(noisy) if self.roi and self._roi is not None else None
         if found is None:
             frame = self._frame = self.render()  # measured as rendered (supersampled or not)
             self._frame_qpos = None
@@ -301,6 +301,7 @@ class EyeInHand(Backend):
         except TargetLost:
             return None
         self._frame, self._frame_qpos = frame, self.data.qpos.copy()
+        # uv in the full frame (the mask stays the region's: only the window is read from it)
         det = dataclasses.replace(det, uv=det.uv + np.array([x0, y0]))
         return det, self._window_of(det.mask, x0, y0)
 
