@@ -129,6 +129,18 @@ def _power_pairs(a1: np.ndarray, a0: np.ndarray, order: int) -> np.ndarray:
     return np.where(k <= p, G, 0.0)
 
 
+_STEGER = "e,epk,eql,pqkl->pq"
+
+
+@lru_cache(maxsize=64)
+def _steger_path(n_vertices: int, order: int) -> list:
+    """The contraction order ``einsum(optimize=True)`` picks for these shapes, found once
+    (searching it took two thirds of each call in a free-flying loop)."""
+    e, n = n_vertices, order + 1
+    shapes = [np.empty(e), np.empty((e, n, n)), np.empty((e, n, n)), np.empty((n, n, n, n))]
+    return np.einsum_path(_STEGER, *shapes, optimize="greedy")[0]
+
+
 def polygon_moments(vertices: npt.ArrayLike, order: int) -> Moments:
     """Exact moments of a simple polygon's interior (Green's theorem, Steger 1996).
 
@@ -150,7 +162,8 @@ def polygon_moments(vertices: npt.ArrayLike, order: int) -> Moments:
     cross = x0 * y1 - x1 * y0
     Gx = _power_pairs(x1, x0, order)
     Gy = _power_pairs(y1, y0, order)
-    m = np.einsum("e,epk,eql,pqkl->pq", cross, Gx, Gy, _green_weights(order), optimize=True)
+    W = _green_weights(order)
+    m = np.einsum(_STEGER, cross, Gx, Gy, W, optimize=_steger_path(len(v), order))
     if abs(m[0, 0]) < 1e-300:
         raise InputError("polygon: expected a polygon with non-zero area, got a degenerate one")
     m = m * np.sign(m[0, 0])
