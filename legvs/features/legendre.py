@@ -137,7 +137,7 @@ def paper_features(
     ref: float,
 ) -> tuple[np.ndarray, bool]:
     """``[xn, yn, an, r1, r2, beta]`` of :class:`LegendrePaperFeatures` (eqs. 23, 28, 29)."""
-    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star, 3)
     phi = paper_phi(mj, mu, rho, sigma)
     r1, r2 = ratio_invariants(phi, area(mj, mu, dense), 1.0)
     num, den = beta_terms(phi)
@@ -157,8 +157,13 @@ def legendre_core(
     ref: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """What every legendre set computes: ``(xn, yn, an, theta, Lambda)``, the normalized
-    Legendre moments ``Lambda`` taken in the frame turned by the orientation ``theta``."""
-    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
+    Legendre moments ``Lambda`` (of order 3, or 4 with ``theta4``) taken in the frame turned
+    by the orientation ``theta``.
+
+    The sets read ``Lambda`` up to order 3 and ``theta4`` reads ``mu`` of order 4, so the
+    jets are seeded to that order only (every transform keeps the total order).
+    """
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star, 4 if order4 else 3)
     theta = orientation(mu, order4, ref)
     return xn, yn, an, theta, normalized_legendre(mj, mu, theta, rho, sigma)
 

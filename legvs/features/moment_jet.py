@@ -13,20 +13,24 @@ import numpy.typing as npt
 
 from legvs.kernel import kernel
 from legvs.moments.geometric import Moments
-from legvs.moments.interaction import interaction_table
+from legvs.moments.interaction import interaction_row
 
 
 @kernel
-def seed(m: np.ndarray, dense: bool, plane: np.ndarray) -> np.ndarray:
-    """Jets ``(m_pq, L_m_pq)`` of order ``n - 1`` from an order-``n`` table: ``(n, n, 7)``."""
-    n = m.shape[0] - 1
-    L = interaction_table(m, dense, plane[0], plane[1], plane[2])
-    out = np.zeros((n, n, 7))
-    for p in range(n):
-        for q in range(n - p):
+def seed(m: np.ndarray, dense: bool, plane: np.ndarray, order: int) -> np.ndarray:
+    """Jets ``(m_pq, L_m_pq)`` of order ``order`` (``< n``) from an order-``n`` table:
+    ``(order + 1, order + 1, 7)``.
+
+    A set whose formulas read moments up to order ``k`` seeds ``order = k``: the transforms
+    keep the total order, so the higher rows would be computed and never read.
+    """
+    n1 = order + 1
+    A, B, C = plane[0], plane[1], plane[2]
+    out = np.zeros((n1, n1, 7))
+    for p in range(n1):
+        for q in range(n1 - p):
             out[p, q, 0] = m[p, q]
-            for k in range(6):
-                out[p, q, 1 + k] = L[p, q, k]
+            interaction_row(m, dense, A, B, C, p, q, out[p, q, 1:])
     return out
 
 
@@ -41,4 +45,5 @@ def moment_jet(moments: Moments, plane: npt.ArrayLike) -> np.ndarray:
         ``(n, n, 7)`` jets: ``[p, q, 0] = m_pq`` and ``[p, q, 1:] = L_m_pq``.
     """
     plane = np.asarray(plane, dtype=float).reshape(3)
-    return seed(np.ascontiguousarray(moments.m, dtype=float), moments.dense, plane)
+    m = np.ascontiguousarray(moments.m, dtype=float)
+    return seed(m, moments.dense, plane, moments.order - 1)

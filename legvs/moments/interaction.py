@@ -35,27 +35,36 @@ def _entry(m: np.ndarray, p: int, q: int) -> float:
 
 
 @kernel
+def interaction_row(
+    m: np.ndarray, dense: bool, A: float, B: float, C: float, p: int, q: int, out: np.ndarray
+) -> None:
+    """Write ``L_m_pq`` (the table above, six entries) into ``out`` (``(6,)``, or the
+    derivative part of a jet), reading ``m`` up to order ``p + q + 1``."""
+    delta = 1.0 if dense else 0.0
+    k = p + q + 3.0 * delta
+    mpq = m[p, q]
+    out[0] = -p * (A * mpq + B * _entry(m, p - 1, q + 1) + C * _entry(m, p - 1, q))
+    out[0] -= delta * A * mpq
+    out[1] = -q * (A * _entry(m, p + 1, q - 1) + B * mpq + C * _entry(m, p, q - 1))
+    out[1] -= delta * B * mpq
+    out[2] = k * (A * _entry(m, p + 1, q) + B * _entry(m, p, q + 1) + C * mpq)
+    out[2] -= delta * C * mpq
+    out[3] = k * _entry(m, p, q + 1) + q * _entry(m, p, q - 1)
+    out[4] = -k * _entry(m, p + 1, q) - p * _entry(m, p - 1, q)
+    out[5] = p * _entry(m, p - 1, q + 1) - q * _entry(m, p + 1, q - 1)
+
+
+@kernel
 def interaction_table(m: np.ndarray, dense: bool, A: float, B: float, C: float) -> np.ndarray:
     """The table above on an ``(n + 1, n + 1)`` moment table: ``(n + 1, n + 1, 6)``.
 
     Rows with ``p + q >= n`` read moments of order ``n + 1`` as zero (they are not exact).
     """
     n1 = m.shape[0]
-    delta = 1.0 if dense else 0.0
     L = np.zeros((n1, n1, 6))
     for p in range(n1):
         for q in range(n1 - p):
-            k = p + q + 3.0 * delta
-            mpq = m[p, q]
-            L[p, q, 0] = -p * (A * mpq + B * _entry(m, p - 1, q + 1) + C * _entry(m, p - 1, q))
-            L[p, q, 0] -= delta * A * mpq
-            L[p, q, 1] = -q * (A * _entry(m, p + 1, q - 1) + B * mpq + C * _entry(m, p, q - 1))
-            L[p, q, 1] -= delta * B * mpq
-            L[p, q, 2] = k * (A * _entry(m, p + 1, q) + B * _entry(m, p, q + 1) + C * mpq)
-            L[p, q, 2] -= delta * C * mpq
-            L[p, q, 3] = k * _entry(m, p, q + 1) + q * _entry(m, p, q - 1)
-            L[p, q, 4] = -k * _entry(m, p + 1, q) - p * _entry(m, p - 1, q)
-            L[p, q, 5] = p * _entry(m, p - 1, q + 1) - q * _entry(m, p + 1, q - 1)
+            interaction_row(m, dense, A, B, C, p, q, L[p, q])
     return L
 
 
