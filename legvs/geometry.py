@@ -68,8 +68,9 @@ def exp6(nu: np.ndarray) -> np.ndarray:
         c = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0
     else:
         c = (t - math.sin(t)) / (t2 * t)
-    W = np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])
-    W2 = np.zeros((3, 3))
+    WW = np.zeros((2, 3, 3))  # [w]x and [w]x^2, one allocation (a nested list literal is 9)
+    W, W2 = WW[0], WW[1]
+    W[0, 1], W[0, 2], W[1, 0], W[1, 2], W[2, 0], W[2, 1] = -w2, w1, w2, -w0, -w1, w0
     for i in range(3):
         for j in range(3):
             for m in range(3):

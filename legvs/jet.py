@@ -9,7 +9,9 @@ elementary rule below is written once, and a feature needs only its value formul
 realizes DESIGN.md's "write ``L_m`` once, each feature's gradient once".
 
 Jets are closed under numpy's linear operations: ``a + b``, ``a - b``, ``-a`` and ``c * a``,
-``a / c`` for a plain number ``c`` are jets. Everything else goes through a function here:
+``a / c`` for a plain number ``c`` are jets (:func:`lincomb` fuses ``ca a + cb b`` into one
+array, and the in-place ``a *= c`` allocates none: each new array costs about 60 ns in a
+compiled kernel, more than the arithmetic on it). Everything else goes through a function here:
 adding a constant (:func:`offset`: ``a + c`` would also shift the derivatives), products,
 quotients, powers, ``sqrt`` and ``atan2``. A jet may carry any number of directions,
 including none (``J.shape[-1] == 1``: plain values through the same code).
@@ -40,6 +42,15 @@ def offset(a: np.ndarray, c: float) -> np.ndarray:
     """``a + c`` for a plain number ``c`` (the derivative is unchanged)."""
     out = a.copy()
     out[0] += c
+    return out
+
+
+@kernel
+def lincomb(ca: float, a: np.ndarray, cb: float, b: np.ndarray) -> np.ndarray:
+    """``ca a + cb b`` for plain numbers ``ca, cb``: linear, in one array instead of three."""
+    out = np.empty_like(a)
+    for j in range(a.shape[0]):
+        out[j] = ca * a[j] + cb * b[j]
     return out
 
 

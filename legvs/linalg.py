@@ -19,15 +19,17 @@ def normal_equations_solve(A: np.ndarray, b: np.ndarray, damping: float) -> tupl
         deficient and ``mu = 0``); ``x`` is then meaningless.
     """
     m, n = A.shape
-    M = np.zeros((n, n))  # A^T A + mu^2 I and A^T b, by loops (numba's @ would need SciPy)
-    r = np.zeros(n)
+    # one allocation for M, its factor and the three vectors (each array costs ~60 ns)
+    work = np.zeros((2 * n + 3, n))
+    M, Lc, r, y, x = work[:n], work[n : 2 * n], work[2 * n], work[2 * n + 1], work[2 * n + 2]
+    # M = A^T A + mu^2 I and r = A^T b, by loops (numba's @ would need SciPy)
     for i in range(n):
         M[i, i] = damping * damping
         for k in range(m):
             r[i] += A[k, i] * b[k]
             for j in range(n):
                 M[i, j] += A[k, i] * A[k, j]
-    Lc = np.zeros((n, n))  # M = Lc Lc^T
+    # M = Lc Lc^T
     for j in range(n):
         d = M[j, j]
         for k in range(j):
@@ -40,13 +42,12 @@ def normal_equations_solve(A: np.ndarray, b: np.ndarray, damping: float) -> tupl
             for k in range(j):
                 s -= Lc[i, k] * Lc[j, k]
             Lc[i, j] = s / Lc[j, j]
-    y = np.zeros(n)  # Lc y = r, then Lc^T x = y
+    # Lc y = r, then Lc^T x = y
     for i in range(n):
         s = r[i]
         for k in range(i):
             s -= Lc[i, k] * y[k]
         y[i] = s / Lc[i, i]
-    x = np.zeros(n)
     for i in range(n - 1, -1, -1):
         s = y[i]
         for k in range(i + 1, n):

@@ -146,8 +146,8 @@ def test_the_strict_jets_catch_a_product_of_two_jets():
     """The guard can fail: a kernel with ``a * b`` on jets is refused."""
     extra = (
         "import legvs.features.base as b; real = b.normalized_position; "
-        "b.normalized_position = lambda mj, mu, d, a, z: "
-        "(lambda x, y, an: (an * x, y, an))(*real(mj, mu, d, a, z))"
+        "b.normalized_position = lambda xg, yg, a, s, z: "
+        "(lambda x, y, an: (an * x, y, an))(*real(xg, yg, a, s, z))"
     )
     res = _strict_run(extra)
     assert res.returncode != 0 and "of two jets" in res.stderr

@@ -23,7 +23,7 @@ import numpy.typing as npt
 
 from legvs.errors import DegenerateError, InputError
 from legvs.features.moment_jet import moment_jet, seed
-from legvs.jet import atan2, div, mul, offset, rdiv, sqrt
+from legvs.jet import atan2, div, lincomb, mul, rdiv, sqrt
 from legvs.kernel import kernel
 from legvs.moments.geometric import Moments
 from legvs.moments.transforms import about
@@ -219,15 +219,15 @@ def centred(mj: np.ndarray) -> np.ndarray:
 
 @kernel
 def normalized_position(
-    mj: np.ndarray, mu: np.ndarray, dense: bool, a_star: float, z_star: float
+    xg: np.ndarray, yg: np.ndarray, a: np.ndarray, a_star: float, z_star: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(xn, yn, an)`` of Tahri & Chaumette 2005: ``an = Z* sqrt(a*/a)``, ``xn = an xg``.
 
     At a parallel pose ``an`` equals the depth ``Z``, so these three features behave like a 3-D
-    point and control the translations.
+    point and control the translations. ``(xg, yg)``: :func:`centroid`; ``a``: :func:`area`.
     """
-    xg, yg = centroid(mj)
-    an = z_star * sqrt(rdiv(a_star, area(mj, mu, dense)))
+    an = sqrt(rdiv(a_star, a))
+    an *= z_star  # in place: Z* sqrt(a*/a)
     return mul(an, xg), mul(an, yg), an
 
 
@@ -243,8 +243,9 @@ def position_features(
     :func:`normalized_position`, the three features all sets share.
     """
     mj = seed(m, dense, plane, order)
-    mu = centred(mj)
-    xn, yn, an = normalized_position(mj, mu, dense, a_star, z_star)
+    xg, yg = centroid(mj)
+    mu = about(mj, xg, yg)  # centred(mj), keeping the centroid for xn, yn
+    xn, yn, an = normalized_position(xg, yg, area(mj, mu, dense), a_star, z_star)
     return mj, mu, xn, yn, an
 
 
@@ -256,7 +257,10 @@ def relative_angle(y: np.ndarray, x: np.ndarray, ref: float, fold: int) -> np.nd
     reference, so the feature is continuous around the goal.
     """
     c, s = np.cos(fold * ref), np.sin(fold * ref)
-    return offset(atan2(c * y - s * x, c * x + s * y) / fold, ref)
+    out = atan2(lincomb(c, y, -s, x), lincomb(c, x, s, y))
+    out /= fold  # in place, as offset(out / fold, ref) without the two copies
+    out[0] += ref
+    return out
 
 
 @kernel

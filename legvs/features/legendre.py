@@ -113,10 +113,12 @@ def normalized_legendre(
     """
     mu = rotated(mu, theta)
     m00 = mj[0, 0]
-    xs = rho * sqrt(div(7.5 * mu[2, 0], m00))
-    ys = sigma * sqrt(div(7.5 * mu[0, 2], m00))
+    xs = sqrt(div(7.5 * mu[2, 0], m00))
+    xs *= -rho  # in place: the centre -xs (fewer temporary jets)
+    ys = sqrt(div(7.5 * mu[0, 2], m00))
+    ys *= -sigma
     s = sqrt(div(mu[2, 0] + mu[0, 2], m00))
-    return legendre_transform(scaled(about(mu, -xs, -ys), s, s, m00))
+    return legendre_transform(scaled(about(mu, xs, ys), s, s, m00))
 
 
 @kernel

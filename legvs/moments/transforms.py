@@ -20,14 +20,16 @@ from legvs.kernel import kernel
 
 
 @kernel
-def binomial_powers(a: float, b: float, n: int) -> np.ndarray:
-    """``T[p, i] = C(p, i) a^i b^(p - i)``: the coefficients of ``(a x + b)^p`` in ``x^i``."""
-    T = np.zeros((n + 1, n + 1))
+def binomial_powers(a: float, b: float, T: np.ndarray) -> None:
+    """Fill ``T[p, i] = C(p, i) a^i b^(p - i)`` (``(n + 1, n + 1)``): the coefficients of
+    ``(a x + b)^p`` in ``x^i``. Written in place: each transform takes its two tables from
+    one allocation."""
+    n1 = T.shape[0]
+    T[:, :] = 0.0
     T[0, 0] = 1.0
-    for p in range(1, n + 1):
+    for p in range(1, n1):
         for i in range(p + 1):
             T[p, i] = b * T[p - 1, i] + (a * T[p - 1, i - 1] if i > 0 else 0.0)
-    return T
 
 
 @kernel
@@ -44,8 +46,10 @@ def about(m: np.ndarray, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
     """
     n1 = m.shape[0]
     K = m.shape[2]
-    Sx = binomial_powers(1.0, -cx[0], n1 - 1)
-    Sy = binomial_powers(1.0, -cy[0], n1 - 1)
+    S = np.empty((2, n1, n1))
+    Sx, Sy = S[0], S[1]
+    binomial_powers(1.0, -cx[0], Sx)
+    binomial_powers(1.0, -cy[0], Sy)
     out = np.zeros_like(m)
     for p in range(n1):
         for q in range(n1 - p):
@@ -78,8 +82,10 @@ def rotated(m: np.ndarray, theta: np.ndarray) -> np.ndarray:
     n1 = m.shape[0]
     K = m.shape[2]
     c, s = math.cos(theta[0]), math.sin(theta[0])
-    X = binomial_powers(c, s, n1 - 1)  # (c x + s y)^p: x^a y^(p-a) -> X[p, a]
-    Y = binomial_powers(-s, c, n1 - 1)  # (-s x + c y)^q: x^b y^(q-b) -> Y[q, b]
+    XY = np.empty((2, n1, n1))
+    X, Y = XY[0], XY[1]
+    binomial_powers(c, s, X)  # (c x + s y)^p: x^a y^(p-a) -> X[p, a]
+    binomial_powers(-s, c, Y)  # (-s x + c y)^q: x^b y^(q-b) -> Y[q, b]
     out = np.zeros_like(m)
     for p in range(n1):
         for q in range(n1 - p):
@@ -110,12 +116,18 @@ def scaled(m: np.ndarray, sx: np.ndarray, sy: np.ndarray, m00: np.ndarray) -> np
     n1 = m.shape[0]
     K = m.shape[2]
     out = np.zeros_like(m)
+    # the log-derivatives d(m00)/m00, d(sx)/sx, d(sy)/sy, once (not once per moment)
+    g = np.empty((3, K))
+    for k in range(1, K):
+        g[0, k] = m00[k] / m00[0]
+        g[1, k] = sx[k] / sx[0]
+        g[2, k] = sy[k] / sy[0]
     for p in range(n1):
         for q in range(n1 - p):
             w = m00[0] * sx[0] ** p * sy[0] ** q
             v = m[p, q, 0] / w
             out[p, q, 0] = v
             for k in range(1, K):
-                dlog = m00[k] / m00[0] + p * sx[k] / sx[0] + q * sy[k] / sy[0]
+                dlog = g[0, k] + p * g[1, k] + q * g[2, k]
                 out[p, q, k] = m[p, q, k] / w - v * dlog
     return out

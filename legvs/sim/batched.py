@@ -184,10 +184,10 @@ def run_batch(
     bad = np.zeros((B, k), dtype=np.bool_)
     v_hist = np.zeros((B, max_iterations, 6))
     plane = np.empty(3)
-    n1 = order + 1
     Lh = np.empty((k, 6))
     e = np.empty(k)
     Hp = np.empty((1, 4, 4))
+    nu = np.empty(6)
     for b in range(B):
         H = H0[b].copy()
         e0 = -1.0
@@ -205,7 +205,7 @@ def run_batch(
             m = power_sums(xy, order)
             out, finite = set_features(
                 packed[0],
-                m[:n1, :n1].copy(),
+                m,
                 plane,
                 a_star,
                 z_star,
@@ -244,14 +244,15 @@ def run_batch(
             if not ok:
                 code[b] = _FALLBACK
                 break
-            v = -lam * x
+            v = x
+            v *= -lam  # in place (x is not used again)
             scale = 1.0
             if limits[0] > 0:
                 scale = min(scale, limits[0] / max(_norm(v[:3]), 1e-300))
             if limits[1] > 0:
                 scale = min(scale, limits[1] / max(_norm(v[3:]), 1e-300))
             if scale < 1.0:
-                v = v * scale
+                v *= scale
             if e0 < 0:
                 e0 = ne
             iters[b] = it + 1
@@ -269,7 +270,9 @@ def run_batch(
             if not math.isfinite(ne) or ne > divergence * max(e0, 1e-12):
                 code[b] = _GREW
                 break
-            H = compose(H, exp6(v * dt))
+            for j in range(6):
+                nu[j] = v[j] * dt  # v dt, as legvs.geometry.integrate
+            H = compose(H, exp6(nu))
     return code, iters, enorm, H_last, bad, v_hist
 
 
