@@ -25,6 +25,10 @@ class StrictJet(np.ndarray):
         if ufunc in (np.multiply, np.divide, np.true_divide, np.power) and len(jets) > 1:
             raise TypeError(f"{ufunc.__name__} of two jets: use legvs.jet.mul / div (product rule)")
         plain = [x.view(np.ndarray) if isinstance(x, StrictJet) else x for x in inputs]
+        if "out" in kwargs:  # in-place updates (a *= c) write into the jet itself
+            kwargs["out"] = tuple(
+                x.view(np.ndarray) if isinstance(x, StrictJet) else x for x in kwargs["out"]
+            )
         out = getattr(ufunc, method)(*plain, **kwargs)
         return out.view(StrictJet) if isinstance(out, np.ndarray) and out.ndim > 0 else out
 

@@ -233,12 +233,12 @@ def normalized_position(
 
 @kernel
 def position_features(
-    m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float, order: int
+    m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float, order: int = -1
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """How every set's kernel starts: ``(mj, mu, xn, yn, an)``.
 
     ``mj``: the moment jet of order ``order`` (the highest the set's formulas read, ``>= 2``,
-    below the raw table's) seeded from the raw table and the plane
+    below the raw table's; by default one below it) seeded from the raw table and the plane
     (:func:`~legvs.features.moment_jet.seed`); ``mu``: the centred moments; ``xn, yn, an``:
     :func:`normalized_position`, the three features all sets share.
     """

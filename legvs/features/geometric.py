@@ -134,7 +134,7 @@ def geometric_features(
     alpha_ref: float,
 ) -> tuple[np.ndarray, bool]:
     """``[xn, yn, an, i1, i2, alpha]`` of :class:`GeometricFeatures`."""
-    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star, m.shape[0] - 2)
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
     i1, i2 = invariant_pair(mu, mj[0, 0], which)
     return finite_rows(np.vstack((xn, yn, an, i1, i2, disambiguated_alpha(mu, alpha_ref))))
 

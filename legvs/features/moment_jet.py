@@ -17,14 +17,14 @@ from legvs.moments.interaction import interaction_row
 
 
 @kernel
-def seed(m: np.ndarray, dense: bool, plane: np.ndarray, order: int) -> np.ndarray:
-    """Jets ``(m_pq, L_m_pq)`` of order ``order`` (``< n``) from an order-``n`` table:
-    ``(order + 1, order + 1, 7)``.
+def seed(m: np.ndarray, dense: bool, plane: np.ndarray, order: int = -1) -> np.ndarray:
+    """Jets ``(m_pq, L_m_pq)`` of order ``order`` (``< n``, default ``n - 1``) from an
+    order-``n`` table: ``(order + 1, order + 1, 7)``.
 
     A set whose formulas read moments up to order ``k`` seeds ``order = k``: the transforms
     keep the total order, so the higher rows would be computed and never read.
     """
-    n1 = order + 1
+    n1 = order + 1 if order >= 0 else m.shape[0] - 1
     A, B, C = plane[0], plane[1], plane[2]
     out = np.zeros((n1, n1, 7))
     for p in range(n1):
@@ -45,5 +45,4 @@ def moment_jet(moments: Moments, plane: npt.ArrayLike) -> np.ndarray:
         ``(n, n, 7)`` jets: ``[p, q, 0] = m_pq`` and ``[p, q, 1:] = L_m_pq``.
     """
     plane = np.asarray(plane, dtype=float).reshape(3)
-    m = np.ascontiguousarray(moments.m, dtype=float)
-    return seed(m, moments.dense, plane, moments.order - 1)
+    return seed(np.ascontiguousarray(moments.m, dtype=float), moments.dense, plane)
