@@ -17,7 +17,10 @@ quotients, powers, ``sqrt`` and ``atan2``. A jet may carry any number of directi
 including none (``J.shape[-1] == 1``: plain values through the same code).
 
 All functions are compiled kernels (:mod:`legvs.kernel`) taking 1-D jets; the moment
-transforms on tables of jets are in :mod:`legvs.moments.transforms`.
+transforms on tables of jets are in :mod:`legvs.moments.transforms`. The non-linear rules
+take an optional ``out`` jet to write into instead of a new array; it may be one of the
+arguments (``sqrt(t, t)``: each rule reads the values it needs before writing), so a chain
+of rules on a temporary allocates once.
 """
 
 from __future__ import annotations
@@ -55,52 +58,61 @@ def lincomb(ca: float, a: np.ndarray, cb: float, b: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def mul(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``a b``, with ``d(ab) = a db + b da``."""
-    out = np.empty_like(a)
-    out[0] = a[0] * b[0]
+    if out is None:
+        out = np.empty_like(a)
+    a0, b0 = a[0], b[0]
+    out[0] = a0 * b0
     for j in range(1, a.shape[0]):
-        out[j] = a[0] * b[j] + b[0] * a[j]
+        out[j] = a0 * b[j] + b0 * a[j]
     return out
 
 
 @kernel
-def div(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def div(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``a / b``, with ``d(a/b) = (da - (a/b) db) / b``."""
-    out = np.empty_like(a)
-    q = a[0] / b[0]
+    if out is None:
+        out = np.empty_like(a)
+    b0 = b[0]
+    q = a[0] / b0
     out[0] = q
     for j in range(1, a.shape[0]):
-        out[j] = (a[j] - q * b[j]) / b[0]
+        out[j] = (a[j] - q * b[j]) / b0
     return out
 
 
 @kernel
-def power(a: np.ndarray, k: float) -> np.ndarray:
+def power(a: np.ndarray, k: float, out: np.ndarray | None = None) -> np.ndarray:
     """``a^k`` for a real ``k``, with ``d(a^k) = k a^(k-1) da``."""
-    out = np.empty_like(a)
-    out[0] = a[0] ** k
-    g = k * a[0] ** (k - 1.0)
+    if out is None:
+        out = np.empty_like(a)
+    a0 = a[0]
+    g = k * a0 ** (k - 1.0)
+    out[0] = a0**k
     for j in range(1, a.shape[0]):
         out[j] = g * a[j]
     return out
 
 
 @kernel
-def rdiv(c: float, a: np.ndarray) -> np.ndarray:
+def rdiv(c: float, a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``c / a`` for a plain number ``c``, with ``d(c/a) = -(c/a) da / a``."""
-    out = np.empty_like(a)
-    q = c / a[0]
+    if out is None:
+        out = np.empty_like(a)
+    a0 = a[0]
+    q = c / a0
     out[0] = q
     for j in range(1, a.shape[0]):
-        out[j] = -q * a[j] / a[0]
+        out[j] = -q * a[j] / a0
     return out
 
 
 @kernel
-def sqrt(a: np.ndarray) -> np.ndarray:
+def sqrt(a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``sqrt(a)``, with ``d sqrt(a) = da / (2 sqrt(a))``."""
-    out = np.empty_like(a)
+    if out is None:
+        out = np.empty_like(a)
     r = math.sqrt(a[0]) if a[0] >= 0.0 else math.nan
     out[0] = r
     for j in range(1, a.shape[0]):
@@ -109,11 +121,13 @@ def sqrt(a: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+def atan2(y: np.ndarray, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``atan2(y, x)``, with ``d = (x dy - y dx) / (x^2 + y^2)``."""
-    out = np.empty_like(y)
-    out[0] = math.atan2(y[0], x[0])
-    r2 = x[0] * x[0] + y[0] * y[0]
+    if out is None:
+        out = np.empty_like(y)
+    y0, x0 = y[0], x[0]
+    out[0] = math.atan2(y0, x0)
+    r2 = x0 * x0 + y0 * y0
     for j in range(1, y.shape[0]):
-        out[j] = (x[0] * y[j] - y[0] * x[j]) / r2
+        out[j] = (x0 * y[j] - y0 * x[j]) / r2
     return out

@@ -226,8 +226,9 @@ def normalized_position(
     At a parallel pose ``an`` equals the depth ``Z``, so these three features behave like a 3-D
     point and control the translations. ``(xg, yg)``: :func:`centroid`; ``a``: :func:`area`.
     """
-    an = sqrt(rdiv(a_star, a))
-    an *= z_star  # in place: Z* sqrt(a*/a)
+    an = rdiv(a_star, a)
+    sqrt(an, an)  # in place, as below: one array for Z* sqrt(a*/a)
+    an *= z_star
     return mul(an, xg), mul(an, yg), an
 
 
@@ -257,8 +258,9 @@ def relative_angle(y: np.ndarray, x: np.ndarray, ref: float, fold: int) -> np.nd
     reference, so the feature is continuous around the goal.
     """
     c, s = np.cos(fold * ref), np.sin(fold * ref)
-    out = atan2(lincomb(c, y, -s, x), lincomb(c, x, s, y))
-    out /= fold  # in place, as offset(out / fold, ref) without the two copies
+    out = lincomb(c, y, -s, x)
+    atan2(out, lincomb(c, x, s, y), out)  # in place (fewer temporary jets)
+    out /= fold  # offset(out / fold, ref)
     out[0] += ref
     return out
 

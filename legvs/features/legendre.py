@@ -113,11 +113,15 @@ def normalized_legendre(
     """
     mu = rotated(mu, theta)
     m00 = mj[0, 0]
-    xs = sqrt(div(7.5 * mu[2, 0], m00))
-    xs *= -rho  # in place: the centre -xs (fewer temporary jets)
-    ys = sqrt(div(7.5 * mu[0, 2], m00))
+    # each jet computed in place in one array (out= of the rules): -xs, -ys (the centre), s
+    xs = 7.5 * mu[2, 0]
+    sqrt(div(xs, m00, xs), xs)
+    xs *= -rho
+    ys = 7.5 * mu[0, 2]
+    sqrt(div(ys, m00, ys), ys)
     ys *= -sigma
-    s = sqrt(div(mu[2, 0] + mu[0, 2], m00))
+    s = mu[2, 0] + mu[0, 2]
+    sqrt(div(s, m00, s), s)
     return legendre_transform(scaled(about(mu, xs, ys), s, s, m00))
 
 
