@@ -116,18 +116,12 @@ def scaled(m: np.ndarray, sx: np.ndarray, sy: np.ndarray, m00: np.ndarray) -> np
     n1 = m.shape[0]
     K = m.shape[2]
     out = np.zeros_like(m)
-    # the log-derivatives d(m00)/m00, d(sx)/sx, d(sy)/sy, once (not once per moment)
-    g = np.empty((3, K))
-    for k in range(1, K):
-        g[0, k] = m00[k] / m00[0]
-        g[1, k] = sx[k] / sx[0]
-        g[2, k] = sy[k] / sy[0]
     for p in range(n1):
         for q in range(n1 - p):
             w = m00[0] * sx[0] ** p * sy[0] ** q
             v = m[p, q, 0] / w
             out[p, q, 0] = v
             for k in range(1, K):
-                dlog = g[0, k] + p * g[1, k] + q * g[2, k]
+                dlog = m00[k] / m00[0] + p * sx[k] / sx[0] + q * sy[k] / sy[0]
                 out[p, q, k] = m[p, q, k] / w - v * dlog
     return out
