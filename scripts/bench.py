@@ -14,7 +14,9 @@ down by stage (medians of many calls; kernels compiled beforehand).
 early stop) over ``--batched-workers`` processes (default 2) with ``--batched-runs`` runs
 each, wall clock including the processes' start and the goal binding; median of
 ``--repeats``. ``batched_geometric_it_per_s``: the same with the geometric set. The
-issue's target is >= 500,000 on 2 cores.
+issue's target is >= 500,000 on 2 cores. ``batched_cpu_us``: CPU time per run-iteration
+of the batched ``legendre`` loop in this process (16 runs of 600), best of 10: unlike the
+wall-clock rates it hardly moves when other jobs share the cores.
 
 ``mujoco_640x480_it_per_s`` and ``mujoco_320x240_it_per_s``: the eye-in-hand closed loop in
 wall-clock time (render, segmentation, moments, features, servo law, Pinocchio's damped
@@ -92,6 +94,17 @@ def batched_rate(features: str, workers: int, runs: int, iterations: int = 600) 
         )
         done = sum(counts)
     return done / (time.perf_counter() - t)
+
+
+def batched_cpu_us(features: str, runs: int = 16, repeats: int = 10) -> float:
+    """CPU time per run-iteration of :func:`_batch_worker` in this process [us], best of
+    ``repeats`` (includes the goal binding and the start draws, about 1 % here)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.thread_time()
+        n = _batch_worker(features, runs, 600)
+        best = min(best, 1e6 * (time.thread_time() - t) / n)
+    return best
 
 
 def kinematic_stages(features: str) -> dict[str, float]:
@@ -226,6 +239,7 @@ def main() -> None:
         ]
         key = "batched_it_per_s" if name == "legendre" else f"batched_{name}_it_per_s"
         res[key] = statistics.median(rates)
+    res["batched_cpu_us"] = batched_cpu_us("legendre")
     if not args.skip_mujoco:
         for w, h in ((640, 480), (320, 240)):
             res.update(mujoco_rate(w, h, 150, args.repeats))
