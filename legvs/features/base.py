@@ -23,7 +23,7 @@ import numpy.typing as npt
 
 from legvs.errors import DegenerateError, InputError
 from legvs.features.moment_jet import moment_jet, seed
-from legvs.jet import atan2, div, mul, offset, rdiv, sqrt
+from legvs.jet import atan2, div, lincomb, mul, rdiv, sqrt
 from legvs.kernel import kernel
 from legvs.moments.geometric import Moments
 from legvs.moments.transforms import about
@@ -219,31 +219,34 @@ def centred(mj: np.ndarray) -> np.ndarray:
 
 @kernel
 def normalized_position(
-    mj: np.ndarray, mu: np.ndarray, dense: bool, a_star: float, z_star: float
+    xg: np.ndarray, yg: np.ndarray, a: np.ndarray, a_star: float, z_star: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(xn, yn, an)`` of Tahri & Chaumette 2005: ``an = Z* sqrt(a*/a)``, ``xn = an xg``.
 
     At a parallel pose ``an`` equals the depth ``Z``, so these three features behave like a 3-D
-    point and control the translations.
+    point and control the translations. ``(xg, yg)``: :func:`centroid`; ``a``: :func:`area`.
     """
-    xg, yg = centroid(mj)
-    an = z_star * sqrt(rdiv(a_star, area(mj, mu, dense)))
+    an = rdiv(a_star, a)
+    sqrt(an, an)  # in place, as below: one array for Z* sqrt(a*/a)
+    an *= z_star
     return mul(an, xg), mul(an, yg), an
 
 
 @kernel
 def position_features(
-    m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
+    m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float, order: int = -1
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """How every set's kernel starts: ``(mj, mu, xn, yn, an)``.
 
-    ``mj``: the moment jet seeded from the raw table and the plane
+    ``mj``: the moment jet of order ``order`` (the highest the set's formulas read, ``>= 2``,
+    below the raw table's; by default one below it) seeded from the raw table and the plane
     (:func:`~legvs.features.moment_jet.seed`); ``mu``: the centred moments; ``xn, yn, an``:
     :func:`normalized_position`, the three features all sets share.
     """
-    mj = seed(m, dense, plane)
-    mu = centred(mj)
-    xn, yn, an = normalized_position(mj, mu, dense, a_star, z_star)
+    mj = seed(m, dense, plane, order)
+    xg, yg = centroid(mj)
+    mu = about(mj, xg, yg)  # centred(mj), keeping the centroid for xn, yn
+    xn, yn, an = normalized_position(xg, yg, area(mj, mu, dense), a_star, z_star)
     return mj, mu, xn, yn, an
 
 
@@ -255,7 +258,11 @@ def relative_angle(y: np.ndarray, x: np.ndarray, ref: float, fold: int) -> np.nd
     reference, so the feature is continuous around the goal.
     """
     c, s = np.cos(fold * ref), np.sin(fold * ref)
-    return offset(atan2(c * y - s * x, c * x + s * y) / fold, ref)
+    out = lincomb(c, y, -s, x)
+    atan2(out, lincomb(c, x, s, y), out)  # in place (fewer temporary jets)
+    out /= fold  # offset(out / fold, ref)
+    out[0] += ref
+    return out
 
 
 @kernel

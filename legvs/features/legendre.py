@@ -113,10 +113,16 @@ def normalized_legendre(
     """
     mu = rotated(mu, theta)
     m00 = mj[0, 0]
-    xs = rho * sqrt(div(7.5 * mu[2, 0], m00))
-    ys = sigma * sqrt(div(7.5 * mu[0, 2], m00))
-    s = sqrt(div(mu[2, 0] + mu[0, 2], m00))
-    return legendre_transform(scaled(about(mu, -xs, -ys), s, s, m00))
+    # each jet computed in place in one array (out= of the rules): -xs, -ys (the centre), s
+    xs = 7.5 * mu[2, 0]
+    sqrt(div(xs, m00, xs), xs)
+    xs *= -rho
+    ys = 7.5 * mu[0, 2]
+    sqrt(div(ys, m00, ys), ys)
+    ys *= -sigma
+    s = mu[2, 0] + mu[0, 2]
+    sqrt(div(s, m00, s), s)
+    return legendre_transform(scaled(about(mu, xs, ys), s, s, m00))
 
 
 @kernel
@@ -137,7 +143,7 @@ def paper_features(
     ref: float,
 ) -> tuple[np.ndarray, bool]:
     """``[xn, yn, an, r1, r2, beta]`` of :class:`LegendrePaperFeatures` (eqs. 23, 28, 29)."""
-    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star, 3)
     phi = paper_phi(mj, mu, rho, sigma)
     r1, r2 = ratio_invariants(phi, area(mj, mu, dense), 1.0)
     num, den = beta_terms(phi)
@@ -157,8 +163,13 @@ def legendre_core(
     ref: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """What every legendre set computes: ``(xn, yn, an, theta, Lambda)``, the normalized
-    Legendre moments ``Lambda`` taken in the frame turned by the orientation ``theta``."""
-    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
+    Legendre moments ``Lambda`` (of order 3, or 4 with ``theta4``) taken in the frame turned
+    by the orientation ``theta``.
+
+    The sets read ``Lambda`` up to order 3 and ``theta4`` reads ``mu`` of order 4, so the
+    jets are seeded to that order only (every transform keeps the total order).
+    """
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star, 4 if order4 else 3)
     theta = orientation(mu, order4, ref)
     return xn, yn, an, theta, normalized_legendre(mj, mu, theta, rho, sigma)
 
