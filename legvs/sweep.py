@@ -260,6 +260,37 @@ def _write_rows(path: Path, rows: Iterable[dict[str, Any]]) -> None:
     write_table(path, COLUMNS, rows)  # atomic: a kill leaves the old table or the new one
 
 
+#: Scenario keys holding files: a sweep compares their content, not their resolved paths,
+#: so that a folder copied to another checkout or machine still resumes.
+FILE_KEYS = (("target", "image"), ("camera", "calibration"))
+
+
+def _file_digests(sc: Scenario) -> dict[str, str]:
+    """SHA-256 of each file the scenario reads, by key path."""
+    import hashlib
+
+    out = {}
+    for section, key in FILE_KEYS:
+        path = getattr(getattr(sc, section), key)
+        if path is not None:
+            out[f"{section}.{key}"] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return out
+
+
+def _here(old: dict[str, Any], sc: Scenario, files: dict[str, str]) -> Any:
+    """``old``'s scenario mapping with the paths of files whose content matches this
+    scenario's files replaced by this scenario's paths."""
+    mapping = old.get("scenario")
+    if not isinstance(mapping, dict) or old.get("files") is None:
+        return mapping
+    mapping = {k: dict(v) if isinstance(v, dict) else v for k, v in mapping.items()}
+    for section, key in FILE_KEYS:
+        name = f"{section}.{key}"
+        if name in files and old["files"].get(name) == files[name] and section in mapping:
+            mapping[section][key] = getattr(getattr(sc, section), key)
+    return mapping
+
+
 def _read_meta(path: Path) -> dict[str, Any] | None:
     """The ``sweep.json`` of a folder, or None; a damaged one is refused in one line."""
     if not path.exists():
@@ -310,7 +341,7 @@ def _results(
         for unit in units:
             yield from run_unit(unit)
         return
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=ignore_stop_signals)
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker)
     try:
         futs = [pool.submit(run_unit, unit) for unit in units]
         for fut in as_completed(futs):
@@ -319,6 +350,18 @@ def _results(
         _stop_pool(pool)
         raise
     pool.shutdown()
+
+
+def _init_worker() -> None:
+    """A pool worker: Ctrl-C is its parent's (:func:`ignore_stop_signals`), and BLAS runs
+    on one thread, since the workers already fill the cores. Measured: OpenBLAS's default
+    of one thread per core made ``edge_moments`` of a 2170-edge texture 2.4x slower in
+    wall-clock time with two sweep workers and other jobs on the 2 cores (8.5 ms against
+    3.5 ms)."""
+    ignore_stop_signals()
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
 
 
 def _stop_pool(pool: ProcessPoolExecutor) -> None:
@@ -377,12 +420,13 @@ def _run_locked(
     # A row depends only on the scenario, the seed and its (run, features, noise) key, so a
     # folder can be resumed, or extended with more runs, sets or noise levels, as long as
     # the scenario and the seed are the same.
-    meta = {"scenario": to_mapping(sc), "seed": seed}
+    files = _file_digests(sc)
+    meta = {"scenario": to_mapping(sc), "seed": seed, "files": files}
     meta_path, table = out / "sweep.json", out / "sweep.csv"
     old = _read_meta(meta_path)
     if old is not None:
         try:  # through today's schema, so that a key added since (with its default) matches
-            same = from_mapping(old.get("scenario"), str(meta_path)) == sc
+            same = from_mapping(_here(old, sc, files), str(meta_path)) == sc
         except InputError:
             same = False
         if not same or old.get("seed") != seed:

@@ -86,6 +86,34 @@ def test_resume_runs_only_the_missing_rows(tmp_path, monkeypatch):
     assert len(calls) == 6 and len(rows) == 12
 
 
+def test_a_folder_resumes_from_another_checkout_with_the_same_image(tmp_path, monkeypatch):
+    import shutil
+
+    from legvs.scenario import load
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenarios"
+    sets = ["backend=kinematic", "control.max_iterations=5"]
+
+    def copy(name):  # a checkout elsewhere: the scenario and its image
+        (tmp_path / name / "images").mkdir(parents=True)
+        shutil.copy(root / "texture.yaml", tmp_path / name / "texture.yaml")
+        shutil.copy(root / "images" / "blobs.png", tmp_path / name / "images" / "blobs.png")
+        return load(tmp_path / name / "texture.yaml", sets)
+
+    a, b = copy("a"), copy("b")
+    assert a.target.image != b.target.image
+    out = tmp_path / "out"
+    sweep.run_sweep(a, out, 2, ("legendre",), (0.0,), seed=1, workers=1)
+    calls = count_cells(monkeypatch)
+    assert len(sweep.run_sweep(b, out, 2, ("legendre",), (0.0,), seed=1, workers=1)) == 2
+    assert calls == []  # the same image content: nothing to run again
+    (tmp_path / "b" / "images" / "blobs.png").write_bytes(
+        (root / "images" / "letter.png").read_bytes()
+    )
+    with pytest.raises(sweep.InputError, match="same scenario and seed"):
+        sweep.run_sweep(load(tmp_path / "b" / "texture.yaml", sets), out, 2, ("legendre",), (0.0,))
+
+
 def test_dask_local_cluster_gives_the_same_rows(tmp_path):
     pytest.importorskip("dask.distributed")
     sc = scenario()

@@ -177,6 +177,18 @@ def _gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray]:
     return (t + 1.0) / 2.0, w / 2.0
 
 
+def _powers(x: np.ndarray, order: int) -> np.ndarray:
+    """``(N, order + 1)`` table of ``x^p``: ``np.vander(x, order + 1, increasing=True)``,
+    the same products in the same order, one column at a time (``vander`` accumulates
+    along the short axis, five times slower for the tens of thousands of nodes of an image).
+    """
+    V = np.empty((len(x), order + 1))
+    V[:, 0] = 1.0
+    for p in range(1, order + 1):
+        np.multiply(V[:, p - 1], x, out=V[:, p])
+    return V
+
+
 def edge_moments(
     start: npt.ArrayLike, end: npt.ArrayLike, order: int, weights: npt.ArrayLike | None = None
 ) -> np.ndarray:
@@ -215,8 +227,8 @@ def edge_moments(
     t, g = _gauss_legendre(order)
     pts = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (E, K, 2)
     w = (cross[:, None] * g[None, :]).ravel()
-    Vx = np.vander(pts[..., 0].ravel(), order + 1, increasing=True)
-    Vy = np.vander(pts[..., 1].ravel(), order + 1, increasing=True)
+    Vx = _powers(pts[..., 0].ravel(), order)
+    Vy = _powers(pts[..., 1].ravel(), order)
     p, q = table_indices(order)
     return np.where(triangle_mask(order), (Vx.T * w) @ Vy / (p + q + 2.0), 0.0)
 

@@ -28,6 +28,7 @@ the box blur's reach and the margin. Frames are real-valued (no 8-bit rounding; 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -90,10 +91,14 @@ def measurement_window(
     return int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])
 
 
-def _sqrt_gram(F: np.ndarray) -> np.ndarray:
-    """``A`` with ``A A^T = F^T F`` (symmetric square root; exact for a singular Gram)."""
+@functools.lru_cache(maxsize=256)
+def _axis(n_pix: int, c0: float, f: float, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """For one axis of a window: ``A`` with ``A A^T = F^T F`` (symmetric square root of the
+    Gram matrix, exact for a singular one) and ``sum_i F_ip``, ``F`` its pixel integrals.
+    Cached: near the goal the window stays the same for many frames."""
+    F = pixel_integrals(n_pix, c0, f, order)
     lam, V = np.linalg.eigh(F.T @ F)
-    return V * np.sqrt(np.clip(lam, 0.0, None))
+    return V * np.sqrt(np.clip(lam, 0.0, None)), F.sum(axis=0)
 
 
 def noisy_moments(
@@ -119,10 +124,10 @@ def noisy_moments(
         return m
     n = m.order
     u0, v0, u1, v1 = window
-    X = pixel_integrals(u1 - u0, intrinsics.u0 - u0, intrinsics.px, n)  # (columns, n+1)
-    Y = pixel_integrals(v1 - v0, intrinsics.v0 - v0, intrinsics.py, n)  # (rows, n+1)
-    N = noise.sigma * (_sqrt_gram(X) @ rng.standard_normal((n + 1, n + 1)) @ _sqrt_gram(Y).T)
-    M_win = np.outer(X.sum(axis=0), Y.sum(axis=0))  # moments of the all-ones window
+    Ax, sx = _axis(u1 - u0, intrinsics.u0 - u0, intrinsics.px, n)  # columns
+    Ay, sy = _axis(v1 - v0, intrinsics.v0 - v0, intrinsics.py, n)  # rows
+    N = noise.sigma * (Ax @ rng.standard_normal((n + 1, n + 1)) @ Ay.T)
+    M_win = np.outer(sx, sy)  # moments of the all-ones window
     n_ring = 2 * (u1 - u0) + 2 * (v1 - v0) - 4
     delta = noise.sigma * math.sqrt(math.pi / (2 * n_ring)) * rng.standard_normal()
     G = noise.white
