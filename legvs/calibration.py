@@ -399,9 +399,9 @@ def resolve_calibration(sc: Scenario, source: str) -> Scenario:
     """
     import dataclasses
 
-    rel = Path(sc.camera.calibration or "")
-    base = Path(source).parent if source != "<scenario>" else Path.cwd()
-    path = rel if rel.is_absolute() else (base / rel)
+    from legvs.schema import file_path
+
+    path = file_path(sc.camera.calibration or "", source)
     try:
         cal = load_calibration(path)
         if sc.backend == "mujoco":

@@ -25,6 +25,7 @@ from legvs.errors import InputError
 from legvs.features.registry import FEATURE_SETS
 from legvs.schema import (
     fail,
+    file_path,
     load_yaml_file,
     non_negative,
     opt,
@@ -525,9 +526,7 @@ def from_mapping(data: Any, source: str = "<scenario>") -> Scenario:
 
         sc = resolve_calibration(sc, source)
     if sc.target.image is not None:  # relative to the scenario file
-        rel = Path(sc.target.image)
-        base = Path(source).parent if source != "<scenario>" else Path.cwd()
-        path = rel if rel.is_absolute() else base / rel
+        path = file_path(sc.target.image, source)
         sc = dataclasses.replace(sc, target=dataclasses.replace(sc.target, image=str(path)))
     return sc
 

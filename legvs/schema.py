@@ -17,6 +17,7 @@ import types
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import field
+from pathlib import Path
 from typing import Any
 
 import yaml
@@ -328,6 +329,14 @@ def load_yaml_file(path: Any, what: str = "YAML file") -> Any:
     except OSError as exc:
         raise InputError(f"{path}: expected a readable {what}, got {exc.strerror}") from None
     return load_yaml(text, str(path))
+
+
+def file_path(value: str, source: str) -> Path:
+    """A file named in a scenario: relative to the scenario file (the working directory for
+    a mapping with no file), made absolute so that it does not depend on where legvs runs."""
+    rel = Path(value)
+    base = Path(source).parent if source != "<scenario>" else Path.cwd()
+    return (rel if rel.is_absolute() else base / rel).absolute()
 
 
 def yaml_value(text: str, what: str) -> Any:

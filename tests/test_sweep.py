@@ -98,20 +98,23 @@ def test_a_folder_resumes_from_another_checkout_with_the_same_image(tmp_path, mo
         (tmp_path / name / "images").mkdir(parents=True)
         shutil.copy(root / "texture.yaml", tmp_path / name / "texture.yaml")
         shutil.copy(root / "images" / "blobs.png", tmp_path / name / "images" / "blobs.png")
-        return load(tmp_path / name / "texture.yaml", sets)
+        return load(f"{name}/texture.yaml", sets)  # relative to the working directory
 
+    monkeypatch.chdir(tmp_path)
     a, b = copy("a"), copy("b")
     assert a.target.image != b.target.image
     out = tmp_path / "out"
     sweep.run_sweep(a, out, 2, ("legendre",), (0.0,), seed=1, workers=1)
     calls = count_cells(monkeypatch)
+    assert len(sweep.run_sweep(a, out, 2, ("legendre",), (0.0,), seed=1, workers=1)) == 2
+    assert calls == []  # a relative scenario path resumes (its image path is absolute)
     assert len(sweep.run_sweep(b, out, 2, ("legendre",), (0.0,), seed=1, workers=1)) == 2
     assert calls == []  # the same image content: nothing to run again
     (tmp_path / "b" / "images" / "blobs.png").write_bytes(
         (root / "images" / "letter.png").read_bytes()
     )
     with pytest.raises(sweep.InputError, match="same scenario and seed"):
-        sweep.run_sweep(load(tmp_path / "b" / "texture.yaml", sets), out, 2, ("legendre",), (0.0,))
+        sweep.run_sweep(load("b/texture.yaml", sets), out, 2, ("legendre",), (0.0,))
 
 
 def test_dask_local_cluster_gives_the_same_rows(tmp_path):
