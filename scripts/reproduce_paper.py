@@ -172,9 +172,9 @@ def section_arm(figures: Path) -> tuple[list[str], dict[str, float]]:
     out += [
         "",
         "The `region` rows (not in the paper) use `scenarios/region.yaml`, a filled "
-        "non-symmetric pentagon: its dense moments, integrated over the segmented pixels, "
-        "jitter by a pixel's worth as the camera moves, and no set reaches the goal image; "
-        "they end where that jitter balances the control. Figures: "
+        "non-symmetric pentagon printed as a texture and measured by grey-level moments "
+        "(docs/dense-targets.md). Every arm run stops once `|s - s*|` has stayed below 3x the "
+        "feature floor measured at the goal (docs/statuses.md). Figures: "
         "`figures/er1-comparison.png`, `figures/er2-comparison.png`, "
         "`figures/region-comparison.png` and the per-set figures (with image trajectories "
         "and joints against their limits).",
