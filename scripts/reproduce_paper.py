@@ -242,6 +242,27 @@ def noise_scenario(target: str, max_iterations: int) -> dict[str, Any]:
     }  # fmt: skip
 
 
+def timed_sweep(
+    sc: Any, folder: Path, runs: int, sets: tuple[str, ...], noises: tuple[float, ...], workers: int
+) -> tuple[list[dict[str, Any]], dict[str, Any], int]:
+    """``sweep.run_sweep`` into ``folder`` (seed 2012): its rows, its ``timing.json`` record
+    and how many rows this call computed. Rows already on disk are reused (resume); the
+    cost of computing them stays on record in ``timing.json``."""
+    before = len(sweep.read_rows(folder / "sweep.csv"))
+    t0 = time.perf_counter()
+    rows = sweep.run_sweep(sc, folder, runs, sets, noises, seed=2012, workers=workers)
+    timing_path = folder / "timing.json"
+    timing = json.loads(timing_path.read_text()) if timing_path.exists() else {}
+    computed = len(sweep.read_rows(folder / "sweep.csv")) - before
+    if computed:
+        timing = {
+            "rows": timing.get("rows", 0) + computed,
+            "seconds": timing.get("seconds", 0.0) + time.perf_counter() - t0,
+        }
+        timing_path.write_text(json.dumps(timing) + "\n")
+    return rows, timing, computed
+
+
 def section_noise(
     runs: int, workers: int, data_dir: Path, figures: Path
 ) -> tuple[list[str], dict[str, list[dict[str, Any]]], float]:
@@ -261,20 +282,8 @@ def section_noise(
     for target in ("square", "quadrilateral"):
         sc = from_mapping(noise_scenario(target, 600), f"noise-{target}")
         folder = data_dir / f"noise-{target}"
-        before = len(sweep.read_rows(folder / "sweep.csv"))
-        t0 = time.perf_counter()
-        rows = sweep.run_sweep(sc, folder, runs, SWEEP_SETS, NOISES, seed=2012, workers=workers)
-        # Rows already on disk are reused (resume); keep the cost of computing them on record.
-        timing_path = folder / "timing.json"
-        timing = json.loads(timing_path.read_text()) if timing_path.exists() else {}
-        computed = len(sweep.read_rows(folder / "sweep.csv")) - before
-        if computed:
-            timing = {
-                "rows": timing.get("rows", 0) + computed,
-                "seconds": timing.get("seconds", 0.0) + time.perf_counter() - t0,
-            }
-            timing_path.write_text(json.dumps(timing) + "\n")
-        else:
+        rows, timing, computed = timed_sweep(sc, folder, runs, SWEEP_SETS, NOISES, workers)
+        if not computed:
             reused += timing.get("seconds", 0.0)
         summaries[target] = sweep.summarize(rows)
         out += [
@@ -543,19 +552,8 @@ def section_dense_noise(
             data["noise"] = {"frame_sigma": sigma}
             sc = from_mapping(data, f"dense-noise-{target}")
             folder = data_dir / f"dense-noise-{target}" / f"frame-sigma-{sigma:g}"
-            before = len(sweep.read_rows(folder / "sweep.csv"))
-            t0 = time.perf_counter()
-            rows = sweep.run_sweep(sc, folder, runs, SETS, (0.0,), seed=2012, workers=workers)
-            timing_path = folder / "timing.json"
-            timing = json.loads(timing_path.read_text()) if timing_path.exists() else {}
-            done = len(sweep.read_rows(folder / "sweep.csv")) - before
-            if done:
-                timing = {
-                    "rows": timing.get("rows", 0) + done,
-                    "seconds": timing.get("seconds", 0.0) + time.perf_counter() - t0,
-                }
-                timing_path.write_text(json.dumps(timing) + "\n")
-            else:
+            rows, timing, done = timed_sweep(sc, folder, runs, SETS, (0.0,), workers)
+            if not done:
                 reused += timing.get("seconds", 0.0)
             seconds += timing.get("seconds", 0.0)
             computed += done
