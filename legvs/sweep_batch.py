@@ -36,6 +36,7 @@ def eligible(job: Job) -> bool:
         and job.noise_px == 0.0
         and sc.target.kind == "points"
         and sc.control.pseudo_inverse == "damped"
+        and sc.control.settle_time is None  # the batched loop stops at the first crossing
     )
 
 

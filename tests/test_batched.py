@@ -126,6 +126,11 @@ def test_a_sweep_runs_batched_and_gives_run_job_rows(tmp_path):
     jobs = sweep.plan(sc, 5, ("legendre", "geometric:invariants=pxpy"), (0.0, 0.5), seed=3)
     units = group_jobs(jobs, workers=1)
     assert sum(isinstance(u, BatchJob) for u in units) == 2  # one per set, noise 0 only
+    settled = from_mapping({**data, "control": {"max_iterations": 80, "settle_time": 1.0}})
+    assert not any(  # the batched loop stops at the first crossing: these run one by one
+        isinstance(u, BatchJob)
+        for u in group_jobs(sweep.plan(settled, 2, ("legendre",), (0.0,), 3))
+    )
     assert sum(len(u.jobs) if isinstance(u, BatchJob) else 1 for u in units) == len(jobs)
     rows = {sweep._key(r): r for u in units for r in run_unit(u)}
     for job in jobs:
