@@ -351,7 +351,8 @@ class NoiseSpec:
     )
     frame_sigma: float = opt(
         0.0,
-        "Gaussian noise on the rendered grey levels (mujoco)",
+        "Gaussian noise on the frames' grey levels: rendered (mujoco), or modelled on the "
+        "moments of a dense target (kinematic, docs/dense-targets.md)",
         check=non_negative,
         expected="a standard deviation >= 0",
     )
