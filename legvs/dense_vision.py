@@ -31,6 +31,9 @@ from legvs.errors import TargetLost, expect
 from legvs.moments.geometric import Moments, image_moments
 from legvs.vision import grey_frame
 
+#: Side of the box blur of the dark-pixel test [pixel] (the moments use the frame itself).
+BLUR_PX = 5
+
 
 @dataclass(frozen=True)
 class DenseConfig:
@@ -137,7 +140,7 @@ def dense_moments(
     H, W = g.shape
     if white0 is None:
         white0 = float(np.median(g[::8, ::8]))  # the plate fills most of the view
-    smooth = cv2.blur(g, (5, 5))  # noise / 5: a low level finds faint ink, not noise
+    smooth = cv2.blur(g, (BLUR_PX, BLUR_PX))  # noise / 5: a low level finds faint ink, not noise
     dark = (smooth < (1.0 - config.detect_level) * white0).astype(np.uint8)
     contours, _ = cv2.findContours(dark, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     boxes = [cv2.boundingRect(c) for c in contours if cv2.contourArea(c) >= config.min_area_px]

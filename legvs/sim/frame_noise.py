@@ -36,6 +36,7 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.camera import Intrinsics
+from legvs.dense_vision import BLUR_PX, DenseConfig
 from legvs.errors import TargetLost, expect
 from legvs.moments.geometric import Moments, pixel_integrals, triangle_mask
 
@@ -43,9 +44,9 @@ from legvs.moments.geometric import Moments, pixel_integrals, triangle_mask
 #: it so) and in the frames this module models.
 PLATE_WHITE = 240.0
 
-#: Pixels the window of ``dense_moments`` reaches beyond the ink: its 5x5 box blur (2 px,
+#: Pixels the window of ``dense_moments`` reaches beyond the ink: half its box blur (2 px,
 #: where the ink is dark enough to cross the detection level) plus its margin (4 px).
-WINDOW_GROWTH_PX = 2 + 4
+WINDOW_GROWTH_PX = BLUR_PX // 2 + DenseConfig().margin_px
 
 
 @dataclass(frozen=True)
