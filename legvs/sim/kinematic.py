@@ -102,9 +102,8 @@ class FreeFlyingCamera(Backend):
 
     def observe(self, noisy: bool = True) -> Observation:
         """Project the target; raise :class:`TargetLost` if it is not fully in view."""
-        xy, plane, d, z_min, inside = view(
-            inverse_pose(self.T_wc.homogeneous), self.target.points_3d, *self._box
-        )
+        H_cw = inverse_pose(self.T_wc.homogeneous)
+        xy, plane, d, z_min, inside = view(H_cw, self.target.points_3d, *self._box)
         if z_min <= 1e-6:
             raise TargetLost("target behind the camera")
         if abs(d) < 1e-12:
@@ -117,7 +116,6 @@ class FreeFlyingCamera(Backend):
         if noisy and self._frame is not None:
             from legvs.sim.frame_noise import measurement_window, noisy_moments
 
-            H_cw = inverse_pose(self.T_wc.homogeneous)
             ink, _ = perspective(rigid_transform(H_cw, self._ink_3d))
             window = measurement_window(ink, self.intrinsics, self._frame.growth_px)
             m = noisy_moments(m, window, self.intrinsics, self._frame, self._rng)
