@@ -135,7 +135,7 @@ _STEGER = "e,epk,eql,pqkl->pq"
 @lru_cache(maxsize=64)
 def _steger_path(n_vertices: int, order: int) -> list:
     """The contraction order ``einsum(optimize=True)`` picks for these shapes, found once
-    (searching it took two thirds of each call in a free-flying loop)."""
+    (searching it took about 40 % of each call in a profiled free-flying loop)."""
     e, n = n_vertices, order + 1
     shapes = [np.empty(e), np.empty((e, n, n)), np.empty((e, n, n)), np.empty((n, n, n, n))]
     return np.einsum_path(_STEGER, *shapes, optimize="greedy")[0]
@@ -245,7 +245,7 @@ def pixel_integrals(n_pix: int, c0: float, f: float, order: int) -> np.ndarray:
         order: Highest power ``p``.
     """
     edges = (np.arange(n_pix + 1) - 0.5 - c0) / f
-    P = np.vander(edges, order + 2, increasing=True)[:, 1:]  # e^(p+1)
+    P = _powers(edges, order + 1)[:, 1:]  # e^(p+1)
     return (P[1:] - P[:-1]) / np.arange(1, order + 2)
 
 

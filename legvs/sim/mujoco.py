@@ -27,6 +27,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.assets import RobotDescription
+from legvs.dense_vision import BLUR_PX
 from legvs.errors import TargetLost, expect
 from legvs.geometry import plane_parameters
 from legvs.robot import Arm
@@ -42,9 +43,8 @@ from legvs.vision import Detection, VisionConfig, area_resize
 ROI_MARGIN_PX = 8
 ROI_GROWTH = 0.0625
 #: Width of the region of interest's inner border band that must be plate [pixel]: the
-#: 5x5 box blur of the dark test (radius 2) plus one pixel
-#: (:func:`legvs.dense_vision.dense_moments`).
-ROI_BAND_PX = 3
+#: reach of the dark test's box blur plus one pixel (:func:`legvs.dense_vision.dense_moments`).
+ROI_BAND_PX = BLUR_PX // 2 + 1
 
 Window = tuple[int, int, int, int]
 
