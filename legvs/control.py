@@ -16,6 +16,7 @@ import numpy.typing as npt
 
 from legvs.errors import expect
 from legvs.linalg import damped_solve, truncated_solve
+from legvs.visibility import VisibilityGuard
 
 INTERACTIONS: tuple[str, ...] = ("current", "desired", "mean")
 PSEUDO_INVERSES: tuple[str, ...] = ("damped", "truncated")
@@ -58,6 +59,8 @@ class ServoLaw:
         rcond: Relative threshold of the truncated inverse.
         max_linear: Saturation of ``|v|`` [m/s] (None: none). The whole twist is scaled.
         max_angular: Saturation of ``|w|`` [rad/s] (None: none).
+        visibility: A :class:`~legvs.visibility.VisibilityGuard` that shapes the error the
+            loops pass to :func:`servo` (None: none; :func:`servo` itself does not use it).
     """
 
     gain: float | AdaptiveGain = 0.5
@@ -67,6 +70,7 @@ class ServoLaw:
     rcond: float = 1e-6
     max_linear: float | None = None
     max_angular: float | None = None
+    visibility: VisibilityGuard | None = None
 
     @property
     def gain_at_goal(self) -> float:

@@ -39,6 +39,7 @@ from legvs.sim.observation import Observation
 from legvs.targets import TARGETS, Target, offset_pose, target_kind
 from legvs.targets.poses import desired_pose
 from legvs.trajectory import Trajectory
+from legvs.visibility import VisibilityGuard
 
 
 class FrameSink(Protocol):
@@ -160,6 +161,11 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         c.damping,
         max_linear=c.max_linear,
         max_angular=c.max_angular,
+        visibility=(
+            None
+            if c.visibility_margin is None
+            else VisibilityGuard(c.visibility_margin, c.visibility_backoff)
+        ),
     )
     config = RunConfig(
         1.0 / sc.camera.rate_hz,

@@ -29,6 +29,7 @@ from legvs.sim.observation import Observation
 from legvs.status import backend_goals, classify, goal_error, goal_errors, goal_tolerance
 from legvs.targets import Target, desired_pose
 from legvs.trajectory import Trajectory
+from legvs.visibility import FeatureIndex
 
 if TYPE_CHECKING:
     from legvs.sim.mujoco import EyeInHand
@@ -116,6 +117,8 @@ def run_loop(
     below = 0  # consecutive iterations with |e| < feature_tol
     settle = config.settle_iterations or 1
     goals = backend_goals(backend, T_wc_star)  # the goal and its symmetric equivalents
+    guard = law.visibility
+    index = None if guard is None else FeatureIndex.of(features.names(), features.angles())
     extras: dict[str, list[np.ndarray]] = {}
     start = time.perf_counter()
     try:
@@ -130,7 +133,10 @@ def run_loop(
                 status, message = "diverged", str(exc)
                 break
             e = fv.error(s_star)
-            ctrl = servo(e, fv.L, L_star, law)
+            e_law = e  # what the law sees; the record and the stopping rules use e
+            if guard is not None:
+                e_law = guard.error(fv.s, s_star, e, obs.xy, index, backend.intrinsics)
+            ctrl = servo(e_law, fv.L, L_star, law)
             norm_e = math.sqrt(float(e @ e))
             e0 = norm_e if e0 is None else e0
             rec["s"].append(fv.s)

@@ -307,6 +307,19 @@ class ControlSpec:
         check=lambda v: 0 < v <= 60,
         expected="a time in (0, 60] s or null",
     )
+    visibility_margin: float | None = opt(
+        None,
+        "keep the image this far from the border [px]: move back while the rotation left would"
+        " sweep it out (legvs.visibility); null: off",
+        check=lambda v: 0 <= v <= 1000,
+        expected="a margin in [0, 1000] px or null",
+    )
+    visibility_backoff: float = opt(
+        3.0,
+        "exponent of the visibility guard's reference an / f^backoff",
+        check=lambda v: 1 <= v <= 100,
+        expected="an exponent in [1, 100]",
+    )
     translation_tol: float | None = opt(
         None,
         "also converged within this [m] ...",

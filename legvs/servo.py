@@ -50,6 +50,7 @@ from legvs.scenario import Scenario
 from legvs.sim.observation import Observation
 from legvs.targets import Target
 from legvs.trajectory import Trajectory
+from legvs.visibility import FeatureIndex
 from legvs.vision import VisionConfig
 
 #: Values of :attr:`Servo.status`.
@@ -270,7 +271,13 @@ class Servo:
         if not math.isfinite(norm_e) or norm_e > self.config.divergence * max(self._e0, 1e-12):
             self.status, self.message = "diverged", f"feature error grew to {norm_e:.3g}"
             return np.zeros(6)
-        v = servo(e, fv.L, self.goal.L_star, self.law).v_c
+        e_law = e  # what the law sees (the visibility guard may shape it)
+        if self.law.visibility is not None:
+            index = FeatureIndex.of(self.goal.features.names(), self.goal.features.angles())
+            e_law = self.law.visibility.error(
+                fv.s, self.goal.s_star, e, m.xy, index, self.calibration.intrinsics()
+            )
+        v = servo(e_law, fv.L, self.goal.L_star, self.law).v_c
         k = len(self._rows["t"])
         pose = np.full((4, 4), np.nan)
         if T_wc is not None:

@@ -37,6 +37,7 @@ def eligible(job: Job) -> bool:
         and sc.target.kind == "points"
         and sc.control.pseudo_inverse == "damped"
         and sc.control.settle_time is None  # the batched loop stops at the first crossing
+        and sc.control.visibility_margin is None  # the guard runs in the single-run loops
     )
 
 
