@@ -44,6 +44,8 @@ VARIANTS = (  # label, feature spec, scenario overrides
     ("legendre-redundant (8 features)", RED, []),
     ("legendre-redundant:extra=3 (9 features)", f"{RED}:extra=3", []),
     ("legendre-redundant, L^ desired", RED, ["control.interaction=desired"]),
+    ("legendre + visibility guard (20 px)", "legendre", ["control.visibility_margin=20"]),
+    ("legendre-redundant + visibility guard (20 px)", RED, ["control.visibility_margin=20"]),
     ("geometric", "geometric", []),
     ("geometric:invariants=pxpy", "geometric:invariants=pxpy", []),
 )  # fmt: skip
