@@ -106,3 +106,14 @@ def test_guarded_cells_run_in_the_single_run_loop():
     sc = _quad(["control.visibility_margin=20"])
     assert not eligible(Job(sc, 0, 0, "legendre-redundant", 0.0, (0.0,) * 3, (0.0,) * 3))
     assert eligible(Job(_quad([]), 0, 0, "legendre-redundant", 0.0, (0.0,) * 3, (0.0,) * 3))
+
+
+@pytest.mark.parametrize("name", ["sim_quad.yaml", "sim_square.yaml"])
+def test_runs_that_keep_clear_of_the_border_are_bit_identical(name):
+    runs = [
+        simulate(prepare(load(ROOT / "scenarios" / name, ["output.plots=false", *extra])))
+        for extra in ([], ["control.visibility_margin=20"])
+    ]
+    assert runs[0].status == runs[1].status == "converged"
+    assert np.array_equal(runs[0].v_c, runs[1].v_c)
+    assert np.array_equal(runs[0].T_wc, runs[1].T_wc)
