@@ -46,6 +46,7 @@ _EXPORTS: dict[str, str] = {
     # control and the loop
     "ServoLaw": "legvs.control",
     "AdaptiveGain": "legvs.control",
+    "VisibilityGuard": "legvs.visibility",
     "RunConfig": "legvs.runner",
     "Goal": "legvs.runner",
     "teach": "legvs.runner",
