@@ -149,6 +149,15 @@ def test_servo_status_limits_and_lost_target(tmp_path):
     lost = servo.step(np.full((480, 640), 255, np.uint8))
     assert servo.status == "target_lost" and "expected 4 dots" in servo.message
     assert np.array_equal(lost, np.zeros(6)) and servo.trajectory().iterations == 1
+    # with a visibility margin the image cannot keep (200 px of 240), the guard makes the
+    # same frame a reason to back away: the law sees an - an / f^3 < 0 (legvs.visibility)
+    spec = yaml.safe_load(path.read_text())
+    spec["control"]["visibility_margin"] = 200
+    path.write_text(yaml.safe_dump(spec))
+    guarded = Servo.from_scenario(path)
+    v = guarded.step(frame)
+    assert guarded.status == "running" and guarded.error[2] > 0.05  # the record: true s - s*
+    assert v[2] < 0
 
 
 def test_cartesian_wiring_of_docs_real_robot():
