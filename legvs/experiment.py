@@ -198,12 +198,6 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         w, h = calibrated.width, calibrated.height
         fovy = math.degrees(2.0 * math.atan(h / (2.0 * calibrated.py)))
     camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated, sc.camera.supersample)
-    if target.dense:  # printed with texels the renderer magnifies at the goal
-        from legvs.sim.texture import goal_texel
-
-        px = camera.intrinsics.px
-        texel = goal_texel(sc.desired.depth, px, sc.camera.supersample)
-        target = dataclasses.replace(target, texel=texel)  # type: ignore[call-arg]
     world = World(
         camera,
         TargetModel(target, sc.target.pose.se3(), sc.target.plate_margin),

@@ -203,6 +203,13 @@ class TargetSpec:
         check=lambda v: 0 < v < 1,
         expected="a level in (0, 1)",
     )
+    texel: float = opt(
+        2.5e-4,
+        "texel of the printed texture of a dense target [m] (mujoco; polygons and curves are"
+        " printed by exact coverage, images repeat their texels into blocks of at most this)",
+        check=lambda v: 1e-5 <= v <= 0.05,
+        expected="a texel in [1e-5, 0.05] m",
+    )
     plate_margin: float = opt(
         0.25,
         "white plate around the target [m] (mujoco; dense targets need plate all around them "

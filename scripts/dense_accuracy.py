@@ -49,7 +49,7 @@ from legvs.moments.planar import plane_homography, project_plane
 from legvs.moments.raster import RasterTarget, load_grey
 from legvs.sim.models import T_WO_DEFAULT, TargetModel
 from legvs.sim.probe import FreeCamera
-from legvs.sim.texture import exact_texture_target, goal_texel, rasterize, textured_target
+from legvs.sim.texture import exact_texture_target, rasterize, textured_target
 from legvs.targets import RegionTarget
 from legvs.vision import VisionConfig, detect_region
 
@@ -76,7 +76,7 @@ def targets() -> dict[str, object]:
 BLUR = DEPTH / INTR.px
 
 
-def probe(shape: object, method: str, texel: float | None = None) -> tuple[FreeCamera, object]:
+def probe(shape: object, method: str, texel: float = 2.5e-4) -> tuple[FreeCamera, object]:
     """The free camera for a method, and the exact model of what it sees.
 
     ``binary``: the shape as black geometry (curves as 384-gons: the model is that
@@ -89,8 +89,6 @@ def probe(shape: object, method: str, texel: float | None = None) -> tuple[FreeC
         exact = shape if isinstance(shape, MultiPolygon) else MultiPolygon.from_rings(ink)
         return FreeCamera(tm, W, H, FOVY, (1,)), exact
     blur = BLUR if method.endswith("blur") else 0.0
-    if texel is None:  # what a scenario prints: two render pixels at the goal
-        texel = goal_texel(DEPTH, INTR.px, 2 if method.startswith("texture-2x") else 1)
     tex = rasterize(shape, texel=max(texel, 5e-4) if blur else texel, blur=blur)
     tm = TargetModel(RegionTarget(PENTAGON), T_WO_DEFAULT, plate_margin=0.6)
     exact = exact_texture_target(tex) if blur else shape
@@ -247,7 +245,10 @@ def main() -> None:
     ap.add_argument("--targets", help="comma-separated subset of: " + ", ".join(targets()))
     ap.add_argument("--methods", help="comma-separated subset of the methods (texture-2x, ...)")
     ap.add_argument(
-        "--texel", type=float, help="texel of the printed textures [m] (default: goal_texel)"
+        "--texel",
+        type=float,
+        default=2.5e-4,
+        help="texel of the printed textures [m] (scenario key target.texel; images: at most)",
     )
     args = ap.parse_args()
     if args.exact:

@@ -108,6 +108,20 @@ def test_image_paths_are_relative_to_the_scenario_file():
     assert Path(sc.target.image) == ROOT / "scenarios" / "images" / "letter.png"
 
 
+@pytest.mark.parametrize("name", ["region", "texture"])
+def test_target_texel_sets_the_printed_texels(name):
+    from legvs.experiment import prepare
+
+    fine, coarse = (
+        prepare(scenario.load(ROOT / "scenarios" / f"{name}.yaml", [f"target.texel={t}"])).target
+        for t in (2.5e-4, 1e-3)
+    )
+    assert (fine.texel, coarse.texel) == (2.5e-4, 1e-3)
+    # the print's size stays; its texels (polygons: exactly the key, images: at most it) grow
+    assert np.allclose(fine.texture.size, coarse.texture.size, atol=2e-3)
+    assert coarse.texture.darkness.shape[1] < fine.texture.darkness.shape[1] / 2
+
+
 def test_a_dense_target_is_printed_on_a_textured_plate():
     from legvs.sim.gl import use_gl
 

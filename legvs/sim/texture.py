@@ -97,24 +97,6 @@ def coverage(
     return np.cumsum(D.reshape(H, W + 2), axis=1)[:, :W]
 
 
-def goal_texel(depth: float, px: float, supersample: int) -> float:
-    """Texel side [m] for a print seen at ``depth`` [m]: two pixels of the render there,
-    ``2 depth / (px supersample)`` (``px``: the camera's focal length [pixel]).
-
-    Texels smaller than a render pixel are minified through mipmaps, and the renderer's
-    trilinear filtering then makes grey content lighter on average (measured at 640x480,
-    2x, 0.5 m, the texels of 0.25 mm: `m00` of the grey texture 0.054 % low, 0.0079 % for
-    the pentagon). Texels of two render pixels are magnified (bilinear) at the goal, and
-    still at 1.4 render pixels from 0.7 m: the grey texture's `m00` error falls to 0.008 %,
-    and the jitter of the legendre features along the weakest twist by 4x for the pentagon
-    and the curve (docs/dense-targets.md, section 4). Polygons and curves are printed by
-    exact coverage at any texel; images keep their texels, repeated into blocks of at most
-    this size (:func:`rasterize`).
-    """
-    expect(depth > 0 and px > 0 and supersample >= 1, "texture.texel", "depth, px > 0", (depth, px))
-    return 2.0 * depth / (px * supersample)
-
-
 def printed(darkness: np.ndarray) -> np.ndarray:
     """Darkness as the 8-bit texture holds it: ``1 - round(255 (1 - d)) / 255``."""
     return 1.0 - np.round(255.0 * (1.0 - np.clip(darkness, 0.0, 1.0))) / 255.0

@@ -37,7 +37,7 @@ class RegionTarget(DenseTarget):
     @classmethod
     def from_spec(cls, points: Any, spec: Any) -> RegionTarget:
         """The region of ``target.shape``: polygon points or components, a curve, an image."""
-        return cls.of(region_shape(points, spec))
+        return cls.of(region_shape(points, spec), spec.texel)
 
 
 def region_shape(points: Any, spec: Any) -> Shape:

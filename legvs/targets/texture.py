@@ -30,4 +30,4 @@ class TextureTarget(DenseTarget):
         """``target: {shape: image, kind: texture, image: FILE, width: W}``."""
         if spec.shape != "image":
             raise InputError(f"target.shape: expected image for kind texture, got {spec.shape!r}")
-        return cls.of(RasterTarget.texture(load_grey(spec.image), spec.width))
+        return cls.of(RasterTarget.texture(load_grey(spec.image), spec.width), spec.texel)
