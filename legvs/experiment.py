@@ -224,6 +224,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     try:  # what the run would fail on once started (legvs validate catches it too)
         preflight.check_target(target, plan.renders)
         preflight.check_goal(features, target, T_star)
+        preflight.check_visibility(c.visibility_margin, target, T_star, camera.intrinsics)
     except InputError as exc:
         raise InputError(f"{source}: {exc}") from None
     o = sc.output

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from legvs.camera import Intrinsics
 from legvs.errors import InputError, LegvsError
 from legvs.features.base import FeatureSet
 from legvs.geometry import plane_parameters, project, transform_points
@@ -117,3 +118,24 @@ def check_goal(features: FeatureSet, target: Target, T_oc_star: pin.SE3) -> None
         raise InputError(
             f"features.set: expected features defined at the desired pose, got {exc}"
         ) from None
+
+
+def check_visibility(
+    margin_px: float | None, target: Target, T_oc_star: pin.SE3, intrinsics: Intrinsics
+) -> None:
+    """The visibility guard's margin must be one the goal image keeps: a goal closer to the
+    border would make the guard hold the camera back from it (``legvs.visibility``).
+
+    Raises:
+        InputError: ``control.visibility_margin: expected ... at most N px ...``.
+    """
+    if margin_px is None:
+        return
+    uv = intrinsics.to_pixels(project(transform_points(T_oc_star.inverse(), target.points_3d)))
+    keeps = float(min(uv[:, 0].min(), intrinsics.width - uv[:, 0].max(),
+                      uv[:, 1].min(), intrinsics.height - uv[:, 1].max()))  # fmt: skip
+    if margin_px > keeps:
+        raise InputError(
+            f"control.visibility_margin: expected a margin the goal image keeps (at most "
+            f"{max(keeps, 0.0):.1f} px from the border), got {margin_px:g}"
+        )

@@ -117,3 +117,17 @@ def test_runs_that_keep_clear_of_the_border_are_bit_identical(name):
     assert runs[0].status == runs[1].status == "converged"
     assert np.array_equal(runs[0].v_c, runs[1].v_c)
     assert np.array_equal(runs[0].T_wc, runs[1].T_wc)
+
+
+def test_a_margin_the_goal_image_does_not_keep_is_refused(tmp_path, capsys):
+    from legvs import cli
+
+    path = tmp_path / "quad.yaml"
+    path.write_text((ROOT / "scenarios" / "sim_quad.yaml").read_text())
+    # the quadrilateral's goal image comes within about 48 px of the border
+    assert cli.main(["validate", str(path), "--set", "control.visibility_margin=20"]) == 0
+    capsys.readouterr()
+    assert cli.main(["validate", str(path), "--set", "control.visibility_margin=100"]) == 2
+    err = capsys.readouterr().err
+    assert "control.visibility_margin: expected a margin the goal image keeps" in err
+    assert "got 100" in err and err.count("\n") == 1
