@@ -3,8 +3,9 @@
     python scripts/basin_report.py [--grid 21] [--rings 10] [--ring-runs 50] [--runs 200]
                                    [--workers 2] [--quick] [--features A,B] [--set K=V] [--no-docs]
 
-For the quadrilateral and the square of four points (free-flying camera, noise-free, start
-0.1 m behind the goal, gain 0.5, L^ mean, |s - s*| < 1e-6, 1,500 iterations), and for
+For the quadrilateral and the square of four points and the printed pentagon of
+``scenarios/region.yaml`` (free-flying camera, exact moments, noise-free, start 0.1 m behind
+the goal, gain 0.5, L^ mean, |s - s*| < 1e-6, 1,500 iterations), and for
 ``legendre`` (and ``legendre-redundant``, docs/false-equilibria.md) against both geometric
 sets:
 
@@ -37,11 +38,22 @@ BOXES = {
 START, END = "<!-- basin:start -->", "<!-- basin:end -->"
 
 
+#: The report's targets: scenario file and the overrides that make it free-flying.
+TARGET_FILES = {
+    "quadrilateral": ("sim_quad.yaml", []),
+    "square": ("sim_square.yaml", []),
+    # the printed non-convex pentagon of the arm scenario, with its exact moments
+    "pentagon": ("region.yaml", ["backend=kinematic"]),
+}
+
+
 def scenario(target: str, box: str, extra: list[str]) -> object:
     tr, rr = BOXES[box]
+    name, base = TARGET_FILES[target]
     return load(
-        ROOT / "scenarios" / ("sim_square.yaml" if target == "square" else "sim_quad.yaml"),
+        ROOT / "scenarios" / name,
         [
+            *base,
             "noise.pixel_sigma=0",
             "control.max_iterations=1500",
             "control.translation_tol=null",
@@ -73,6 +85,7 @@ def main() -> int:
         "--features", default="legendre,legendre-redundant,geometric,geometric:invariants=pxpy"
     )
     ap.add_argument("--set", action="append", default=[], help="scenario override")
+    ap.add_argument("--targets", default=",".join(TARGET_FILES), help="subset of the targets")
     ap.add_argument("--no-docs", action="store_true", help="do not touch docs/")
     args = ap.parse_args()
     if args.quick:
@@ -95,7 +108,7 @@ def main() -> int:
         "`s = s*` at another pose (docs/statuses.md). Maps: `legvs basin` (docs/basin.md).",
         "",
     ]
-    for target in ("quadrilateral", "square"):
+    for target in args.targets.split(","):
         sc = scenario(target, "B", args.set)
         d = out / f"basin-{target}"
         rows = basin.run_basin(sc, d, feats, plan, args.workers)
