@@ -21,6 +21,12 @@ transforms on tables of jets are in :mod:`legvs.moments.transforms`. The non-lin
 take an optional ``out`` jet to write into instead of a new array; it may be one of the
 arguments (``sqrt(t, t)``: each rule reads the values it needs before writing), so a chain
 of rules on a temporary allocates once.
+
+A loop that evaluates a feature kernel many times (:mod:`legvs.sim.batched`) passes it a
+:func:`workspace`: preallocated jets, tables and rows that the kernel's temporaries are
+taken from (:func:`new_jet`, :func:`new_table`, :func:`new_pair`, :func:`new_rows`) instead
+of the heap, so an evaluation allocates nothing. Without one (``ws=None``, the default
+everywhere) each temporary is a new array, as a single evaluation from Python wants.
 """
 
 from __future__ import annotations
@@ -29,10 +35,100 @@ import math
 
 import numpy as np
 
-from legvs.kernel import kernel
+from legvs.kernel import inline_kernel, kernel
+
+#: Slots of a :func:`workspace`: ``(jets, tables, pairs, rows, used)``.
+Workspace = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 @kernel
+def workspace(jets: int, tables: int, pairs: int, n1: int, rows: int, k: int = 7) -> Workspace:
+    """Room for the temporaries of one kernel evaluation, reused by the next.
+
+    ``jets`` jets ``(k,)``, ``tables`` tables of jets ``(n1, n1, k)``, ``pairs`` pairs of
+    ``(n1, n1)`` coefficient tables (the binomial tables of the transforms), ``rows``
+    feature rows ``(rows, k)`` and the counters of what is in use. The caller calls
+    :func:`reset` before each evaluation; whatever an evaluation returns lives in the
+    workspace until then. A request beyond the room (or of another shape) gets a new
+    array, so a small workspace costs speed, never correctness.
+    """
+    return (
+        np.empty((jets, k)),
+        np.empty((tables, n1, n1, k)),
+        np.empty((pairs, 2, n1, n1)),
+        np.empty((rows, k)),
+        np.zeros(3, dtype=np.int64),
+    )
+
+
+@inline_kernel
+def reset(ws: Workspace | None) -> None:
+    """Free everything taken from ``ws`` (no-op without a workspace)."""
+    if ws is not None:
+        ws[4][:] = 0
+
+
+@inline_kernel
+def new_jet(ws: Workspace | None, like: np.ndarray) -> np.ndarray:
+    """An uninitialized jet as long as ``like``: the next free jet of ``ws``, else new."""
+    if ws is None:
+        return np.empty_like(like)
+    jets, used = ws[0], ws[4]
+    i = used[0]
+    if i >= jets.shape[0] or jets.shape[1] != like.shape[-1]:
+        return np.empty(like.shape[-1])
+    used[0] = i + 1
+    return jets[i]
+
+
+@inline_kernel
+def table(ws: Workspace | None, n1: int, k: int) -> np.ndarray:
+    """A zero ``(n1, n1, k)`` table of jets: the next free table of ``ws``, else new."""
+    if ws is None:
+        return np.zeros((n1, n1, k))
+    tables, used = ws[1], ws[4]
+    i = used[1]
+    if i >= tables.shape[0] or tables.shape[1] != n1 or tables.shape[3] != k:
+        return np.zeros((n1, n1, k))
+    used[1] = i + 1
+    out = tables[i]
+    out[:, :, :] = 0.0
+    return out
+
+
+@inline_kernel
+def new_table(ws: Workspace | None, like: np.ndarray) -> np.ndarray:
+    """A zero table of jets shaped like ``like`` (``np.zeros_like`` without ``ws``)."""
+    if ws is None:
+        return np.zeros_like(like)
+    return table(ws, like.shape[0], like.shape[2])
+
+
+@inline_kernel
+def new_pair(ws: Workspace | None, n1: int) -> np.ndarray:
+    """An uninitialized ``(2, n1, n1)`` pair of coefficient tables, from ``ws`` or new."""
+    if ws is None:
+        return np.empty((2, n1, n1))
+    pairs, used = ws[2], ws[4]
+    i = used[2]
+    if i >= pairs.shape[0] or pairs.shape[2] != n1:
+        return np.empty((2, n1, n1))
+    used[2] = i + 1
+    return pairs[i]
+
+
+@inline_kernel
+def new_rows(ws: Workspace | None, n: int, like: np.ndarray) -> np.ndarray:
+    """Uninitialized ``(n, k)`` feature rows for jets like ``like``, from ``ws`` or new."""
+    if ws is None:
+        return np.empty((n, like.shape[-1]))
+    rows = ws[3]
+    if rows.shape[0] != n or rows.shape[1] != like.shape[-1]:
+        return np.empty((n, like.shape[-1]))
+    return rows
+
+
+@inline_kernel
 def constant(v: float, like: np.ndarray) -> np.ndarray:
     """The number ``v`` as a jet with zero derivative, as long as ``like``."""
     out = np.zeros(like.shape[-1])
@@ -40,7 +136,7 @@ def constant(v: float, like: np.ndarray) -> np.ndarray:
     return out
 
 
-@kernel
+@inline_kernel
 def offset(a: np.ndarray, c: float) -> np.ndarray:
     """``a + c`` for a plain number ``c`` (the derivative is unchanged)."""
     out = a.copy()
@@ -48,16 +144,33 @@ def offset(a: np.ndarray, c: float) -> np.ndarray:
     return out
 
 
-@kernel
-def lincomb(ca: float, a: np.ndarray, cb: float, b: np.ndarray) -> np.ndarray:
-    """``ca a + cb b`` for plain numbers ``ca, cb``: linear, in one array instead of three."""
-    out = np.empty_like(a)
+@inline_kernel
+def lincomb(
+    ca: float, a: np.ndarray, cb: float, b: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
+    """``ca a + cb b`` for plain numbers ``ca, cb``: linear, in one array instead of three.
+
+    ``lincomb(1.0, a, 1.0, b)`` is ``a + b`` and ``lincomb(1.0, a, -1.0, b)`` is ``a - b``
+    to the last bit (products by ``+-1`` are exact).
+    """
+    if out is None:
+        out = np.empty_like(a)
     for j in range(a.shape[0]):
         out[j] = ca * a[j] + cb * b[j]
     return out
 
 
-@kernel
+@inline_kernel
+def scale(c: float, a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``c a`` for a plain number ``c`` (linear; ``c * a`` without a new array)."""
+    if out is None:
+        out = np.empty_like(a)
+    for j in range(a.shape[0]):
+        out[j] = c * a[j]
+    return out
+
+
+@inline_kernel
 def mul(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``a b``, with ``d(ab) = a db + b da``."""
     if out is None:
@@ -69,7 +182,7 @@ def mul(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarr
     return out
 
 
-@kernel
+@inline_kernel
 def div(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``a / b``, with ``d(a/b) = (da - (a/b) db) / b``."""
     if out is None:
@@ -82,7 +195,7 @@ def div(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarr
     return out
 
 
-@kernel
+@inline_kernel
 def power(a: np.ndarray, k: float, out: np.ndarray | None = None) -> np.ndarray:
     """``a^k`` for a real ``k``, with ``d(a^k) = k a^(k-1) da``."""
     if out is None:
@@ -95,7 +208,7 @@ def power(a: np.ndarray, k: float, out: np.ndarray | None = None) -> np.ndarray:
     return out
 
 
-@kernel
+@inline_kernel
 def rdiv(c: float, a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``c / a`` for a plain number ``c``, with ``d(c/a) = -(c/a) da / a``."""
     if out is None:
@@ -108,7 +221,7 @@ def rdiv(c: float, a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     return out
 
 
-@kernel
+@inline_kernel
 def sqrt(a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``sqrt(a)``, with ``d sqrt(a) = da / (2 sqrt(a))``."""
     if out is None:
@@ -120,7 +233,7 @@ def sqrt(a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     return out
 
 
-@kernel
+@inline_kernel
 def atan2(y: np.ndarray, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``atan2(y, x)``, with ``d = (x dy - y dx) / (x^2 + y^2)``."""
     if out is None:

@@ -86,3 +86,16 @@ def kernel(fn: F) -> F:
     raising, so degenerate moments surface as non-finite features, reported by the caller.
     """
     return numba.njit(cache=True, error_model="numpy")(fn)  # type: ignore[return-value]
+
+
+def inline_kernel(fn: F) -> F:
+    """:func:`kernel`, and written into each compiled caller instead of called.
+
+    For the small rules that the feature formulas chain by the dozen (the jet rules of
+    :mod:`legvs.jet`): a call between two compiled kernels costs about 30 ns (the
+    arguments, the status check, the reference counts of the arrays passed and returned),
+    more than the few flops of such a rule; inlined (numba's ``inline="always"``), the
+    caller's reference counting and its optimizer see through it. Called from Python it
+    is an ordinary kernel.
+    """
+    return numba.njit(cache=True, error_model="numpy", inline="always")(fn)  # type: ignore[return-value]

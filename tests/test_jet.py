@@ -146,8 +146,27 @@ def test_the_strict_jets_catch_a_product_of_two_jets():
     """The guard can fail: a kernel with ``a * b`` on jets is refused."""
     extra = (
         "import legvs.features.base as b; real = b.normalized_position; "
-        "b.normalized_position = lambda xg, yg, a, s, z: "
-        "(lambda x, y, an: (an * x, y, an))(*real(xg, yg, a, s, z))"
+        "b.normalized_position = lambda xg, yg, a, s, z, ws=None: "
+        "(lambda x, y, an: (an * x, y, an))(*real(xg, yg, a, s, z, ws))"
     )
     res = _strict_run(extra)
     assert res.returncode != 0 and "of two jets" in res.stderr
+
+
+@pytest.mark.parametrize("theta4", [False, True])
+def test_a_legendre_evaluation_takes_its_whole_workspace_and_changes_nothing(theta4):
+    """With a workspace every temporary comes from it (none allocated: exactly
+    ``LEGENDRE_ROOM`` taken) and the features are the same to the last bit, call after call."""
+    from legvs.features.legendre import LEGENDRE_ROOM, legendre_features, legendre_workspace
+
+    rng = np.random.default_rng(4)
+    ws = legendre_workspace(theta4)
+    for _ in range(3):
+        xy = rng.normal(size=(5, 2)) * 0.2 + rng.normal(size=2) * 0.1
+        m = points_moments(xy, 5).m
+        plane = np.array([0.1, -0.2, 2.0]) + rng.normal(size=3) * 0.1
+        args = (m, False, plane, 0.05, 0.5, 0.1, 0.1, theta4, 0.3)
+        plain, ok = legendre_features(*args)
+        reused, ok_ws = legendre_features(*args, ws)
+        assert ok and ok_ws and np.array_equal(plain, reused)
+        assert tuple(ws[4]) == LEGENDRE_ROOM

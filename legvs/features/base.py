@@ -23,8 +23,8 @@ import numpy.typing as npt
 
 from legvs.errors import DegenerateError, InputError
 from legvs.features.moment_jet import moment_jet, seed
-from legvs.jet import atan2, div, lincomb, mul, rdiv, sqrt
-from legvs.kernel import kernel
+from legvs.jet import Workspace, atan2, div, lincomb, mul, new_jet, new_rows, rdiv, scale, sqrt
+from legvs.kernel import inline_kernel, kernel
 from legvs.moments.geometric import Moments
 from legvs.moments.transforms import about
 
@@ -187,7 +187,7 @@ class FeatureSet(ABC):
 # -- building blocks shared by all sets (compiled kernels on jets) ---------------------------
 
 
-@kernel
+@inline_kernel
 def finite_rows(out: np.ndarray) -> tuple[np.ndarray, bool]:
     """``(out, True)`` when every value and derivative is finite, else ``(out, False)``."""
     for v in out.ravel():
@@ -196,18 +196,37 @@ def finite_rows(out: np.ndarray) -> tuple[np.ndarray, bool]:
     return out, True
 
 
-@kernel
-def area(mj: np.ndarray, mu: np.ndarray, dense: bool) -> np.ndarray:
+@inline_kernel
+def six_rows(
+    ws: Workspace | None,
+    f0: np.ndarray,
+    f1: np.ndarray,
+    f2: np.ndarray,
+    f3: np.ndarray,
+    f4: np.ndarray,
+    f5: np.ndarray,
+) -> tuple[np.ndarray, bool]:
+    """:func:`finite_rows` of the six feature jets stacked ``(6, k)`` (into ``ws``'s rows)."""
+    out = new_rows(ws, 6, f0)
+    out[0], out[1], out[2], out[3], out[4], out[5] = f0, f1, f2, f3, f4, f5
+    return finite_rows(out)
+
+
+@inline_kernel
+def area(mj: np.ndarray, mu: np.ndarray, dense: bool, ws: Workspace | None = None) -> np.ndarray:
     """The "area" ``a``: ``m00`` for regions, ``mu20 + mu02`` (centred ``mu``) for point sets."""
+    out = new_jet(ws, mu[0, 0])
     if dense:
-        return mj[0, 0].copy()
-    return mu[2, 0] + mu[0, 2]
+        out[:] = mj[0, 0]
+        return out
+    return lincomb(1.0, mu[2, 0], 1.0, mu[0, 2], out)
 
 
-@kernel
-def centroid(mj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+@inline_kernel
+def centroid(mj: np.ndarray, ws: Workspace | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Centre of gravity ``(xg, yg) = (m10 / m00, m01 / m00)``."""
-    return div(mj[1, 0], mj[0, 0]), div(mj[0, 1], mj[0, 0])
+    m00 = mj[0, 0]
+    return div(mj[1, 0], m00, new_jet(ws, m00)), div(mj[0, 1], m00, new_jet(ws, m00))
 
 
 @kernel
@@ -217,61 +236,78 @@ def centred(mj: np.ndarray) -> np.ndarray:
     return about(mj, xg, yg)
 
 
-@kernel
+@inline_kernel
 def normalized_position(
-    xg: np.ndarray, yg: np.ndarray, a: np.ndarray, a_star: float, z_star: float
+    xg: np.ndarray,
+    yg: np.ndarray,
+    a: np.ndarray,
+    a_star: float,
+    z_star: float,
+    ws: Workspace | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(xn, yn, an)`` of Tahri & Chaumette 2005: ``an = Z* sqrt(a*/a)``, ``xn = an xg``.
 
     At a parallel pose ``an`` equals the depth ``Z``, so these three features behave like a 3-D
     point and control the translations. ``(xg, yg)``: :func:`centroid`; ``a``: :func:`area`.
     """
-    an = rdiv(a_star, a)
+    an = rdiv(a_star, a, new_jet(ws, a))
     sqrt(an, an)  # in place, as below: one array for Z* sqrt(a*/a)
     an *= z_star
-    return mul(an, xg), mul(an, yg), an
+    return mul(an, xg, new_jet(ws, a)), mul(an, yg, new_jet(ws, a)), an
 
 
 @kernel
 def position_features(
-    m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float, order: int = -1
+    m: np.ndarray,
+    dense: bool,
+    plane: np.ndarray,
+    a_star: float,
+    z_star: float,
+    order: int = -1,
+    ws: Workspace | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """How every set's kernel starts: ``(mj, mu, xn, yn, an)``.
 
     ``mj``: the moment jet of order ``order`` (the highest the set's formulas read, ``>= 2``,
     below the raw table's; by default one below it) seeded from the raw table and the plane
     (:func:`~legvs.features.moment_jet.seed`); ``mu``: the centred moments; ``xn, yn, an``:
-    :func:`normalized_position`, the three features all sets share.
+    :func:`normalized_position`, the three features all sets share. ``ws``: an optional
+    :func:`~legvs.jet.workspace` every temporary is taken from.
     """
-    mj = seed(m, dense, plane, order)
-    xg, yg = centroid(mj)
-    mu = about(mj, xg, yg)  # centred(mj), keeping the centroid for xn, yn
-    xn, yn, an = normalized_position(xg, yg, area(mj, mu, dense), a_star, z_star)
+    mj = seed(m, dense, plane, order, ws)
+    xg, yg = centroid(mj, ws)
+    mu = about(mj, xg, yg, ws)  # centred(mj), keeping the centroid for xn, yn
+    a = area(mj, mu, dense, ws)
+    xn, yn, an = normalized_position(xg, yg, a, a_star, z_star, ws)
     return mj, mu, xn, yn, an
 
 
-@kernel
-def relative_angle(y: np.ndarray, x: np.ndarray, ref: float, fold: int) -> np.ndarray:
+@inline_kernel
+def relative_angle(
+    y: np.ndarray, x: np.ndarray, ref: float, fold: int, ws: Workspace | None = None
+) -> np.ndarray:
     """``atan2(y, x) / fold`` taken on the branch centred on ``ref`` [rad].
 
     Rotating ``(x, y)`` by ``-fold * ref`` first puts the atan2 cut half a period away from the
     reference, so the feature is continuous around the goal.
     """
     c, s = np.cos(fold * ref), np.sin(fold * ref)
-    out = lincomb(c, y, -s, x)
-    atan2(out, lincomb(c, x, s, y), out)  # in place (fewer temporary jets)
+    out = lincomb(c, y, -s, x, new_jet(ws, y))
+    atan2(out, lincomb(c, x, s, y, new_jet(ws, y)), out)  # in place (fewer temporary jets)
     out /= fold  # offset(out / fold, ref)
     out[0] += ref
     return out
 
 
-@kernel
-def orientation_alpha(mu: np.ndarray, ref: float = 0.0) -> np.ndarray:
+@inline_kernel
+def orientation_alpha(mu: np.ndarray, ref: float = 0.0, ws: Workspace | None = None) -> np.ndarray:
     """``alpha = 1/2 atan2(2 mu11, mu20 - mu02)``: principal-axis angle [rad] (eq. 2).
 
     Taken on the branch centred on ``ref`` (:func:`relative_angle`); ``mu``: centred moments.
     """
-    return relative_angle(2.0 * mu[1, 1], mu[2, 0] - mu[0, 2], ref, 2)
+    y = scale(2.0, mu[1, 1], new_jet(ws, mu[1, 1]))
+    x = lincomb(1.0, mu[2, 0], -1.0, mu[0, 2], new_jet(ws, mu[2, 0]))
+    return relative_angle(y, x, ref, 2, ws)
 
 
 @kernel

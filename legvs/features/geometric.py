@@ -43,9 +43,9 @@ from legvs.features.base import (
     anisotropy,
     bound_state,
     centred,
-    finite_rows,
     orientation_alpha,
     position_features,
+    six_rows,
 )
 from legvs.jet import div, mul, power
 from legvs.kernel import kernel
@@ -136,7 +136,7 @@ def geometric_features(
     """``[xn, yn, an, i1, i2, alpha]`` of :class:`GeometricFeatures`."""
     mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
     i1, i2 = invariant_pair(mu, mj[0, 0], which)
-    return finite_rows(np.vstack((xn, yn, an, i1, i2, disambiguated_alpha(mu, alpha_ref))))
+    return six_rows(None, xn, yn, an, i1, i2, disambiguated_alpha(mu, alpha_ref))
 
 
 @dataclass(frozen=True)

@@ -35,13 +35,13 @@ from legvs.features.base import (
     bound_state,
     centred,
     centroid,
-    finite_rows,
     orientation_alpha,
     position_features,
     relative_angle,
+    six_rows,
 )
-from legvs.jet import div, mul, power, sqrt
-from legvs.kernel import kernel
+from legvs.jet import Workspace, div, lincomb, mul, new_jet, power, reset, scale, sqrt, workspace
+from legvs.kernel import inline_kernel, kernel
 from legvs.moments.legendre import legendre_transform
 from legvs.moments.transforms import about, rotated, scaled
 
@@ -58,10 +58,11 @@ def shifted_moments(mj: np.ndarray, mu: np.ndarray, rho: float, sigma: float) ->
     return about(mj, xg - xs, yg - ys)
 
 
-@kernel
-def beta_terms(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+@inline_kernel
+def beta_terms(phi: np.ndarray, ws: Workspace | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Numerator and denominator of ``beta`` (eq. 23): ``phi21 + phi03``, ``phi12 + phi30``."""
-    return phi[2, 1] + phi[0, 3], phi[1, 2] + phi[3, 0]
+    num = lincomb(1.0, phi[2, 1], 1.0, phi[0, 3], new_jet(ws, phi[0, 0]))
+    return num, lincomb(1.0, phi[1, 2], 1.0, phi[3, 0], new_jet(ws, phi[0, 0]))
 
 
 @kernel
@@ -84,45 +85,56 @@ def ratio_invariants(phi: np.ndarray, a: np.ndarray, k: float) -> tuple[np.ndarr
     return r1, r2
 
 
-@kernel
-def theta4(mu: np.ndarray, ref: float) -> np.ndarray:
+@inline_kernel
+def theta4(mu: np.ndarray, ref: float, ws: Workspace | None = None) -> np.ndarray:
     """Order-4 orientation ``1/4 atan2(4 (mu31 - mu13), mu40 - 6 mu22 + mu04)`` [rad].
 
     The argument of the complex moment ``sum (x + i y)^4``: defined for 4-fold symmetric
     targets (the square), for which every moment of order <= 3 is rotation invariant.
     Period ``pi / 2``.
     """
-    return relative_angle(4.0 * (mu[3, 1] - mu[1, 3]), mu[4, 0] - 6.0 * mu[2, 2] + mu[0, 4], ref, 4)
+    y = lincomb(1.0, mu[3, 1], -1.0, mu[1, 3], new_jet(ws, mu[0, 0]))
+    y *= 4.0
+    x = lincomb(1.0, mu[4, 0], -6.0, mu[2, 2], new_jet(ws, mu[0, 0]))
+    lincomb(1.0, x, 1.0, mu[0, 4], x)
+    return relative_angle(y, x, ref, 4, ws)
 
 
-@kernel
-def orientation(mu: np.ndarray, order4: bool, ref: float) -> np.ndarray:
+@inline_kernel
+def orientation(
+    mu: np.ndarray, order4: bool, ref: float, ws: Workspace | None = None
+) -> np.ndarray:
     """The target's orientation: ``theta4`` if ``order4``, else ``alpha`` (eq. 2) [rad]."""
     if order4:
-        return theta4(mu, ref)
-    return orientation_alpha(mu, ref)
+        return theta4(mu, ref, ws)
+    return orientation_alpha(mu, ref, ws)
 
 
 @kernel
 def normalized_legendre(
-    mj: np.ndarray, mu: np.ndarray, theta: np.ndarray, rho: float, sigma: float
+    mj: np.ndarray,
+    mu: np.ndarray,
+    theta: np.ndarray,
+    rho: float,
+    sigma: float,
+    ws: Workspace | None = None,
 ) -> np.ndarray:
     """``Lambda_pq`` of ``(xi, eta)`` per unit ``m00`` (see :class:`LegendreFeatures`).
 
-    ``mu``: the centred moments.
+    ``mu``: the centred moments; ``ws``: an optional :func:`~legvs.jet.workspace`.
     """
-    mu = rotated(mu, theta)
+    mu = rotated(mu, theta, ws)
     m00 = mj[0, 0]
     # each jet computed in place in one array (out= of the rules): -xs, -ys (the centre), s
-    xs = 7.5 * mu[2, 0]
+    xs = scale(7.5, mu[2, 0], new_jet(ws, m00))
     sqrt(div(xs, m00, xs), xs)
     xs *= -rho
-    ys = 7.5 * mu[0, 2]
+    ys = scale(7.5, mu[0, 2], new_jet(ws, m00))
     sqrt(div(ys, m00, ys), ys)
     ys *= -sigma
-    s = mu[2, 0] + mu[0, 2]
+    s = lincomb(1.0, mu[2, 0], 1.0, mu[0, 2], new_jet(ws, m00))
     sqrt(div(s, m00, s), s)
-    return legendre_transform(scaled(about(mu, xs, ys), s, s, m00))
+    return legendre_transform(scaled(about(mu, xs, ys, ws), s, s, m00, ws), ws)
 
 
 @kernel
@@ -147,7 +159,7 @@ def paper_features(
     phi = paper_phi(mj, mu, rho, sigma)
     r1, r2 = ratio_invariants(phi, area(mj, mu, dense), 1.0)
     num, den = beta_terms(phi)
-    return finite_rows(np.vstack((xn, yn, an, r1, r2, relative_angle(num, den, ref, 1))))
+    return six_rows(None, xn, yn, an, r1, r2, relative_angle(num, den, ref, 1))
 
 
 @kernel
@@ -161,6 +173,7 @@ def legendre_core(
     sigma: float,
     order4: bool,
     ref: float,
+    ws: Workspace | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """What every legendre set computes: ``(xn, yn, an, theta, Lambda)``, the normalized
     Legendre moments ``Lambda`` (of order 3, or 4 with ``theta4``) taken in the frame turned
@@ -169,9 +182,10 @@ def legendre_core(
     The sets read ``Lambda`` up to order 3 and ``theta4`` reads ``mu`` of order 4, so the
     jets are seeded to that order only (every transform keeps the total order).
     """
-    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star, 4 if order4 else 3)
-    theta = orientation(mu, order4, ref)
-    return xn, yn, an, theta, normalized_legendre(mj, mu, theta, rho, sigma)
+    n = 4 if order4 else 3
+    mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star, n, ws)
+    theta = orientation(mu, order4, ref, ws)
+    return xn, yn, an, theta, normalized_legendre(mj, mu, theta, rho, sigma, ws)
 
 
 @kernel
@@ -185,11 +199,32 @@ def legendre_features(
     sigma: float,
     order4: bool,
     ref: float,
+    ws: Workspace | None = None,
 ) -> tuple[np.ndarray, bool]:
-    """``[xn, yn, an, r1, r2, theta]`` of :class:`LegendreFeatures`."""
-    xn, yn, an, theta, lam = legendre_core(m, dense, plane, a_star, z_star, rho, sigma, order4, ref)
-    r1, r2 = beta_terms(lam)
-    return finite_rows(np.vstack((xn, yn, an, r1, r2, theta)))
+    """``[xn, yn, an, r1, r2, theta]`` of :class:`LegendreFeatures`.
+
+    ``ws``: an optional :func:`legendre_workspace` every temporary and the result are taken
+    from (no allocation; the result is valid until the next call with it), else new arrays.
+    """
+    reset(ws)
+    xn, yn, an, theta, lam = legendre_core(
+        m, dense, plane, a_star, z_star, rho, sigma, order4, ref, ws
+    )
+    r1, r2 = beta_terms(lam, ws)
+    return six_rows(ws, xn, yn, an, r1, r2, theta)
+
+
+#: What one :func:`legendre_features` evaluation takes: jets, tables, coefficient pairs
+#: (``tests/test_jet.py`` checks that it is exactly this).
+LEGENDRE_ROOM = (15, 6, 3)
+
+
+@kernel
+def legendre_workspace(order4: bool) -> Workspace:
+    """The :func:`~legvs.jet.workspace` of :func:`legendre_features` (:data:`LEGENDRE_ROOM`),
+    for jets of order 3 (4 with ``theta4``) and six features."""
+    jets, tables, pairs = LEGENDRE_ROOM
+    return workspace(jets, tables, pairs, 5 if order4 else 4, 6)
 
 
 @dataclass(frozen=True)

@@ -11,22 +11,33 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from legvs.kernel import kernel
+from legvs.jet import Workspace, table
+from legvs.kernel import inline_kernel, kernel
 from legvs.moments.geometric import Moments
 from legvs.moments.interaction import interaction_row
 
 
-@kernel
-def seed(m: np.ndarray, dense: bool, plane: np.ndarray, order: int = -1) -> np.ndarray:
+@inline_kernel
+def seed(
+    m: np.ndarray, dense: bool, plane: np.ndarray, order: int = -1, ws: Workspace | None = None
+) -> np.ndarray:
     """Jets ``(m_pq, L_m_pq)`` of order ``order`` (``< n``, default ``n - 1``) from an
     order-``n`` table: ``(order + 1, order + 1, 7)``.
 
     A set whose formulas read moments up to order ``k`` seeds ``order = k``: the transforms
-    keep the total order, so the higher rows would be computed and never read.
+    keep the total order, so the higher rows would be computed and never read. ``ws``: an
+    optional :func:`~legvs.jet.workspace` the table is taken from.
     """
     n1 = order + 1 if order >= 0 else m.shape[0] - 1
+    return _seed(m, dense, plane, table(ws, n1, 7))
+
+
+@kernel
+def _seed(m: np.ndarray, dense: bool, plane: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """:func:`seed` into the zero table ``out`` (plain arrays: see
+    :func:`legvs.moments.transforms._about`)."""
+    n1 = out.shape[0]
     A, B, C = plane[0], plane[1], plane[2]
-    out = np.zeros((n1, n1, 7))
     for p in range(n1):
         for q in range(n1 - p):
             out[p, q, 0] = m[p, q]

@@ -20,11 +20,11 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from legvs.kernel import kernel
+from legvs.kernel import inline_kernel, kernel
 from legvs.moments.geometric import Moments
 
 
-@kernel
+@inline_kernel
 def _entry(m: np.ndarray, p: int, q: int) -> float:
     """``m_pq``, zero outside the table (negative indices are multiplied by ``p = 0`` or
     ``q = 0`` in the formula, so any value would do)."""
@@ -34,7 +34,7 @@ def _entry(m: np.ndarray, p: int, q: int) -> float:
     return m[p, q]
 
 
-@kernel
+@inline_kernel
 def interaction_row(
     m: np.ndarray, dense: bool, A: float, B: float, C: float, p: int, q: int, out: np.ndarray
 ) -> None:

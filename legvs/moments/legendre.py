@@ -21,7 +21,8 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.errors import expect
-from legvs.kernel import kernel
+from legvs.jet import Workspace, new_table
+from legvs.kernel import inline_kernel, kernel
 
 
 @lru_cache(maxsize=16)
@@ -57,16 +58,23 @@ _A = legendre_coefficients(MAX_ORDER)
 _C = normalization(MAX_ORDER)
 
 
-@kernel
-def legendre_transform(mu: np.ndarray) -> np.ndarray:
+@inline_kernel
+def legendre_transform(mu: np.ndarray, ws: Workspace | None = None) -> np.ndarray:
     """``lambda_pq = c_pq sum_{i<=p, j<=q} a_pi a_qj mu_ij`` (eq. 17) on ``(n1, n1, k)``.
 
     Linear in ``mu``, so it maps a table of jets (moments with their interaction matrices)
-    as it maps a table of values. Entries with ``p + q >= n1`` are zero.
+    as it maps a table of values. Entries with ``p + q >= n1`` are zero. ``ws``: an optional
+    :func:`~legvs.jet.workspace` the result is taken from.
     """
+    return _legendre_transform(mu, new_table(ws, mu))
+
+
+@kernel
+def _legendre_transform(mu: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """:func:`legendre_transform` into the zero table ``out`` (plain arrays: see
+    :func:`legvs.moments.transforms._about`)."""
     n1 = mu.shape[0]
     K = mu.shape[2]
-    out = np.zeros_like(mu)
     for p in range(n1):
         for q in range(n1 - p):
             for i in range(p % 2, p + 1, 2):  # a_pi = 0 when p - i is odd

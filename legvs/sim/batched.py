@@ -39,9 +39,10 @@ from legvs.control import AdaptiveGain, ServoLaw
 from legvs.errors import InputError
 from legvs.features.base import FeatureSet
 from legvs.features.geometric import geometric_features
-from legvs.features.legendre import legendre_features, paper_features
+from legvs.features.legendre import legendre_features, legendre_workspace, paper_features
 from legvs.features.redundant import redundant_features
 from legvs.geometry import compose, exp6, inverse_pose
+from legvs.jet import Workspace
 from legvs.kernel import kernel
 from legvs.linalg import normal_equations_solve
 from legvs.moments.geometric import power_sums
@@ -77,16 +78,20 @@ def set_features(
     ref: float,
     which: str,
     extra: int,
+    ws: Workspace,
 ) -> tuple[np.ndarray, bool]:
     """The kernel of :meth:`~legvs.features.base.FeatureSet.compiled` for point moments,
     chosen by ``code`` (:data:`KERNELS`) with its arguments packed by :func:`pack`.
+
+    ``ws``: the :func:`~legvs.features.legendre.legendre_workspace` the ``legendre`` kernel
+    takes its temporaries and result from (the other kernels allocate theirs).
 
     A switch on an integer rather than the kernel passed as an argument: numba keys a
     kernel taking another kernel on that kernel's address, so its disk cache would miss in
     every new process (measured: 13 s of compilation per worker).
     """
     if code == 0:
-        return legendre_features(m, False, plane, a_star, z_star, f0, f1, flag, ref)
+        return legendre_features(m, False, plane, a_star, z_star, f0, f1, flag, ref, ws)
     if code == 1:
         return geometric_features(m, False, plane, a_star, z_star, which, ref)
     if code == 2:
@@ -188,6 +193,7 @@ def run_batch(
     e = np.empty(k)
     Hp = np.empty((1, 4, 4))
     nu = np.empty(6)
+    ws = legendre_workspace(packed[3])  # reused by every evaluation (no allocation in them)
     for b in range(B):
         H = H0[b].copy()
         e0 = -1.0
@@ -215,6 +221,7 @@ def run_batch(
                 packed[4],
                 packed[5],
                 packed[6],
+                ws,
             )
             if not finite:
                 for i in range(k):
