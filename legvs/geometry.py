@@ -14,7 +14,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.errors import InputError
-from legvs.kernel import kernel
+from legvs.kernel import inline_kernel, kernel
 
 
 def se3(rotation: npt.ArrayLike | None = None, translation: npt.ArrayLike | None = None) -> pin.SE3:
@@ -45,14 +45,25 @@ def integrate(T_wc: pin.SE3, v_c: npt.ArrayLike, dt: float) -> pin.SE3:
     return pin.SE3(compose(T_wc.homogeneous, exp6(nu)))
 
 
+@inline_kernel
+def identity4(out: np.ndarray | None = None) -> np.ndarray:
+    """The ``(4, 4)`` identity, written into ``out`` when given (else a new array)."""
+    if out is None:
+        return np.eye(4)
+    for i in range(4):
+        for j in range(4):
+            out[i, j] = 1.0 if i == j else 0.0
+    return out
+
+
 @kernel
-def exp6(nu: np.ndarray) -> np.ndarray:
+def exp6(nu: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``exp([nu])`` of a twist ``nu = (v, w) dt`` [m, rad] as a ``(4, 4)`` matrix.
 
     ``R = I + a [w]x + b [w]x^2``, ``t = (I + b [w]x + c [w]x^2) v`` with
     ``a = sin(t)/t``, ``b = (1 - cos t)/t^2``, ``c = (t - sin t)/t^3``, ``t = |w|``
     (Taylor series below ``t = 1e-4`` for ``a, b`` and ``t = 1e-2`` for ``c``, where the
-    closed forms lose digits).
+    closed forms lose digits). ``out``: an optional ``(4, 4)`` array to write into.
     """
     w0, w1, w2 = nu[3], nu[4], nu[5]
     t2 = w0 * w0 + w1 * w1 + w2 * w2
@@ -75,7 +86,7 @@ def exp6(nu: np.ndarray) -> np.ndarray:
         for j in range(3):
             for m in range(3):
                 W2[i, j] += W[i, m] * W[m, j]
-    H = np.eye(4)
+    H = identity4(out)
     for i in range(3):
         for j in range(3):
             H[i, j] += a * W[i, j] + b * W2[i, j]
@@ -86,9 +97,10 @@ def exp6(nu: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def inverse_pose(H: np.ndarray) -> np.ndarray:
-    """``[[R^T, -R^T t], [0, 1]]`` of ``H = [[R, t], [0, 1]]``."""
-    out = np.eye(4)
+def inverse_pose(H: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``[[R^T, -R^T t], [0, 1]]`` of ``H = [[R, t], [0, 1]]`` (into ``out``, not ``H``,
+    when given)."""
+    out = identity4(out)
     for i in range(3):
         for j in range(3):
             out[i, j] = H[j, i]
@@ -97,9 +109,10 @@ def inverse_pose(H: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def compose(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``A B`` of two ``(4, 4)`` rigid transforms: ``[[R_A R_B, R_A t_B + t_A], [0, 1]]``."""
-    out = np.eye(4)
+def compose(A: np.ndarray, B: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``A B`` of two ``(4, 4)`` rigid transforms: ``[[R_A R_B, R_A t_B + t_A], [0, 1]]``
+    (into ``out``, neither ``A`` nor ``B``, when given)."""
+    out = identity4(out)
     for i in range(3):
         for j in range(4):
             s = 0.0

@@ -11,23 +11,32 @@ from legvs.kernel import kernel
 
 
 @kernel
-def normal_equations_solve(A: np.ndarray, b: np.ndarray, damping: float) -> tuple[np.ndarray, bool]:
+def normal_equations_solve(
+    A: np.ndarray, b: np.ndarray, damping: float, work: np.ndarray | None = None
+) -> tuple[np.ndarray, bool]:
     """Solve ``(A^T A + mu^2 I) x = A^T b`` by Cholesky factorization.
+
+    ``work``: an optional ``(2 n + 3, n)`` array for the matrix, its factor and the three
+    vectors (``x`` is its last row), reused by a loop that solves many systems.
 
     Returns:
         ``(x, ok)``: ``ok`` is False when the matrix is not positive definite (``A`` rank
         deficient and ``mu = 0``); ``x`` is then meaningless.
     """
     m, n = A.shape
-    # one allocation for M, its factor and the three vectors (each array costs ~60 ns)
-    work = np.zeros((2 * n + 3, n))
+    # one allocation for M, its factor and the three vectors (each array costs ~40 ns)
+    if work is None:
+        work = np.zeros((2 * n + 3, n))
+    else:
+        work[:, :] = 0.0
     M, Lc, r, y, x = work[:n], work[n : 2 * n], work[2 * n], work[2 * n + 1], work[2 * n + 2]
-    # M = A^T A + mu^2 I and r = A^T b, by loops (numba's @ would need SciPy)
+    # M = A^T A + mu^2 I (its lower triangle, all the factorization reads) and r = A^T b,
+    # by loops (numba's @ would need SciPy)
     for i in range(n):
         M[i, i] = damping * damping
         for k in range(m):
             r[i] += A[k, i] * b[k]
-            for j in range(n):
+            for j in range(i + 1):
                 M[i, j] += A[k, i] * A[k, j]
     # M = Lc Lc^T
     for j in range(n):

@@ -193,12 +193,18 @@ def run_batch(
     e = np.empty(k)
     Hp = np.empty((1, 4, 4))
     nu = np.empty(6)
-    ws = legendre_workspace(packed[3])  # reused by every evaluation (no allocation in them)
+    # reused by every iteration (each new array costs about 40 ns): the features kernel's
+    # temporaries, the solve's, the camera pose (two, swapped), its inverse and exp6(v dt)
+    ws = legendre_workspace(packed[3])
+    work = np.empty((2 * 6 + 3, 6))
+    poses = np.empty((4, 4, 4))
+    H_cw, E = poses[2], poses[3]
     for b in range(B):
-        H = H0[b].copy()
+        H, H_next = poses[0], poses[1]
+        H[:, :] = H0[b]
         e0 = -1.0
         for it in range(max_iterations):
-            xy, plane, d, z_min, inside = view(inverse_pose(H), p_w, intr, box)
+            xy, plane, d, z_min, inside = view(inverse_pose(H, H_cw), p_w, intr, box)
             if z_min <= 1e-6:
                 code[b] = _BEHIND
                 break
@@ -247,7 +253,7 @@ def run_batch(
                         Lh[i, j] = L_star[i, j]
                     else:
                         Lh[i, j] = 0.5 * (out[i, 1 + j] + L_star[i, j])
-            x, ok = normal_equations_solve(Lh, e, damping)
+            x, ok = normal_equations_solve(Lh, e, damping, work)
             if not ok:
                 code[b] = _FALLBACK
                 break
@@ -279,7 +285,7 @@ def run_batch(
                 break
             for j in range(6):
                 nu[j] = v[j] * dt  # v dt, as legvs.geometry.integrate
-            H = compose(H, exp6(nu))
+            H, H_next = compose(H, exp6(nu, E), H_next), H
     return code, iters, enorm, H_last, bad, v_hist
 
 
