@@ -49,8 +49,9 @@ def workspace(jets: int, tables: int, pairs: int, n1: int, rows: int, k: int = 7
     ``(n1, n1)`` coefficient tables (the binomial tables of the transforms), ``rows``
     feature rows ``(rows, k)`` and the counters of what is in use. The caller calls
     :func:`reset` before each evaluation; whatever an evaluation returns lives in the
-    workspace until then. A request beyond the room (or of another shape) gets a new
-    array, so a small workspace costs speed, never correctness.
+    workspace until then. A request beyond the room (or of another shape) raises
+    ``IndexError``: no silent fallback (a new array on one branch and a workspace view on the
+    other would make every jet's reference count unprunable, measured slower).
     """
     return (
         np.empty((jets, k)),
@@ -70,26 +71,26 @@ def reset(ws: Workspace | None) -> None:
 
 @inline_kernel
 def new_jet(ws: Workspace | None, like: np.ndarray) -> np.ndarray:
-    """An uninitialized jet as long as ``like``: the next free jet of ``ws``, else new."""
+    """An uninitialized jet as long as ``like``: the next free jet of ``ws`` (new without)."""
     if ws is None:
         return np.empty_like(like)
     jets, used = ws[0], ws[4]
     i = used[0]
     if i >= jets.shape[0] or jets.shape[1] != like.shape[-1]:
-        return np.empty(like.shape[-1])
+        raise IndexError("workspace: no room for another jet of this length")
     used[0] = i + 1
     return jets[i]
 
 
 @inline_kernel
 def table(ws: Workspace | None, n1: int, k: int) -> np.ndarray:
-    """A zero ``(n1, n1, k)`` table of jets: the next free table of ``ws``, else new."""
+    """A zero ``(n1, n1, k)`` table of jets: the next free table of ``ws`` (new without)."""
     if ws is None:
         return np.zeros((n1, n1, k))
     tables, used = ws[1], ws[4]
     i = used[1]
     if i >= tables.shape[0] or tables.shape[1] != n1 or tables.shape[3] != k:
-        return np.zeros((n1, n1, k))
+        raise IndexError("workspace: no room for another table of this shape")
     used[1] = i + 1
     out = tables[i]
     out[:, :, :] = 0.0
@@ -112,7 +113,7 @@ def new_pair(ws: Workspace | None, n1: int) -> np.ndarray:
     pairs, used = ws[2], ws[4]
     i = used[2]
     if i >= pairs.shape[0] or pairs.shape[2] != n1:
-        return np.empty((2, n1, n1))
+        raise IndexError("workspace: no room for another pair of this size")
     used[2] = i + 1
     return pairs[i]
 
@@ -124,7 +125,7 @@ def new_rows(ws: Workspace | None, n: int, like: np.ndarray) -> np.ndarray:
         return np.empty((n, like.shape[-1]))
     rows = ws[3]
     if rows.shape[0] != n or rows.shape[1] != like.shape[-1]:
-        return np.empty((n, like.shape[-1]))
+        raise IndexError("workspace: its rows have another shape")
     return rows
 
 

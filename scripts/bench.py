@@ -16,7 +16,9 @@ each, wall clock including the processes' start and the goal binding; median of
 ``--repeats``. ``batched_geometric_it_per_s``: the same with the geometric set. The
 issue's target is >= 500,000 on 2 cores. ``batched_cpu_us``: CPU time per run-iteration
 of the batched ``legendre`` loop in this process (16 runs of 600), best of 10: unlike the
-wall-clock rates it hardly moves when other jobs share the cores.
+wall-clock rates it hardly moves when other jobs share the cores. ``batched_pool_start_ms``,
+``batched_worker_wall_ms``, ``batched_pool_end_ms``, ``batched_worker_cpu_us``: where the
+wall clock of ``batched_it_per_s`` went (see :func:`batched_rate`).
 
 ``mujoco_640x480_it_per_s`` and ``mujoco_320x240_it_per_s``: the eye-in-hand closed loop in
 wall-clock time (render, segmentation, moments, features, servo law, Pinocchio's damped
@@ -88,17 +90,49 @@ def _batch_worker(features: str, runs: int, iterations: int) -> int:
     )
 
 
-def batched_rate(features: str, workers: int, runs: int, iterations: int = 600) -> float:
-    """Run-iterations per second of the batched loop on ``workers`` processes."""
+def _timed_batch_worker(
+    features: str, runs: int, iterations: int
+) -> tuple[int, float, float, float]:
+    """:func:`_batch_worker` with its CPU time [s] and its start and end (``time.time()``)."""
+    t0, c0 = time.time(), time.process_time()
+    n = _batch_worker(features, runs, iterations)
+    return n, time.process_time() - c0, t0, time.time()
+
+
+def batched_rate(
+    features: str,
+    workers: int,
+    runs: int,
+    iterations: int = 600,
+    breakdown: dict[str, float] | None = None,
+) -> float:
+    """Run-iterations per second of the batched loop on ``workers`` processes.
+
+    ``breakdown``, when given, receives where the wall clock went: the pool's start (until
+    the last worker begins), the slowest worker's own wall clock, the pool's end (after the
+    last worker is done) [ms], and the workers' CPU time per run-iteration [us] (goal
+    binding and start draws included): ``workers / batched_worker_cpu_us`` is the rate two
+    uncontended cores would give.
+    """
     from concurrent.futures import ProcessPoolExecutor
 
     t = time.perf_counter()
+    w0 = time.time()
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        counts = pool.map(
-            _batch_worker, [features] * workers, [runs] * workers, [iterations] * workers
+        res = list(
+            pool.map(
+                _timed_batch_worker, [features] * workers, [runs] * workers, [iterations] * workers
+            )
         )
-        done = sum(counts)
-    return done / (time.perf_counter() - t)
+        done = sum(r[0] for r in res)
+    rate = done / (time.perf_counter() - t)
+    if breakdown is not None:
+        w1 = time.time()
+        breakdown["batched_pool_start_ms"] = 1e3 * (max(r[2] for r in res) - w0)
+        breakdown["batched_worker_wall_ms"] = 1e3 * max(r[3] - r[2] for r in res)
+        breakdown["batched_pool_end_ms"] = 1e3 * (w1 - max(r[3] for r in res))
+        breakdown["batched_worker_cpu_us"] = 1e6 * sum(r[1] for r in res) / done
+    return rate
 
 
 def batched_cpu_us(features: str, runs: int = 16, repeats: int = 10) -> float:
@@ -248,11 +282,12 @@ def main() -> None:
     res.update(kinematic_stages("legendre"))
     for name in ("legendre", "geometric"):
         _batch_worker(name, 2, 10)  # compile or load the kernels once
-        rates = [
-            batched_rate(name, args.batched_workers, args.batched_runs) for _ in range(args.repeats)
-        ]
+        parts: list[dict[str, float]] = [{} for _ in range(args.repeats)]
+        rates = [batched_rate(name, args.batched_workers, args.batched_runs, 600, p) for p in parts]
         key = "batched_it_per_s" if name == "legendre" else f"batched_{name}_it_per_s"
         res[key] = statistics.median(rates)
+        if name == "legendre":  # where the wall clock went (medians over the repeats)
+            res.update({k: statistics.median(p[k] for p in parts) for k in parts[0]})
     res["batched_cpu_us"] = batched_cpu_us("legendre")
     if not args.skip_mujoco:
         for w, h in ((640, 480), (320, 240)):
