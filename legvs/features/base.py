@@ -256,7 +256,7 @@ def normalized_position(
     return mul(an, xg, new_jet(ws, a)), mul(an, yg, new_jet(ws, a)), an
 
 
-@kernel
+@inline_kernel
 def position_features(
     m: np.ndarray,
     dense: bool,

@@ -110,7 +110,7 @@ def orientation(
     return orientation_alpha(mu, ref, ws)
 
 
-@kernel
+@inline_kernel
 def normalized_legendre(
     mj: np.ndarray,
     mu: np.ndarray,
@@ -162,7 +162,7 @@ def paper_features(
     return six_rows(None, xn, yn, an, r1, r2, relative_angle(num, den, ref, 1))
 
 
-@kernel
+@inline_kernel
 def legendre_core(
     m: np.ndarray,
     dense: bool,
