@@ -39,9 +39,10 @@ from legvs.control import AdaptiveGain, ServoLaw
 from legvs.errors import InputError
 from legvs.features.base import FeatureSet
 from legvs.features.geometric import geometric_features
-from legvs.features.legendre import legendre_features, paper_features
+from legvs.features.legendre import legendre_features, legendre_workspace, paper_features
 from legvs.features.redundant import redundant_features
 from legvs.geometry import compose, exp6, inverse_pose
+from legvs.jet import Workspace
 from legvs.kernel import kernel
 from legvs.linalg import normal_equations_solve
 from legvs.moments.geometric import power_sums
@@ -77,16 +78,20 @@ def set_features(
     ref: float,
     which: str,
     extra: int,
+    ws: Workspace,
 ) -> tuple[np.ndarray, bool]:
     """The kernel of :meth:`~legvs.features.base.FeatureSet.compiled` for point moments,
     chosen by ``code`` (:data:`KERNELS`) with its arguments packed by :func:`pack`.
+
+    ``ws``: the :func:`~legvs.features.legendre.legendre_workspace` the ``legendre`` kernel
+    takes its temporaries and result from (the other kernels allocate theirs).
 
     A switch on an integer rather than the kernel passed as an argument: numba keys a
     kernel taking another kernel on that kernel's address, so its disk cache would miss in
     every new process (measured: 13 s of compilation per worker).
     """
     if code == 0:
-        return legendre_features(m, False, plane, a_star, z_star, f0, f1, flag, ref)
+        return legendre_features(m, False, plane, a_star, z_star, f0, f1, flag, ref, ws)
     if code == 1:
         return geometric_features(m, False, plane, a_star, z_star, which, ref)
     if code == 2:
@@ -188,11 +193,18 @@ def run_batch(
     e = np.empty(k)
     Hp = np.empty((1, 4, 4))
     nu = np.empty(6)
+    # reused by every iteration (each new array costs about 40 ns): the features kernel's
+    # temporaries, the solve's, the camera pose (two, swapped), its inverse and exp6(v dt)
+    ws = legendre_workspace(packed[3])
+    work = np.empty((2 * 6 + 3, 6))
+    poses = np.empty((4, 4, 4))
+    H_cw, E = poses[2], poses[3]
     for b in range(B):
-        H = H0[b].copy()
+        H, H_next = poses[0], poses[1]
+        H[:, :] = H0[b]
         e0 = -1.0
         for it in range(max_iterations):
-            xy, plane, d, z_min, inside = view(inverse_pose(H), p_w, intr, box)
+            xy, plane, d, z_min, inside = view(inverse_pose(H, H_cw), p_w, intr, box)
             if z_min <= 1e-6:
                 code[b] = _BEHIND
                 break
@@ -215,6 +227,7 @@ def run_batch(
                 packed[4],
                 packed[5],
                 packed[6],
+                ws,
             )
             if not finite:
                 for i in range(k):
@@ -240,7 +253,7 @@ def run_batch(
                         Lh[i, j] = L_star[i, j]
                     else:
                         Lh[i, j] = 0.5 * (out[i, 1 + j] + L_star[i, j])
-            x, ok = normal_equations_solve(Lh, e, damping)
+            x, ok = normal_equations_solve(Lh, e, damping, work)
             if not ok:
                 code[b] = _FALLBACK
                 break
@@ -272,7 +285,7 @@ def run_batch(
                 break
             for j in range(6):
                 nu[j] = v[j] * dt  # v dt, as legvs.geometry.integrate
-            H = compose(H, exp6(nu))
+            H, H_next = compose(H, exp6(nu, E), H_next), H
     return code, iters, enorm, H_last, bad, v_hist
 
 
