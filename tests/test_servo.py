@@ -12,6 +12,7 @@ import yaml
 
 from legvs import cli, experiment, scenario
 from legvs.calibration import Calibration
+from legvs.errors import InputError
 from legvs.geometry import plane_parameters
 from legvs.servo import Servo
 
@@ -128,20 +129,24 @@ def test_servo_status_limits_and_lost_target(tmp_path):
     servo = Servo.from_scenario(path)  # the pinhole of camera.resolution and fovy_deg
     assert servo.status == "ready" and servo.error is None
     intr = servo.calibration.intrinsics()
-    # A frame of the square seen from 0.6 m: dots drawn at the projected points.
-    big = np.full((480 * 4, 640 * 4), 255, np.uint8)
-    for x, y in np.array([[-0.1, 0.1], [0.1, 0.1], [0.1, -0.1], [-0.1, -0.1]]) / 0.6:
-        u, v = intr.to_pixels(np.array([[x, y]]))[0]
-        cv2.circle(
-            big,
-            (round((4 * u + 1.5) * 16), round((4 * v + 1.5) * 16)),
-            4 * 7 * 16,
-            0,
-            -1,
-            cv2.LINE_8,
-            4,
-        )
-    frame = cv2.resize(big, (640, 480), interpolation=cv2.INTER_AREA)
+
+    def frame_at(depth: float) -> np.ndarray:
+        """The square seen from ``depth`` [m]: dots drawn at the projected points."""
+        big = np.full((480 * 4, 640 * 4), 255, np.uint8)
+        for x, y in np.array([[-0.1, 0.1], [0.1, 0.1], [0.1, -0.1], [-0.1, -0.1]]) / depth:
+            u, v = intr.to_pixels(np.array([[x, y]]))[0]
+            cv2.circle(
+                big,
+                (round((4 * u + 1.5) * 16), round((4 * v + 1.5) * 16)),
+                4 * 7 * 16,
+                0,
+                -1,
+                cv2.LINE_8,
+                4,
+            )
+        return cv2.resize(big, (640, 480), interpolation=cv2.INTER_AREA)
+
+    frame = frame_at(0.6)
     v = servo.step(frame)
     assert servo.status == "running" and servo.error[2] > 0.05  # an = Z* sqrt(a*/a) grows
     assert np.linalg.norm(v[:3]) <= 0.01 + 1e-12 and np.linalg.norm(v[3:]) <= 0.02 + 1e-12
@@ -149,15 +154,24 @@ def test_servo_status_limits_and_lost_target(tmp_path):
     lost = servo.step(np.full((480, 640), 255, np.uint8))
     assert servo.status == "target_lost" and "expected 4 dots" in servo.message
     assert np.array_equal(lost, np.zeros(6)) and servo.trajectory().iterations == 1
-    # with a visibility margin the image cannot keep (200 px of 240), the guard makes the
-    # same frame a reason to back away: the law sees an - an / f^3 < 0 (legvs.visibility)
+    # seen from 0.3 m, closer than the goal, the square comes nearer the border than a
+    # margin the goal keeps (170 px of its 177): an's own error already backs the camera
+    # away, the guard's reference an / f^3 (legvs.visibility) backs it away harder
     spec = yaml.safe_load(path.read_text())
+    spec["control"] |= {"max_linear": None, "max_angular": None}
+    v_z = {}
+    for margin in (None, 170):
+        spec["control"]["visibility_margin"] = margin
+        path.write_text(yaml.safe_dump(spec))
+        s = Servo.from_scenario(path)
+        v_z[margin] = s.step(frame_at(0.3))[2]
+        assert s.status == "running" and s.error[2] < -0.05  # the record: the true s - s*
+    assert v_z[170] < v_z[None] < 0
+    # a margin the goal image does not keep is refused
     spec["control"]["visibility_margin"] = 200
     path.write_text(yaml.safe_dump(spec))
-    guarded = Servo.from_scenario(path)
-    v = guarded.step(frame)
-    assert guarded.status == "running" and guarded.error[2] > 0.05  # the record: true s - s*
-    assert v[2] < 0
+    with pytest.raises(InputError, match=r"at most 176\.9 px"):
+        Servo.from_scenario(path)
 
 
 def test_cartesian_wiring_of_docs_real_robot():
