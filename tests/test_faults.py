@@ -36,8 +36,13 @@ TINY = {
     "output": {"plots": False},
     "sweep": {"translation_range": [0.05, 0.05, 0.1], "rotation_range_deg": [10, 10, 20]},
 }
-#: The same, never converging (stopped by a signal; 100000 iterations last about 12 s).
-LONG = {**TINY, "control": {"max_iterations": 100000, "feature_tol": 1e-300}}
+#: The same, never converging (stopped by a signal; 100000 iterations last several seconds):
+#: no floor-based tolerance (the free-flying floor is rounding noise, about 2e-10, which a
+#: run reaches in about 1,200 iterations), and a gain too small for the error to underflow.
+LONG = {
+    **TINY,
+    "control": {"gain": 0.05, "max_iterations": 100000, "feature_tol": 1e-300, "floor_factor": 0},
+}
 
 
 def write_scenario(path: Path, data: dict) -> Path:
