@@ -15,11 +15,106 @@ Example:
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from legvs.errors import DegenerateError, InputError, LegvsError, TargetLost  # noqa: F401
+from legvs.errors import DegenerateError, InputError, LegvsError, TargetLost
 
 __version__ = "0.1.0"
+
+if TYPE_CHECKING:  # the same names, for type checkers and IDEs (imported lazily below)
+    from legvs.camera.calibration import Calibration, load_calibration
+    from legvs.camera.intrinsics import Intrinsics
+    from legvs.control.law import AdaptiveGain, ServoLaw
+    from legvs.control.visibility import VisibilityGuard
+    from legvs.features import FEATURE_SETS, FeatureSet, FeatureValue, make_feature_set
+    from legvs.loop.runner import RunConfig, run_loop, simulate_arm, simulate_kinematic, teach
+    from legvs.loop.step import Goal, ServoStep
+    from legvs.loop.trajectory import Trajectory
+    from legvs.moments import (
+        Moments,
+        image_moments,
+        legendre_from_geometric,
+        moment_interaction,
+        points_moments,
+        polygon_moments,
+    )
+    from legvs.real.servo import Servo
+    from legvs.robot.assets import robot_description
+    from legvs.runs.experiment import execute, prepare
+    from legvs.scenario.spec import Scenario
+    from legvs.scenario.spec import load as load_scenario
+    from legvs.sim.base import BACKENDS, Backend
+    from legvs.sim.gl import use_gl
+    from legvs.sim.kinematic import FreeFlyingCamera
+    from legvs.sim.models import T_WO_DEFAULT, CameraModel, TargetModel
+    from legvs.sim.mujoco import make_eye_in_hand
+    from legvs.targets import (
+        QUADRILATERAL,
+        SQUARE,
+        TARGET_KINDS,
+        PointsTarget,
+        RegionTarget,
+        Target,
+        desired_pose,
+        make_target,
+        offset_pose,
+    )
+
+#: The public names (a test checks them against the lazy table below).
+__all__ = [
+    "BACKENDS",
+    "FEATURE_SETS",
+    "QUADRILATERAL",
+    "SQUARE",
+    "TARGET_KINDS",
+    "T_WO_DEFAULT",
+    "AdaptiveGain",
+    "Backend",
+    "Calibration",
+    "CameraModel",
+    "DegenerateError",
+    "FeatureSet",
+    "FeatureValue",
+    "FreeFlyingCamera",
+    "Goal",
+    "InputError",
+    "Intrinsics",
+    "LegvsError",
+    "Moments",
+    "PointsTarget",
+    "RegionTarget",
+    "RunConfig",
+    "Scenario",
+    "Servo",
+    "ServoLaw",
+    "ServoStep",
+    "Target",
+    "TargetLost",
+    "TargetModel",
+    "Trajectory",
+    "VisibilityGuard",
+    "__version__",
+    "desired_pose",
+    "execute",
+    "image_moments",
+    "legendre_from_geometric",
+    "load_calibration",
+    "load_scenario",
+    "make_eye_in_hand",
+    "make_feature_set",
+    "make_target",
+    "moment_interaction",
+    "offset_pose",
+    "points_moments",
+    "polygon_moments",
+    "prepare",
+    "robot_description",
+    "run_loop",
+    "simulate_arm",
+    "simulate_kinematic",
+    "teach",
+    "use_gl",
+]
 
 _EXPORTS: dict[str, str] = {
     # targets
@@ -44,16 +139,17 @@ _EXPORTS: dict[str, str] = {
     "FEATURE_SETS": "legvs.features",
     "make_feature_set": "legvs.features",
     # control and the loop
-    "ServoLaw": "legvs.control",
-    "AdaptiveGain": "legvs.control",
-    "VisibilityGuard": "legvs.visibility",
-    "RunConfig": "legvs.runner",
-    "Goal": "legvs.runner",
-    "teach": "legvs.runner",
-    "run_loop": "legvs.runner",
-    "simulate_kinematic": "legvs.runner",
-    "simulate_arm": "legvs.runner",
-    "Trajectory": "legvs.trajectory",
+    "ServoLaw": "legvs.control.law",
+    "AdaptiveGain": "legvs.control.law",
+    "VisibilityGuard": "legvs.control.visibility",
+    "RunConfig": "legvs.loop.runner",
+    "Goal": "legvs.loop.step",
+    "ServoStep": "legvs.loop.step",
+    "teach": "legvs.loop.runner",
+    "run_loop": "legvs.loop.runner",
+    "simulate_kinematic": "legvs.loop.runner",
+    "simulate_arm": "legvs.loop.runner",
+    "Trajectory": "legvs.loop.trajectory",
     # backends and models
     "Backend": "legvs.sim.base",
     "BACKENDS": "legvs.sim.base",
@@ -63,22 +159,18 @@ _EXPORTS: dict[str, str] = {
     "T_WO_DEFAULT": "legvs.sim.models",
     "make_eye_in_hand": "legvs.sim.mujoco",
     "use_gl": "legvs.sim.gl",
-    "robot_description": "legvs.assets",
-    "Intrinsics": "legvs.camera",
+    "robot_description": "legvs.robot.assets",
+    "Intrinsics": "legvs.camera.intrinsics",
     # scenarios and experiments
-    "Scenario": "legvs.scenario",
-    "load_scenario": "legvs.scenario:load",
-    "prepare": "legvs.experiment",
-    "execute": "legvs.experiment",
+    "Scenario": "legvs.scenario.spec",
+    "load_scenario": "legvs.scenario.spec:load",
+    "prepare": "legvs.runs.experiment",
+    "execute": "legvs.runs.experiment",
     # real cameras
-    "Servo": "legvs.servo",
-    "Calibration": "legvs.calibration",
-    "load_calibration": "legvs.calibration",
+    "Servo": "legvs.real.servo",
+    "Calibration": "legvs.camera.calibration",
+    "load_calibration": "legvs.camera.calibration",
 }
-
-__all__ = sorted(
-    [*_EXPORTS, "DegenerateError", "InputError", "LegvsError", "TargetLost", "__version__"]
-)
 
 
 def __getattr__(name: str) -> Any:

@@ -2,6 +2,6 @@
 
 import sys
 
-from legvs.cli import main
+from legvs.cli.main import main
 
 sys.exit(main())

@@ -7,6 +7,25 @@ what was received; the command line prints that message without a traceback.
 
 from __future__ import annotations
 
+import reprlib
+
+#: Longest excerpt of a received value quoted in an error message [characters].
+QUOTE_LIMIT = 80
+
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = _SHORT.maxother = QUOTE_LIMIT
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxtuple, _SHORT.maxdict = 3, 8, 8, 8
+
+
+def quote(value: object) -> str:
+    """``repr(value)``, cut to :data:`QUOTE_LIMIT` characters (error messages stay one line).
+
+    The work is bounded too: containers are shown 3 levels deep and 8 items wide, so
+    quoting a huge (or alias-expanded) value costs no more than quoting a small one.
+    """
+    text = _SHORT.repr(value)
+    return text if len(text) <= QUOTE_LIMIT else text[: QUOTE_LIMIT - 3] + "..."
+
 
 class LegvsError(Exception):
     """Root of all legvs errors."""
@@ -38,6 +57,4 @@ def expect(condition: bool, what: str, expected: str, got: object) -> None:
         got: The value received.
     """
     if not condition:
-        from legvs.schema import quote  # one quoting rule: at most 80 characters
-
         raise InputError(f"{what}: expected {expected}, got {quote(got)}")

@@ -1,4 +1,4 @@
-"""The "Convergence domain" section of docs/RESULTS.md: basins of attraction per feature set.
+"""The "Convergence domain" section of reports/RESULTS.md: basins of attraction per feature set.
 
     python scripts/basin_report.py [--grid 21] [--rings 10] [--ring-runs 50] [--runs 200]
                                    [--workers 2] [--quick] [--features A,B] [--set K=V] [--no-docs]
@@ -6,7 +6,7 @@
 For the quadrilateral and the square of four points and the printed pentagon of
 ``scenarios/region.yaml`` (free-flying camera, exact moments, noise-free, start 0.1 m behind
 the goal, gain 0.5, L^ mean, |s - s*| < 1e-6, 1,500 iterations), and for
-``legendre`` (and ``legendre-redundant``, docs/false-equilibria.md) against both geometric
+``legendre`` (and ``legendre-redundant``, reports/false-equilibria.md) against both geometric
 sets:
 
 1. ``legvs basin`` over the slices tx:pitch, tz:yaw, roll:pitch of +-(0.2, 0.2, 0.3) m and
@@ -16,8 +16,8 @@ sets:
    the share of runs that reach the goal pose (status ``converged``) and of false equilibria.
 
 Every number of the section is printed by this script in the same run. Results go to
-``docs/figures/basin-<target>-*.png``, ``docs/results-data/basin-<target>/`` and the section
-between ``<!-- basin:start -->`` and ``<!-- basin:end -->`` of docs/RESULTS.md.
+``reports/figures/basin-<target>-*.png``, ``reports/results-data/basin-<target>/`` and the section
+between ``<!-- basin:start -->`` and ``<!-- basin:end -->`` of reports/RESULTS.md.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ import shutil
 import time
 from pathlib import Path
 
-from legvs import basin, sweep
-from legvs.scenario import load
+from legvs.runs import basin, sweep
+from legvs.scenario.spec import load
 
 ROOT = Path(__file__).resolve().parents[1]
 BOXES = {
@@ -164,9 +164,9 @@ def main() -> int:
         if not args.no_docs:
             for p in figs:
                 shutil.copy(
-                    p, ROOT / "docs" / "figures" / f"basin-{target}-{p.name.removeprefix('basin-')}"
+                    p, ROOT / "reports" / "figures" / f"basin-{target}-{p.name.removeprefix('basin-')}"
                 )
-            dd = ROOT / "docs" / "results-data" / f"basin-{target}"
+            dd = ROOT / "reports" / "results-data" / f"basin-{target}"
             dd.mkdir(parents=True, exist_ok=True)
             for name in ("summary.md", "summary.json", "basin.json"):
                 shutil.copy(d / name, dd / name)
@@ -174,7 +174,7 @@ def main() -> int:
     text = "\n".join(md).replace("{elapsed}", f"{elapsed:.0f}") + "\n" + END
     print(f"elapsed {elapsed:.0f} s")
     if not args.no_docs:
-        doc = ROOT / "docs" / "RESULTS.md"
+        doc = ROOT / "reports" / "RESULTS.md"
         old = doc.read_text()
         if START in old:
             head, rest = old.split(START, 1)

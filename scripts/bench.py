@@ -10,7 +10,7 @@ target is >= 12,000 it/s on the 2-core CI machine. ``kinematic_*_us`` break one 
 down by stage (medians of many calls; kernels compiled beforehand).
 
 ``batched_it_per_s``: run-iterations per second of the batched free-flying loop
-(:mod:`legvs.sim.batched`, ``legendre`` on the quadrilateral, 600 iterations per run, no
+(:mod:`legvs.loop.batched`, ``legendre`` on the quadrilateral, 600 iterations per run, no
 early stop) over ``--batched-workers`` processes (default 2) with ``--batched-runs`` runs
 each, wall clock including the processes' start and the goal binding; median of
 ``--repeats``. ``batched_geometric_it_per_s``: the same with the geometric set. The
@@ -42,11 +42,10 @@ from pathlib import Path
 
 import numpy as np
 
-from legvs.assets import robot_description
-from legvs.control import ServoLaw, servo
+from legvs.control.law import ServoLaw, servo
+from legvs.core.geometry import integrate
 from legvs.features import make_feature_set
-from legvs.geometry import integrate
-from legvs.runner import (
+from legvs.loop.runner import (
     DEFAULT_INTRINSICS,
     RunConfig,
     bind_goal,
@@ -54,6 +53,7 @@ from legvs.runner import (
     run_loop,
     simulate_kinematic,
 )
+from legvs.robot.assets import robot_description
 from legvs.sim.kinematic import FreeFlyingCamera
 from legvs.sim.models import T_WO_DEFAULT, CameraModel, TargetModel
 from legvs.targets import QUADRILATERAL, PointsTarget, desired_pose, offset_pose
@@ -73,7 +73,7 @@ def kinematic_rate(features: str, iterations: int) -> float:
 
 def _batch_worker(features: str, runs: int, iterations: int) -> int:
     """One worker of :func:`batched_rate`: ``runs`` runs of ``iterations``; returns the count."""
-    from legvs.sim.batched import simulate_batch
+    from legvs.loop.batched import simulate_batch
 
     tg = PointsTarget(QUADRILATERAL)
     Ts = desired_pose(tg)
@@ -228,8 +228,9 @@ def mujoco_region_rate(iterations: int, repeats: int, supersample: int = 2) -> d
     supersampled, grey-level moments), everything included, from its ER2-like start: the
     target tracked in a region of interest (``EyeInHand.observe``), and (``_full_frame``)
     every frame rendered in full."""
-    from legvs import experiment, scenario
-    from legvs.runner import teach
+    from legvs.loop.runner import teach
+    from legvs.runs import experiment
+    from legvs.scenario import spec as scenario
     from legvs.sim.gl import use_gl
 
     use_gl()

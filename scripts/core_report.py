@@ -1,6 +1,6 @@
-"""Regenerate docs/core-results.md: L* at the desired pose and the convergence table.
+"""Regenerate reports/core-results.md: L* at the desired pose and the convergence table.
 
-    python scripts/core_report.py [--runs 20] [--out docs/core-results.md]
+    python scripts/core_report.py [--runs 20] [--out reports/core-results.md]
 
 Every number in the output is computed here: L* (with rank and condition number) of each
 feature set at the paper's desired pose (parallel, Z* = 0.5 m, target centred) for both
@@ -16,11 +16,11 @@ import warnings
 
 import numpy as np
 
-from legvs.control import ServoLaw
+from legvs.control.law import ServoLaw
 from legvs.errors import LegvsError
 from legvs.features import FeatureValue, make_feature_set
 from legvs.features.evaluate import conditioning
-from legvs.runner import DEFAULT_INTRINSICS, RunConfig, desired_state, simulate_kinematic
+from legvs.loop.runner import DEFAULT_INTRINSICS, RunConfig, desired_state, simulate_kinematic
 from legvs.targets import TARGETS, PointsTarget, desired_pose, offset_pose
 
 SETS = ["legendre", "geometric", "legendre-paper"]
@@ -139,7 +139,7 @@ def convergence_section(n_random: int) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=20)
-    ap.add_argument("--out", default="docs/core-results.md")
+    ap.add_argument("--out", default="reports/core-results.md")
     args = ap.parse_args()
     t0 = time.perf_counter()
     lines = [

@@ -8,8 +8,8 @@ lights and floor, no arm) and compares the measured moments with the exact ones
 (:mod:`legvs.moments`):
 
 * methods: ``binary`` (the target as black geometry, threshold + pixel-footprint moments,
-  :func:`legvs.vision.detect_region`; polygon and curve only), ``texture-1x`` (the target as
-  a texture, grey-level weights, :func:`legvs.dense_vision.dense_moments`), ``texture-2x``
+  :func:`legvs.vision.segment.detect_region`; polygon and curve only), ``texture-1x`` (the target as
+  a texture, grey-level weights, :func:`legvs.vision.dense.dense_moments`), ``texture-2x``
   (the same rendered at 1280x960 and area-averaged), ``texture-*-blur`` (the print blurred
   by a Gaussian of one pixel at the goal, compared with the printed texture's exact
   moments);
@@ -20,7 +20,7 @@ lights and floor, no arm) and compares the measured moments with the exact ones
   ``xn, yn`` [px] and of the other legendre features;
 * cost: median time per frame (render + measurement).
 
-Prints a Markdown table (``docs/dense-targets.md``). About 7 minutes on 2 cores.
+Prints a Markdown table (``reports/dense-targets.md``). About 7 minutes on 2 cores.
 ``--quick``: 40 continuity steps instead of 200. ``--exact``: instead, the convergence of
 the curve moments (trapezoid rule against polygonization) and the cost of the exact
 moments of each kind.
@@ -38,10 +38,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import pinocchio as pin
 
-from legvs.camera import Intrinsics
-from legvs.dense_vision import DenseConfig, area_downsample, dense_moments, grey_levels
+from legvs.camera.intrinsics import Intrinsics
+from legvs.core.geometry import plane_parameters
 from legvs.features import make_feature_set
-from legvs.geometry import plane_parameters
 from legvs.moments import Moments, central_moments, polygon_moments
 from legvs.moments.curves import curve_sums, ellipse, fourier_star, superellipse
 from legvs.moments.multipolygon import MultiPolygon
@@ -49,9 +48,10 @@ from legvs.moments.planar import plane_homography, project_plane
 from legvs.moments.raster import RasterTarget, load_grey
 from legvs.sim.models import T_WO_DEFAULT, TargetModel
 from legvs.sim.probe import FreeCamera
-from legvs.sim.texture import exact_texture_target, rasterize, textured_target
 from legvs.targets import RegionTarget
-from legvs.vision import VisionConfig, detect_region
+from legvs.targets.printing import exact_texture_target, rasterize, textured_target
+from legvs.vision.dense import DenseConfig, area_downsample, dense_moments, grey_levels
+from legvs.vision.segment import VisionConfig, detect_region
 
 ROOT = Path(__file__).resolve().parents[1]
 W, H, FOVY, DEPTH = 640, 480, 75.0, 0.5

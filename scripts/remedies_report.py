@@ -1,4 +1,4 @@
-"""Measure the remedies for legendre's false equilibria -> the tables of docs/false-equilibria.md.
+"""Measure the remedies for legendre's false equilibria -> the tables of reports/false-equilibria.md.
 
     python scripts/remedies_report.py [--runs 200] [--noise-runs 100] [--workers 2]
 
@@ -13,7 +13,7 @@
    scripts/reproduce_paper.py at sigma 0.5 and 1 px: median final errors and velocity noise
    against both geometric sets).
 
-Prints Markdown; every number of docs/false-equilibria.md comes from one run of it.
+Prints Markdown; every number of reports/false-equilibria.md comes from one run of it.
 """
 
 from __future__ import annotations
@@ -28,9 +28,9 @@ import numpy as np
 from basin_report import BOXES, scenario
 from reproduce_paper import exponential_deviation, noise_scenario
 
-from legvs import sweep
-from legvs.experiment import prepare, simulate
-from legvs.scenario import from_mapping, load
+from legvs.runs import sweep
+from legvs.runs.experiment import prepare, simulate
+from legvs.scenario.spec import from_mapping, load
 
 ROOT = Path(__file__).resolve().parents[1]
 RED = "legendre-redundant"

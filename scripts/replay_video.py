@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from legvs import Servo
-from legvs.detect import frames, read_image
 from legvs.errors import LegvsError
+from legvs.real.frames import frames, read_image
 
 
 def main() -> int:

@@ -1,4 +1,4 @@
-"""Reproduce Tamtsia et al. (2012) and measure its three claims -> docs/RESULTS.md.
+"""Reproduce Tamtsia et al. (2012) and measure its three claims -> reports/RESULTS.md.
 
     python scripts/reproduce_paper.py [--quick] [--runs 100] [--workers 2] [--out docs]
 
@@ -9,7 +9,7 @@
    (``legvs sweep`` machinery), convergence rate, final pose errors, velocity noise.
 5. A verdict for each claim, from fixed rules stated in the report.
 
-Every number in docs/RESULTS.md is computed by this script in the same run. ``--quick``
+Every number in reports/RESULTS.md is computed by this script in the same run. ``--quick``
 uses 8 random starts per cell (same code path) and finishes in a few minutes.
 """
 
@@ -28,17 +28,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from legvs import sweep
 from legvs.errors import LegvsError
-from legvs.experiment import prepare, simulate
 from legvs.features import make_feature_set
 from legvs.features.registry import parse_feature_spec
-from legvs.plots import plot_comparison, plot_run
-from legvs.runner import DEFAULT_INTRINSICS, desired_state
-from legvs.scenario import from_mapping, load
+from legvs.loop.runner import DEFAULT_INTRINSICS, desired_state
+from legvs.loop.trajectory import Trajectory
+from legvs.output.plots import plot_comparison, plot_run
+from legvs.runs import sweep
+from legvs.runs.experiment import prepare, simulate
+from legvs.scenario.spec import from_mapping, load
 from legvs.sim.gl import use_gl
 from legvs.targets import TARGETS, PointsTarget
-from legvs.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 #: s_lambda (the package's corrected Legendre set), the paper's s_m for non-symmetric
@@ -173,7 +173,7 @@ def section_arm(figures: Path) -> tuple[list[str], dict[str, float]]:
         "",
         "The `region` rows (not in the paper) use `scenarios/region.yaml`, a filled "
         "non-symmetric pentagon printed as a texture and measured by grey-level moments "
-        "(docs/dense-targets.md). Every arm run stops once `|s - s*|` has stayed below 3x the "
+        "(reports/dense-targets.md). Every arm run stops once `|s - s*|` has stayed below 3x the "
         "feature floor measured at the goal (docs/statuses.md). Figures: "
         "`figures/er1-comparison.png`, `figures/er2-comparison.png`, "
         "`figures/region-comparison.png` and the per-set figures (with image trajectories "
@@ -601,7 +601,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="8 random starts per cell")
     ap.add_argument("--runs", type=int, default=100, help="random starts per noise cell")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default=str(ROOT / "docs"), help="folder of RESULTS.md")
+    ap.add_argument("--out", default=str(ROOT / "reports"), help="folder of RESULTS.md")
     args = ap.parse_args()
     use_gl()  # headless MuJoCo for the arm runs
     runs = 8 if args.quick else args.runs

@@ -3,7 +3,7 @@
     python scripts/scaling_bench.py [--runs 200] [--noisy-runs 40] [--repeats 3]
 
 For 1 and 2 local worker processes (``legvs sweep --workers N``) and for a Dask cluster of
-1 and 2 ``dask worker`` processes started as separate processes (``legvs.cluster``), the
+1 and 2 ``dask worker`` processes started as separate processes (``legvs.runs.cluster``), the
 median over ``--repeats`` of:
 
 - ``batched rows/s``: a noise-free free-flying sweep (quadrilateral, legendre, 600
@@ -13,7 +13,7 @@ median over ``--repeats`` of:
   of shipping a task and its row: scheduling, pickling, process hops).
 
 Each measurement starts a fresh sweep folder; the cluster is started once per size and its
-start-up time is reported apart. Prints a Markdown table (docs/scaling.md).
+start-up time is reported apart. Prints a Markdown table (reports/scaling.md).
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from legvs import sweep
-from legvs.cluster import DaskProcesses
-from legvs.scenario import from_mapping
+from legvs.runs import jobs, sweep
+from legvs.runs.cluster import DaskProcesses
+from legvs.scenario.spec import from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,7 +48,7 @@ def rate(runs: int, noise: float, iterations: int, **kw: object) -> tuple[float,
     """``(rows per second, seconds)`` of one fresh sweep (starts drawn beforehand)."""
     sc = scenario(iterations)
     with tempfile.TemporaryDirectory() as d:
-        sweep.plan(sc, runs, ("legendre",), (noise,), 5)  # warm: start draws, imports
+        jobs.plan(sc, runs, ("legendre",), (noise,), 5)  # warm: start draws, imports
         t = time.perf_counter()
         rows = sweep.run_sweep(sc, Path(d), runs, ("legendre",), (noise,), 5, **kw)  # type: ignore[arg-type]
         dt = time.perf_counter() - t

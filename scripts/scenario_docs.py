@@ -1,4 +1,4 @@
-"""Regenerate the key reference table of docs/scenarios.md from legvs.scenario.
+"""Regenerate the key reference table of docs/scenarios.md from legvs.scenario.spec.
 
 python scripts/scenario_docs.py          # rewrite the table
 python scripts/scenario_docs.py --check  # exit 1 if the doc is out of date
@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from legvs.scenario import schema_markdown
+from legvs.scenario.spec import schema_markdown
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "scenarios.md"
 START, END = "<!-- schema:start -->\n", "<!-- schema:end -->"

@@ -71,7 +71,7 @@ def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
 
 def count_cells(monkeypatch) -> list:
     """Record the key of every sweep cell run from now on (alone or in a batch)."""
-    from legvs import sweep, sweep_batch
+    from legvs.runs import sweep, sweep_batch
 
     calls: list = []
     real = sweep_batch.run_unit  # every cell runs through it

@@ -1,6 +1,6 @@
 """Run every registered feature set on jets that refuse to be multiplied together.
 
-``a * b`` of two jets compiles and gives wrong derivatives (``legvs.jet.mul`` is the
+``a * b`` of two jets compiles and gives wrong derivatives (``legvs.core.jet.mul`` is the
 product rule). Run with ``NUMBA_DISABLE_JIT=1``: the kernels are then plain Python, the
 moment jets are :class:`StrictJet` arrays, and any elementwise product, quotient or power
 of two jets raises. Prints ``ok <n>`` (evaluations done) or fails with a traceback.
@@ -23,7 +23,9 @@ class StrictJet(np.ndarray):
     def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
         jets = [x for x in inputs if isinstance(x, StrictJet) and x.ndim > 0]
         if ufunc in (np.multiply, np.divide, np.true_divide, np.power) and len(jets) > 1:
-            raise TypeError(f"{ufunc.__name__} of two jets: use legvs.jet.mul / div (product rule)")
+            raise TypeError(
+                f"{ufunc.__name__} of two jets: use legvs.core.jet.mul / div (product rule)"
+            )
         plain = [x.view(np.ndarray) if isinstance(x, StrictJet) else x for x in inputs]
         if "out" in kwargs:  # in-place updates (a *= c) write into the jet itself
             kwargs["out"] = tuple(
@@ -44,7 +46,7 @@ def patch_everywhere(module_name: str, name: str) -> None:
     """Replace ``module.name`` by its strict version in every legvs module that holds it."""
     original = getattr(importlib.import_module(module_name), name)
     for info in pkgutil.walk_packages(legvs.__path__, "legvs."):
-        skip = ("legvs.__main__", "legvs.sim.mujoco", "legvs.sim.scene", "legvs.viewer")
+        skip = ("legvs.__main__", "legvs.sim.mujoco", "legvs.sim.scene", "legvs.output.viewer")
         if info.name.startswith(skip):
             continue
         mod = importlib.import_module(info.name)
@@ -60,7 +62,7 @@ def main() -> int:
     for module, name in (
         ("legvs.features.moment_jet", "seed"),
         ("legvs.features.moment_jet", "moment_jet"),
-        ("legvs.jet", "constant"),
+        ("legvs.core.jet", "constant"),
     ):
         patch_everywhere(module, name)
     rng = np.random.default_rng(7)

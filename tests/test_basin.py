@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
-from legvs import basin, cli, sweep
+from legvs.cli import main as cli
 from legvs.errors import InputError
-from legvs.scenario import from_mapping
+from legvs.runs import basin, jobs
+from legvs.scenario.spec import from_mapping
 
 SCENARIO = {
     "backend": "kinematic",
@@ -48,7 +49,7 @@ def test_basin_map_resumes_and_draws(tmp_path):
     assert "undefined" in statuses and statuses & {"converged", "max_iterations"}
     # every row equals the sweep machinery's row for the same cell
     cell = basin.cells(sc, PLAN)[4]
-    ref = sweep.run_job(basin._job(sc, cell, "legendre"))
+    ref = jobs.run_job(basin._job(sc, cell, "legendre"))
     row = next(r for r in rows if r["run"] == 4 and r["features"] == "legendre")
     assert (row["status"], row["iterations"]) == (ref["status"], ref["iterations"])
     assert row["final_translation_error_m"] == ref["final_translation_error_m"]

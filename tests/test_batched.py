@@ -6,14 +6,14 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from legvs import sweep
-from legvs.control import AdaptiveGain, ServoLaw
+from legvs.control.law import AdaptiveGain, ServoLaw
+from legvs.core.geometry import exp6, integrate
 from legvs.features import make_feature_set
-from legvs.geometry import exp6, integrate
-from legvs.runner import RunConfig, simulate_kinematic
-from legvs.scenario import from_mapping
-from legvs.sim.batched import simulate_batch
-from legvs.sweep_batch import BatchJob, group_jobs, run_unit
+from legvs.loop.batched import simulate_batch
+from legvs.loop.runner import RunConfig, simulate_kinematic
+from legvs.runs import jobs, sweep
+from legvs.runs.sweep_batch import BatchJob, group_jobs, run_unit
+from legvs.scenario.spec import from_mapping
 from legvs.targets import QUADRILATERAL, SQUARE, PointsTarget, desired_pose, offset_pose
 
 
@@ -78,7 +78,7 @@ def compared():
         batch = list(simulate_batch(make_feature_set(fs), tg, Ts, law, cfg, chunk=64))
         single = [simulate_kinematic(make_feature_set(fs), tg, T, law, cfg) for T in Ts]
         # the adaptive gain and the saturation take |e|, |v|, |w| with numpy's norm (BLAS) in
-        # legvs.control and with a plain sum in the kernel: a last-bit difference (first seen
+        # legvs.control.law and with a plain sum in the kernel: a last-bit difference (first seen
         # at 1e-17 in a saturated twist) grows to about 1e-7 over 50 saturated iterations
         exact = not isinstance(law.gain, AdaptiveGain) and law.max_linear is None
         pairs += [(b, t, exact) for b, t in zip(batch, single, strict=True)]
@@ -123,19 +123,18 @@ def test_a_sweep_runs_batched_and_gives_run_job_rows(tmp_path):
         "sweep": {"translation_range": [0.05, 0.05, 0.1], "rotation_range_deg": [10, 10, 20]},
     }
     sc = from_mapping(data, "tiny")
-    jobs = sweep.plan(sc, 5, ("legendre", "geometric:invariants=pxpy"), (0.0, 0.5), seed=3)
-    units = group_jobs(jobs, workers=1)
+    cells = jobs.plan(sc, 5, ("legendre", "geometric:invariants=pxpy"), (0.0, 0.5), seed=3)
+    units = group_jobs(cells, workers=1)
     assert sum(isinstance(u, BatchJob) for u in units) == 2  # one per set, noise 0 only
     settled = from_mapping({**data, "control": {"max_iterations": 80, "settle_time": 1.0}})
     assert not any(  # the batched loop stops at the first crossing: these run one by one
-        isinstance(u, BatchJob)
-        for u in group_jobs(sweep.plan(settled, 2, ("legendre",), (0.0,), 3))
+        isinstance(u, BatchJob) for u in group_jobs(jobs.plan(settled, 2, ("legendre",), (0.0,), 3))
     )
-    assert sum(len(u.jobs) if isinstance(u, BatchJob) else 1 for u in units) == len(jobs)
+    assert sum(len(u.jobs) if isinstance(u, BatchJob) else 1 for u in units) == len(cells)
     rows = {sweep._key(r): r for u in units for r in run_unit(u)}
-    for job in jobs:
-        ref, row = sweep.run_job(job), rows[job.key]
-        for c in sweep.COLUMNS:
+    for job in cells:
+        ref, row = jobs.run_job(job), rows[job.key]
+        for c in jobs.COLUMNS:
             if isinstance(ref[c], float) and c == "final_feature_error":
                 assert row[c] == pytest.approx(ref[c], rel=1e-12)
             elif isinstance(ref[c], float) and np.isnan(ref[c]):

@@ -6,16 +6,17 @@ import numpy as np
 import pytest
 import yaml
 
-from legvs import experiment, scenario
-from legvs.calibration import (
+from legvs.camera.calibration import (
     Calibration,
-    camera_geometry,
     load_calibration,
     write_opencv,
     write_ros,
 )
-from legvs.camera import Intrinsics
+from legvs.camera.intrinsics import Intrinsics
 from legvs.errors import InputError
+from legvs.runs import experiment
+from legvs.scenario import spec as scenario
+from legvs.scenario.camera import camera_geometry
 
 # As written by OpenCV's calibration sample (samples/cpp/calibration.cpp), abridged.
 OPENCV_SAMPLE = """%YAML:1.0
@@ -136,7 +137,7 @@ def test_undistortion_inverts_opencv_projection():
     default = cv2.undistortPoints(uv, K, d).reshape(-1, 2)
     assert np.abs(default - xy).max() * 500 > 1e-3
     assert np.allclose(cal.distort_points(xy), uv.reshape(-1, 2), atol=1e-9)
-    # Without distortion: the plain pinhole of legvs.camera.
+    # Without distortion: the plain pinhole of legvs.camera.intrinsics.
     pin_cal = Calibration(K, np.zeros(5), 640, 480)
     assert np.allclose(pin_cal.undistort_points(uv[:, 0]), cal.intrinsics().to_normalized(uv[:, 0]))
 

@@ -16,7 +16,7 @@ QUAD = [[-0.37, 0.5], [0.03, 0.3], [0.53, -0.6], [-0.19, -0.2]]
 def call(payload, raw: bool = False):
     text = payload if raw else json.dumps(payload)
     p = subprocess.run(
-        [sys.executable, "-m", "legvs.cli", "features", "--json"],
+        [sys.executable, "-m", "legvs.cli.main", "features", "--json"],
         input=text,
         capture_output=True,
         text=True,
@@ -97,7 +97,7 @@ def test_invalid_json():
 def test_a_reader_that_closes_the_pipe_gets_no_traceback():
     # `legvs features --json < many.json | head -c 100`: the reader stops early
     proc = subprocess.Popen(
-        [sys.executable, "-m", "legvs.cli", "features", "--json"],
+        [sys.executable, "-m", "legvs.cli.main", "features", "--json"],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

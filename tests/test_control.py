@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from legvs.control import AdaptiveGain, ServoLaw, servo
+from legvs.control.law import AdaptiveGain, ServoLaw, servo
 from legvs.errors import InputError
 
 

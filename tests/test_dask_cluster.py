@@ -6,12 +6,12 @@ from pathlib import Path
 
 import pytest
 
-from legvs import sweep
-from legvs.scenario import from_mapping
+from legvs.runs import sweep
+from legvs.scenario.spec import from_mapping
 
 pytest.importorskip("dask.distributed")
 
-from legvs.cluster import DaskProcesses
+from legvs.runs.cluster import DaskProcesses
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = {

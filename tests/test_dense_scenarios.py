@@ -10,10 +10,12 @@ import pytest
 import yaml
 from helpers import generic_pose
 
-from legvs import cli, experiment, scenario
+from legvs.cli import main as cli
 from legvs.moments.curves import fourier_star
 from legvs.moments.multipolygon import MultiPolygon
 from legvs.moments.raster import RasterTarget, load_grey
+from legvs.runs import experiment
+from legvs.scenario import spec as scenario
 from legvs.targets import RegionTarget, TextureTarget
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -110,7 +112,7 @@ def test_image_paths_are_relative_to_the_scenario_file():
 
 @pytest.mark.parametrize("name", ["region", "texture"])
 def test_target_texel_sets_the_printed_texels(name):
-    from legvs.experiment import prepare
+    from legvs.runs.experiment import prepare
 
     fine, coarse = (
         prepare(scenario.load(ROOT / "scenarios" / f"{name}.yaml", [f"target.texel={t}"])).target

@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 from helpers import fd_jacobian, generic_pose
 
-from legvs.camera import Intrinsics
+from legvs.camera.intrinsics import Intrinsics
 from legvs.errors import InputError
 from legvs.moments import image_moments, moment_interaction, polygon_moments
 from legvs.moments.curves import ellipse, rounded_star, superellipse

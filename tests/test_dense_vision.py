@@ -1,6 +1,6 @@
 """Targets drawn as textures: exact rasterization, the MuJoCo plate, and grey-level moments
 measured in rendered frames against the exact moments (the accuracy targets of
-``docs/dense-targets.md`` at a centre and a tilted pose)."""
+``reports/dense-targets.md`` at a centre and a tilted pose)."""
 
 from __future__ import annotations
 
@@ -8,21 +8,21 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from legvs.dense_vision import DenseConfig, area_downsample, dense_moments, grey_levels
 from legvs.errors import InputError, TargetLost
 from legvs.moments import Moments, central_moments
 from legvs.moments.curves import fourier_star
 from legvs.moments.multipolygon import MultiPolygon
 from legvs.moments.raster import RasterTarget
 from legvs.sim.models import T_WO_DEFAULT, TargetModel
-from legvs.sim.texture import (
+from legvs.targets import RegionTarget
+from legvs.targets.printing import (
     PlateTexture,
     coverage,
     exact_texture_target,
     rasterize,
     textured_target,
 )
-from legvs.targets import RegionTarget
+from legvs.vision.dense import DenseConfig, area_downsample, dense_moments, grey_levels
 
 OUTER = np.array([[-0.12, 0.08], [0.1, 0.05], [0.15, -0.1], [0.0, -0.02], [-0.1, -0.12]])
 HOLE = np.array([[-0.08, 0.0], [-0.03, -0.01], [-0.06, 0.05]])
@@ -110,7 +110,7 @@ def test_dense_moments_of_a_synthetic_frame_are_its_weights():
 
 
 def _intr():
-    from legvs.camera import Intrinsics
+    from legvs.camera.intrinsics import Intrinsics
 
     return Intrinsics(50.0, 50.0, 31.5, 23.5, 64, 48)
 

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 import yaml
 
-from legvs import cli
-from legvs.calibration import Calibration, write_opencv, write_ros
-from legvs.features import protocol
-from legvs.servo import Servo
+from legvs.camera.calibration import Calibration, write_opencv, write_ros
+from legvs.cli import features_json as protocol
+from legvs.cli import main as cli
+from legvs.real.servo import Servo
 
 K = np.array([[500.0, 0.0, 321.3], [0.0, 502.0, 238.6], [0.0, 0.0, 1.0]])
 DISTORTION = np.array([-0.25, 0.08, 0.0005, -0.001, 0.0])
@@ -62,6 +62,7 @@ def scenario_file(tmp_path, kind: str, calibration: str | None = None):
     if kind == "region":
         target = {"shape": "custom", "kind": "region", "points": PENTAGON}
     data = {"backend": "kinematic", "target": target, "desired": {"depth": 0.8}}
+    data["vision"] = {"centroid": "weighted"}  # sub-pixel dots in anti-aliased camera frames
     if calibration:
         data["camera"] = {"calibration": calibration}
     path = tmp_path / f"{kind}.yaml"

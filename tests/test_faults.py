@@ -21,9 +21,11 @@ import pytest
 import yaml
 from helpers import count_cells
 
-from legvs import cli, records, sweep
+from legvs.cli import main as cli
 from legvs.errors import InputError
-from legvs.scenario import from_mapping
+from legvs.records import files as records
+from legvs.runs import jobs, sweep
+from legvs.scenario.spec import from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -54,7 +56,7 @@ def write_scenario(path: Path, data: dict) -> Path:
 def warm() -> None:
     """Compile (or load) the run's kernels here first: subprocesses then load them from the
     disk cache in about a second instead of compiling for 15 s or more."""
-    from legvs import experiment
+    from legvs.runs import experiment
 
     experiment.simulate(experiment.prepare(from_mapping(TINY, "tiny")))
 
@@ -103,7 +105,7 @@ def test_1_second_writer_refused_and_a_killed_holder_frees_the_folder(tmp_path, 
     # A holder killed with SIGKILL leaves no stale lock (the kernel drops it).
     holder = subprocess.Popen(
         [sys.executable, "-c", "import sys, time; from pathlib import Path; "
-         "from legvs.records import FolderLock; FolderLock(Path(sys.argv[1])).__enter__(); "
+         "from legvs.records.files import FolderLock; FolderLock(Path(sys.argv[1])).__enter__(); "
          "print('held', flush=True); time.sleep(60)", str(out)],
         env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.PIPE, text=True,
     )  # fmt: skip
@@ -126,7 +128,7 @@ def test_1_atomic_files_keep_the_old_content_when_writing_fails(tmp_path):
         fh.write('{"new": ')
         raise KeyboardInterrupt  # cut while writing
     assert json.loads(f.read_text()) == {"old": 1} and no_temporaries(tmp_path)
-    rows = [{c: 0.0 for c in sweep.COLUMNS} for _ in range(3)]
+    rows = [{c: 0.0 for c in jobs.COLUMNS} for _ in range(3)]
 
     def cut():
         yield rows[0]
@@ -145,7 +147,7 @@ def test_1_atomic_files_keep_the_old_content_when_writing_fails(tmp_path):
 def test_1_a_video_gets_its_name_only_when_finished(tmp_path):
     import cv2
 
-    from legvs.video import H264Writer
+    from legvs.output.video import H264Writer
 
     path = tmp_path / "camera.mp4"
     writer = H264Writer(path, (33, 21), 30.0)  # odd sizes: padded
@@ -231,7 +233,7 @@ def test_2_repeated_cells_run_once(tmp_path, monkeypatch, full_sweep):
 
 # -- 3: rows with empty fields, starts redrawn until the first frame sees the target --------
 def test_3_empty_numbers_read_back_and_summarize(tmp_path):
-    row = {c: "" for c in sweep.COLUMNS}
+    row = {c: "" for c in jobs.COLUMNS}
     row.update(run=2, seed=9, features="legendre", noise_px=0.0, status="target_lost",
                converged=False, iterations=0, message="expected 4 dots, found 11")  # fmt: skip
     for c in ("tx_m", "ty_m", "tz_m", "roll_deg", "pitch_deg", "yaw_deg"):
@@ -245,23 +247,24 @@ def test_3_empty_numbers_read_back_and_summarize(tmp_path):
 
 def test_3_arm_start_hidden_in_its_first_frame_is_redrawn():
     """Run 2 of ``er2 --seed 555``: in view by geometry, but an arm link hides the dots."""
-    from legvs import scenario
+    from legvs.scenario import spec as scenario
 
     sc = scenario.load(ROOT / "scenarios" / "er2.yaml")
-    seed = sweep.run_seed(555, 2)
-    drawn = sweep.draw_start(sc, seed)
-    job = sweep.Job(sc, 2, seed, "legendre", 0.0, *drawn)
-    from legvs.experiment import prepare
+    seed = jobs.run_seed(555, 2)
+    drawn = jobs.draw_start(sc, seed)
+    job = jobs.Job(sc, 2, seed, "legendre", 0.0, *drawn)
+    from legvs.runs.experiment import prepare
 
-    assert not sweep._first_frame_sees_target(prepare(sweep._with_start(sc, *drawn)))
-    seen = sweep._seen_start(job)
+    exp = prepare(jobs.job_scenario(job))
+    assert not jobs._first_frame_sees_target(exp)
+    seen, seen_exp = jobs.seen_start(job, exp)
     assert (seen.translation, seen.rpy_deg) != drawn
-    assert sweep._first_frame_sees_target(prepare(sweep._with_start(sc, seen.translation,
-                                                                    seen.rpy_deg)))  # fmt: skip
-    assert sweep._seen_start(job) == seen  # deterministic: every cell of run 2 agrees
+    assert jobs._first_frame_sees_target(seen_exp)
+    assert jobs._first_frame_sees_target(prepare(jobs.job_scenario(seen)))  # the same start
+    assert jobs.seen_start(job, exp)[0] == seen  # deterministic: every cell of run 2 agrees
     kin = from_mapping(TINY, "tiny")
-    plain = sweep.Job(kin, 0, seed, "legendre", 0.0, *sweep.draw_start(kin, seed))
-    assert sweep._seen_start(plain) == plain  # nothing rendered, nothing redrawn
+    plain = jobs.Job(kin, 0, seed, "legendre", 0.0, *jobs.draw_start(kin, seed))
+    assert jobs.seen_start(plain, prepare(jobs.job_scenario(plain)))[0] == plain  # nothing rendered
 
 
 # -- 4: SIGTERM to a sweep ------------------------------------------------------------------
@@ -292,7 +295,7 @@ def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path, warm):
     wait_for(lambda: all(gone(p) for p in children), timeout=10)
     rows = sweep.read_rows(table)
     assert 2 <= len(rows) < 40 and all(r["status"] != "interrupted" for r in rows)
-    assert not (out / ".legvs.lock").read_text().strip() == ""  # a pid, and no longer held
+    assert not (out / ".legvs.lock").exists()  # released and removed on the way out
     with records.FolderLock(out):
         pass
 
@@ -336,7 +339,8 @@ def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path, warm):
 
 
 def test_5_interrupt_in_start_up_or_plots_leaves_a_marked_record(tmp_path, monkeypatch, capsys):
-    from legvs import experiment, plots
+    from legvs.output import plots
+    from legvs.runs import experiment
 
     path = write_scenario(tmp_path / "tiny.yaml", {**TINY, "output": {"plots": True}})
 
@@ -388,7 +392,7 @@ def test_6_alias_bombs_and_huge_values_give_short_errors(tmp_path, capsys):
     assert cli.main(["validate", str(path)]) == 2
     err = capsys.readouterr().err
     assert "at most 10000 characters" in err and len(err) < 300
-    from legvs.features.protocol import serve
+    from legvs.cli.features_json import serve
 
     class In:
         def read(self):
@@ -398,7 +402,7 @@ def test_6_alias_bombs_and_huge_values_give_short_errors(tmp_path, capsys):
 
 
 def test_7_max_iterations_is_bounded_by_the_record_memory(tmp_path, capsys):
-    from legvs.scenario import MAX_ITERATIONS, RECORD_BUDGET, RECORD_BYTES
+    from legvs.scenario.spec import MAX_ITERATIONS, RECORD_BUDGET, RECORD_BYTES
 
     path = write_scenario(tmp_path / "s.yaml", TINY)
     assert cli.main(["validate", str(path), "--set", "control.max_iterations=1000000000000"]) == 2
@@ -410,7 +414,7 @@ def test_7_max_iterations_is_bounded_by_the_record_memory(tmp_path, capsys):
     # The stated memory per iteration is what a run's record takes (within 2x).
     import tracemalloc
 
-    from legvs import experiment
+    from legvs.runs import experiment
 
     sc = from_mapping({**LONG, "control": {"max_iterations": 1000, "feature_tol": 1e-300}})
     exp = experiment.prepare(sc)
@@ -450,7 +454,7 @@ def test_8_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args):
 
 
 def test_8_features_requests_deep_or_with_a_list_set_exit_2(capsys):
-    from legvs.features.protocol import serve
+    from legvs.cli.features_json import serve
 
     class In:
         def __init__(self, text):
@@ -494,7 +498,7 @@ def test_9_validate_refuses_what_the_run_would(tmp_path, capsys, overrides, key)
 
 
 def test_9_shipped_targets_pass_the_preflight():
-    from legvs import preflight
+    from legvs.runs import preflight
     from legvs.targets import TARGETS, target_kind
 
     for pts in TARGETS.values():
@@ -511,7 +515,7 @@ def test_9_shipped_targets_pass_the_preflight():
 @pytest.mark.parametrize(("plane", "desired"), [([0, 0, -2], [0, 0, 2]), ([0, 0, 0], [0, 0, 2]),
                                                 ([0, 0, 2], [2, 0, 0])])  # fmt: skip
 def test_10_features_refuses_planes_not_in_front(capsys, plane, desired):
-    from legvs.features.protocol import serve
+    from legvs.cli.features_json import serve
 
     sq = [[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]
     req = {"set": "legendre", "points": sq, "plane": plane,
@@ -556,7 +560,8 @@ def test_11_yaml_details_and_names_confined_to_runs(tmp_path, capsys, monkeypatc
 
 def test_5_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(monkeypatch):
     """Numba turns a KeyboardInterrupt landing in a kernel into a SystemError."""
-    from legvs import experiment, signals
+    from legvs.records import signals
+    from legvs.runs import experiment
 
     def loop(*args, **kw):
         with pytest.raises(KeyboardInterrupt):
@@ -573,7 +578,8 @@ def test_5_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(
 
 
 def test_5_an_interrupt_turned_into_an_error_exits_130(tmp_path, capsys, monkeypatch):
-    from legvs import experiment, signals
+    from legvs.records import signals
+    from legvs.runs import experiment
 
     def prepare(*args, **kw):
         with pytest.raises(KeyboardInterrupt):
@@ -590,7 +596,7 @@ def test_5_an_interrupt_turned_into_an_error_exits_130(tmp_path, capsys, monkeyp
 
 
 def test_5_an_interrupted_compare_stops_and_writes_what_ran(tmp_path, monkeypatch):
-    from legvs import experiment
+    from legvs.runs import experiment
 
     def interrupt(*a, **k):
         raise KeyboardInterrupt

@@ -123,7 +123,7 @@ def features_json(req: dict) -> dict:
     import io
     import json
 
-    from legvs.features.protocol import serve
+    from legvs.cli.features_json import serve
 
     out = io.StringIO()
     assert serve(io.StringIO(json.dumps(req)), out) == 0

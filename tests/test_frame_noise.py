@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from legvs.camera import Intrinsics
-from legvs.dense_vision import dense_moments
+from legvs.camera.intrinsics import Intrinsics
 from legvs.errors import InputError, LegvsError, TargetLost
 from legvs.sim.frame_noise import FrameNoise, measurement_window, noisy_moments
+from legvs.vision.dense import dense_moments
 
 INTR = Intrinsics.from_fovy(640, 480, 75.0)
 ENTRIES = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2), (2, 1), (0, 3)]
@@ -69,7 +69,8 @@ def test_zero_noise_is_the_identity_and_bad_sigma_is_refused():
 
 
 def test_free_flying_camera_applies_frame_noise_to_dense_targets_only(tmp_path):
-    from legvs import experiment, scenario
+    from legvs.runs import experiment
+    from legvs.scenario import spec as scenario
 
     root = "scenarios/region.yaml"
     sets = ["backend=kinematic", "noise.frame_sigma=2"]

@@ -1,7 +1,7 @@
 """Every interaction matrix against central finite differences of the real geometry.
 
 The reference moves the camera by ``exp6(+-h e_j)``, re-projects the 3-D points with plain
-numpy (not legvs.geometry) and differentiates the feature values numerically (Richardson
+numpy (not legvs.core.geometry) and differentiates the feature values numerically (Richardson
 extrapolation of central differences). Poses are generic: tilted planes (A, B != 0) and
 rotations up to 40 degrees.
 """

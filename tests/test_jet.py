@@ -1,7 +1,7 @@
 """Jets and the moment transforms against finite differences along random directions.
 
 A jet ``(v, dv)`` is checked by moving its inputs along a line ``x(t) = x0 + t dx`` and
-differentiating the value numerically: every elementary rule (``legvs.jet``) and every
+differentiating the value numerically: every elementary rule (``legvs.core.jet``) and every
 table transform (``legvs.moments.transforms``, ``legendre_transform``) must carry the exact
 derivative, including the terms from a moving centre, angle or scale.
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from legvs import jet
+from legvs.core import jet
 from legvs.moments.geometric import Moments, central_moments, points_moments
 from legvs.moments.legendre import legendre_transform
 from legvs.moments.transforms import about, rotated, scaled

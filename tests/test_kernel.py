@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from legvs.kernel import cache_dir
+from legvs.core.kernel import cache_dir
 
 
 def test_cache_folder_follows_every_source_file(tmp_path, monkeypatch):
@@ -20,7 +20,7 @@ def test_cache_folder_follows_every_source_file(tmp_path, monkeypatch):
 
 
 def test_first_use_is_announced_once(tmp_path, monkeypatch, capsys):
-    from legvs import cli
+    from legvs.cli import main as cli
 
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
@@ -34,7 +34,7 @@ def test_first_use_is_announced_once(tmp_path, monkeypatch, capsys):
 
 def test_the_finite_difference_checks_pass_as_plain_python():
     """``NUMBA_DISABLE_JIT=1`` runs the kernels' source as Python (for reading and stepping
-    through in a debugger, docs/speed.md): the interaction matrices must still match the
+    through in a debugger, reports/speed.md): the interaction matrices must still match the
     geometry in that mode."""
     import os
     import subprocess

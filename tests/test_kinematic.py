@@ -8,11 +8,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from legvs.control import ServoLaw
+from legvs.control.law import ServoLaw
+from legvs.core.geometry import integrate, plane_parameters, transform_points
 from legvs.errors import LegvsError
 from legvs.features import make_feature_set
-from legvs.geometry import integrate, plane_parameters, transform_points
-from legvs.runner import RunConfig, simulate_kinematic
+from legvs.loop.runner import RunConfig, simulate_kinematic
 from legvs.targets import (
     QUADRILATERAL,
     SQUARE,
@@ -116,7 +116,7 @@ def test_record_has_one_row_per_iteration(interaction):
 @pytest.mark.parametrize("sigma", [0.0, 0.5, 2.0])
 def test_image_noise_has_the_requested_standard_deviation(sigma):
     """The free-flying camera's pixel noise: zero-mean, standard deviation sigma [px]."""
-    from legvs.runner import DEFAULT_INTRINSICS
+    from legvs.loop.runner import DEFAULT_INTRINSICS
     from legvs.sim.kinematic import FreeFlyingCamera
 
     tg = PointsTarget(QUADRILATERAL)
@@ -150,7 +150,7 @@ def test_settle_waits_below_the_tolerance_and_gets_closer():
 
 
 def test_settle_time_rule():
-    from legvs.runner import settle_iterations
+    from legvs.loop.runner import settle_iterations
 
     # ln(3) / (0.5 / s) = 2.197 s = 65.9 periods of 1/30 s: the decrease from 3 x floor to floor
     assert settle_iterations(3.0, 0.5, 1 / 30) == 66

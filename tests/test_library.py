@@ -16,8 +16,9 @@ from pathlib import Path
 import pytest
 
 import legvs
-from legvs import cli, scenario
+from legvs.cli import main as cli
 from legvs.errors import InputError
+from legvs.scenario import spec as scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -34,7 +35,7 @@ def run_python(code: str) -> str:
 
 def test_importing_the_command_line_loads_no_simulator_plotting_or_kernels():
     loaded = run_python(
-        "import sys, legvs.cli; from legvs.cli import build_parser; build_parser(); "
+        "import sys, legvs.cli.main; from legvs.cli.main import build_parser; build_parser(); "
         "print(sorted(m for m in ('mujoco', 'cv2', 'matplotlib', 'numba', 'pinocchio') "
         "if m in sys.modules))"
     )
@@ -45,8 +46,8 @@ def test_imports_leave_matplotlib_numba_and_mujoco_settings_alone():
     out = run_python(
         "import os, matplotlib, numba; backend = matplotlib.get_backend(); "
         "rc = dict(matplotlib.rcParams); cache = numba.config.CACHE_DIR; "
-        "import legvs.plots, legvs.moments, legvs.runner, legvs.sim.kinematic, "
-        "legvs.experiment, legvs.sim.arm; "
+        "import legvs.output.plots, legvs.moments, legvs.loop.runner, legvs.sim.kinematic, "
+        "legvs.runs.experiment, legvs.sim.arm; "
         "print(matplotlib.get_backend() == backend, dict(matplotlib.rcParams) == rc, "
         "numba.config.CACHE_DIR == cache, 'MUJOCO_GL' in os.environ)"
     )
@@ -56,7 +57,7 @@ def test_imports_leave_matplotlib_numba_and_mujoco_settings_alone():
 def test_legvs_kernels_are_cached_in_the_package_folder_and_yours_are_not(tmp_path):
     """The package's kernels go to its digest folder; a user's kernel does not."""
     code = (
-        "import numba, legvs.kernel as k; from numba.core import caching\n"
+        "import numba, legvs.core.kernel as k; from numba.core import caching\n"
         "def mine(x):\n    return x + 1\n"
         "loc = [c for c in caching.CacheImpl._locator_classes]\n"
         "print(loc.index(k._PackageCacheLocator) == 1)\n"
@@ -205,7 +206,7 @@ def test_adaptive_gain_keys(gain, path):
 
 
 def test_robot_names_come_from_the_assets_registry():
-    from legvs.assets import ROBOTS
+    from legvs.robot.assets import ROBOTS
 
     assert _field("robot.name").metadata["choices"] == tuple(sorted(ROBOTS))
 
@@ -257,7 +258,7 @@ def test_features_json_accepts_polygon_as_an_alias_of_region():
 
 def test_validating_a_kinematic_scenario_loads_no_mujoco():
     out = run_python(
-        "import sys; from legvs import cli; "
+        "import sys; from legvs.cli import main as cli; "
         f"rc = cli.main(['validate', {str(ROOT / 'scenarios' / 'sim_quad.yaml')!r}]); "
         "print(rc, 'mujoco' in sys.modules, 'cv2' in sys.modules, 'matplotlib' in sys.modules)"
     )

@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from legvs.geometry import pose_error, pose_errors
-from legvs.linalg import condition_numbers, damped_solve
+from legvs.core.geometry import pose_error, pose_errors
+from legvs.core.linalg import condition_numbers, damped_solve
 
 
 @pytest.mark.parametrize("shape", [(6, 6), (9, 6), (6, 4)])

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from legvs.camera import Intrinsics
+from legvs.camera.intrinsics import Intrinsics
 from legvs.errors import InputError
 from legvs.moments import (
     central_moments,

@@ -6,12 +6,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from legvs.assets import robot_description
-from legvs.control import ServoLaw
+from legvs.control.law import ServoLaw
+from legvs.core.geometry import project, transform_points
 from legvs.features import make_feature_set
-from legvs.geometry import project, transform_points
+from legvs.loop.runner import RunConfig, simulate_arm
 from legvs.moments.geometric import central_moments, polygon_moments
-from legvs.runner import RunConfig, simulate_arm
+from legvs.robot.assets import robot_description
 from legvs.sim.models import T_WO_DEFAULT, CameraModel, TargetModel
 from legvs.sim.mujoco import make_eye_in_hand
 from legvs.targets import QUADRILATERAL, PointsTarget, RegionTarget, desired_pose, offset_pose

@@ -20,12 +20,13 @@ def pair():
     from legvs.sim.gl import use_gl
 
     use_gl()
-    from legvs import experiment, scenario
+    from legvs.runs import experiment
+    from legvs.scenario import spec as scenario
 
     exp = experiment.prepare(scenario.load(ROOT / "scenarios" / "region.yaml"), "region.yaml")
     order = exp.features.moment_order()
     tracked, full = exp.plan.build(order), exp.plan.build(order)
-    full.roi = False
+    tracked.roi, full.roi = True, False
     yield tracked, full
     tracked.close()
     full.close()

@@ -1,6 +1,6 @@
 """The code behind published numbers (issue 12, item 16), on hand-made inputs.
 
-``sweep.summarize`` and ``sweep.velocity_noise`` (the noise tables), the sweep's success
+``sweep.summarize`` and ``jobs.velocity_noise`` (the noise tables), the sweep's success
 thresholds, the verdict rules and the exponential deviation of
 ``scripts/reproduce_paper.py`` (claim 1's figures), the ``diverged`` status and
 pose-tolerance convergence, and a run of the shipped ``region.yaml``.
@@ -16,8 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from legvs import cli, experiment, sweep
-from legvs.scenario import from_mapping
+from legvs.cli import main as cli
+from legvs.runs import experiment, jobs, sweep
+from legvs.scenario.spec import from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -62,17 +63,17 @@ def test_velocity_noise_is_the_tail_standard_deviation():
     v[80:, 0] = np.where(np.arange(20) % 2, 0.3, -0.3)  # sd 0.3 in vx over the last 20 %
     v[80:, 4] = np.where(np.arange(20) % 2, 0.4, -0.4)
     v[:80] = 7.0  # the first 80 % are ignored
-    lin, ang = sweep.velocity_noise(v)
+    lin, ang = jobs.velocity_noise(v)
     assert lin == pytest.approx(0.3) and ang == pytest.approx(0.4)
     v[80:, 1] = v[80:, 0]
-    assert sweep.velocity_noise(v)[0] == pytest.approx(0.3 * np.sqrt(2))
-    assert all(np.isnan(sweep.velocity_noise(np.zeros((4, 6)))))
+    assert jobs.velocity_noise(v)[0] == pytest.approx(0.3 * np.sqrt(2))
+    assert all(np.isnan(jobs.velocity_noise(np.zeros((4, 6)))))
 
 
 def test_success_thresholds_decide_converged():
     base = from_mapping({**TINY, "control": {"gain": 2.0, "max_iterations": 60}}, "tiny")
-    job = sweep.Job(base, 0, 1, "legendre", 0.0, (0.02, 0.0, 0.05), (0.0, 0.0, 10.0))
-    free = sweep.run_job(job)
+    job = jobs.Job(base, 0, 1, "legendre", 0.0, (0.02, 0.0, 0.05), (0.0, 0.0, 10.0))
+    free = jobs.run_job(job)
     et, er = free["final_translation_error_m"], free["final_rotation_error_deg"]
     assert free["status"] == "max_iterations" and et > 1e-5
 
@@ -80,7 +81,7 @@ def test_success_thresholds_decide_converged():
         sc = dataclasses.replace(
             base, sweep=dataclasses.replace(base.sweep, success_translation_m=t,
                                             success_rotation_deg=r))  # fmt: skip
-        return sweep.run_job(dataclasses.replace(job, scenario=sc))["converged"]
+        return jobs.run_job(dataclasses.replace(job, scenario=sc))["converged"]
 
     assert with_thresholds(1.01 * et, 1.01 * er) is True  # not converged, but within both
     assert with_thresholds(0.99 * et, 1.01 * er) is False

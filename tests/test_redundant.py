@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from legvs import cli
+from legvs.cli import main as cli
 from legvs.errors import InputError
 from legvs.features import make_feature_set
-from legvs.runner import DEFAULT_INTRINSICS, desired_state
+from legvs.loop.runner import DEFAULT_INTRINSICS, desired_state
 from legvs.targets import QUADRILATERAL, SQUARE, PointsTarget
 
 

@@ -7,8 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from legvs.assets import RobotDescription, robot_description
 from legvs.errors import UnreachableError
+from legvs.robot.assets import RobotDescription, robot_description
 from legvs.sim.models import T_WO_DEFAULT, CameraModel, TargetModel
 from legvs.sim.scene import build_arm_scene, camera_pose
 from legvs.targets import QUADRILATERAL, PointsTarget, desired_pose

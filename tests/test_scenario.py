@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 import yaml
 
-from legvs import cli, scenario
+from legvs.cli import main as cli
 from legvs.errors import InputError
+from legvs.scenario import spec as scenario
 from legvs.sim.kinematic import FreeFlyingCamera
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -226,7 +227,7 @@ def test_view_runs_the_servo_in_mujocos_viewer(tmp_path):
         env = dict(os.environ, DISPLAY=display)
         env.pop("MUJOCO_GL", None)
         res = subprocess.run(
-            [sys.executable, "-m", "legvs.cli", "run", str(ROOT / "scenarios" / "er2.yaml"),
+            [sys.executable, "-m", "legvs.cli.main", "run", str(ROOT / "scenarios" / "er2.yaml"),
              "--view", "--set", "control.max_iterations=20", "--out", str(tmp_path / "run")],
             env=env, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=300,
         )  # fmt: skip

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -10,11 +11,15 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from legvs import cli, experiment, scenario
-from legvs.calibration import Calibration
+from legvs.camera.calibration import Calibration
+from legvs.cli import main as cli
+from legvs.core.geometry import plane_parameters
 from legvs.errors import InputError
-from legvs.geometry import plane_parameters
-from legvs.servo import Servo
+from legvs.real.servo import Servo
+from legvs.runs import experiment
+from legvs.scenario import spec as scenario
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +105,7 @@ def test_servo_step_replays_the_recorded_run(recorded_run):
 
 def test_legvs_detect_replays_the_recorded_s(recorded_run, capsys):
     path, prep, tr, saved, tmp = recorded_run
-    from legvs.calibration import write_opencv
+    from legvs.camera.calibration import write_opencv
 
     cal = tmp / "sim_cam.xml"
     write_opencv(cal, Calibration.from_intrinsics(prep.plan.world.camera.intrinsics))
@@ -156,7 +161,7 @@ def test_servo_status_limits_and_lost_target(tmp_path):
     assert np.array_equal(lost, np.zeros(6)) and servo.trajectory().iterations == 1
     # seen from 0.3 m, closer than the goal, the square comes nearer the border than a
     # margin the goal keeps (170 px of its 177): an's own error already backs the camera
-    # away, the guard's reference an / f^3 (legvs.visibility) backs it away harder
+    # away, the guard's reference an / f^3 (legvs.control.visibility) backs it away harder
     spec = yaml.safe_load(path.read_text())
     spec["control"] |= {"max_linear": None, "max_angular": None}
     v_z = {}
@@ -176,8 +181,8 @@ def test_servo_status_limits_and_lost_target(tmp_path):
 
 def test_cartesian_wiring_of_docs_real_robot():
     """docs/real-robot.md: the tool's twist is T_tool_c.act(v_c); J_c q_dot realizes v_c."""
-    from legvs.assets import robot_description
-    from legvs.robot import Arm
+    from legvs.robot.arm import Arm
+    from legvs.robot.assets import robot_description
 
     T_tool_c = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.array([0.01, 0.05, 0.02]))
     arm = Arm(robot_description("ur5"), T_tool_c)
@@ -191,3 +196,44 @@ def test_cartesian_wiring_of_docs_real_robot():
     assert np.allclose(J_tool @ q_dot, tw_tool.vector, atol=1e-6)
     R, p = T_tool_c.rotation, T_tool_c.translation
     assert np.allclose(tw_tool.linear, R @ v_c[:3] - np.cross(R @ v_c[3:], p))
+
+
+SHIPPED = sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SHIPPED)
+def test_servo_step_reproduces_the_rendered_run_of_every_shipped_scenario(name, tmp_path):
+    """Frames rendered by the MuJoCo backend (as measured: supersampled, full view), replayed
+    through Servo.step with the scenario's own settings, give the run's s and v_c."""
+    path = ROOT / "scenarios" / f"{name}.yaml"
+    overrides = ["backend=mujoco", "control.max_iterations=8", "output.plots=false"]
+    overrides += ["noise.pixel_sigma=0", "noise.frame_sigma=0"]
+    sc = scenario.load(path, overrides)
+    prep = experiment.prepare(sc, str(path))
+    frames: list[tuple[np.ndarray, np.ndarray]] = []
+    goal: dict[str, np.ndarray] = {}
+
+    class Frames:  # an experiment.FrameSink: every measured frame, rendered whole
+        def __init__(self, sim) -> None:
+            self.sim = sim
+            sim.reset(prep.plan.goal)  # the goal as the run teaches it
+            goal["frame"] = sim.render()
+            goal["plane"] = sim.observe(noisy=False).plane
+
+        def add(self, k, obs) -> None:
+            frames.append((self.sim.render(), obs.plane))
+
+        def close(self) -> None:
+            pass
+
+    tr = experiment.simulate(prep, sinks=[Frames])
+    assert tr.iterations >= 2, tr.message
+    cal = Calibration.from_intrinsics(prep.plan.world.camera.intrinsics)
+    servo = Servo.from_scenario(path, calibration=cal, overrides=overrides)
+    servo.teach(goal["frame"], goal["plane"])
+    assert np.allclose(servo.goal.s_star, tr.s_star, rtol=0, atol=1e-9)
+    for k, (frame, plane) in enumerate(frames):
+        v = servo.step(frame, plane=plane)
+        assert np.allclose(servo.last.s, tr.s[k], rtol=0, atol=1e-9), (k, servo.last.s - tr.s[k])
+        assert np.allclose(v, tr.v_c[k], rtol=0, atol=1e-9), (k, v - tr.v_c[k])

@@ -8,17 +8,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from legvs import cli
-from legvs.geometry import transform_points
-from legvs.status import (
-    FALSE_EQUILIBRIUM,
-    classify,
-    equivalent_goals,
-    goal_errors,
-    goal_tolerance,
-    symmetry_order,
-)
+from legvs.cli import main as cli
+from legvs.core.geometry import transform_points
+from legvs.loop.status import FALSE_EQUILIBRIUM, classify, goal_errors, goal_tolerance
+from legvs.sim.base import Backend
+from legvs.sim.kinematic import FreeFlyingCamera
 from legvs.targets import QUADRILATERAL, SQUARE, PointsTarget, desired_pose
+from legvs.targets.poses import equivalent_goals, symmetry_order
 
 
 def test_symmetry_orders():
@@ -56,8 +52,9 @@ def test_square_pose_errors_are_taken_modulo_its_symmetry():
 
 
 def test_classification_rule():
-    tol = goal_tolerance("kinematic")
-    assert tol == (1e-3, 0.1) and goal_tolerance("mujoco", 0.002) == (0.002, 0.5)
+    tol = goal_tolerance(FreeFlyingCamera.goal_tolerance)
+    assert tol == (1e-3, 0.1)
+    assert goal_tolerance(Backend.goal_tolerance, 0.002) == (0.002, 0.5)  # rendered backends
     ok = classify("converged", "converged after 9 iterations", 5e-7, 1e-6, 1e-7, 1e-5, tol)
     assert ok[0] == "converged"
     fe = classify("converged", "converged after 9 iterations", 5e-7, 1e-6, 0.345, 40.2, tol)

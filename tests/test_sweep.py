@@ -10,8 +10,9 @@ import pytest
 import yaml
 from helpers import count_cells
 
-from legvs import cli, sweep
-from legvs.scenario import from_mapping
+from legvs.cli import main as cli
+from legvs.runs import sweep
+from legvs.scenario.spec import from_mapping
 
 SCENARIO = {
     "backend": "kinematic",
@@ -89,7 +90,7 @@ def test_resume_runs_only_the_missing_rows(tmp_path, monkeypatch):
 def test_a_folder_resumes_from_another_checkout_with_the_same_image(tmp_path, monkeypatch):
     import shutil
 
-    from legvs.scenario import load
+    from legvs.scenario.spec import load
 
     root = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenarios"
     sets = ["backend=kinematic", "control.max_iterations=5"]

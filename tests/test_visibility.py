@@ -1,4 +1,4 @@
-"""The visibility guard (legvs.visibility): its geometry, when it acts, and a loss it saves."""
+"""The visibility guard (legvs.control.visibility): its geometry, when it acts, a loss it saves."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from legvs.camera import Intrinsics
+from legvs.camera.intrinsics import Intrinsics
+from legvs.control.visibility import FeatureIndex, VisibilityGuard
 from legvs.errors import InputError
-from legvs.experiment import prepare, simulate
-from legvs.scenario import load
-from legvs.sweep import Job
-from legvs.sweep_batch import eligible
-from legvs.visibility import FeatureIndex, VisibilityGuard
+from legvs.runs.experiment import prepare, simulate
+from legvs.runs.sweep import Job
+from legvs.runs.sweep_batch import eligible
+from legvs.scenario.spec import load
 
 ROOT = Path(__file__).resolve().parents[1]
 CAM = Intrinsics(320.0, 320.0, 320.0, 240.0, 640, 480)
@@ -120,7 +120,7 @@ def test_runs_that_keep_clear_of_the_border_are_bit_identical(name):
 
 
 def test_a_margin_the_goal_image_does_not_keep_is_refused(tmp_path, capsys):
-    from legvs import cli
+    from legvs.cli import main as cli
 
     path = tmp_path / "quad.yaml"
     path.write_text((ROOT / "scenarios" / "sim_quad.yaml").read_text())

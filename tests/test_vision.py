@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from matplotlib.path import Path
 
-from legvs.camera import Intrinsics
+from legvs.camera.intrinsics import Intrinsics
 from legvs.errors import TargetLost
 from legvs.moments.geometric import central_moments, polygon_moments
-from legvs.vision import VisionConfig, detect_dots, detect_region
+from legvs.vision.segment import VisionConfig, detect_dots, detect_region
 
 INTR = Intrinsics.from_fovy(640, 480, 75.0)
 
@@ -90,7 +90,7 @@ def test_frame_noise_has_the_requested_standard_deviation():
     the ink fraction is the Gaussian tail P(n < -19) (levels are floored), which gives sigma."""
     from math import erf, sqrt
 
-    from legvs.vision import ink_mask
+    from legvs.vision.segment import ink_mask
 
     grey = np.full((480, 640, 3), 128, np.uint8)
     assert not ink_mask(grey, VisionConfig(threshold=108)).any()  # sigma = 0: nothing

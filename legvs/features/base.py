@@ -5,7 +5,7 @@ on the desired image (the desired area ``a*`` and depth ``Z*`` of ``a_n``, and a
 resolved automatically from the desired moments) and returns a bound copy;
 :meth:`FeatureSet.evaluate` then maps a moment table and the plane ``(A, B, C)`` to a
 :class:`FeatureValue`. Every ``L_s`` is obtained by the chain rule through
-:mod:`legvs.jet`, never from a hand-copied closed form.
+:mod:`legvs.core.jet`, never from a hand-copied closed form.
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
+from legvs.core.jet import Workspace, atan2, div, lincomb, mul, new_jet, new_rows, rdiv, scale, sqrt
+from legvs.core.kernel import inline_kernel, kernel
 from legvs.errors import DegenerateError, InputError
 from legvs.features.moment_jet import moment_jet, seed
-from legvs.jet import Workspace, atan2, div, lincomb, mul, new_jet, new_rows, rdiv, scale, sqrt
-from legvs.kernel import inline_kernel, kernel
 from legvs.moments.geometric import Moments
 from legvs.moments.transforms import about
 
@@ -112,7 +112,7 @@ class FeatureSet(ABC):
     def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
         """The set's kernel and its trailing arguments: ``kernel(m, dense, plane, a_star,
         z_star, *args)`` is :meth:`_features` (callable from other compiled code, e.g. the
-        batched free-flying loop :mod:`legvs.sim.batched`)."""
+        batched free-flying loop :mod:`legvs.loop.batched`)."""
         raise InputError(f"feature set {self.name!r}: expected a set with a compiled kernel")
 
     def _resolve(self, mj: np.ndarray, dense: bool) -> FeatureSet:
@@ -272,7 +272,7 @@ def position_features(
     below the raw table's; by default one below it) seeded from the raw table and the plane
     (:func:`~legvs.features.moment_jet.seed`); ``mu``: the centred moments; ``xn, yn, an``:
     :func:`normalized_position`, the three features all sets share. ``ws``: an optional
-    :func:`~legvs.jet.workspace` every temporary is taken from.
+    :func:`~legvs.core.jet.workspace` every temporary is taken from.
     """
     mj = seed(m, dense, plane, order, ws)
     xg, yg = centroid(mj, ws)

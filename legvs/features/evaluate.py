@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from legvs.core.linalg import condition_numbers
 from legvs.features.base import FeatureSet, FeatureValue
-from legvs.linalg import condition_numbers
 
 if TYPE_CHECKING:
     from legvs.targets import Target

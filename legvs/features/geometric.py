@@ -37,6 +37,8 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
+from legvs.core.jet import div, mul, power
+from legvs.core.kernel import kernel
 from legvs.errors import DegenerateError, expect
 from legvs.features.base import (
     FeatureSet,
@@ -47,8 +49,6 @@ from legvs.features.base import (
     position_features,
     six_rows,
 )
-from legvs.jet import div, mul, power
-from legvs.kernel import kernel
 
 Invariants = Literal["auto", "pxpy", "sxsy", "points5"]
 INVARIANTS: tuple[str, ...] = ("auto", "pxpy", "sxsy", "points5")

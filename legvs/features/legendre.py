@@ -27,6 +27,19 @@ from typing import ClassVar
 
 import numpy as np
 
+from legvs.core.jet import (
+    Workspace,
+    div,
+    lincomb,
+    mul,
+    new_jet,
+    power,
+    reset,
+    scale,
+    sqrt,
+    workspace,
+)
+from legvs.core.kernel import inline_kernel, kernel
 from legvs.errors import expect
 from legvs.features.base import (
     FeatureSet,
@@ -40,8 +53,6 @@ from legvs.features.base import (
     relative_angle,
     six_rows,
 )
-from legvs.jet import Workspace, div, lincomb, mul, new_jet, power, reset, scale, sqrt, workspace
-from legvs.kernel import inline_kernel, kernel
 from legvs.moments.legendre import legendre_transform
 from legvs.moments.transforms import about, rotated, scaled
 
@@ -121,7 +132,7 @@ def normalized_legendre(
 ) -> np.ndarray:
     """``Lambda_pq`` of ``(xi, eta)`` per unit ``m00`` (see :class:`LegendreFeatures`).
 
-    ``mu``: the centred moments; ``ws``: an optional :func:`~legvs.jet.workspace`.
+    ``mu``: the centred moments; ``ws``: an optional :func:`~legvs.core.jet.workspace`.
     """
     mu = rotated(mu, theta, ws)
     m00 = mj[0, 0]
@@ -221,7 +232,7 @@ LEGENDRE_ROOM = (15, 6, 3)
 
 @kernel
 def legendre_workspace(order4: bool) -> Workspace:
-    """The :func:`~legvs.jet.workspace` of :func:`legendre_features` (:data:`LEGENDRE_ROOM`),
+    """The :func:`~legvs.core.jet.workspace` of :func:`legendre_features` (:data:`LEGENDRE_ROOM`),
     for jets of order 3 (4 with ``theta4``) and six features."""
     jets, tables, pairs = LEGENDRE_ROOM
     return workspace(jets, tables, pairs, 5 if order4 else 4, 6)

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from legvs.jet import Workspace, table
-from legvs.kernel import inline_kernel, kernel
+from legvs.core.jet import Workspace, table
+from legvs.core.kernel import inline_kernel, kernel
 from legvs.moments.geometric import Moments
 from legvs.moments.interaction import interaction_row
 
@@ -26,7 +26,7 @@ def seed(
 
     A set whose formulas read moments up to order ``k`` seeds ``order = k``: the transforms
     keep the total order, so the higher rows would be computed and never read. ``ws``: an
-    optional :func:`~legvs.jet.workspace` the table is taken from.
+    optional :func:`~legvs.core.jet.workspace` the table is taken from.
     """
     n1 = order + 1 if order >= 0 else m.shape[0] - 1
     return _seed(m, dense, plane, table(ws, n1, 7))

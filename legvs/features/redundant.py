@@ -25,10 +25,10 @@ from typing import ClassVar
 
 import numpy as np
 
+from legvs.core.kernel import kernel
 from legvs.errors import expect
 from legvs.features.base import finite_rows
 from legvs.features.legendre import LegendreFeatures, beta_terms, legendre_core
-from legvs.kernel import kernel
 
 
 @kernel

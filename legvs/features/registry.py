@@ -12,8 +12,7 @@ import math
 from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
-from legvs.errors import InputError
-from legvs.schema import quote
+from legvs.errors import InputError, quote
 
 if TYPE_CHECKING:
     from legvs.features.base import FeatureSet

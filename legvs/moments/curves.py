@@ -13,7 +13,7 @@ with ``N`` vertices converges like ``N^-2``. The rule with the even nodes alone 
 nodes) comes for free: ``N`` is doubled until the two agree to the tolerance relative to
 the moment of the absolute integrand, so the returned ``N``-node value is better than the
 tolerance (its error is about the square of the half rule's). The node count reached is
-kept, so a servo loop pays for the adaptation once. ``docs/dense-targets.md`` has the
+kept, so a servo loop pays for the adaptation once. ``reports/dense-targets.md`` has the
 measured convergence and cost.
 """
 
@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from legvs.core.kernel import kernel
 from legvs.errors import DegenerateError, TargetLost, expect
-from legvs.kernel import kernel
 from legvs.moments.geometric import Moments
 from legvs.moments.multipolygon import MultiPolygon
 from legvs.moments.planar import plane_homography

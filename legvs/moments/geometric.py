@@ -1,6 +1,6 @@
 """Geometric moments ``m_pq`` of point sets, polygons and images, and centred moments.
 
-All moments are taken in normalized image coordinates (see :mod:`legvs.camera`). A moment
+All moments are taken in normalized image coordinates (see :mod:`legvs.camera.intrinsics`). A moment
 table of order ``n`` is a ``(n + 1, n + 1)`` array ``M`` with ``M[p, q] = m_pq`` for
 ``p + q <= n`` and zeros elsewhere.
 
@@ -20,9 +20,9 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from legvs.camera import Intrinsics
+from legvs.camera.intrinsics import Intrinsics
+from legvs.core.kernel import kernel
 from legvs.errors import InputError, expect
-from legvs.kernel import kernel
 from legvs.moments.transforms import about, rotated
 
 #: Discrete sums over points, or integrals over a region (dense).

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from legvs.kernel import inline_kernel, kernel
+from legvs.core.kernel import inline_kernel, kernel
 from legvs.moments.geometric import Moments
 
 

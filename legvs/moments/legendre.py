@@ -20,9 +20,9 @@ from math import factorial
 import numpy as np
 import numpy.typing as npt
 
+from legvs.core.jet import Workspace, new_table
+from legvs.core.kernel import inline_kernel, kernel
 from legvs.errors import expect
-from legvs.jet import Workspace, new_table
-from legvs.kernel import inline_kernel, kernel
 
 
 @lru_cache(maxsize=16)
@@ -64,7 +64,7 @@ def legendre_transform(mu: np.ndarray, ws: Workspace | None = None) -> np.ndarra
 
     Linear in ``mu``, so it maps a table of jets (moments with their interaction matrices)
     as it maps a table of values. Entries with ``p + q >= n1`` are zero. ``ws``: an optional
-    :func:`~legvs.jet.workspace` the result is taken from.
+    :func:`~legvs.core.jet.workspace` the result is taken from.
     """
     return _legendre_transform(mu, new_table(ws, mu))
 

@@ -1,6 +1,6 @@
 """Moment tables about another point, rotated or scaled: exact on tables of jets.
 
-Each transform acts on a table ``M[p, q, :]`` whose last axis is a jet (:mod:`legvs.jet`:
+Each transform acts on a table ``M[p, q, :]`` whose last axis is a jet (:mod:`legvs.core.jet`:
 value, then derivatives along the twist), so it maps a moment table and its interaction
 matrix together; a table with a last axis of length 1 is a plain table of values. The
 parameters (centre, angle, scales) are jets too: their own derivatives enter by the
@@ -8,7 +8,7 @@ product rule, so a centre that moves with the image (the centroid) is handled ex
 
 Tables have order ``n = M.shape[0] - 1`` and hold ``m_pq`` for ``p + q <= n`` (zeros
 elsewhere); every transform keeps the total order ``p + q``. Each takes an optional
-:func:`~legvs.jet.workspace` ``ws`` that its result and scratch tables come from.
+:func:`~legvs.core.jet.workspace` ``ws`` that its result and scratch tables come from.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from legvs.jet import Workspace, new_pair, new_table
-from legvs.kernel import inline_kernel, kernel
+from legvs.core.jet import Workspace, new_pair, new_table
+from legvs.core.kernel import inline_kernel, kernel
 
 
 @inline_kernel
@@ -45,7 +45,7 @@ def about(m: np.ndarray, cx: np.ndarray, cy: np.ndarray, ws: Workspace | None = 
     Args:
         m: ``(n + 1, n + 1, k)`` table of jets.
         cx, cy: ``(k,)`` jets of the centre.
-        ws: Optional :func:`~legvs.jet.workspace` the result and scratch come from.
+        ws: Optional :func:`~legvs.core.jet.workspace` the result and scratch come from.
     """
     return _about(m, cx, cy, new_pair(ws, m.shape[0]), new_table(ws, m))
 

@@ -14,13 +14,11 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from legvs.assets import RobotDescription
 from legvs.errors import InputError, UnreachableError
-from legvs.robot import Arm
+from legvs.robot.arm import Arm
+from legvs.robot.assets import RobotDescription
 from legvs.sim.base import BackendPlan
-from legvs.sim.models import ArmDynamics, World
-
-MODES: tuple[str, ...] = ("dynamic", "kinematic")
+from legvs.sim.models import MODES, ArmDynamics, World
 
 
 @dataclass(frozen=True)
@@ -32,7 +30,10 @@ class ArmSettings:
         dynamics: Joint and actuator settings.
         mode: ``dynamic`` (actuated physics) or ``kinematic`` (``q`` integrated exactly).
         threshold: Grey level (or ``"otsu"``) below which a pixel is ink.
-        centroid: Dot centroids ``weighted`` or ``binary`` (:class:`legvs.vision.VisionConfig`).
+        centroid: Dot centroids ``weighted`` or ``binary``
+            (:class:`legvs.vision.segment.VisionConfig`).
+        roi: Track a dense target in a region of interest of each frame
+            (:meth:`legvs.sim.mujoco.EyeInHand.observe`).
     """
 
     robot: RobotDescription
@@ -40,6 +41,7 @@ class ArmSettings:
     mode: str = "dynamic"
     threshold: float | str = 128.0
     centroid: str = "binary"
+    roi: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -68,7 +70,7 @@ class ArmPlan(BackendPlan):
 
     def build(self, order: int):  # -> legvs.sim.mujoco.EyeInHand (imports MuJoCo)
         from legvs.sim.mujoco import make_eye_in_hand
-        from legvs.vision import VisionConfig
+        from legvs.vision.segment import VisionConfig
 
         w, s = self.world, self.settings
         vision = VisionConfig(
@@ -78,7 +80,7 @@ class ArmPlan(BackendPlan):
             centroid_noise_px=w.noise.pixel_sigma,
         )
         return make_eye_in_hand(
-            s.robot, w.camera, w.target, order, s.dynamics, vision, s.mode, w.noise.seed
+            s.robot, w.camera, w.target, order, s.dynamics, vision, s.mode, w.noise.seed, s.roi
         )
 
 

@@ -6,7 +6,7 @@ for backend-specific series; the goal is taught by :meth:`Backend.reset` to the 
 placement and an :meth:`observe` without noise.
 
 A :class:`BackendPlan` is everything needed to build one backend, resolved and checked
-once by :func:`legvs.experiment.prepare` (for the arm: the inverse kinematics of the goal
+once by :func:`legvs.runs.experiment.prepare` (for the arm: the inverse kinematics of the goal
 and start poses). :data:`BACKENDS` maps a scenario's ``backend`` to the function that
 plans it; plans build their backend only when a run starts, so validating a scenario
 never loads a simulator it does not need.
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     import numpy.typing as npt
     import pinocchio as pin
 
-    from legvs.camera import Intrinsics
+    from legvs.camera.intrinsics import Intrinsics
     from legvs.sim.models import World
     from legvs.sim.observation import Observation
 
@@ -40,11 +40,16 @@ class Backend(ABC):
         last_frame: ``(H, W, 3)`` RGB frame of the latest :meth:`observe`, or None for a
             backend that renders nothing.
         goal_xy: Image points at the desired pose, set when the goal is taught (display).
+        goal_tolerance: ``(translation [m], rotation [deg])`` from the goal pose within which
+            a run stopped on its features is at the goal (:func:`legvs.loop.status.classify`):
+            what this backend's measurement can resolve.
     """
 
     intrinsics: Intrinsics
     last_frame: np.ndarray | None = None
     goal_xy: np.ndarray | None = None
+    #: A rendered, segmented frame resolves about 0.5 mm / 0.05 deg at the goal.
+    goal_tolerance: ClassVar[tuple[float, float]] = (5e-3, 0.5)
 
     @property
     @abstractmethod
@@ -66,6 +71,11 @@ class Backend(ABC):
     @abstractmethod
     def step(self, v_c: npt.ArrayLike, dt: float) -> None:
         """Apply the camera twist ``v_c`` [m/s, rad/s] during ``dt`` [s]."""
+
+    def goal_poses(self, T_wc_star: pin.SE3) -> np.ndarray:
+        """``(G, 4, 4)`` the goal pose and the poses that see the same image (a target with a
+        rotational symmetry, :func:`legvs.targets.poses.equivalent_goals`), world frame."""
+        return T_wc_star.homogeneous[None].copy()
 
     def record(self) -> dict[str, np.ndarray]:
         """Backend-specific values recorded each iteration (e.g. joint positions)."""

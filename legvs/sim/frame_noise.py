@@ -2,7 +2,7 @@
 
 A rendered frame of a printed target is ``I = G (1 - d) + eps`` over the pixels, ``d`` each
 pixel's ink darkness, ``G`` the plate white (:data:`PLATE_WHITE` grey levels) and ``eps``
-i.i.d. ``N(0, sigma^2)`` frame noise. :func:`legvs.dense_vision.dense_moments` weighs each
+i.i.d. ``N(0, sigma^2)`` frame noise. :func:`legvs.vision.dense.dense_moments` weighs each
 pixel of a window by ``w = (G_hat - I) / G_hat``, ``G_hat = G + delta`` the median of the
 window's border ring, and integrates over each pixel's footprint:
 
@@ -20,7 +20,7 @@ n_ring)`` (asymptotic variance of a median; drawn independent of ``N``: the ring
 per cent of the window's pixels).
 
 The free-flying camera takes ``m`` as the exact moments of the printed shape (an ideal
-area-sampling camera, up to its own pixelization error: ``docs/dense-targets.md``), and the
+area-sampling camera, up to its own pixelization error: ``reports/dense-targets.md``), and the
 window as the one ``dense_moments`` finds: the bounding box of the projected ink, grown by
 the box blur's reach and the margin. Frames are real-valued (no 8-bit rounding; for
 ``sigma >= 0.5`` grey levels rounding adds about ``1/12`` grey level² to the variance).
@@ -35,14 +35,11 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from legvs.camera import Intrinsics
-from legvs.dense_vision import BLUR_PX, DenseConfig
+from legvs.camera.intrinsics import Intrinsics
 from legvs.errors import TargetLost, expect
 from legvs.moments.geometric import Moments, pixel_integrals, triangle_mask
-
-#: Grey level of the printed plate's white in rendered frames (``legvs.sim.texture`` renders
-#: it so) and in the frames this module models.
-PLATE_WHITE = 240.0
+from legvs.targets.printing import PLATE_WHITE
+from legvs.vision.dense import BLUR_PX, DenseConfig
 
 #: Pixels the window of ``dense_moments`` reaches beyond the ink: half its box blur (2 px,
 #: where the ink is dark enough to cross the detection level) plus its margin (4 px).

@@ -2,9 +2,11 @@
 
 MuJoCo reads ``MUJOCO_GL`` once, when it is first imported. Headless off-screen rendering
 works with ``egl`` (Mesa's llvmpipe on a machine without a GPU); the interactive viewer
-needs ``glfw`` (an EGL context in the same process breaks its window's buffer swaps). The
-command line calls :func:`use_gl`; a program of yours calls it (or sets the variable)
-before it builds an eye-in-hand backend.
+needs ``glfw`` (an EGL context in the same process breaks its window's buffer swaps).
+legvs loads MuJoCo with ``egl`` unless ``MUJOCO_GL`` is set (or MuJoCo is loaded already,
+:mod:`legvs.core.mj`);
+a program that wants another platform calls :func:`use_gl` (or sets the variable) before it
+builds an eye-in-hand backend.
 """
 
 from __future__ import annotations

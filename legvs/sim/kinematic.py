@@ -16,14 +16,15 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from legvs.camera import Intrinsics, pixels_inside
+from legvs.camera.intrinsics import Intrinsics, pixels_inside
+from legvs.core.geometry import integrate, inverse_pose, perspective, plane_of, rigid_transform
+from legvs.core.kernel import kernel
 from legvs.errors import TargetLost, expect
-from legvs.geometry import integrate, inverse_pose, perspective, plane_of, rigid_transform
-from legvs.kernel import kernel
 from legvs.sim.base import Backend, BackendPlan
 from legvs.sim.models import World
 from legvs.sim.observation import Observation
 from legvs.targets import Target
+from legvs.targets.poses import equivalent_goals
 
 
 @kernel
@@ -32,9 +33,9 @@ def view(
 ) -> tuple[np.ndarray, np.ndarray, float, float, bool]:
     """Image of world points seen from ``H_cw``: ``(xy, plane, d, z_min, in_view)``.
 
-    One compiled call chaining :func:`~legvs.geometry.rigid_transform`,
-    :func:`~legvs.geometry.perspective`, :func:`~legvs.camera.pixels_inside` and
-    :func:`~legvs.geometry.plane_of` (``d``: distance from the camera to the plane).
+    One compiled call chaining :func:`~legvs.core.geometry.rigid_transform`,
+    :func:`~legvs.core.geometry.perspective`, :func:`~legvs.camera.intrinsics.pixels_inside` and
+    :func:`~legvs.core.geometry.plane_of` (``d``: distance from the camera to the plane).
     """
     xy, z_min = perspective(rigid_transform(H_cw, p_w))
     plane, d = plane_of(H_cw)
@@ -57,6 +58,10 @@ class FreeFlyingCamera(Backend):
             to its moments as the measurement of a noisy frame would see it
             (:mod:`legvs.sim.frame_noise`), 0 for none.
     """
+
+    #: Exact geometry: ``|s - s*| < 1e-6`` leaves about 1e-7 m at the goal (up to about
+    #: 4e-5 m where ``L*`` is weakly conditioned), far below these.
+    goal_tolerance = (1e-3, 0.1)
 
     def __init__(
         self,
@@ -95,6 +100,9 @@ class FreeFlyingCamera(Backend):
     def T_wc(self) -> pin.SE3:
         """Camera pose in the target (world) frame."""
         return self._T_wc
+
+    def goal_poses(self, T_wc_star: pin.SE3) -> np.ndarray:
+        return equivalent_goals(T_wc_star, self.target.points)
 
     def reset(self, placement: pin.SE3) -> None:
         """Put the camera at the pose ``placement`` (target frame)."""

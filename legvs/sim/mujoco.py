@@ -3,16 +3,17 @@
 One :class:`EyeInHand` owns the MuJoCo data and one off-screen renderer (created once and
 reused). Each control period it
 
-* :meth:`observe`: renders the hand camera, segments the target (:mod:`legvs.vision`) and
+* :meth:`observe`: renders the hand camera, segments the target (:mod:`legvs.vision.segment`) and
   returns its moments, with the plane parameters ``(A, B, C)`` from the simulated poses.
   A dense target is tracked in a region of interest: after a full frame, only the
   previous window, grown by a margin, is rendered (:func:`render_window`,
   the same pixels as the full frame's crop), with a full frame again whenever the
   target leaves it (:meth:`EyeInHand.observe`);
-* :meth:`step`: maps the camera twist to joint velocities (:meth:`legvs.robot.Arm.joint_velocities`)
-  and either simulates the arm's dynamics for the period (``dynamic``: velocity actuators,
-  gravity compensated, ``dt / timestep`` physics steps) or integrates ``q`` exactly
-  (``kinematic``: ``q += q_dot dt``, then ``mj_forward``).
+* :meth:`step`: maps the camera twist to joint velocities
+  (:meth:`legvs.robot.arm.Arm.joint_velocities`) and either simulates the arm's dynamics
+  for the period (``dynamic``: velocity actuators, gravity compensated, ``dt / timestep``
+  physics steps) or integrates ``q`` exactly (``kinematic``: ``q += q_dot dt``, then
+  ``mj_forward``).
 """
 
 from __future__ import annotations
@@ -21,29 +22,29 @@ import dataclasses
 import itertools
 from functools import lru_cache
 
-import mujoco
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from legvs.assets import RobotDescription
-from legvs.dense_vision import BLUR_PX
+from legvs.core.geometry import plane_parameters
+from legvs.core.mj import mujoco
 from legvs.errors import TargetLost, expect
-from legvs.geometry import plane_parameters
-from legvs.robot import Arm
-from legvs.sim.arm import MODES
+from legvs.robot.arm import Arm
+from legvs.robot.assets import RobotDescription
 from legvs.sim.base import Backend
-from legvs.sim.models import ArmDynamics, CameraModel, TargetModel
+from legvs.sim.models import MODES, ArmDynamics, CameraModel, TargetModel
 from legvs.sim.observation import Observation
 from legvs.sim.scene import Scene, build_arm_scene, camera_pose
-from legvs.vision import Detection, VisionConfig, area_resize
+from legvs.targets.poses import equivalent_goals
+from legvs.vision.dense import BLUR_PX
+from legvs.vision.segment import Detection, VisionConfig, area_resize
 
 #: Growth of the tracked window on each side [pixel], for the target's motion in a period
 #: (plus ``ROI_GROWTH`` of its size, for motions toward the target).
 ROI_MARGIN_PX = 8
 ROI_GROWTH = 0.0625
 #: Width of the region of interest's inner border band that must be plate [pixel]: the
-#: reach of the dark test's box blur plus one pixel (:func:`legvs.dense_vision.dense_moments`).
+#: reach of the dark test's box blur plus one pixel (:func:`legvs.vision.dense.dense_moments`).
 ROI_BAND_PX = BLUR_PX // 2 + 1
 
 Window = tuple[int, int, int, int]
@@ -148,7 +149,7 @@ class EyeInHand(Backend):
         vision: VisionConfig | None = None,
         mode: str = "dynamic",
         seed: int = 0,
-        roi: bool = True,
+        roi: bool = False,
     ) -> None:
         expect(mode in MODES, "robot.mode", f"one of {MODES}", mode)
         self.scene = scene
@@ -242,7 +243,7 @@ class EyeInHand(Backend):
         A dense target is measured in the region of interest of the previous frame when it
         lies inside (:meth:`_observe_roi`), else in a full frame (the first after
         :meth:`reset`, and whenever the target leaves the region); the next region is the
-        window found (:class:`legvs.dense_vision.DenseDetection`) grown on each side by
+        window found (:class:`legvs.vision.dense.DenseDetection`) grown on each side by
         :data:`ROI_MARGIN_PX` plus :data:`ROI_GROWTH` of its width or height, within the
         frame.
 
@@ -283,7 +284,7 @@ class EyeInHand(Backend):
         Only dark things wholly outside the region are not seen (the full frame would join
         them to the window).
         """
-        from legvs.dense_vision import DenseConfig  # dense targets only
+        from legvs.vision.dense import DenseConfig  # dense targets only
 
         x0, y0, x1, y1 = roi = self._roi  # type: ignore[misc]
         frame = self.render(window=roi)
@@ -296,7 +297,7 @@ class EyeInHand(Backend):
         crop = self.intrinsics.crop(x0, y0, x1, y1)
         try:
             det = self.target.target.measure(  # type: ignore[call-arg]
-                frame, crop, self.order, self._config(noisy), self._rng, white
+                frame, crop, self.order, self._config(noisy), self._rng, white0=white
             )
         except TargetLost:
             return None
@@ -347,6 +348,9 @@ class EyeInHand(Backend):
         mujoco.mj_step(m, d, nstep=n_sub)
         mujoco.mj_forward(m, d)  # camera pose and sensors at the new state, for rendering
 
+    def goal_poses(self, T_wc_star: pin.SE3) -> np.ndarray:
+        return equivalent_goals(T_wc_star, self.target.target.points, self.target.T_wo)
+
     def record(self) -> dict[str, np.ndarray]:
         """Per-iteration extras for the trajectory: joint positions, velocities, commands."""
         return {"q": self.q, "q_dot": self.q_dot, "q_dot_cmd": self._last_q_dot.copy()}
@@ -365,7 +369,8 @@ def make_eye_in_hand(
     vision: VisionConfig | None = None,
     mode: str = "dynamic",
     seed: int = 0,
+    roi: bool = False,
 ) -> EyeInHand:
     """Build the scene and the matching Pinocchio arm, and return the backend."""
     scene, arm = build_arm_scene(robot, camera, target, dynamics)
-    return EyeInHand(scene, arm, camera, target, order, vision, mode, seed)
+    return EyeInHand(scene, arm, camera, target, order, vision, mode, seed, roi)

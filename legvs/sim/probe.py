@@ -2,7 +2,7 @@
 
 For measuring what the rendered frames give (accuracy, continuity, cost) without the arm:
 ``models/scene.xml`` (lights, floor, pedestal), one target built by a hook
-(:func:`legvs.sim.texture.textured_target`, or the default black geometry) and a world
+(:func:`legvs.targets.printing.textured_target`, or the default black geometry) and a world
 camera moved by setting its pose in the compiled model.
 """
 
@@ -10,11 +10,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
-from legvs.camera import R_MUJOCO_VISION, Intrinsics
+from legvs.camera.intrinsics import R_MUJOCO_VISION, Intrinsics
+from legvs.core.mj import mujoco
 from legvs.sim.models import TargetModel
 from legvs.sim.scene import _add_target, scene_file
 

@@ -3,12 +3,12 @@
 Built with MuJoCo's model-editing API (:class:`mujoco.MjSpec`):
 
 1. ``models/scene.xml`` (floor, lights, pedestal, ``robot_mount`` site, fast visuals);
-2. the arm compiled from example-robot-data's URDF (:func:`legvs.assets.urdf_for_mujoco`),
+2. the arm compiled from example-robot-data's URDF (:func:`legvs.robot.assets.urdf_for_mujoco`),
    attached at ``robot_mount``, with armature, damping, gravity compensation and one
    velocity actuator per joint set explicitly (:class:`ArmDynamics`);
 3. ``models/camera.xml`` attached to the tool frame through the hand-eye transform, its
-   MuJoCo frame turned by :data:`legvs.camera.R_MUJOCO_VISION` so that the vision frame is
-   ``T_tool_c``;
+   MuJoCo frame turned by :data:`legvs.camera.intrinsics.R_MUJOCO_VISION` so that the vision
+   frame is ``T_tool_c``;
 4. the target (:class:`~legvs.sim.models.TargetModel`): a white plate, on which the
    target's kind draws itself (:meth:`legvs.targets.Target.add_to_scene`).
 """
@@ -20,14 +20,14 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
-from legvs.assets import RobotDescription, urdf_for_mujoco
-from legvs.camera import R_MUJOCO_VISION
+from legvs.camera.intrinsics import R_MUJOCO_VISION
+from legvs.core.mj import mujoco
 from legvs.errors import InputError
-from legvs.robot import Arm
+from legvs.robot.arm import Arm
+from legvs.robot.assets import RobotDescription, urdf_for_mujoco
 from legvs.sim.models import ArmDynamics, CameraModel, TargetModel
 
 
@@ -126,7 +126,7 @@ def build_scene(
         camera: Camera and hand-eye transform.
         target: The target and its pose.
         dynamics: Joint and actuator settings.
-        joint_names: The joints that move (the tool's chain, as in :class:`legvs.robot.Arm`);
+        joint_names: The joints that move (the tool's chain, as in :class:`legvs.robot.arm.Arm`);
             the URDF's other joints are removed, welding their bodies.
         kv: Velocity-servo gain of each [N m s/rad].
         effort_limits, velocity_limits: Per joint, from the URDF (actuator force and control

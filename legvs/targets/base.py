@@ -27,8 +27,9 @@ from legvs.errors import expect
 from legvs.moments.geometric import Moments
 
 if TYPE_CHECKING:
-    from legvs.camera import Intrinsics
-    from legvs.vision import Detection, VisionConfig
+    from legvs.camera.calibration import Calibration
+    from legvs.camera.intrinsics import Intrinsics
+    from legvs.vision.segment import Detection, VisionConfig
 
 
 @dataclass(frozen=True)
@@ -75,7 +76,7 @@ class Target(ABC):
 
         Args:
             points: ``(N, 2)`` points [m].
-            spec: :class:`legvs.scenario.TargetSpec`.
+            spec: :class:`legvs.scenario.spec.TargetSpec`.
         """
         return cls(np.asarray(points, dtype=float))
 
@@ -115,8 +116,23 @@ class Target(ABC):
         order: int,
         config: VisionConfig,
         rng: np.random.Generator | None = None,
+        lens: Calibration | None = None,
     ) -> Detection:
         """Find the target in a frame and return its measured moments up to ``order``.
+
+        This is the one measurement of a frame: the rendered arm's and a real camera's
+        (:class:`legvs.real.servo.Servo`) alike.
+
+        Args:
+            rgb: ``(H, W, 3)`` RGB or ``(H, W)`` grey frame, at the camera's resolution or an
+                integer multiple of it (a supersampled render, area-averaged first).
+            intrinsics: The camera's (ideal pinhole) intrinsics.
+            order: Highest moment order.
+            config: Segmentation settings, and the noise a simulation adds.
+            rng: The noise's generator (simulations).
+            lens: A calibrated camera's lens: image points are undistorted through it, a
+                dense frame is remapped to its ideal pinhole first; None (or no distortion)
+                for an ideal pinhole.
 
         Raises:
             TargetLost: when the target is not found whole inside the frame.

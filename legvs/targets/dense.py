@@ -8,10 +8,10 @@ four or more points of a curve or of the printed image, whose images fix the hom
 of the plane (:func:`~legvs.moments.planar.fit_homography`), from which the moments
 follow exactly.
 
-In MuJoCo the shape is printed as a texture on the plate (:mod:`legvs.sim.texture`: the
+In MuJoCo the shape is printed as a texture on the plate (:mod:`legvs.targets.printing`: the
 renderer area-filters it, so its edges move continuously under sub-pixel motion), and a
-frame is measured by grey-level moments (:mod:`legvs.dense_vision`), optionally rendered
-``k`` times larger and area-averaged. The choice and its accuracy: ``docs/dense-targets.md``.
+frame is measured by grey-level moments (:mod:`legvs.vision.dense`), optionally rendered
+``k`` times larger and area-averaged. The choice and its accuracy: ``reports/dense-targets.md``.
 """
 
 from __future__ import annotations
@@ -31,9 +31,10 @@ from legvs.moments.raster import RasterTarget
 from legvs.targets.base import Target
 
 if TYPE_CHECKING:
-    from legvs.camera import Intrinsics
-    from legvs.sim.texture import PlateTexture
-    from legvs.vision import Detection, VisionConfig
+    from legvs.camera.calibration import Calibration
+    from legvs.camera.intrinsics import Intrinsics
+    from legvs.targets.printing import PlateTexture
+    from legvs.vision.segment import Detection, VisionConfig
 
 Shape = MultiPolygon | ClosedCurve | RasterTarget
 
@@ -120,7 +121,7 @@ class DenseTarget(Target):
     @functools.cached_property
     def texture(self) -> PlateTexture:
         """The printed texture (rasterized once)."""
-        from legvs.sim.texture import rasterize
+        from legvs.targets.printing import rasterize
 
         return rasterize(self.shape, self.texel)  # type: ignore[arg-type]
 
@@ -130,7 +131,7 @@ class DenseTarget(Target):
 
     def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
         """The texture on a quad at ``z_o = 0``; the plate takes the same emissive white."""
-        from legvs.sim.texture import add_texture_quad
+        from legvs.targets.printing import add_texture_quad
 
         add_texture_quad(spec, body, self.texture, plate=spec.geom("plate"))
 
@@ -141,16 +142,20 @@ class DenseTarget(Target):
         order: int,
         config: VisionConfig,
         rng: np.random.Generator | None = None,
+        lens: Calibration | None = None,
         white0: float | None = None,
     ) -> Detection:
         """Grey-level moments of the frame (rendered ``k`` times larger when supersampled);
-        ``white0`` the plate white of the dark test when known (:func:`dense_moments`)."""
-        from legvs.dense_vision import DenseConfig, area_downsample, dense_moments, grey_levels
-        from legvs.vision import Detection
+        ``lens`` remaps it to the ideal pinhole first (a calibrated camera), ``white0`` is the
+        plate white of the dark test when known (:func:`dense_moments`)."""
+        from legvs.vision.dense import DenseConfig, area_downsample, dense_moments, grey_levels
+        from legvs.vision.segment import Detection
 
         img = np.asarray(rgb)
         k = max(1, img.shape[1] // intrinsics.width)
         grey = area_downsample(grey_levels(img), k)
+        if lens is not None:
+            grey = lens.undistort_image(grey)
         det = dense_moments(
             grey,
             intrinsics,
@@ -164,4 +169,5 @@ class DenseTarget(Target):
         u0, v0, u1, v1 = det.window
         mask = np.zeros(grey.shape, bool)
         mask[v0:v1, u0:u1] = True
-        return Detection(intrinsics.to_pixels(xy), xy, det.moments, mask)
+        uv = intrinsics.to_pixels(xy) if lens is None else lens.distort_points(xy)
+        return Detection(uv, xy, det.moments, mask)

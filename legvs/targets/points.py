@@ -13,8 +13,9 @@ from legvs.moments.geometric import Moments, points_moments
 from legvs.targets.base import Target
 
 if TYPE_CHECKING:
-    from legvs.camera import Intrinsics
-    from legvs.vision import Detection, VisionConfig
+    from legvs.camera.calibration import Calibration
+    from legvs.camera.intrinsics import Intrinsics
+    from legvs.vision.segment import Detection, VisionConfig
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,7 @@ class PointsTarget(Target):
 
     def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
         """One thin black cylinder per dot."""
-        import mujoco
+        from legvs.core.mj import mujoco
 
         h = ink_half_thickness
         for k, (x, y) in enumerate(self.points):
@@ -73,8 +74,10 @@ class PointsTarget(Target):
         order: int,
         config: VisionConfig,
         rng: np.random.Generator | None = None,
+        lens: Calibration | None = None,
     ) -> Detection:
-        """Segment the dots and take the discrete moments of their sub-pixel centroids."""
-        from legvs.vision import detect_dots
+        """Segment the dots and take the discrete moments of their sub-pixel centroids
+        (undistorted through ``lens``: centroids are measured in the frame as captured)."""
+        from legvs.vision.segment import detect_dots
 
-        return detect_dots(rgb, len(self.points), intrinsics, order, config, rng)
+        return detect_dots(rgb, len(self.points), intrinsics, order, config, rng, lens)

@@ -1,6 +1,9 @@
-"""Camera poses relative to a target: the desired pose and offsets from it."""
+"""Camera poses relative to a target: the desired pose, offsets from it, and the goal poses
+that see the same image (a target with a rotational symmetry)."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import numpy.typing as npt
@@ -35,3 +38,52 @@ def offset_pose(
     R = pin.rpy.rpyToMatrix(*np.radians(np.asarray(rotation_rpy_deg, dtype=float)))
     T = T_wp * pin.SE3(R, np.zeros(3)) * T_wp.inverse() * T_wc_star
     return T * pin.SE3(np.eye(3), np.asarray(translation, dtype=float))
+
+
+def symmetry_order(points: npt.ArrayLike, max_order: int = 8, tol: float = 1e-9) -> int:
+    """Largest ``k <= max_order`` such that turning the planar target by ``2 pi / k`` about
+    its centroid maps it onto itself (1: no rotational symmetry).
+
+    Args:
+        points: ``(N, 2)`` target points or polygon vertices [m].
+        tol: Match tolerance relative to the target's size.
+    """
+    p = np.asarray(points, dtype=float)
+    c = p.mean(axis=0)
+    q = p - c
+    size = max(float(np.abs(q).max()), 1e-300)
+    for k in range(max_order, 1, -1):
+        a = 2.0 * math.pi / k
+        R = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+        turned = q @ R.T
+        d = np.linalg.norm(turned[:, None, :] - q[None, :, :], axis=-1)
+        if np.all(d.min(axis=1) < tol * size) and np.all(d.min(axis=0) < tol * size):
+            return k
+    return 1
+
+
+def equivalent_goals(
+    T_wc_star: pin.SE3, points: npt.ArrayLike, T_wo: pin.SE3 | None = None
+) -> np.ndarray:
+    """Goal poses that see the same image as ``T_wc_star``: ``(k, 4, 4)``, the first one
+    ``T_wc_star`` itself.
+
+    With ``k = symmetry_order(points)`` and ``S_j`` the rotation by ``2 pi j / k`` about the
+    target's normal through its centroid (of the points, which is the symmetry centre),
+    expressed in the world, ``S_j T_wc_star`` sees ``S_j^-1 P = P``.
+
+    Args:
+        T_wc_star: The desired camera pose in the world.
+        points: ``(N, 2)`` target points on the plane ``z_o = 0`` of the target frame [m].
+        T_wo: Target frame in the world (default: the world frame).
+    """
+    p = np.asarray(points, dtype=float)
+    k = symmetry_order(p)
+    c = np.r_[p.mean(axis=0), 0.0]
+    T_wo = pin.SE3.Identity() if T_wo is None else T_wo
+    goals = []
+    for j in range(k):
+        a = 2.0 * math.pi * j / k
+        turn = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, a), c - pin.rpy.rpyToMatrix(0.0, 0.0, a) @ c)
+        goals.append((T_wo * turn * T_wo.inverse() * T_wc_star).homogeneous)
+    return np.ascontiguousarray(goals)

@@ -2,7 +2,7 @@
 
 No threshold and no segmentation: a texel of grey level ``g`` in ``[0, 1]`` (white = 1)
 weighs ``1 - g``, the plate's uniform white is the zero level, and the moments are those of
-the weight density (``docs/dense-targets.md``).
+the weight density (``reports/dense-targets.md``).
 """
 
 from __future__ import annotations

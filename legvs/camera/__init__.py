@@ -1,0 +1,2 @@
+"""The camera: pinhole intrinsics (normalized <-> pixel coordinates) and calibration
+files with their lens undistortion."""

@@ -1,0 +1,1 @@
+"""The ``legvs`` command line: the parser, its sub-commands and the console."""

@@ -1,0 +1,73 @@
+"""``legvs basin FILE``: basins of attraction (:mod:`legvs.runs.basin`) from the command line."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from legvs.cli.console import Progress
+from legvs.runs import basin
+
+
+def cmd_basin(args: argparse.Namespace) -> int:
+    """``legvs basin FILE``: exit 0 when the map is complete."""
+    from legvs.runs import experiment
+    from legvs.scenario.spec import load
+
+    sc = load(args.file, args.set)
+    experiment.prepare(sc, args.file)
+    names = [n.strip() for n in args.features.split(",") if n.strip()]
+    slices = tuple(s.strip() for s in args.slices.split(",") if s.strip())
+    plan = basin.BasinPlan(slices, args.grid, args.rings, args.ring_runs, args.scale, args.seed)
+    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-basin"
+    bar = Progress(f"basin {sc.name}")
+    try:
+        basin.run_basin(
+            sc, out, names, plan, args.workers, args.executor, args.scheduler,
+            lambda k, n: bar(k - 1, max(n, 1), 0.0),
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        bar.done()
+        print(f"legvs basin: interrupted; run the same command again to resume ({out})")
+        return 130
+    bar.done()
+    print((out / "summary.md").read_text())
+    print(f"written    {out}/ (basin.csv, basin-*.png, rings.png, summary.md, summary.json)")
+    return 0
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register ``legvs basin`` on the CLI's subparsers."""
+
+    p = subparsers.add_parser(
+        "basin",
+        help="basins of attraction: status heat maps over 2-D slices and rings of starts",
+        description="Map where each feature set reaches the goal pose (free-flying camera, "
+        "noise-free): a GRID x GRID lattice over each slice of two start offsets "
+        f"({', '.join(basin.AXES)}; the others 0), and RING_RUNS random starts at each of RINGS "
+        "radii. Axes span +-SCALE x the scenario's sweep ranges. Writes basin.csv (resumable: "
+        "rerun the same command), basin-*.png, rings.png, summary.md/json. See docs/basin.md.",
+    )
+    p.add_argument("file", help="scenario YAML file (kinematic backend)")
+    p.add_argument("--features", default="legendre,geometric", help="comma-separated sets")
+    p.add_argument("--slices", default=",".join(basin.DEFAULT_SLICES), help="e.g. tx:pitch,tz:yaw")
+    p.add_argument("--grid", type=int, default=21, help="cells per slice axis")
+    p.add_argument("--rings", type=int, default=10, help="radii (0: none)")
+    p.add_argument("--ring-runs", type=int, default=50, help="random starts per radius")
+    p.add_argument("--scale", type=float, default=1.0, help="half-width in sweep ranges")
+    p.add_argument("--seed", type=int, default=0, help="seed of the ring starts")
+    p.add_argument("--workers", type=int, default=2, help="parallel workers")
+    p.add_argument(
+        "--executor", default="processes", choices=list(basin.EXECUTORS), help="where runs execute"
+    )
+    p.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
+    p.add_argument("--out", help="output directory (default runs/<scenario>-basin)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a scenario value (YAML syntax); repeatable",
+    )
+    p.set_defaults(func=cmd_basin)

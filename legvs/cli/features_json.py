@@ -1,0 +1,178 @@
+"""The JSON protocol of ``legvs features --json`` (``docs/features-cli.md``).
+
+A request ``{set, kind, points, plane, desired: {points, plane, z}, options}`` names a
+feature set, a target kind whose moments follow from image points (``points``: discrete
+moments; ``region``: the polygon's interior, ``polygon`` accepted as an alias), the current
+image points and plane ``(A, B, C)``, and the desired ones; the response holds
+``{names, s, s_star, error, L, L_star, warnings}``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import warnings
+
+import numpy as np
+
+from legvs.errors import LegvsError, quote
+from legvs.features.evaluate import SingularInteractionWarning, evaluate_pair
+from legvs.features.registry import FEATURE_SETS, make_feature_set
+from legvs.scenario.schema import MAX_ITEMS
+from legvs.targets import KIND_ALIASES, target_kind
+
+#: Kinds whose moments are a function of the image points alone.
+REQUEST_KINDS: tuple[str, ...] = ("points", "region")
+
+
+class RequestError(LegvsError):
+    """A malformed ``legvs features`` request."""
+
+
+#: Most points in one request (the schema's list bound).
+MAX_POINTS = MAX_ITEMS
+
+
+def _numbers(obj: object) -> np.ndarray | None:
+    """A nested list of JSON numbers (no booleans, no strings) as an array, else None."""
+
+    def ok(v: object) -> bool:
+        if isinstance(v, list):
+            return len(v) <= MAX_POINTS and all(ok(x) for x in v)
+        return isinstance(v, int | float) and not isinstance(v, bool)
+
+    try:
+        if not ok(obj):
+            return None
+    except RecursionError:
+        return None
+    try:
+        return np.asarray(obj, dtype=float)
+    except (TypeError, ValueError):  # ragged
+        return None
+
+
+def _points(obj: object, field: str, n_min: int) -> np.ndarray:
+    a = _numbers(obj)
+    if a is None or a.ndim != 2 or a.shape[1] != 2 or len(a) < n_min:
+        raise RequestError(
+            f"{field}: expected at least {n_min} (at most {MAX_POINTS}) [x, y] pairs of "
+            f"numbers, got {quote(obj)}"
+        )
+    if not np.all(np.isfinite(a)):
+        raise RequestError(f"{field}: expected finite coordinates, got {quote(obj)}")
+    return a
+
+
+def _plane(obj: object, field: str) -> np.ndarray:
+    a = _numbers(obj)
+    if a is None or a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise RequestError(f"{field}: expected [A, B, C] (3 finite numbers), got {quote(obj)}")
+    return a
+
+
+def _check_plane(plane: np.ndarray, xy: np.ndarray, field: str) -> None:
+    """The plane ``1/Z = A x + B y + C`` must be in front of the camera at every point.
+
+    ``1/Z <= 0`` is a plane behind the camera (or seen edge-on), ``1/Z = 0`` one at
+    infinity: depths, and hence the interaction matrix, are undefined there.
+    """
+    inv_z = xy @ plane[:2] + plane[2]
+    if not np.all(inv_z > 0):
+        i = int(np.argmin(inv_z))
+        raise RequestError(
+            f"{field}: expected a plane in front of the camera at every point (1/Z = Ax + By "
+            f"+ C > 0), got 1/Z = {inv_z[i]:.3g} at point {i} for {quote(plane.tolist())}"
+        )
+
+
+def evaluate_request(req: object) -> dict[str, object]:
+    """Evaluate one request object (see the module docstring) into a response dict."""
+    if not isinstance(req, dict):
+        raise RequestError(f"request: expected a JSON object, got {type(req).__name__}")
+    allowed = {"set", "kind", "points", "plane", "desired", "options"}
+    unknown = sorted(set(req) - allowed)
+    if unknown:
+        raise RequestError(f"{unknown[0][:80]}: unknown field, expected one of {sorted(allowed)}")
+    name = req.get("set")
+    if not isinstance(name, str) or name not in FEATURE_SETS:
+        raise RequestError(f"set: expected one of {sorted(FEATURE_SETS)}, got {quote(name)}")
+    kind = req.get("kind", "points")
+    if not isinstance(kind, str) or KIND_ALIASES.get(kind, kind) not in REQUEST_KINDS:
+        raise RequestError(
+            f"kind: expected one of {list(REQUEST_KINDS)} ('polygon' is an alias of "
+            f"'region'), got {quote(kind)}"
+        )
+    cls = target_kind(kind)
+    n_min = cls.min_points
+    if "points" not in req:
+        raise RequestError("points: missing (expected a list of [x, y] pairs)")
+    xy = _points(req["points"], "points", n_min)
+    plane = _plane(req.get("plane"), "plane")
+    _check_plane(plane, xy, "plane")
+    desired = req.get("desired")
+    if not isinstance(desired, dict):
+        raise RequestError(
+            f"desired: expected an object with points, plane, z, got {quote(desired)}"
+        )
+    bad = sorted(set(desired) - {"points", "plane", "z"})
+    if bad:
+        raise RequestError(f"desired.{bad[0][:80]}: unknown field, expected points, plane, z")
+    xy_star = _points(desired.get("points"), "desired.points", n_min)
+    plane_star = _plane(desired.get("plane"), "desired.plane")
+    _check_plane(plane_star, xy_star, "desired.plane")
+    z = desired.get("z")
+    if not (isinstance(z, int | float) and not isinstance(z, bool) and z > 0 and math.isfinite(z)):
+        raise RequestError(f"desired.z: expected a positive depth [m], got {quote(z)}")
+    options = req.get("options", {})
+    if not isinstance(options, dict):
+        raise RequestError(f"options: expected an object, got {quote(options)}")
+    try:
+        fs = make_feature_set(name, options)
+    except LegvsError as exc:
+        raise RequestError(str(exc)) from None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SingularInteractionWarning)
+        try:
+            ev = evaluate_pair(fs, cls(xy_star), xy, plane, xy_star, plane_star, float(z))
+        except LegvsError as exc:
+            raise RequestError(f"points: {exc}") from None
+    return {
+        "names": list(ev.current.names),
+        "s": ev.current.s.tolist(),
+        "s_star": ev.desired.s.tolist(),
+        "error": ev.error.tolist(),
+        "L": ev.current.L.tolist(),
+        "L_star": ev.desired.L.tolist(),
+        "warnings": list(ev.warnings),
+    }
+
+
+def serve(stdin=sys.stdin, stdout=sys.stdout) -> int:
+    """Read the request(s) on ``stdin``, write the response(s) on ``stdout``; exit status."""
+    text = stdin.read()
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        print(f"legvs features: stdin: invalid JSON ({exc})", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print("legvs features: stdin: invalid JSON (nesting too deep)", file=sys.stderr)
+        return 2
+    try:
+        if isinstance(data, list):
+            out: object = []
+            for i, req in enumerate(data):
+                try:
+                    out.append(evaluate_request(req))  # type: ignore[union-attr]
+                except RequestError as exc:
+                    raise RequestError(f"request[{i}].{exc}") from None
+        else:
+            out = evaluate_request(data)
+    except RequestError as exc:
+        print(f"legvs features: {exc}", file=sys.stderr)
+        return 2
+    json.dump(out, stdout)
+    stdout.write("\n")
+    return 0

@@ -1,0 +1,384 @@
+"""The ``legvs`` command line: the parser and the dispatch.
+
+* ``legvs run FILE``: run a scenario, print a summary, write ``summary.json``, the time
+  series, the resolved scenario and plots (and videos) into the output directory.
+* ``legvs compare FILE``: the same scenario with several feature sets, overlaid.
+* ``legvs sweep FILE``: many random starts x feature sets x noise levels.
+* ``legvs validate FILE...``: check scenarios (schema, reachability) without running them.
+* ``legvs features --json``: feature sets on JSON requests (``docs/features-cli.md``).
+* ``legvs detect``: the target measured in images, videos or a camera (:mod:`legvs.cli.detect`).
+
+Exit status: 0 converged (or valid), 1 ran but did not converge, 2 invalid input (one
+line on stderr, no traceback), 3 internal failure (status ``failed``), 130 interrupted.
+Each command imports what it needs when it runs, so ``legvs --help`` loads no simulator,
+no plotting library and compiles nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from legvs import __version__
+from legvs.cli.console import (
+    EXIT_BROKEN_PIPE,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_INVALID,
+    Progress,
+    exit_code,
+    exit_code_of_many,
+    one_line,
+)
+from legvs.errors import LegvsError
+from legvs.features.registry import FEATURE_SETS
+from legvs.records import signals
+
+if TYPE_CHECKING:
+    from legvs.runs import experiment
+    from legvs.scenario.spec import Scenario
+    from legvs.sim.base import Backend
+
+
+def cmd_features(args: argparse.Namespace) -> int:
+    """``legvs features --json``: requests on stdin, responses on stdout."""
+    from legvs.cli.features_json import serve
+
+    return serve()
+
+
+def _load(
+    path: str,
+    overrides: Sequence[str],
+    features: str | None = None,
+    backend: str | None = None,
+    out: str | None = None,
+) -> Scenario:
+    from legvs.scenario import spec
+
+    return spec.load(path, overrides, features=features, backend=backend, out=out)
+
+
+def _run_one(
+    sc: Scenario,
+    source: str,
+    directory: Path | None,
+    video: bool,
+    sinks: Sequence[Callable[[Backend], experiment.FrameSink]] = (),
+) -> experiment.RunResult:
+    from legvs.runs import experiment
+
+    exp = experiment.prepare(sc, source)
+    bar = Progress(f"{exp.name}/{exp.feature_spec}")
+    try:
+        return experiment.execute(
+            exp, directory or experiment.default_directory(exp), bar, video, sinks
+        )
+    finally:
+        bar.done()
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``legvs run FILE``."""
+    from legvs.cli.console import print_summary
+
+    sc = _load(args.file, args.set, args.features, args.backend, args.out)
+    sinks = []
+    if args.view:
+        from legvs.output.viewer import prepare_viewer, viewer_sink
+
+        prepare_viewer(sc.backend)
+        sinks.append(viewer_sink())
+    res = _run_one(sc, args.file, None, args.video, sinks)
+    print_summary(res.summary, res.directory)
+    return exit_code(str(res.summary["status"]))
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``legvs compare FILE``."""
+    from legvs.output.plots import plot_comparison
+    from legvs.output.report import comparison_table
+    from legvs.records import files as records
+
+    names = [n.strip() for n in args.features.split(",") if n.strip()]
+    base = _load(args.file, args.set)
+    root = (
+        Path(args.out)
+        if args.out
+        else Path("runs") / f"{base.name}-compare-{time.strftime('%Y%m%d-%H%M%S')}"
+    )
+    runs = {}
+    rows = []
+    for name in names:
+        sc = _load(args.file, args.set, features=name)
+        res = _run_one(sc, args.file, root / name, False)
+        if res.trajectory.iterations:  # a run stopped before its first iteration: no curve
+            runs[name] = res.trajectory
+        rows.append(res.summary)
+        if res.summary["status"] == "interrupted":  # Ctrl-C / SIGTERM stops the comparison
+            break
+    if runs:
+        plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
+    records.write_json(root / "comparison.json", rows)  # atomic (legvs.records.files)
+    records.write_text(root / "comparison.md", comparison_table(rows))
+    print(comparison_table(rows))
+    print(f"written    {root}/")
+    return exit_code_of_many([str(r["status"]) for r in rows])
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``legvs sweep FILE --runs N``."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    from legvs.features.registry import parse_feature_spec
+    from legvs.output.report import summary_markdown
+    from legvs.runs import experiment, sweep
+
+    sc = _load(args.file, args.set)
+    experiment.prepare(sc, args.file)  # reject a bad scenario before any worker starts
+    names = [n.strip() for n in args.features.split(",") if n.strip()]
+    for n in names:
+        parse_feature_spec(n)
+    try:
+        noises = [float(x) for x in args.noise.split(",")]
+    except ValueError:
+        raise LegvsError(f"--noise: expected comma-separated numbers, got {args.noise!r}") from None
+    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-sweep-{args.seed}"
+    bar = Progress(f"sweep {sc.name}")
+    try:
+        rows = sweep.run_sweep(
+            sc,
+            out,
+            args.runs,
+            names,
+            noises,
+            args.seed,
+            args.workers,
+            args.executor,
+            args.scheduler,
+            lambda k, n: bar(k - 1, max(n, 1), 0.0),
+        )
+    except KeyboardInterrupt:
+        bar.done()
+        print(
+            f"legvs sweep: interrupted; the finished rows are in {out}/sweep.csv; run the "
+            "same command again to resume",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    except BrokenProcessPool:  # a worker was killed (SIGKILL, out of memory)
+        bar.done()
+        print(
+            f"legvs sweep: a worker process died; the finished rows are in {out}/sweep.csv; "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
+    bar.done()
+    print(summary_markdown(sweep.summarize(rows)))
+    print(f"written    {out}/ (sweep.csv, summary.md, summary.json)")
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    """``legvs validate FILE...``: exit 0 when every file is valid, else 2."""
+    from legvs.runs import experiment
+
+    status = 0
+    for path in args.files:
+        try:
+            sc = _load(path, args.set)
+            experiment.prepare(sc, path)
+            print(f"{path}: ok ({sc.backend}, {sc.features.set})")
+        except LegvsError as exc:
+            print(f"legvs: {one_line(str(exc))}", file=sys.stderr)
+            status = EXIT_INVALID
+    return status
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Shows defaults, keeps the descriptions' line breaks."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``legvs`` argument parser (every argument documented, defaults shown)."""
+    from legvs.sim.base import BACKENDS
+
+    parser = argparse.ArgumentParser(
+        prog="legvs",
+        description="Image-moment visual servoing with Legendre and geometric moments.",
+        epilog="Exit status: 0 converged (or valid), 1 ran but did not converge, 2 invalid "
+        "input, 3 internal failure, 130 interrupted.",
+        formatter_class=_Formatter,
+    )
+    parser.add_argument("--version", action="version", version=f"legvs {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sets = sorted(FEATURE_SETS)
+    p = sub.add_parser(
+        "features",
+        help="evaluate feature sets (s, s*, L, L*) on JSON requests",
+        description="Read one JSON request object (or an array of them) on stdin and print "
+        "the response(s) on stdout. Request: {set, kind, points, plane, desired: {points, "
+        "plane, z}, options}. See docs/features-cli.md.",
+        formatter_class=_Formatter,
+    )
+    p.add_argument(
+        "--json", action="store_true", required=True, help="JSON in, JSON out (the only format)"
+    )
+    p.set_defaults(func=cmd_features)
+
+    overrides = dict(
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a scenario value (YAML syntax), e.g. control.gain=0.3; repeatable",
+    )
+    p = sub.add_parser(
+        "run",
+        help="run a scenario and record it",
+        description="Run a scenario headless; print a summary; write "
+        "summary.json, trajectory.npz/.csv, scenario.yaml, plots (and videos) "
+        "into the output directory (default runs/<scenario>-<features>-<time>/).",
+        epilog="Exit status: 0 converged, 1 not converged, 2 invalid input, 3 failed, "
+        "130 interrupted.",
+        formatter_class=_Formatter,
+    )
+    p.add_argument("file", help="scenario YAML file (docs/scenarios.md)")
+    p.add_argument(
+        "--features",
+        help=f"feature set, one of {sets}, optionally with options: "
+        "NAME:key=value[:key=value] (e.g. geometric:invariants=pxpy); default: the "
+        "scenario's features.set",
+    )
+    p.add_argument(
+        "--backend", choices=sorted(BACKENDS), help="simulator (default: the scenario's)"
+    )
+    p.add_argument("--out", help="output directory (default: the scenario's output.directory)")
+    p.add_argument("--set", **overrides)
+    p.add_argument("--video", action="store_true", help="write camera.mp4 and arm.mp4 (mujoco)")
+    p.add_argument(
+        "--view", action="store_true", help="open MuJoCo's interactive viewer (needs a display)"
+    )
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "compare",
+        help="run a scenario with several feature sets, overlaid",
+        description="Run the same scenario (same noise seed) with each feature "
+        "set; write comparison.png/.pdf, comparison.md and comparison.json.",
+        formatter_class=_Formatter,
+    )
+    p.add_argument("file", help="scenario YAML file")
+    p.add_argument(
+        "--features",
+        default="legendre,geometric",
+        help=f"comma-separated feature specs (sets: {sets})",
+    )
+    p.add_argument("--out", help="output directory (default runs/<scenario>-compare-<time>/)")
+    p.add_argument("--set", **overrides)
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser(
+        "sweep",
+        help="many random starts x feature sets x noise levels",
+        description="Run the scenario from --runs random starts (within its sweep ranges) for "
+        "each feature set and noise level, in parallel; write sweep.csv (one row a run), "
+        "summary.md and summary.json. Rerunning the same command resumes an interrupted sweep.",
+        formatter_class=_Formatter,
+    )
+    p.add_argument("file", help="scenario YAML file")
+    p.add_argument("--runs", type=int, required=True, help="random starts")
+    p.add_argument(
+        "--features", default="legendre,geometric", help=f"comma-separated specs (sets: {sets})"
+    )
+    p.add_argument("--noise", default="0", help="comma-separated pixel sigmas, e.g. 0,0.5,1")
+    p.add_argument("--seed", type=int, default=0, help="base seed (run i: SeedSequence([S, i]))")
+    p.add_argument("--workers", type=int, default=2, help="parallel workers")
+    p.add_argument(
+        "--executor", default="processes", choices=["processes", "dask"], help="where runs execute"
+    )
+    p.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
+    p.add_argument("--out", help="output directory (default runs/<scenario>-sweep-<seed>)")
+    p.add_argument("--set", **overrides)
+    p.set_defaults(func=cmd_sweep)
+
+    from legvs.cli.basin import add_parser as add_basin
+
+    add_basin(sub)
+
+    p = sub.add_parser(
+        "validate",
+        help="check scenario files without running them",
+        description="Parse and check each file (schema, ranges, reachability "
+        "of the desired and start poses). Exit 0 if all are valid, else 2.",
+        formatter_class=_Formatter,
+    )
+    p.add_argument("files", nargs="+", help="scenario YAML files")
+    p.add_argument("--set", **overrides)
+    p.set_defaults(func=cmd_validate)
+
+    from legvs.cli import detect  # legvs detect (images, videos, cameras)
+
+    detect.add_parser(sub)
+    return parser
+
+
+def _first_use_note() -> None:
+    """Say why the very first run pauses (the kernels compile once, then load from disk)."""
+    from legvs.core.kernel import cache_dir
+
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    folder = cache_dir()
+    if not any(folder.rglob("*.nbi")):  # no kernel index written yet
+        print(
+            f"legvs: first use: compiling the numeric kernels (about 15 s, once; cached in "
+            f"{folder})",
+            file=sys.stderr,
+        )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    with signals.terminate_as_interrupt():  # SIGTERM stops a command like Ctrl-C does
+        return _main(argv)
+
+
+def _main(argv: list[str]) -> int:
+    before = signals.received()
+    try:
+        args = build_parser().parse_args(argv)
+        if args.func in (cmd_run, cmd_compare, cmd_sweep):
+            _first_use_note()
+        if not getattr(args, "view", False):
+            from legvs.sim.gl import use_gl
+
+            use_gl()  # headless off-screen rendering unless MUJOCO_GL says otherwise
+        return int(args.func(args))
+    except LegvsError as exc:
+        print(f"legvs: {one_line(str(exc))}", file=sys.stderr)
+        return EXIT_INVALID
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (legvs.records.signals)
+        detail = f" {exc}" if str(exc) else ""
+        print(f"legvs: interrupted{detail}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # e.g. `legvs features --json | head`: the reader has enough
+        # Python flushes stdout again at exit: point it at /dev/null so that it is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+    except Exception:
+        if signals.received() == before:
+            raise
+        # the interrupt landed in compiled code (Numba), which raised another error instead
+        print("legvs: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

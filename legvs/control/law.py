@@ -1,0 +1,149 @@
+"""The servo law ``v_c = -lambda L^+ (s - s*)`` (Chaumette & Hutchinson 2006).
+
+``L^`` is the interaction matrix at the current pose, at the desired pose, or their mean
+(Malis 2004). The gain is constant or adaptive (Kermorgant & Chaumette 2014):
+``lambda(|e|) = (l0 - linf) exp(-l0' |e| / (l0 - linf)) + linf``, large near the goal
+(``l0``) and small far from it (``linf``), with slope ``-l0'`` at ``|e| = 0``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from legvs.control.visibility import VisibilityGuard
+from legvs.core.linalg import damped_solve, truncated_solve
+from legvs.errors import expect
+
+INTERACTIONS: tuple[str, ...] = ("current", "desired", "mean")
+PSEUDO_INVERSES: tuple[str, ...] = ("damped", "truncated")
+
+
+@dataclass(frozen=True)
+class AdaptiveGain:
+    """``lambda(|e|) = (l0 - linf) exp(-l0_slope |e| / (l0 - linf)) + linf``.
+
+    Attributes:
+        l0: Gain at ``|e| = 0`` [1/s].
+        linf: Gain as ``|e| -> inf`` [1/s].
+        l0_slope: ``-d lambda / d|e|`` at 0.
+    """
+
+    l0: float
+    linf: float
+    l0_slope: float
+
+    def __post_init__(self) -> None:
+        expect(self.linf > 0, "control.gain.linf", "a positive gain", self.linf)
+        expect(self.linf < self.l0, "control.gain.l0", f"a gain above linf = {self.linf}", self.l0)
+        expect(self.l0_slope > 0, "control.gain.slope", "a positive slope", self.l0_slope)
+
+    def __call__(self, norm_e: float) -> float:
+        d = self.l0 - self.linf
+        return d * math.exp(-self.l0_slope * norm_e / d) + self.linf
+
+
+@dataclass(frozen=True)
+class ServoLaw:
+    """Configuration of the servo law.
+
+    Attributes:
+        gain: Constant gain [1/s] or an :class:`AdaptiveGain`.
+        interaction: Which ``L^``: ``current``, ``desired`` or ``mean``.
+        pseudo_inverse: ``damped`` (``(L^T L + mu^2 I)^-1 L^T``) or ``truncated`` (SVD,
+            singular values below ``rcond * s_max`` dropped).
+        damping: ``mu`` of the damped inverse (0: plain least squares).
+        rcond: Relative threshold of the truncated inverse.
+        max_linear: Saturation of ``|v|`` [m/s] (None: none). The whole twist is scaled.
+        max_angular: Saturation of ``|w|`` [rad/s] (None: none).
+        visibility: A :class:`~legvs.control.visibility.VisibilityGuard` that shapes the error the
+            loops pass to :func:`servo` (None: none; :func:`servo` itself does not use it).
+    """
+
+    gain: float | AdaptiveGain = 0.5
+    interaction: str = "mean"
+    pseudo_inverse: str = "damped"
+    damping: float = 0.0
+    rcond: float = 1e-6
+    max_linear: float | None = None
+    max_angular: float | None = None
+    visibility: VisibilityGuard | None = None
+
+    @property
+    def gain_at_goal(self) -> float:
+        """``lambda(0)`` [1/s]: the gain that sets the decrease near the goal."""
+        return self.gain.l0 if isinstance(self.gain, AdaptiveGain) else float(self.gain)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.gain, AdaptiveGain):
+            expect(self.gain > 0, "control.gain", "a positive gain", self.gain)
+        expect(
+            self.interaction in INTERACTIONS,
+            "control.interaction",
+            f"one of {INTERACTIONS}",
+            self.interaction,
+        )
+        expect(
+            self.pseudo_inverse in PSEUDO_INVERSES,
+            "control.pseudo_inverse",
+            f"one of {PSEUDO_INVERSES}",
+            self.pseudo_inverse,
+        )
+        expect(self.damping >= 0, "control.damping", "a damping >= 0", self.damping)
+        for key in ("max_linear", "max_angular"):
+            lim = getattr(self, key)
+            expect(lim is None or lim > 0, f"control.{key}", "a positive limit or null", lim)
+
+
+@dataclass(frozen=True)
+class ControlResult:
+    """One evaluation of the servo law.
+
+    Attributes:
+        v_c: ``(6,)`` camera twist in the camera frame [m/s, rad/s].
+        gain: Gain used [1/s].
+        saturated: True when the twist was scaled down by a limit.
+    """
+
+    v_c: np.ndarray
+    gain: float
+    saturated: bool
+
+
+def pseudo_inverse_solve(L: np.ndarray, e: np.ndarray, law: ServoLaw) -> np.ndarray:
+    """``L^+ e`` by the configured pseudo-inverse."""
+    if law.pseudo_inverse == "truncated":
+        return truncated_solve(L, e, law.rcond)
+    return damped_solve(L, e, law.damping, law.rcond)
+
+
+def interaction_estimate(L: np.ndarray, L_star: np.ndarray, which: str) -> np.ndarray:
+    """``L^`` from the current and desired interaction matrices."""
+    if which == "current":
+        return L
+    if which == "desired":
+        return L_star
+    return 0.5 * (L + L_star)
+
+
+def servo(error: npt.ArrayLike, L: np.ndarray, L_star: np.ndarray, law: ServoLaw) -> ControlResult:
+    """``v_c = -lambda L^+ e`` with saturation.
+
+    Args:
+        error: ``(k,)`` feature error ``s - s*`` (angles wrapped).
+        L: ``(k, 6)`` interaction matrix at the current pose.
+        L_star: ``(k, 6)`` interaction matrix at the desired pose.
+        law: Servo-law configuration.
+    """
+    e = np.asarray(error, dtype=float)
+    lam = law.gain(float(np.linalg.norm(e))) if isinstance(law.gain, AdaptiveGain) else law.gain
+    v = -lam * pseudo_inverse_solve(interaction_estimate(L, L_star, law.interaction), e, law)
+    scale = 1.0
+    if law.max_linear is not None:
+        scale = min(scale, law.max_linear / max(float(np.linalg.norm(v[:3])), 1e-300))
+    if law.max_angular is not None:
+        scale = min(scale, law.max_angular / max(float(np.linalg.norm(v[3:])), 1e-300))
+    return ControlResult(v * scale if scale < 1.0 else v, lam, scale < 1.0)

@@ -1,0 +1,101 @@
+"""How legvs compiles its numeric kernels (the one place that says so).
+
+The hot numeric code (moment sums, the moments' interaction matrices, the moment transforms
+and every feature formula on jets) is plain Python written in the subset that numba
+compiles: loops and small arrays, no Python objects. :func:`kernel` compiles it to machine
+code on first use (about 15 s for the whole package) and caches the result on disk, so a
+servo iteration costs microseconds instead of hundreds of small numpy calls.
+
+The cache lives in ``$XDG_CACHE_HOME/legvs/numba-<digest>`` (``~/.cache`` by default),
+where the digest covers every source file of the package: numba invalidates a cached
+kernel when its own file changes, but not when a kernel it calls (in another file) does,
+so a cache keyed on the whole source can never serve stale machine code. Setting
+``NUMBA_CACHE_DIR`` overrides the location (and that protection). The location is given
+to numba by a cache locator that serves the files of this package only (inserted in
+numba's list of locators), so the cache of your own kernels is not moved and
+``numba.config.CACHE_DIR`` is left as it was.
+
+``NUMBA_DISABLE_JIT=1`` runs the same functions as ordinary Python, e.g. to step through a
+feature formula with a debugger (slowly).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import TypeVar
+
+import numba
+from numba.core import caching
+
+F = TypeVar("F", bound=Callable[..., object])
+
+
+def cache_dir(root: Path | None = None) -> Path:
+    """Kernel cache folder for this exact source tree (see the module docstring).
+
+    Args:
+        root: The package folder whose ``*.py`` files the digest covers (default: legvs).
+    """
+    root = Path(__file__).resolve().parent if root is None else root
+    digest = hashlib.sha256(numba.__version__.encode())
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "legvs" / f"numba-{digest.hexdigest()[:16]}"
+
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+class _PackageCacheLocator(caching.UserProvidedCacheLocator):
+    """numba cache locator for the kernels of this package: :func:`cache_dir`."""
+
+    def __init__(self, py_func: Callable[..., object], py_file: str) -> None:
+        super().__init__(py_func, py_file)
+        self._cache_path = os.path.join(
+            str(_package_cache()), self.get_suitable_cache_subpath(py_file)
+        )
+
+    @classmethod
+    def from_function(cls, py_func: Callable[..., object], py_file: str) -> object:
+        if not Path(py_file).resolve().is_relative_to(_PACKAGE):
+            return None  # not a legvs kernel: numba's own locators decide
+        return super(caching.UserProvidedCacheLocator, cls).from_function(py_func, py_file)
+
+
+@functools.lru_cache(maxsize=1)
+def _package_cache() -> Path:
+    return cache_dir()
+
+
+# After numba's NUMBA_CACHE_DIR locator (which keeps priority), before the in-tree one.
+_locators = caching.CacheImpl._locator_classes
+if _PackageCacheLocator not in _locators:
+    _locators.insert(1, _PackageCacheLocator)
+
+
+def kernel(fn: F) -> F:
+    """Compile ``fn`` with numba (nopython mode, on-disk cache).
+
+    ``error_model="numpy"``: a division by zero gives ``inf``/``nan`` as in numpy instead of
+    raising, so degenerate moments surface as non-finite features, reported by the caller.
+    """
+    return numba.njit(cache=True, error_model="numpy")(fn)  # type: ignore[return-value]
+
+
+def inline_kernel(fn: F) -> F:
+    """:func:`kernel`, and written into each compiled caller instead of called.
+
+    For the small rules that the feature formulas chain by the dozen (the jet rules of
+    :mod:`legvs.core.jet`): a call between two compiled kernels costs about 30 ns (the
+    arguments, the status check, the reference counts of the arrays passed and returned),
+    more than the few flops of such a rule; inlined (numba's ``inline="always"``), the
+    caller's reference counting and its optimizer see through it. Called from Python it
+    is an ordinary kernel.
+    """
+    return numba.njit(cache=True, error_model="numpy", inline="always")(fn)  # type: ignore[return-value]

@@ -1,0 +1,477 @@
+"""The free-flying servo loop for many runs in one compiled call (sweeps, basin maps).
+
+:func:`run_batch` is :func:`legvs.loop.runner.run_loop` with a
+:class:`~legvs.sim.kinematic.FreeFlyingCamera`, compiled whole: for each start it projects
+the target (:func:`~legvs.sim.kinematic.view`), takes the point moments
+(:func:`~legvs.moments.geometric.power_sums`), evaluates the bound feature set's own kernel
+(:meth:`~legvs.features.base.FeatureSet.compiled`, through :func:`set_features`: values
+and exact ``L_s`` on jets), solves
+the servo law with the same normal-equations kernel as :func:`~legvs.core.linalg.damped_solve`,
+applies the same stopping rules, and integrates the pose exactly (the same compiled
+:func:`~legvs.core.geometry.exp6` and :func:`~legvs.core.geometry.compose` as
+:func:`legvs.core.geometry.integrate`). Nothing is recorded
+per iteration but the twist (for the sweep's velocity-noise column), so memory is
+``chunk x max_iterations x 6`` doubles per call (256 runs x 1,500 iterations: 18 MB).
+
+:func:`simulate_batch` binds the goal once, runs starts in chunks and yields one
+:class:`BatchRun` per start, whose status and message come from the same
+:func:`legvs.loop.status.classify` as single runs, with pose errors from
+:func:`legvs.loop.status.goal_errors`. Results equal :func:`legvs.loop.runner.simulate_kinematic` to
+rounding (``tests/test_batched.py``).
+
+Not covered (the caller falls back to the single-run loop): image noise, region targets
+(polygon moments are not compiled), the truncated pseudo-inverse. A run whose normal
+equations are singular (``L^`` rank deficient, no damping), or a chunk in which a feature
+kernel raises (e.g. ``alpha`` of an isotropic image), is rerun with the single-run loop.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from legvs.camera.intrinsics import Intrinsics
+from legvs.control.law import AdaptiveGain, ServoLaw
+from legvs.core.geometry import compose, exp6, inverse_pose
+from legvs.core.jet import Workspace
+from legvs.core.kernel import kernel
+from legvs.core.linalg import normal_equations_solve
+from legvs.errors import InputError
+from legvs.features.base import FeatureSet
+from legvs.features.geometric import geometric_features
+from legvs.features.legendre import legendre_features, legendre_workspace, paper_features
+from legvs.features.redundant import redundant_features
+from legvs.loop.runner import (
+    DEFAULT_INTRINSICS,
+    RunConfig,
+    Trajectory,
+    desired_state,
+    simulate_kinematic,
+)
+from legvs.loop.status import classify, goal_errors, goal_tolerance
+from legvs.moments.geometric import power_sums
+from legvs.sim.kinematic import FreeFlyingCamera, view
+from legvs.targets import Target
+from legvs.targets.poses import equivalent_goals
+
+#: Runs per compiled call (bounds the twist history: chunk x max_iterations x 6 doubles).
+CHUNK = 256
+
+# end codes of the compiled loop
+_CONVERGED, _MAX_IT, _BEHIND, _EDGE_ON, _OUT_OF_VIEW, _DEGENERATE, _GREW, _FALLBACK = range(8)
+_INTERACTION = {"current": 0, "desired": 1, "mean": 2}
+
+
+@kernel
+def set_features(
+    code: int,
+    m: np.ndarray,
+    plane: np.ndarray,
+    a_star: float,
+    z_star: float,
+    f0: float,
+    f1: float,
+    flag: bool,
+    ref: float,
+    which: str,
+    extra: int,
+    ws: Workspace,
+) -> tuple[np.ndarray, bool]:
+    """The kernel of :meth:`~legvs.features.base.FeatureSet.compiled` for point moments,
+    chosen by ``code`` (:data:`KERNELS`) with its arguments packed by :func:`pack`.
+
+    ``ws``: the :func:`~legvs.features.legendre.legendre_workspace` the ``legendre`` kernel
+    takes its temporaries and result from (the other kernels allocate theirs).
+
+    A switch on an integer rather than the kernel passed as an argument: numba keys a
+    kernel taking another kernel on that kernel's address, so its disk cache would miss in
+    every new process (a whole compilation per worker).
+    """
+    if code == 0:
+        return legendre_features(m, False, plane, a_star, z_star, f0, f1, flag, ref, ws)
+    if code == 1:
+        return geometric_features(m, False, plane, a_star, z_star, which, ref)
+    if code == 2:
+        return paper_features(m, False, plane, a_star, z_star, f0, f1, ref)
+    return redundant_features(m, False, plane, a_star, z_star, f0, f1, flag, ref, extra)
+
+
+#: The compiled feature kernels :func:`set_features` can call, by code.
+KERNELS = {
+    legendre_features: 0,
+    geometric_features: 1,
+    paper_features: 2,
+    redundant_features: 3,
+}
+
+
+def pack(fs: FeatureSet) -> tuple[int, float, float, bool, float, str, int] | None:
+    """``(code, f0, f1, flag, ref, which, extra)`` of a bound set for :func:`set_features`, or None
+    when its kernel is not one of :data:`KERNELS` (the caller then runs it unbatched)."""
+    try:
+        fn, args = fs.compiled()
+    except InputError:
+        return None
+    code = KERNELS.get(fn)
+    if code == 0:
+        rho, sigma, theta4, ref = args
+        return 0, float(rho), float(sigma), bool(theta4), float(ref), "", 0
+    if code == 1:
+        which, ref = args
+        return 1, 0.0, 0.0, False, float(ref), str(which), 0
+    if code == 2:
+        rho, sigma, ref = args
+        return 2, float(rho), float(sigma), False, float(ref), "", 0
+    if code == 3:
+        rho, sigma, theta4, ref, extra = args
+        return 3, float(rho), float(sigma), bool(theta4), float(ref), "", int(extra)
+    return None
+
+
+@kernel
+def _norm(x: np.ndarray) -> float:
+    s = 0.0
+    for v in x:
+        s += v * v
+    return math.sqrt(s)
+
+
+@kernel
+def run_batch(
+    H0: np.ndarray,
+    p_w: np.ndarray,
+    intr: np.ndarray,
+    box: np.ndarray,
+    order: int,
+    packed: tuple,
+    a_star: float,
+    z_star: float,
+    s_star: np.ndarray,
+    L_star: np.ndarray,
+    angles: np.ndarray,
+    gain: np.ndarray,
+    interaction: int,
+    damping: float,
+    limits: np.ndarray,
+    dt: float,
+    max_iterations: int,
+    feature_tol: float,
+    pose_tol: np.ndarray,
+    goals: np.ndarray,
+    divergence: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Servo ``B`` free-flying cameras from ``H0`` (``(B, 4, 4)``) until each stops.
+
+    The loop of :func:`legvs.loop.runner.run_loop` (same order of operations and rules).
+
+    Args:
+        packed: :func:`pack` of the bound feature set.
+        gain: ``(4,)``: ``[0, lambda, 0, 0]`` constant or ``[1, l0, linf, l0_slope]`` adaptive.
+        interaction: 0 current, 1 desired, 2 mean ``L^``.
+        limits: ``(2,)`` ``|v|`` [m/s] and ``|w|`` [rad/s] limits, ``<= 0`` for none.
+        pose_tol: ``(2,)`` pose stopping rule [m], [deg], ``<= 0`` for none.
+        goals: ``(G, 4, 4)`` equivalent goal poses.
+
+    Returns:
+        ``(code, iterations, error_norm, H_last, bad, v_hist)``: end code per run, recorded
+        iterations, last recorded ``|s - s*|``, last recorded pose ``(B, 4, 4)``, ``(B, k)``
+        non-finite feature rows (degenerate ends), twists ``(B, max_iterations, 6)``.
+    """
+    B = H0.shape[0]
+    k = s_star.shape[0]
+    code = np.full(B, _MAX_IT, dtype=np.int64)
+    iters = np.zeros(B, dtype=np.int64)
+    enorm = np.full(B, np.nan)
+    H_last = np.zeros((B, 4, 4))
+    bad = np.zeros((B, k), dtype=np.bool_)
+    v_hist = np.zeros((B, max_iterations, 6))
+    plane = np.empty(3)
+    Lh = np.empty((k, 6))
+    e = np.empty(k)
+    Hp = np.empty((1, 4, 4))
+    nu = np.empty(6)
+    # reused by every iteration (each new array costs about 40 ns): the features kernel's
+    # temporaries, the solve's, the camera pose (two, swapped), its inverse and exp6(v dt)
+    ws = legendre_workspace(packed[3])
+    work = np.empty((2 * 6 + 3, 6))
+    poses = np.empty((4, 4, 4))
+    H_cw, E = poses[2], poses[3]
+    for b in range(B):
+        H, H_next = poses[0], poses[1]
+        H[:, :] = H0[b]
+        e0 = -1.0
+        for it in range(max_iterations):
+            xy, plane, d, z_min, inside = view(inverse_pose(H, H_cw), p_w, intr, box)
+            if z_min <= 1e-6:
+                code[b] = _BEHIND
+                break
+            if abs(d) < 1e-12:
+                code[b] = _EDGE_ON
+                break
+            if not inside:
+                code[b] = _OUT_OF_VIEW
+                break
+            m = power_sums(xy, order)
+            out, finite = set_features(
+                packed[0],
+                m,
+                plane,
+                a_star,
+                z_star,
+                packed[1],
+                packed[2],
+                packed[3],
+                packed[4],
+                packed[5],
+                packed[6],
+                ws,
+            )
+            if not finite:
+                for i in range(k):
+                    for j in range(7):
+                        if not math.isfinite(out[i, j]):
+                            bad[b, i] = True
+                code[b] = _DEGENERATE
+                break
+            for i in range(k):
+                e[i] = out[i, 0] - s_star[i]
+                if angles[i]:
+                    e[i] = -((-e[i] + math.pi) % (2.0 * math.pi) - math.pi)
+            ne = _norm(e)
+            lam = gain[1]
+            if gain[0] > 0.5:
+                dg = gain[1] - gain[2]
+                lam = dg * math.exp(-gain[3] * ne / dg) + gain[2]
+            for i in range(k):
+                for j in range(6):
+                    if interaction == 0:
+                        Lh[i, j] = out[i, 1 + j]
+                    elif interaction == 1:
+                        Lh[i, j] = L_star[i, j]
+                    else:
+                        Lh[i, j] = 0.5 * (out[i, 1 + j] + L_star[i, j])
+            x, ok = normal_equations_solve(Lh, e, damping, work)
+            if not ok:
+                code[b] = _FALLBACK
+                break
+            v = x
+            v *= -lam  # in place (x is not used again)
+            scale = 1.0
+            if limits[0] > 0:
+                scale = min(scale, limits[0] / max(_norm(v[:3]), 1e-300))
+            if limits[1] > 0:
+                scale = min(scale, limits[1] / max(_norm(v[3:]), 1e-300))
+            if scale < 1.0:
+                v *= scale
+            if e0 < 0:
+                e0 = ne
+            iters[b] = it + 1
+            enorm[b] = ne
+            H_last[b] = H
+            v_hist[b, it] = v
+            converged = ne < feature_tol
+            if pose_tol[0] > 0 and not converged:
+                Hp[0] = H
+                et, er = goal_errors(Hp, goals)
+                converged = et[0] < pose_tol[0] and er[0] < pose_tol[1]
+            if converged:
+                code[b] = _CONVERGED
+                break
+            if not math.isfinite(ne) or ne > divergence * max(e0, 1e-12):
+                code[b] = _GREW
+                break
+            for j in range(6):
+                nu[j] = v[j] * dt  # v dt, as legvs.core.geometry.integrate
+            H, H_next = compose(H, exp6(nu, E), H_next), H
+    return code, iters, enorm, H_last, bad, v_hist
+
+
+@dataclass(frozen=True)
+class BatchRun:
+    """One run of a batch: what :meth:`legvs.loop.trajectory.Trajectory.summary` reports,
+    and its twists.
+
+    Attributes:
+        status, message: As :func:`legvs.loop.runner.run_loop` names them.
+        iterations: Recorded iterations.
+        final_feature_error: Last recorded ``|s - s*|`` (None when nothing was recorded).
+        final_translation_error_m, final_rotation_error_deg: Of the last recorded pose, to
+            the nearest equivalent goal.
+        T_wc: ``(4, 4)`` last recorded pose.
+        v_c: ``(iterations, 6)`` twists [m/s, rad/s].
+    """
+
+    status: str
+    message: str
+    iterations: int
+    final_feature_error: float | None
+    final_translation_error_m: float | None
+    final_rotation_error_deg: float | None
+    T_wc: np.ndarray
+    v_c: np.ndarray
+
+
+def supported(target: Target, law: ServoLaw, noise_px: float) -> bool:
+    """True when :func:`simulate_batch` runs these runs compiled (else it falls back)."""
+    return target.kind == "points" and law.pseudo_inverse == "damped" and noise_px == 0.0
+
+
+def simulate_batch(
+    features: FeatureSet,
+    target: Target,
+    starts: Sequence[pin.SE3],
+    law: ServoLaw | None = None,
+    config: RunConfig | None = None,
+    intrinsics: Intrinsics | None = None,
+    depth: float = 0.5,
+    T_wc_star: pin.SE3 | None = None,
+    chunk: int = CHUNK,
+) -> Iterator[BatchRun]:
+    """Noise-free :func:`~legvs.loop.runner.simulate_kinematic` from each start, in compiled chunks.
+
+    Args:
+        features: An unbound feature set (bound here once at the desired pose).
+        target: The planar target.
+        starts: Start camera poses in the world (target) frame.
+        law, config, intrinsics, depth, T_wc_star: As for ``simulate_kinematic``.
+        chunk: Runs per compiled call (memory: ``chunk x max_iterations x 48`` bytes).
+
+    Yields:
+        One :class:`BatchRun` per start, in order.
+
+    Raises:
+        LegvsError: what binding the goal raises (e.g. a feature undefined at the goal).
+    """
+    law = law or ServoLaw()
+    config = config or RunConfig()
+    intr = intrinsics or DEFAULT_INTRINSICS
+    goal = desired_state(features, target, intr, depth, T_wc_star)
+    goals = equivalent_goals(goal.T_wc_star, target.points)
+    tol = goal_tolerance(
+        FreeFlyingCamera.goal_tolerance, config.goal_translation_tol, config.goal_rotation_tol
+    )
+    if not supported(target, law, 0.0):
+        for T0 in starts:
+            yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
+        return
+    fs, s_star, L_star = goal.features, goal.s_star, goal.L_star
+    packed = pack(fs)
+    if packed is None:
+        for T0 in starts:
+            yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
+        return
+    names, angles = fs.names(), np.array(fs.angles(), dtype=np.bool_)
+    g = law.gain
+    gain = (
+        np.array([1.0, g.l0, g.linf, g.l0_slope])
+        if isinstance(g, AdaptiveGain)
+        else np.array([0.0, float(g), 0.0, 0.0])
+    )
+    limits = np.array([law.max_linear or 0.0, law.max_angular or 0.0])
+    pose_tol = np.zeros(2)
+    if config.translation_tol is not None and config.rotation_tol is not None:
+        pose_tol = np.array([config.translation_tol, config.rotation_tol])
+    box = intr.view_box()
+    starts = list(starts)
+    for lo in range(0, len(starts), max(chunk, 1)):
+        part = starts[lo : lo + chunk]
+        H0 = np.ascontiguousarray([T.homogeneous for T in part])
+        try:
+            code, iters, enorm, H_last, bad, v_hist = run_batch(
+                H0, target.points_3d, *box, fs.moment_order(), packed, float(fs.a_star),
+                float(fs.z_star), np.ascontiguousarray(s_star), np.ascontiguousarray(L_star),
+                angles, gain, _INTERACTION[law.interaction], float(law.damping), limits,
+                float(config.dt), int(config.max_iterations), float(config.feature_tol),
+                pose_tol, goals, float(config.divergence),
+            )  # fmt: skip
+        except Exception:  # a feature kernel raised (e.g. DegenerateError): run them one by one
+            for T0 in part:
+                yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
+            continue
+        et, er = goal_errors(H_last, goals)
+        for b, T0 in enumerate(part):
+            c, n = int(code[b]), int(iters[b])
+            if c == _FALLBACK:
+                yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
+                continue
+            message = _message(c, n, float(enorm[b]), config, fs.name, names, bad[b])
+            status = _STATUS[c]
+            fe = float(enorm[b]) if n else None
+            tt, rr = (float(et[b]), float(er[b])) if n else (None, None)
+            status, message = classify(status, message, fe, config.feature_tol, tt, rr, tol)
+            yield BatchRun(status, message, n, fe, tt, rr, H_last[b].copy(), v_hist[b, :n].copy())
+
+
+_STATUS = {
+    _CONVERGED: "converged",
+    _MAX_IT: "max_iterations",
+    _BEHIND: "target_lost",
+    _EDGE_ON: "target_lost",
+    _OUT_OF_VIEW: "target_lost",
+    _DEGENERATE: "diverged",
+    _GREW: "diverged",
+}
+
+
+def _message(
+    code: int,
+    n: int,
+    norm_e: float,
+    config: RunConfig,
+    set_name: str,
+    names: tuple[str, ...],
+    bad: np.ndarray,
+) -> str:
+    """The message :func:`legvs.loop.runner.run_loop` gives for the same end."""
+    if code == _CONVERGED:
+        return f"converged after {n} iterations"
+    if code == _MAX_IT:
+        return f"{config.max_iterations} iterations without converging"
+    if code == _BEHIND:
+        return "target behind the camera"
+    if code == _EDGE_ON:
+        return "camera centre on the target plane (target seen edge-on)"
+    if code == _OUT_OF_VIEW:
+        return "target left the field of view"
+    if code == _DEGENERATE:
+        wrong = [name for name, b in zip(names, bad, strict=True) if b]
+        return (
+            f"feature set {set_name!r}: features {wrong} are undefined at this "
+            "configuration (degenerate moments)"
+        )
+    if code == _GREW:
+        return f"feature error grew to {norm_e:.3g}"
+    raise InputError(f"batched loop: expected an end code in 0..6, got {code}")
+
+
+def _from_trajectory(tr: Trajectory) -> BatchRun:
+    s = tr.summary()
+    T = tr.T_wc[-1] if tr.iterations else np.full((4, 4), np.nan)
+    return BatchRun(
+        str(s["status"]),
+        str(s["message"]),
+        int(s["iterations"]),
+        s["final_feature_error"],
+        s["final_translation_error_m"],
+        s["final_rotation_error_deg"],
+        np.asarray(T),
+        tr.v_c,
+    )
+
+
+def _single(
+    features: FeatureSet,
+    target: Target,
+    T0: pin.SE3,
+    law: ServoLaw,
+    config: RunConfig,
+    intr: Intrinsics,
+    depth: float,
+    T_star: pin.SE3,
+) -> BatchRun:
+    tr = simulate_kinematic(features, target, T0, law, config, intr, depth, 0.0, 0, T_star)
+    return _from_trajectory(tr)

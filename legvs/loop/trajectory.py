@@ -1,0 +1,115 @@
+"""The record of a run (:class:`Trajectory`): one row per iteration, and its statuses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+STATUSES: tuple[str, ...] = (
+    "converged",
+    "false_equilibrium",
+    "max_iterations",
+    "target_lost",
+    "diverged",
+    "unreachable",
+    "interrupted",
+    "failed",
+)
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Everything a run recorded (one row per iteration).
+
+    Attributes:
+        names: Feature names.
+        s_star: ``(k,)`` desired features; ``L_star``: ``(k, 6)`` their interaction matrix.
+        t: ``(n,)`` time [s]; ``s``, ``error``: ``(n, k)``; ``v_c``: ``(n, 6)`` [m/s, rad/s];
+        T_wc: ``(n, 4, 4)`` camera poses; ``xy``: ``(n, N, 2)`` image points;
+        condition: ``(n,)`` condition number of ``L^``; translation_error [m] and
+        rotation_error [deg]: ``(n,)`` pose errors to the desired pose.
+        status: One of :data:`STATUSES`; message: why the run stopped.
+        extra: Backend-specific ``(n, ...)`` series (joint positions for the arm).
+        xy_star: ``(N, 2)`` image points seen at the desired pose.
+        L: ``(n, k, 6)`` interaction matrices at the current pose.
+        feature_floor: The measured feature floor at the goal, when measured
+            (:func:`legvs.loop.runner.feature_floor`); feature_tol: the stopping tolerance used;
+            settle_iterations: how many consecutive iterations below it made ``converged``.
+    """
+
+    names: tuple[str, ...]
+    s_star: np.ndarray
+    L_star: np.ndarray
+    t: np.ndarray
+    s: np.ndarray
+    error: np.ndarray
+    v_c: np.ndarray
+    T_wc: np.ndarray
+    xy: np.ndarray
+    condition: np.ndarray
+    translation_error: np.ndarray
+    rotation_error: np.ndarray
+    status: str
+    message: str = ""
+    wall_time_s: float = 0.0
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    xy_star: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    L: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 6)))
+    feature_floor: float | None = None
+    feature_tol: float | None = None
+    settle_iterations: int | None = None
+
+    @property
+    def iterations(self) -> int:
+        return len(self.t)
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+    def summary(self) -> dict[str, object]:
+        """Scalar results (JSON-ready)."""
+
+        def last(a: np.ndarray) -> float | None:
+            return float(a[-1]) if len(a) else None
+
+        cond = self.condition[np.isfinite(self.condition)]
+        return {
+            "status": self.status,
+            "converged": self.converged,
+            "message": self.message,
+            "iterations": self.iterations,
+            "sim_time_s": float(self.t[-1]) if len(self.t) else 0.0,
+            "wall_time_s": self.wall_time_s,
+            "final_feature_error": float(np.linalg.norm(self.error[-1])) if len(self.t) else None,
+            "feature_floor": self.feature_floor,
+            "feature_tol": self.feature_tol,
+            "settle_iterations": self.settle_iterations,
+            "final_translation_error_m": last(self.translation_error),
+            "final_rotation_error_deg": last(self.rotation_error),
+            "min_condition_number": float(cond.min()) if len(cond) else None,
+            "max_condition_number": float(cond.max()) if len(cond) else None,
+        }
+
+    def save_npz(self, path: str) -> None:
+        """Write every array (and the status) to an ``.npz`` file."""
+        np.savez_compressed(
+            path,
+            names=np.array(self.names),
+            s_star=self.s_star,
+            L_star=self.L_star,
+            t=self.t,
+            s=self.s,
+            error=self.error,
+            v_c=self.v_c,
+            T_wc=self.T_wc,
+            xy=self.xy,
+            condition=self.condition,
+            translation_error=self.translation_error,
+            rotation_error=self.rotation_error,
+            status=np.array(self.status),
+            xy_star=self.xy_star,
+            L=self.L,
+            **self.extra,
+        )

@@ -1,0 +1,1 @@
+"""What people look at: plots, videos, the viewer and the markdown reports."""

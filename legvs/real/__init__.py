@@ -1,0 +1,1 @@
+"""A real camera: the servo object that turns frames into camera twists, and frame sources."""

@@ -1,0 +1,118 @@
+"""Frames from files and cameras: still images, video files and a live camera, in order.
+
+Decoding is bounded: an image's header is read before its pixels, and an image larger
+than :data:`MAX_IMAGE_PIXELS` is refused before it is decoded. OpenCV's and FFmpeg's own
+messages on the terminal are silenced (the error raised says what went wrong).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from legvs.errors import InputError
+
+#: File extensions read as still images (anything else is opened as a video).
+IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm", ".webp")
+
+
+@contextlib.contextmanager
+def _quiet_stderr() -> Iterator[None]:
+    """Silence what OpenCV's and FFmpeg's C code print on file descriptor 2."""
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def read_image(path: str | Path) -> np.ndarray:
+    """``(H, W, 3)`` uint8 RGB image of a PNG/JPEG/... file.
+
+    Raises:
+        InputError: missing or undecodable file.
+    """
+    import cv2
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{p}: expected an image or video file, got no such file")
+    with _quiet_stderr():
+        bgr = cv2.imread(str(p), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise InputError(
+            f"{p}: expected a readable image (PNG, JPEG), got data OpenCV cannot decode"
+        )
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def _capture_frames(cap: Any, label: str, what: str, limit: int | None) -> Iterator[np.ndarray]:
+    import cv2
+
+    k = 0
+    try:
+        while limit is None or k < limit:
+            with _quiet_stderr():
+                ok, bgr = cap.read()
+            if not ok or bgr is None:
+                if k == 0:
+                    raise InputError(
+                        f"{label}: expected {what} with frames, got none (it ends "
+                        "before its first frame)"
+                    )
+                if what == "a camera":
+                    wanted = f"{limit} frames" if limit is not None else "frames until Ctrl-C"
+                    raise InputError(f"{label}: expected {wanted}, got {k} (the stream ended)")
+                return
+            yield cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+            k += 1
+    finally:
+        cap.release()
+
+
+def frames(
+    inputs: list[str], camera: int | None = None, limit: int | None = None
+) -> Iterator[tuple[str, np.ndarray]]:
+    """``(label, RGB frame)`` of every input in order: images, video files, then a camera.
+
+    ``limit`` caps the number of frames taken from each video and from the camera.
+
+    Raises:
+        InputError: see the module docstring.
+    """
+    import cv2
+
+    for name in inputs:
+        p = Path(name)
+        if p.suffix.lower() in IMAGE_EXTENSIONS or not p.is_file():
+            yield name, read_image(p)
+            continue
+        with _quiet_stderr():
+            cap = cv2.VideoCapture(str(p))
+        if not cap.isOpened():
+            raise InputError(f"{p}: expected a readable video file, got data OpenCV cannot open")
+        for k, rgb in enumerate(_capture_frames(cap, str(p), "a video", limit)):
+            yield f"{name}#{k}", rgb
+    if camera is not None:
+        with _quiet_stderr():
+            cap = cv2.VideoCapture(camera)
+        if not cap.isOpened():
+            raise InputError(
+                f"--camera {camera}: expected an existing camera, got none at index {camera}"
+            )
+        for k, rgb in enumerate(_capture_frames(cap, f"--camera {camera}", "a camera", limit)):
+            yield f"camera{camera}#{k}", rgb

@@ -1,0 +1,1 @@
+"""What runs leave on disk: record folders (locks, atomic writes), tables, signals."""

@@ -1,0 +1,169 @@
+"""CSV tables that are appended row by row and read back safely (``sweep.csv``).
+
+A table is a header line and one record per row, each ended by a line break. Appending a
+row is one write, so a crash, a ``kill -9`` or a full disk can only tear the *last*
+record; the whole file is only ever rewritten atomically (:mod:`legvs.records.files`). Reading
+back (:func:`read_table`) therefore:
+
+* drops a torn last record (no final line break, or one that does not parse): its cell
+  is simply run again;
+* refuses any other damaged record with a one-line :class:`~legvs.errors.InputError`
+  naming the file and the line, since silently skipping it would lose data;
+* keeps the first of several records with the same key (two writers, a replayed append),
+  so that no cell is ever counted twice.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Callable, Hashable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from legvs.errors import InputError, quote
+from legvs.records import files as records
+
+Row = dict[str, Any]
+
+
+@dataclass(frozen=True)
+class TableRead:
+    """What :func:`read_table` found.
+
+    Attributes:
+        rows: The parsed rows, in file order, each key once.
+        torn: The line of a dropped torn last record, or None.
+        duplicates: How many records repeated an earlier key (dropped).
+    """
+
+    rows: list[Row]
+    torn: int | None
+    duplicates: int
+
+    @property
+    def clean(self) -> bool:
+        """Whether the file holds exactly ``rows`` (nothing dropped)."""
+        return self.torn is None and self.duplicates == 0
+
+
+def read_table(
+    path: Path,
+    columns: Sequence[str],
+    parse: Callable[[Row], Row],
+    key: Callable[[Row], Hashable],
+) -> TableRead:
+    """Read a table written by :func:`write_table` and :class:`Appender`.
+
+    Args:
+        path: The CSV file (missing: no rows).
+        columns: The expected header.
+        parse: Converts one record (column -> text) into a row; raises ``ValueError``
+            (or ``KeyError``/``TypeError``) for a value it cannot read.
+        key: A row's identity (duplicates keep the first).
+
+    Raises:
+        InputError: ``<path>: line <n>: expected ..., got ...`` for a damaged header or a
+            damaged record that is not the last one.
+    """
+    if not path.exists():
+        return TableRead([], None, 0)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: expected a CSV table (text), got binary data") from None
+    except OSError as exc:
+        raise InputError(f"{path}: expected a readable CSV table, got {exc.strerror}") from None
+    if not text:
+        return TableRead([], None, 0)
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
+    records_: list[tuple[int, list[str] | None, str]] = []  # (first line, fields, error)
+    while True:
+        line = reader.line_num + 1
+        try:
+            fields = next(reader)
+        except StopIteration:
+            break
+        except csv.Error as exc:
+            records_.append((line, None, str(exc)))
+            break  # the reader cannot go on past a broken quote
+        records_.append((line, fields, ""))
+    if not records_ or records_[0][1] != list(columns):
+        got = records_[0][1] if records_ else None
+        raise InputError(
+            f"{path}: line 1: expected the header {','.join(columns)}, got {quote(got)}; "
+            "not a table this version wrote (use another --out)"
+        )
+    rows: list[Row] = []
+    seen: set[Hashable] = set()
+    torn: int | None = None
+    duplicates = 0
+    body = records_[1:]
+    for i, (line, fields, error) in enumerate(body):
+        last = i == len(body) - 1
+        row: Row | None = None
+        if fields is not None and len(fields) == len(columns):
+            try:
+                row = parse(dict(zip(columns, fields, strict=True)))
+            except (ValueError, KeyError, TypeError) as exc:
+                error = str(exc)
+        elif fields is not None:
+            error = f"{len(columns)} fields, got {len(fields)}"
+        if last and (row is None or not text.endswith("\n")):
+            torn = line  # cut while being appended: dropped, its cell runs again
+            break
+        if row is None:
+            raise InputError(
+                f"{path}: line {line}: expected a complete row of {len(columns)} fields, got a "
+                f"damaged record ({quote(error)}); repair or delete that line to resume"
+            )
+        k = key(row)
+        if k in seen:
+            duplicates += 1
+            continue
+        seen.add(k)
+        rows.append(row)
+    return TableRead(rows, torn, duplicates)
+
+
+def _text(value: Any) -> Any:
+    """Floats with ``repr`` (round-trips exactly), so equal rows give identical files."""
+    return repr(value) if isinstance(value, float) else value
+
+
+def write_table(path: Path, columns: Sequence[str], rows: Iterable[Row]) -> None:
+    """Write the header and ``rows`` to ``path`` atomically
+    (:func:`legvs.records.files.replacing`)."""
+    with records.atomic_open(path, newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(columns))
+        w.writeheader()
+        for row in rows:
+            w.writerow({c: _text(row[c]) for c in columns})
+
+
+class Appender:
+    """Appends rows to an existing table, each flushed to disk as one write.
+
+    Use as a context manager; ``add(row)`` writes one record.
+    """
+
+    def __init__(self, path: Path, columns: Sequence[str]) -> None:
+        self.path = path
+        self.columns = list(columns)
+
+    def __enter__(self) -> Appender:
+        self._fh = self.path.open("a", newline="", encoding="utf-8")
+        return self
+
+    def add(self, row: Row) -> None:
+        """Append ``row`` (one record, one write, flushed)."""
+        buf = io.StringIO(newline="")
+        csv.DictWriter(buf, fieldnames=self.columns).writerow(
+            {c: _text(row[c]) for c in self.columns}
+        )
+        self._fh.write(buf.getvalue())
+        self._fh.flush()
+
+    def __exit__(self, *exc: object) -> None:
+        self._fh.close()

@@ -1,0 +1,2 @@
+"""The arm: its description files and the Pinocchio model that maps a camera twist to
+joint velocities."""

@@ -1,0 +1,219 @@
+"""One cell of a sweep: a :class:`Job` (scenario, run, seed, feature set, noise level, start),
+its start drawn within the sweep ranges, and the table row it produces.
+
+A job prepares its experiment once (:func:`run_job`): the start's first frame is checked
+and the run simulated on that one preparation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from legvs.errors import InputError, LegvsError
+from legvs.features.registry import parse_feature_spec
+
+if TYPE_CHECKING:
+    from legvs.scenario.spec import Scenario
+
+COLUMNS: tuple[str, ...] = (
+    "run", "seed", "features", "noise_px", "tx_m", "ty_m", "tz_m", "roll_deg", "pitch_deg",
+    "yaw_deg", "status", "converged", "iterations", "final_feature_error",
+    "final_translation_error_m", "final_rotation_error_deg", "velocity_noise_linear_m_s",
+    "velocity_noise_angular_rad_s", "message",
+)  # fmt: skip
+
+
+def run_seed(seed: int, run: int) -> int:
+    """The seed of run ``run`` of a sweep seeded with ``seed``."""
+    return int(np.random.SeedSequence([seed, run]).generate_state(1)[0])
+
+
+def draw_start(
+    sc: Scenario, seed: int, check_frame: bool = False, exp: Any = None
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """A random start (translation [m], rpy [deg]) within the sweep ranges, target in view.
+
+    The scenario is prepared once; each draw only checks its start (in view, and reachable
+    for the arm: :func:`legvs.runs.experiment.replan_start`). With ``check_frame``, a backend
+    that renders also renders each candidate's first frame and redraws it when the target
+    is not found whole in it (a link of the arm in front of it, a dot cut by the border):
+    the draws are the same, so the result is the same in every worker. ``exp``: the
+    scenario already prepared (any start; only its goal, camera and arm are used).
+    """
+    from legvs.runs.experiment import prepare, replan_start
+    from legvs.targets import offset_pose
+
+    if exp is None:
+        exp = prepare(_with_start(sc, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    check_frame = check_frame and exp.plan.renders
+    rng = np.random.default_rng(seed)
+    t0, r0 = np.array(sc.start.translation), np.array(sc.start.rpy_deg)
+    tr, rr = np.array(sc.sweep.translation_range), np.array(sc.sweep.rotation_range_deg)
+    for _ in range(200):
+        t = t0 + rng.uniform(-1, 1, 3) * tr
+        r = r0 + rng.uniform(-1, 1, 3) * rr
+        try:
+            candidate = replan_start(exp, offset_pose(exp.target, exp.T_oc_star, t, r))
+        except LegvsError:
+            continue  # out of view or unreachable: draw again
+        if check_frame and not _first_frame_sees_target(candidate):
+            continue
+        return tuple(float(x) for x in t), tuple(float(x) for x in r)
+    raise InputError(
+        "sweep: expected start ranges that keep the target in view, got 200 "
+        "draws out of view or unreachable"
+    )
+
+
+def _first_frame_sees_target(exp: Any) -> bool:
+    """Whether the noiseless first frame of a prepared experiment shows the whole target."""
+    from legvs.errors import TargetLost
+
+    backend = exp.plan.build(exp.features.moment_order())
+    try:
+        backend.reset(exp.plan.start)
+        backend.observe(noisy=False)
+    except TargetLost:
+        return False
+    finally:
+        backend.close()
+    return True
+
+
+def _with_start(sc: Scenario, t: tuple[float, ...], r: tuple[float, ...]) -> Scenario:
+    start = dataclasses.replace(sc.start, translation=tuple(t), rpy_deg=tuple(r), joints=None)
+    return dataclasses.replace(sc, start=start)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One cell of a sweep: run ``run`` with one feature set and one noise level."""
+
+    scenario: Scenario
+    run: int
+    seed: int
+    features: str
+    noise_px: float
+    translation: tuple[float, ...]
+    rpy_deg: tuple[float, ...]
+
+    @property
+    def key(self) -> tuple[int, str, float]:
+        return (self.run, self.features, self.noise_px)
+
+
+def velocity_noise(v_c: np.ndarray) -> tuple[float, float]:
+    """Norms of the standard deviation of ``v`` and ``w`` over the last 20% of iterations."""
+    if len(v_c) < 5:
+        return float("nan"), float("nan")
+    tail = v_c[int(0.8 * len(v_c)) :]
+    sd = tail.std(axis=0)
+    return float(np.linalg.norm(sd[:3])), float(np.linalg.norm(sd[3:]))
+
+
+def job_row(job: Job) -> dict[str, Any]:
+    """The columns of a cell's row that its job fixes (key, seed and start)."""
+    row: dict[str, Any] = {
+        "run": job.run,
+        "seed": job.seed,
+        "features": job.features,
+        "noise_px": job.noise_px,
+    }
+    row.update(zip(COLUMNS[4:10], (*job.translation, *job.rpy_deg), strict=True))
+    return row
+
+
+def job_scenario(job: Job) -> Scenario:
+    """The scenario of one cell: its features, noise level, seed and start."""
+    name, options = parse_feature_spec(job.features)
+    base = job.scenario
+    return dataclasses.replace(
+        _with_start(base, job.translation, job.rpy_deg),
+        features=dataclasses.replace(
+            base.features, set=name, options={**base.features.options, **options}
+        ),
+        noise=dataclasses.replace(base.noise, pixel_sigma=job.noise_px, seed=job.seed),
+    )
+
+
+def seen_start(job: Job, exp: Any) -> tuple[Job, Any]:
+    """The job and its prepared experiment, with the start redrawn where the rendered first
+    frame misses the target (a link of the arm in front of it, a dot cut by the border).
+
+    :func:`plan` draws starts without rendering (cheap, in the main process); for a
+    rendering backend the start's first frame is checked here and, where it misses the
+    target, the start is redrawn deterministically from the job's seed and ``exp`` replanned
+    from it (no new preparation). A backend that renders nothing is returned as it is.
+    """
+    from legvs.runs.experiment import replan_start
+    from legvs.targets import offset_pose
+
+    if not exp.plan.renders or _first_frame_sees_target(exp):
+        return job, exp
+    try:
+        t, r = draw_start(job.scenario, job.seed, check_frame=True, exp=exp)
+    except LegvsError:  # as plan() found no such start: the run reports it
+        return job, exp
+    job = dataclasses.replace(job, translation=t, rpy_deg=r)
+    T_oc0 = offset_pose(exp.target, exp.T_oc_star, t, r)
+    return job, replan_start(dataclasses.replace(exp, scenario=job_scenario(job)), T_oc0)
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Run one cell and return its table row (never raises for a failing run).
+
+    The experiment is prepared once (:func:`seen_start` checks the start on it).
+    """
+    from legvs.runs.experiment import prepare, simulate
+
+    row = job_row(job)
+    try:
+        job, exp = seen_start(job, prepare(job_scenario(job)))
+        row = job_row(job)
+        tr = simulate(exp)
+    except LegvsError as exc:  # e.g. a feature undefined at the goal (geometric alpha, square)
+        row.update(status="undefined", converged=False, iterations=0, message=str(exc))
+        for c in COLUMNS[13:18]:
+            row[c] = float("nan")
+        return row
+    sc = exp.scenario
+    s = tr.summary()
+    et, er = s["final_translation_error_m"], s["final_rotation_error_deg"]
+    ok = (
+        et is not None
+        and er is not None
+        and et < sc.sweep.success_translation_m
+        and er < sc.sweep.success_rotation_deg
+    )
+    vl, va = velocity_noise(tr.v_c)
+    row.update(
+        status=s["status"],
+        converged=bool(ok),
+        iterations=s["iterations"],
+        final_feature_error=s["final_feature_error"],
+        final_translation_error_m=et,
+        final_rotation_error_deg=er,
+        velocity_noise_linear_m_s=vl,
+        velocity_noise_angular_rad_s=va,
+        message=s["message"],
+    )
+    return row
+
+
+def plan(
+    sc: Scenario, runs: int, features: Sequence[str], noises: Sequence[float], seed: int
+) -> list[Job]:
+    """Every job of a sweep (starts drawn once per run, shared by all cells of that run)."""
+    jobs = []
+    for i in range(runs):
+        si = run_seed(seed, i)
+        t, r = draw_start(sc, si)
+        for f in features:
+            for sigma in noises:
+                jobs.append(Job(sc, i, si, f, float(sigma), t, r))
+    return jobs

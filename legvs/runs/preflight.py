@@ -1,0 +1,141 @@
+"""Checks a run would fail on, done before it moves (so ``legvs validate`` catches them).
+
+:func:`check_target` refuses targets that no feature can use: repeated dots, dots that
+overlap once drawn, polygons whose edges cross. :func:`check_goal` evaluates the feature
+set at the desired pose with the exact moments of the target (what the free-flying
+backend measures; a rendering backend measures them to within the pixel grid), so a set
+undefined at the goal (two dots, collinear dots, an isotropic square for ``alpha``) is
+refused with the key to change instead of failing once the run starts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from legvs.camera.intrinsics import Intrinsics
+from legvs.core.geometry import plane_parameters, project, transform_points
+from legvs.errors import InputError, LegvsError
+from legvs.features.base import FeatureSet
+from legvs.targets import Target
+
+
+def _closest_pair(p: np.ndarray) -> tuple[int, int, float]:
+    """Indices and distance of the two closest rows of ``p`` (``(N, 2)``, N >= 2)."""
+    best = (0, 1, float("inf"))
+    for i in range(len(p) - 1):  # O(N^2) in rows of numpy: fine for the schema's 10^4
+        d = np.linalg.norm(p[i + 1 :] - p[i], axis=1)
+        j = int(np.argmin(d))
+        if d[j] < best[2]:
+            best = (i, i + 1 + j, float(d[j]))
+    return best
+
+
+def _crossing_edges(v: np.ndarray) -> tuple[int, int] | None:
+    """Two non-adjacent edges of the closed polygon ``v`` that intersect, or None."""
+    n = len(v)
+    a, b = v, np.roll(v, -1, axis=0)  # edge k: a[k] -> b[k]
+
+    def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+                       - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))  # fmt: skip
+
+    for i in range(n):
+        j = np.arange(i + 2, n)
+        if i == 0:
+            j = j[j != n - 1]  # edge n-1 shares vertex 0 with edge 0
+        if not len(j):
+            continue
+        o1 = orient(a[i], b[i], a[j])
+        o2 = orient(a[i], b[i], b[j])
+        o3 = orient(a[j], b[j], a[i])
+        o4 = orient(a[j], b[j], b[i])
+        collinear = (o1 == 0) & (o2 == 0)  # then they meet only if their ranges overlap
+        lo_i, hi_i = np.minimum(a[i], b[i]), np.maximum(a[i], b[i])
+        lo_j, hi_j = np.minimum(a[j], b[j]), np.maximum(a[j], b[j])
+        overlap = np.all((lo_j <= hi_i) & (lo_i <= hi_j), axis=1)
+        hit = np.where(collinear, overlap, (o1 * o2 <= 0) & (o3 * o4 <= 0))
+        if np.any(hit):
+            return i, int(j[np.argmax(hit)])
+    return None
+
+
+def check_target(target: Target, renders: bool) -> None:
+    """Refuse a target no run can use.
+
+    Args:
+        target: The target (object frame).
+        renders: Whether the backend draws it (then dots must not overlap).
+
+    Raises:
+        InputError: ``target.points: ...`` (repeated points, crossing polygon edges) or
+            ``target.dot_radius: ...`` (dots overlapping once drawn).
+    """
+    p = np.asarray(target.points, dtype=float)
+    if len(p) < 2:
+        return
+    i, j, d = _closest_pair(p)
+    if d < 1e-9:
+        raise InputError(
+            f"target.points: expected distinct points, got point {j} equal to point {i} "
+            f"({p[i].tolist()})"
+        )
+    radius = getattr(target, "dot_radius", None)
+    if renders and radius is not None and 2 * radius >= d:
+        raise InputError(
+            f"target.dot_radius: expected dots that do not overlap (a radius below half the "
+            f"closest distance, {d / 2:.4g} m, between points {i} and {j}), got {radius:g}"
+        )
+    if target.dense and len(p) >= 4:
+        edges = _crossing_edges(p)
+        if edges is not None:
+            raise InputError(
+                f"target.points: expected a simple polygon (edges that do not cross), got "
+                f"edges {edges[0]} and {edges[1]} crossing"
+            )
+
+
+def check_goal(features: FeatureSet, target: Target, T_oc_star: pin.SE3) -> None:
+    """Evaluate ``features`` at the desired pose with the target's exact moments.
+
+    Raises:
+        InputError: ``features.set: expected features defined at the desired pose, got ...``
+            or ``target.points: ...`` when the target's moments are degenerate there.
+    """
+    T_co = T_oc_star.inverse()
+    xy = project(transform_points(T_co, target.points_3d))
+    plane = plane_parameters(T_co)
+    order = features.moment_order()
+    try:
+        m = target.moments(xy, order)
+    except LegvsError as exc:
+        raise InputError(
+            f"target.points: expected a target with usable moments, got {exc}"
+        ) from None
+    try:
+        features.bind(m, 1.0 / float(plane[2])).evaluate(m, plane)
+    except LegvsError as exc:
+        raise InputError(
+            f"features.set: expected features defined at the desired pose, got {exc}"
+        ) from None
+
+
+def check_visibility(
+    margin_px: float | None, target: Target, T_oc_star: pin.SE3, intrinsics: Intrinsics
+) -> None:
+    """The visibility guard's margin must be one the goal image keeps: a goal closer to the
+    border would make the guard hold the camera back from it (``legvs.control.visibility``).
+
+    Raises:
+        InputError: ``control.visibility_margin: expected ... at most N px ...``.
+    """
+    if margin_px is None:
+        return
+    uv = intrinsics.to_pixels(project(transform_points(T_oc_star.inverse(), target.points_3d)))
+    keeps = float(min(uv[:, 0].min(), intrinsics.width - uv[:, 0].max(),
+                      uv[:, 1].min(), intrinsics.height - uv[:, 1].max()))  # fmt: skip
+    if margin_px > keeps:
+        raise InputError(
+            f"control.visibility_margin: expected a margin the goal image keeps (at most "
+            f"{max(keeps, 0.0):.1f} px from the border), got {margin_px:g}"
+        )

@@ -1,0 +1,1 @@
+"""Scenario files: the schema, the validated :class:`Scenario` and its camera."""

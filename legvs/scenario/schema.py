@@ -1,0 +1,325 @@
+"""A small schema engine: frozen dataclasses as schemas, parsed from YAML-like mappings.
+
+A schema is a tree of frozen dataclasses whose fields are declared with :func:`opt`
+(default, one-line doc, choices or a range check). :func:`parse_section` converts a
+mapping into it, checking keys, types, choices and ranges, and every error names the exact
+key path (``control.gain``, ``camera.resolution[1]``); :func:`schema_markdown` documents
+every key. Nothing here knows legvs: the scenario schema is :mod:`legvs.scenario.spec`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import types
+import typing
+from collections.abc import Callable, Mapping
+from dataclasses import field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from legvs.errors import InputError, quote
+
+#: Longest string a schema accepts [characters] and most items in one of its lists.
+MAX_STRING, MAX_ITEMS = 10_000, 10_000
+#: Most nodes a YAML document may hold once its aliases (``*anchor``) are expanded.
+MAX_NODES = 100_000
+
+
+def opt(
+    default: Any,
+    doc: str,
+    *,
+    choices: tuple[str, ...] | None = None,
+    check: Callable[[Any], bool] | None = None,
+    expected: str = "",
+) -> Any:
+    """A schema field: default, one-line doc, and an optional choice list or range check."""
+    meta = {"doc": doc, "choices": choices, "check": check, "expected": expected}
+    if isinstance(default, Mapping | list) or dataclasses.is_dataclass(default):
+        return field(default_factory=lambda: default, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def positive(v: float) -> bool:
+    return v > 0
+
+
+def non_negative(v: float) -> bool:
+    return v >= 0
+
+
+def _type_name(tp: Any) -> str:
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join("null" if a is type(None) else _type_name(a) for a in args)
+    if origin is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list of {_type_name(args[0])}"
+        return f"a list of {len(args)} {_type_name(args[0])}s"
+    if origin is dict:
+        return "a mapping"
+    if dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return {float: "number", int: "integer", bool: "boolean", str: "string"}.get(tp, str(tp))
+
+
+def fail(path: str, expected: str, got: object) -> InputError:
+    """The error of the key ``path``: ``path: expected <expected>, got <value>``."""
+    return InputError(f"{path}: expected {expected}, got {quote(got)}")
+
+
+def _convert(value: Any, tp: Any, path: str) -> Any:
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        if value is None:
+            if type(None) in args:
+                return None
+            raise fail(path, _type_name(tp), value)
+        options = [a for a in args if a is not type(None)]
+
+        def is_mapping(a: Any) -> bool:
+            return typing.get_origin(a) is dict or dataclasses.is_dataclass(a)
+
+        # a mapping picks the mapping branch (e.g. an adaptive gain), anything else the other
+        options = [a for a in options if is_mapping(a) == isinstance(value, Mapping)] or options
+        return _convert(value, options[0], path)
+    if dataclasses.is_dataclass(tp):
+        return parse_section(tp, value, path)
+    if origin is dict:
+        if not isinstance(value, Mapping):
+            raise fail(path, "a mapping", value)
+        if len(value) > MAX_ITEMS:
+            raise fail(path, f"at most {MAX_ITEMS} keys", f"{len(value)} keys")
+        return dict(value)
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise fail(path, _type_name(tp), value)
+        if len(args) == 2 and args[1] is Ellipsis:
+            if len(value) > MAX_ITEMS:
+                raise fail(path, f"at most {MAX_ITEMS} items", f"{len(value)} items")
+            item_types = [args[0]] * len(value)
+        else:
+            if len(value) != len(args):
+                raise fail(path, _type_name(tp), value)
+            item_types = list(args)
+        return tuple(
+            _convert(v, t, f"{path}[{i}]")
+            for i, (v, t) in enumerate(zip(value, item_types, strict=True))
+        )
+    if tp is float:
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
+            raise fail(path, "a finite number", value)
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise fail(path, "an integer", value)
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise fail(path, "true or false", value)
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise fail(path, "a string", value)
+        if len(value) > MAX_STRING:
+            raise fail(path, f"a string of at most {MAX_STRING} characters", value)
+        return value
+    raise TypeError(f"unsupported schema type {tp!r}")  # a bug in the schema, not user input
+
+
+def parse_section(cls: type, data: Any, path: str = "") -> Any:
+    """Build the dataclass ``cls`` from a mapping, checking keys, types, choices, ranges."""
+    where = path or "scenario"
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise fail(where, "a mapping", data)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        key = f"{path}.{unknown[0]}" if path else str(unknown[0])
+        raise InputError(
+            f"{key}: expected one of {sorted(fields)}, got unknown key {quote(unknown[0])}"
+        )
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for name, f in fields.items():
+        if name not in data:
+            continue
+        key = f"{path}.{name}" if path else name
+        value = _convert(data[name], hints[name], key)
+        meta = f.metadata
+        if meta.get("choices") and value not in meta["choices"]:
+            raise fail(key, f"one of {list(meta['choices'])}", value)
+        checkable = value is not None and not dataclasses.is_dataclass(value)
+        if meta.get("check") and checkable and not meta["check"](value):
+            raise fail(key, meta["expected"], data[name])
+        kwargs[name] = value
+    return cls(**kwargs)
+
+
+def schema_markdown(root: type, leaves: tuple[type, ...] = ()) -> str:
+    """The reference table of every key of ``root`` (one row per leaf).
+
+    Args:
+        root: The schema's top dataclass.
+        leaves: Dataclasses shown as one value (e.g. a pose) instead of their fields.
+    """
+    lines = ["| key | type | default | meaning |", "|---|---|---|---|"]
+
+    def walk(cls: type, prefix: str) -> None:
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            key = f"{prefix}{f.name}"
+            tp = hints[f.name]
+            if dataclasses.is_dataclass(tp) and tp not in leaves:
+                walk(tp, key + ".")
+                continue
+            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            if dataclasses.is_dataclass(default):
+                default = dataclasses.asdict(default)  # type: ignore[arg-type]
+            doc = f.metadata.get("doc", "")
+            if f.metadata.get("choices"):
+                doc += " (" + " \\| ".join(f"`{c}`" for c in f.metadata["choices"]) + ")"
+            shown = yaml.safe_dump(to_plain(default), default_flow_style=True).strip()
+            shown = shown.removesuffix("...").strip()
+            lines.append(f"| `{key}` | {_type_name(tp)} | `{shown}` | {doc} |")
+
+    walk(root, "")
+    return "\n".join(lines) + "\n"
+
+
+def to_plain(v: Any) -> Any:
+    """Tuples to lists, recursively (for YAML output)."""
+    if isinstance(v, tuple | list):
+        return [to_plain(x) for x in v]
+    if isinstance(v, dict):
+        return {k: to_plain(x) for k, x in v.items()}
+    return v
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader refusing duplicated keys (instead of keeping the last) and
+    documents whose aliases expand beyond :data:`MAX_NODES` nodes (a "billion laughs")."""
+
+    def compose_document(self) -> yaml.Node | None:
+        node = super().compose_document()  # aliases are shared nodes here: cheap
+        if node is not None:
+            _check_expansion(node)
+        return node
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: set[object] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)  # type: ignore[no-untyped-call]
+            if isinstance(key, typing.Hashable) and key in seen:
+                line = key_node.start_mark.line + 1
+                raise InputError(f"line {line}: expected each key once, got {quote(key)} twice")
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.1 (PyYAML) reads ``1e-6`` as a string; YAML 1.2 and every user read it as a number.
+_StrictLoader.yaml_implicit_resolvers = {
+    k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def _check_expansion(root: yaml.Node) -> None:
+    """Count the nodes of ``root`` with every alias expanded, memoized by node (linear).
+
+    Raises:
+        InputError: more than :data:`MAX_NODES`, or an alias inside its own anchor.
+    """
+    sizes: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    open_: set[int] = set()
+    while stack:
+        node, children_done = stack.pop()
+        if id(node) in sizes:
+            continue
+        kids: list[yaml.Node] = []
+        if isinstance(node, yaml.SequenceNode):
+            kids = list(node.value)
+        elif isinstance(node, yaml.MappingNode):
+            kids = [n for pair in node.value for n in pair]
+        if not children_done:
+            if id(node) in open_:
+                raise InputError("expected no alias inside its own anchor, got a recursive one")
+            open_.add(id(node))
+            stack.append((node, True))
+            stack.extend((k, False) for k in kids if id(k) not in sizes)
+            continue
+        open_.discard(id(node))
+        sizes[id(node)] = total = 1 + sum(sizes.get(id(k), 0) for k in kids)
+        if total > MAX_NODES:
+            line = node.start_mark.line + 1
+            raise InputError(
+                f"line {line}: expected at most {MAX_NODES} values once aliases are expanded, "
+                "got more (nested anchors)"
+            )
+
+
+def _yaml_error(exc: yaml.YAMLError) -> str:
+    """One line: the problem and where it is."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    return f"{problem}{where}"
+
+
+def load_yaml(text: str, source: str) -> Any:
+    """Parse YAML text strictly (duplicate keys refused); errors are one line.
+
+    Raises:
+        InputError: ``<source>: expected valid YAML, got ...``.
+    """
+    try:
+        return yaml.load(text, Loader=_StrictLoader)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"{source}: expected valid YAML, got {_yaml_error(exc)}") from None
+    except RecursionError:
+        raise InputError(f"{source}: expected valid YAML, got nesting too deep") from None
+
+
+def load_yaml_file(path: Any, what: str = "YAML file") -> Any:
+    """Read and parse a YAML file (text, UTF-8); ``what`` names it in errors.
+
+    Raises:
+        InputError: unreadable, not text, or invalid YAML, naming the file.
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: expected a {what} (text), got binary data") from None
+    except OSError as exc:
+        raise InputError(f"{path}: expected a readable {what}, got {exc.strerror}") from None
+    return load_yaml(text, str(path))
+
+
+def file_path(value: str, source: str) -> Path:
+    """A file named in a scenario: relative to the scenario file (the working directory for
+    a mapping with no file), made absolute so that it does not depend on where legvs runs."""
+    rel = Path(value)
+    base = Path(source).parent if source != "<scenario>" else Path.cwd()
+    return (rel if rel.is_absolute() else base / rel).absolute()
+
+
+def yaml_value(text: str, what: str) -> Any:
+    """One YAML value given on a command line (``--set key=VALUE``)."""
+    return load_yaml(text, what)

@@ -1,0 +1,648 @@
+"""Scenario files: a YAML schema parsed into frozen dataclasses, validated before running.
+
+One scenario describes a whole run: backend, robot, camera, target, desired and start
+poses, feature set, control law, noise and outputs. Every field, its type, default and
+meaning is declared once here (``docs/scenarios.md`` is generated from these declarations
+by :func:`schema_markdown` and checked against them by the tests).
+
+Errors name the file, the key path, what was expected and what was received::
+
+    scenarios/er2.yaml: control.gain: expected a positive number, got -1
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from legvs.camera.calibration import mujoco_camera
+from legvs.errors import InputError
+from legvs.features.registry import FEATURE_SETS, parse_feature_spec
+from legvs.robot.assets import ROBOTS
+from legvs.scenario.camera import read_calibration
+from legvs.scenario.schema import (
+    fail,
+    file_path,
+    load_yaml_file,
+    non_negative,
+    opt,
+    parse_section,
+    positive,
+    quote,
+    to_plain,
+    yaml_value,
+)
+from legvs.scenario.schema import schema_markdown as _schema_markdown
+from legvs.sim.base import BACKENDS
+from legvs.sim.models import HAND_EYE_DEFAULT, T_WO_DEFAULT
+from legvs.targets import TARGET_KINDS, TARGETS
+
+#: Point-set shapes (dots or polygon vertices), then the dense-only shapes.
+POINT_SHAPES: tuple[str, ...] = (*TARGETS, "custom")
+SHAPES: tuple[str, ...] = (*POINT_SHAPES, "ellipse", "superellipse", "star", "image")
+
+#: Largest ``control.max_iterations``: a run keeps its whole record in memory.
+MAX_ITERATIONS = 1_000_000
+#: Peak memory of a run's record per iteration: ``(bytes, bytes per target point)``,
+#: measured with tracemalloc on free-flying runs (2.5 kB for 4 points, 5.6 kB for 100).
+RECORD_BYTES: tuple[int, int] = (2500, 32)
+#: Memory a run's record may take [bytes] (``control.max_iterations`` is checked against it).
+RECORD_BUDGET = 2 * 1024**3
+
+
+def _plain_name(v: str) -> bool:
+    """A name usable as one folder-name component (``runs/<name>-...``)."""
+    bad = ("/", "\\", "\0")
+    return len(v) <= 100 and not any(c in v for c in bad) and not v.startswith(".")
+
+
+@dataclass(frozen=True)
+class PoseSpec:
+    """A pose: translation [m], then roll-pitch-yaw ``Rz(yaw) Ry(pitch) Rx(roll)`` [deg]."""
+
+    translation: tuple[float, float, float] = opt((0.0, 0.0, 0.0), "translation [m]")
+    rpy_deg: tuple[float, float, float] = opt((0.0, 0.0, 0.0), "roll, pitch, yaw [deg]")
+
+    @classmethod
+    def of(cls, T: pin.SE3) -> PoseSpec:
+        """The spec of a pose (rpy rounded to 1e-9 deg)."""
+        rpy = np.round(np.degrees(pin.rpy.matrixToRpy(T.rotation)), 9) + 0.0
+        return cls(tuple(float(x) for x in T.translation), tuple(float(x) for x in rpy))
+
+    def se3(self) -> pin.SE3:
+        R = pin.rpy.rpyToMatrix(*np.radians(self.rpy_deg))
+        return pin.SE3(R, np.array(self.translation, dtype=float))
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The arm (``mujoco`` backend)."""
+
+    name: str = opt("ur5", "example-robot-data arm", choices=tuple(sorted(ROBOTS)))
+    urdf: str | None = opt(None, "other URDF, relative to example-robot-data's robots/ folder")
+    tool_frame: str | None = opt(None, "tool frame of that URDF (the camera mount)")
+    q_home: tuple[float, ...] | None = opt(
+        None, "joint angles seeding the IK [rad] (default: the arm's, or mid-limits)"
+    )
+    mode: str = opt(
+        "dynamic", "simulate the arm's dynamics or integrate q", choices=("dynamic", "kinematic")
+    )
+    timestep: float = opt(
+        0.002, "physics step [s]", check=lambda v: 0 < v <= 0.01, expected="a step in (0, 0.01] s"
+    )
+    armature: float = opt(
+        0.1, "joint armature [kg m^2]", check=non_negative, expected="a value >= 0"
+    )
+    damping: float = opt(
+        0.5, "joint viscous damping [N m s/rad]", check=non_negative, expected="a value >= 0"
+    )
+    kv_scale: float = opt(
+        1.0, "factor on the velocity actuators' gains", check=positive, expected="a positive factor"
+    )
+    gravity_compensation: bool = opt(True, "cancel gravity on the arm (its controller would)")
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """The camera (both backends)."""
+
+    resolution: tuple[int, int] = opt(
+        (640, 480),
+        "[width, height] [pixel]",
+        check=lambda v: 16 <= min(v) and max(v) <= 4096,
+        expected="[width, height] between 16 and 4096",
+    )
+    fovy_deg: float = opt(
+        75.0,
+        "vertical field of view [deg]",
+        check=lambda v: 1 < v < 170,
+        expected="an angle in (1, 170) deg",
+    )
+    supersample: int = opt(
+        1,
+        "render k times larger and area-average to the resolution (mujoco, dense targets)",
+        check=lambda v: 1 <= v <= 4,
+        expected="an integer in 1..4",
+    )
+    rate_hz: float = opt(
+        30.0,
+        "frame (control) rate [Hz]",
+        check=lambda v: 1 <= v <= 1000,
+        expected="a rate in [1, 1000] Hz",
+    )
+    hand_eye: PoseSpec = opt(
+        PoseSpec.of(HAND_EYE_DEFAULT), "camera (vision frame) in the tool frame"
+    )
+    calibration: str | None = opt(
+        None,
+        "OpenCV or ROS calibration file, relative to the scenario file (replaces resolution "
+        "and fovy_deg; docs/real-robot.md)",
+    )
+
+
+@dataclass(frozen=True)
+class ComponentSpec:
+    """One component of a region: an outer ring and its holes (vertices [m], any order)."""
+
+    outer: tuple[tuple[float, float], ...] = opt((), "[[x, y], ...] outer boundary [m]")
+    holes: tuple[tuple[tuple[float, float], ...], ...] = opt((), "[[[x, y], ...], ...] holes [m]")
+
+
+@dataclass(frozen=True)
+class TargetSpec:
+    """The planar target, on the plane z = 0 of its frame (z into the plate)."""
+
+    shape: str = opt(
+        "quadrilateral",
+        "the paper's point sets, custom points or components, a curve, or an image file",
+        choices=SHAPES,
+    )
+    kind: str = opt(
+        "points",
+        "dots (discrete moments), a printed region, or a grey-level texture (photometric)",
+        choices=tuple(TARGET_KINDS),
+    )
+    points: tuple[tuple[float, float], ...] | None = opt(
+        None, "[[x, y], ...] [m] when shape is custom (dot centres or polygon vertices)"
+    )
+    components: tuple[ComponentSpec, ...] | None = opt(
+        None,
+        "[{outer: [[x, y], ...], holes: [...]}, ...] [m]: polygons with holes (shape custom, "
+        "kind region)",
+    )
+    dot_radius: float = opt(
+        0.02, "dot radius [m] (mujoco)", check=positive, expected="a positive radius"
+    )
+    semi_axes: tuple[float, float] = opt(
+        (0.12, 0.08),
+        "semi-axes [m] (shape ellipse, superellipse)",
+        check=lambda v: min(v) > 0,
+        expected="positive semi-axes",
+    )
+    exponent: int = opt(
+        4,
+        "|x/a|^n + |y/b|^n = 1 (shape superellipse)",
+        check=lambda v: v >= 2 and v % 2 == 0,
+        expected="an even integer >= 2",
+    )
+    radius: float = opt(0.1, "mean radius [m] (shape star)", check=positive, expected="> 0 m")
+    harmonics: tuple[tuple[float, float, float], ...] = opt(
+        ((3.0, 0.22, 0.0), (2.0, 0.12, 0.5)),
+        "[[n, a, phase], ...]: r(t) = radius (1 + sum a cos(n t - phase)) (shape star)",
+    )
+    image: str | None = opt(None, "PNG or JPEG file, relative to the scenario file (shape image)")
+    width: float = opt(
+        0.3, "printed width of the image [m] (shape image)", check=positive, expected="> 0 m"
+    )
+    threshold: float = opt(
+        0.5,
+        "grey level in (0, 1) below which the image is ink (shape image, kind region)",
+        check=lambda v: 0 < v < 1,
+        expected="a level in (0, 1)",
+    )
+    texel: float = opt(
+        2.5e-4,
+        "texel of the printed texture of a dense target [m] (mujoco; polygons and curves are"
+        " printed by exact coverage, images repeat their texels into blocks of at most this)",
+        check=lambda v: 1e-5 <= v <= 0.05,
+        expected="a texel in [1e-5, 0.05] m",
+    )
+    plate_margin: float = opt(
+        0.25,
+        "white plate around the target [m] (mujoco; dense targets need plate all around them "
+        "in view)",
+        check=lambda v: 0 <= v <= 2,
+        expected="a margin in [0, 2] m",
+    )
+    pose: PoseSpec = opt(PoseSpec.of(T_WO_DEFAULT), "target frame in the world (mujoco)")
+
+
+@dataclass(frozen=True)
+class DesiredSpec:
+    """The goal: parallel to the target at ``depth``, centred, then offset like a start."""
+
+    depth: float = opt(
+        0.5, "Z* [m]", check=lambda v: 0 < v <= 100, expected="a depth in (0, 100] m"
+    )
+    translation: tuple[float, float, float] = opt(
+        (0.0, 0.0, 0.0), "offset along the camera axes [m]"
+    )
+    rpy_deg: tuple[float, float, float] = opt(
+        (0.0, 0.0, 0.0), "orbit about the target centroid [deg]"
+    )
+
+
+@dataclass(frozen=True)
+class StartSpec:
+    """The start: the desired pose orbited about the centroid then translated, or joints."""
+
+    translation: tuple[float, float, float] = opt(
+        (0.0, 0.0, 0.0), "along the desired camera's axes [m]"
+    )
+    rpy_deg: tuple[float, float, float] = opt(
+        (0.0, 0.0, 0.0), "orbit about the target centroid [deg]"
+    )
+    joints: tuple[float, ...] | None = opt(None, "joint angles [rad] instead of a pose (mujoco)")
+
+
+@dataclass(frozen=True)
+class FeaturesSpec:
+    """The visual features."""
+
+    set: str = opt("legendre", "feature set", choices=tuple(sorted(FEATURE_SETS)))
+    options: dict[str, Any] = opt({}, "set-specific options (docs/features.md)")
+
+
+@dataclass(frozen=True)
+class GainSpec:
+    """Adaptive gain ``lambda(|e|) = (l0 - linf) exp(-slope |e| / (l0 - linf)) + linf``."""
+
+    l0: float = opt(4.0, "gain at |e| = 0 [1/s]", check=positive, expected="a positive gain")
+    linf: float = opt(
+        0.4, "gain as |e| grows [1/s] (< l0)", check=positive, expected="a positive gain"
+    )
+    slope: float = opt(30.0, "-d lambda / d|e| at 0", check=positive, expected="a positive slope")
+
+
+@dataclass(frozen=True)
+class ControlSpec:
+    """The servo law and the stopping rules."""
+
+    gain: float | GainSpec = opt(
+        0.5,
+        "lambda [1/s], or {l0, linf, slope} for the adaptive gain",
+        check=positive,
+        expected="a positive gain",
+    )
+    interaction: str = opt("mean", "which L^", choices=("current", "desired", "mean"))
+    pseudo_inverse: str = opt("damped", "pseudo-inverse of L^", choices=("damped", "truncated"))
+    damping: float = opt(
+        0.0, "mu of the damped inverse", check=non_negative, expected="a value >= 0"
+    )
+    max_linear: float | None = opt(
+        None, "|v| limit [m/s]", check=positive, expected="a positive limit or null"
+    )
+    max_angular: float | None = opt(
+        None, "|w| limit [rad/s]", check=positive, expected="a positive limit or null"
+    )
+    max_iterations: int = opt(
+        1500,
+        f"iteration budget (at most {MAX_ITERATIONS}; the record holds about "
+        f"{RECORD_BYTES[0] / 1000:g} kB + {RECORD_BYTES[1]} B per point each iteration)",
+        check=lambda v: 1 <= v <= MAX_ITERATIONS,
+        expected=f"an integer in [1, {MAX_ITERATIONS}]",
+    )
+    feature_tol: float = opt(
+        1e-6,
+        "stop when |s - s*| is below this, or below floor_factor x the measured feature floor",
+        check=positive,
+        expected="a positive tolerance",
+    )
+    floor_factor: float = opt(
+        3.0,
+        "stopping tolerance in units of the feature floor measured at the goal (0: none)",
+        check=lambda v: 0 <= v <= 1000,
+        expected="a factor in [0, 1000]",
+    )
+    settle_time: float | None = opt(
+        None,
+        "converged once |s - s*| stayed below the tolerance this long [s]; null: ln(floor_factor)"
+        " / gain when the measured floor sets the tolerance, else at the first crossing",
+        check=lambda v: 0 < v <= 60,
+        expected="a time in (0, 60] s or null",
+    )
+    visibility_margin: float | None = opt(
+        None,
+        "keep the image this far from the border [px]: move back while the rotation left would"
+        " sweep it out (legvs.control.visibility); null: off",
+        check=lambda v: 0 <= v <= 1000,
+        expected="a margin in [0, 1000] px or null",
+    )
+    visibility_backoff: float = opt(
+        3.0,
+        "exponent of the visibility guard's reference an / f^backoff",
+        check=lambda v: 1 <= v <= 100,
+        expected="an exponent in [1, 100]",
+    )
+    translation_tol: float | None = opt(
+        None,
+        "also converged within this [m] ...",
+        check=positive,
+        expected="a positive tolerance or null",
+    )
+    rotation_tol: float | None = opt(
+        None,
+        "... and this [deg] of the desired pose",
+        check=positive,
+        expected="a positive tolerance or null",
+    )
+    divergence: float = opt(
+        100.0,
+        "diverged when |e| exceeds this times its start",
+        check=lambda v: v > 1,
+        expected="a factor > 1",
+    )
+    goal_translation_tol: float | None = opt(
+        None,
+        "false_equilibrium when |s - s*| < feature_tol this far [m] or more from the goal ...",
+        check=positive,
+        expected="a positive tolerance or null (backend default: 0.001 kinematic, 0.005 mujoco)",
+    )
+    goal_rotation_tol: float | None = opt(
+        None,
+        "... or this [deg] (docs/statuses.md)",
+        check=positive,
+        expected="a positive tolerance or null (backend default: 0.1 kinematic, 0.5 mujoco)",
+    )
+
+
+@dataclass(frozen=True)
+class NoiseSpec:
+    """Image noise (seeded)."""
+
+    pixel_sigma: float = opt(
+        0.0,
+        "Gaussian noise on the points / dot centroids [pixel]",
+        check=non_negative,
+        expected="a standard deviation >= 0",
+    )
+    frame_sigma: float = opt(
+        0.0,
+        "Gaussian noise on the frames' grey levels: rendered (mujoco), or modelled on the "
+        "moments of a dense target (kinematic, reports/dense-targets.md)",
+        check=non_negative,
+        expected="a standard deviation >= 0",
+    )
+    seed: int = opt(
+        0,
+        "seed of every random draw",
+        check=lambda v: 0 <= v < 2**63,
+        expected="an integer in [0, 2^63)",
+    )
+
+
+@dataclass(frozen=True)
+class VisionSpec:
+    """How a rendered (or real) frame is measured (mujoco)."""
+
+    centroid: str = opt(
+        "binary",
+        "dot centroids of the thresholded pixels, or weighted by ink coverage (sub-pixel: "
+        "for anti-aliased frames, e.g. camera.supersample >= 2)",
+        choices=("weighted", "binary"),
+    )
+    threshold: float = opt(
+        128.0,
+        "grey level below which a pixel is ink (dots)",
+        check=lambda v: 0 < v < 255,
+        expected="a grey level in (0, 255)",
+    )
+    roi: bool = opt(
+        False,
+        "track a dense target in a region of interest of each frame: faster renders, whose "
+        "pixels differ from the full frame's by up to 1 grey level (float32 projection), so "
+        "a replay of full frames (legvs detect, Servo) agrees to about 1e-6, not exactly",
+    )
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    """What a run writes."""
+
+    directory: str | None = opt(None, "default runs/<scenario>-<features>-<timestamp>/")
+    plots: bool = opt(True, "PNG and PDF figures")
+    video: bool = opt(False, "MP4 of the camera view and of the arm (mujoco)")
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """Random starts for ``legvs sweep``: the start pose plus uniform offsets in +-range."""
+
+    translation_range: tuple[float, float, float] = opt(
+        (0.1, 0.1, 0.3),
+        "+- offset of start.translation per axis [m]",
+        check=lambda v: min(v) >= 0,
+        expected="ranges >= 0",
+    )
+    rotation_range_deg: tuple[float, float, float] = opt(
+        (15.0, 15.0, 30.0),
+        "+- offset of start.rpy_deg per axis [deg]",
+        check=lambda v: min(v) >= 0,
+        expected="ranges >= 0",
+    )
+    success_translation_m: float = opt(
+        0.005,
+        "a run counts as converged within this final distance [m] ...",
+        check=positive,
+        expected="a positive distance",
+    )
+    success_rotation_deg: float = opt(
+        0.5, "... and this final rotation [deg]", check=positive, expected="a positive angle"
+    )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete run description."""
+
+    name: str = opt(
+        "",
+        "name in outputs (default: the file name)",
+        check=_plain_name,
+        expected="a name of at most 100 characters, no '/' or '\\', no leading '.'",
+    )
+    description: str = opt("", "free text")
+    backend: str = opt("mujoco", "simulator", choices=tuple(BACKENDS))
+    robot: RobotSpec = opt(RobotSpec(), "the arm")
+    camera: CameraSpec = opt(CameraSpec(), "the camera")
+    target: TargetSpec = opt(TargetSpec(), "the target")
+    desired: DesiredSpec = opt(DesiredSpec(), "the desired camera pose")
+    start: StartSpec = opt(StartSpec(), "the start")
+    features: FeaturesSpec = opt(FeaturesSpec(), "the features")
+    control: ControlSpec = opt(ControlSpec(), "the control law")
+    noise: NoiseSpec = opt(NoiseSpec(), "image noise")
+    vision: VisionSpec = opt(VisionSpec(), "frame measurement")
+    output: OutputSpec = opt(OutputSpec(), "outputs")
+    sweep: SweepSpec = opt(SweepSpec(), "random starts for legvs sweep")
+
+
+# -- parsing ------------------------------------------------------------------------------
+def _check_consistency(sc: Scenario) -> None:
+    """Rules that involve several keys."""
+    t = sc.target
+    if t.kind == "points" and t.shape not in POINT_SHAPES:
+        raise fail("target.shape", f"one of {list(POINT_SHAPES)} for kind points", t.shape)
+    if t.kind == "texture" and t.shape != "image":
+        raise fail("target.shape", "image for kind texture", t.shape)
+    if t.shape == "image" and t.image is None:
+        raise fail("target.image", "an image file when target.shape is image", None)
+    if t.components is not None and (t.shape != "custom" or t.kind != "region"):
+        raise fail("target.components", "null unless shape is custom and kind region", "...")
+    if t.shape == "custom":
+        if t.points is None and t.components is None:
+            raise fail("target.points", "a list of [x, y] when target.shape is custom", None)
+        if t.points is not None and t.components is not None:
+            raise fail("target.points", "null when target.components is given", t.points)
+        n_min = TARGET_KINDS[t.kind].min_points
+        if t.points is not None and len(t.points) < n_min:
+            raise fail("target.points", f"at least {n_min} points for kind {t.kind}", t.points)
+    elif t.points is not None:
+        raise fail("target.points", "null unless target.shape is custom", t.points)
+    for i, (n, _, _) in enumerate(t.harmonics):
+        if n != int(n) or n < 1:
+            raise fail(f"target.harmonics[{i}][0]", "an integer order >= 1", n)
+    n_points = len(t.points) if t.points is not None else len(TARGETS.get(t.shape, ()))
+    per_iteration = RECORD_BYTES[0] + RECORD_BYTES[1] * n_points
+    if sc.control.max_iterations * per_iteration > RECORD_BUDGET:
+        limit = RECORD_BUDGET // per_iteration
+        raise fail(
+            "control.max_iterations",
+            f"at most {limit} iterations for a target of {n_points} points (the record takes "
+            f"about {per_iteration} B per iteration, at most {RECORD_BUDGET // 1024**3} GiB)",
+            sc.control.max_iterations,
+        )
+    g = sc.control.gain
+    if isinstance(g, GainSpec) and not g.linf < g.l0:
+        raise fail("control.gain.linf", f"a gain below l0 = {g.l0:g}", g.linf)
+    if (sc.control.translation_tol is None) != (sc.control.rotation_tol is None):
+        raise fail(
+            "control.translation_tol/rotation_tol",
+            "both set or both null",
+            (sc.control.translation_tol, sc.control.rotation_tol),
+        )
+    if sc.noise.frame_sigma > 0 and sc.backend == "kinematic" and t.kind == "points":
+        raise fail(
+            "noise.frame_sigma",
+            "0 for a point target on the kinematic backend (frame noise is modelled for "
+            "dense targets there; use noise.pixel_sigma)",
+            sc.noise.frame_sigma,
+        )
+    if sc.start.joints is not None and sc.backend != "mujoco":
+        raise fail("start.joints", "null for the kinematic backend (give a pose)", sc.start.joints)
+    if (sc.robot.urdf is None) != (sc.robot.tool_frame is None):
+        raise fail(
+            "robot.urdf/tool_frame", "both set or both null", (sc.robot.urdf, sc.robot.tool_frame)
+        )
+
+
+def from_mapping(data: Any, source: str = "<scenario>") -> Scenario:
+    """Parse and validate a scenario mapping.
+
+    Raises:
+        InputError: ``"<source>: key.path: expected ..., got ..."``.
+    """
+    try:
+        sc = parse_section(Scenario, data)
+        _check_consistency(sc)
+        # Feature-set options are validated by the registry itself.
+        from legvs.features.registry import make_feature_set
+
+        try:
+            make_feature_set(sc.features.set, sc.features.options)
+        except InputError as exc:
+            raise InputError(f"features.{exc}") from None
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
+    if not sc.name:
+        sc = dataclasses.replace(sc, name=Path(source).stem if source != "<scenario>" else "run")
+    if sc.camera.calibration is not None:  # relative to the scenario file; read to check it
+        sc = resolve_calibration(sc, source)
+    if sc.target.image is not None:  # relative to the scenario file
+        path = file_path(sc.target.image, source)
+        sc = dataclasses.replace(sc, target=dataclasses.replace(sc.target, image=str(path)))
+    return sc
+
+
+def resolve_calibration(sc: Scenario, source: str) -> Scenario:
+    """``sc`` with ``camera.calibration`` made absolute (relative to ``source``'s folder),
+    after reading the file (and, for the ``mujoco`` backend, checking that MuJoCo can
+    render it: :func:`mujoco_camera`).
+
+    Raises:
+        InputError: ``"<source>: camera.calibration: <file>: <key>: ..."``.
+    """
+    path = file_path(sc.camera.calibration or "", source)
+    try:
+        cal = read_calibration(path)
+        if sc.backend == "mujoco":
+            mujoco_camera(cal)
+    except InputError as exc:
+        raise InputError(f"{source}: camera.calibration: {exc}") from None
+    camera = dataclasses.replace(sc.camera, calibration=str(path.resolve()))
+    return dataclasses.replace(sc, camera=camera)
+
+
+def set_key(data: dict[str, Any], assignment: str) -> None:
+    """Apply one ``key.path=value`` override (value parsed as YAML) to a raw mapping."""
+    if "=" not in assignment:
+        raise InputError(f"--set: expected key.path=value, got {quote(assignment)}")
+    path, text = assignment.split("=", 1)
+    keys = path.strip().split(".")
+    node = data
+    for k in keys[:-1]:
+        child = node.setdefault(k, {})
+        if not isinstance(child, dict):
+            raise InputError(f"--set {path}: expected {k} to be a mapping, got {quote(child)}")
+        node = child
+    node[keys[-1]] = yaml_value(text, f"--set {path}")
+
+
+def load(
+    path: str | Path,
+    overrides: Sequence[str] = (),
+    *,
+    features: str | None = None,
+    backend: str | None = None,
+    out: str | None = None,
+) -> Scenario:
+    """Read, override (``key.path=value``), parse and validate a scenario file.
+
+    Args:
+        path: The scenario file.
+        overrides: ``key.path=value`` assignments (values parsed as YAML), applied in order.
+        features: ``NAME[:key=value...]`` replaces ``features.set`` (and its options), as
+            ``legvs run --features``.
+        backend: Replaces ``backend``; out: replaces ``output.directory``.
+
+    Raises:
+        InputError: ``FILE: ...`` for an unreadable, empty or invalid file, naming the key.
+    """
+    overrides = list(overrides)
+    if features:
+        name, options = parse_feature_spec(features)
+        overrides.append(f"features.set={name}")
+        if options:
+            overrides.append(f"features.options={json.dumps(options)}")
+    if backend:
+        overrides.append(f"backend={backend}")
+    if out:
+        overrides.append(f"output.directory={out}")
+    path = Path(path)
+    data = load_yaml_file(path, "scenario file")
+    if data is None:
+        raise InputError(f"{path}: expected a mapping of scenario keys, got an empty file")
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a mapping at the top level, got {quote(data)}")
+    for assignment in overrides:
+        try:
+            set_key(data, assignment)
+        except InputError as exc:
+            raise InputError(f"{path}: {exc}") from None
+    return from_mapping(data, str(path))
+
+
+def to_mapping(sc: Scenario) -> dict[str, Any]:
+    """Plain (YAML-ready) mapping of a scenario: every value resolved, defaults included."""
+    return to_plain(dataclasses.asdict(sc))
+
+
+def schema_markdown() -> str:
+    """The reference table of every scenario key (``docs/scenarios.md`` embeds it)."""
+    return _schema_markdown(Scenario, leaves=(PoseSpec,))
