@@ -163,9 +163,8 @@ def main() -> int:
         md.append("")
         if not args.no_docs:
             for p in figs:
-                shutil.copy(
-                    p, ROOT / "reports" / "figures" / f"basin-{target}-{p.name.removeprefix('basin-')}"
-                )
+                name = f"basin-{target}-{p.name.removeprefix('basin-')}"
+                shutil.copy(p, ROOT / "reports" / "figures" / name)
             dd = ROOT / "reports" / "results-data" / f"basin-{target}"
             dd.mkdir(parents=True, exist_ok=True)
             for name in ("summary.md", "summary.json", "basin.json"):

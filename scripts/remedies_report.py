@@ -1,4 +1,4 @@
-"""Measure the remedies for legendre's false equilibria -> the tables of reports/false-equilibria.md.
+"""Measure the remedies for legendre's false equilibria -> reports/false-equilibria.md's tables.
 
     python scripts/remedies_report.py [--runs 200] [--noise-runs 100] [--workers 2]
 
