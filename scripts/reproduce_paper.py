@@ -536,7 +536,7 @@ def section_dense_noise(
         "target's window. The free-flying camera applies this noise to the exact moments in "
         "moment space, with the distribution the measurement of a noisy frame has (window, "
         "white level from the window's border and all; `legvs/sim/frame_noise.py`, checked "
-        "against the grey-level moments of noisy frames in `tests/test_frame_noise.py`): "
+        "against the grey-level moments of noisy frames in `tests/sim/test_frame_noise.py`): "
         "`legvs sweep FILE --set noise.frame_sigma=S` on the kinematic backend. Each level "
         "is its own sweep folder (same seed, hence the same starts).",
         "",

@@ -83,3 +83,27 @@ def count_cells(monkeypatch) -> list:
 
     monkeypatch.setattr(sweep_batch, "run_unit", counted)
     return calls
+
+
+#: A short free-flying scenario (converges in about 200 iterations).
+TINY: dict = {
+    "backend": "kinematic",
+    "target": {"shape": "quadrilateral"},
+    "start": {"translation": [0.02, 0.0, 0.05], "rpy_deg": [0.0, 0.0, 10.0]},
+    "control": {"gain": 2.0, "max_iterations": 400},
+    "output": {"plots": False},
+    "sweep": {"translation_range": [0.05, 0.05, 0.1], "rotation_range_deg": [10, 10, 20]},
+}
+
+
+def merged(base: dict, changes: dict) -> dict:
+    """``base`` with ``changes`` merged in section by section (nested mappings are merged,
+    other values replaced): ``merged(LONG, {"control": {...}})`` keeps LONG's other
+    control keys."""
+    out = dict(base)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merged(out[key], value)
+        else:
+            out[key] = value
+    return out

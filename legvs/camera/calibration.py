@@ -22,7 +22,7 @@ iterations (``cv2.undistortPoints``), which leaves up to about 0.1 px of error i
 corners of a wide-angle lens. Over a 640x480 image with ``k1 = -0.3, k2 = 0.1`` (strong
 barrel distortion), the round trip ``projectPoints`` -> ``undistort_points`` is exact to
 1e-12 px with these settings, against 0.044 px with OpenCV's default 5 iterations (10
-iterations: 6e-5 px; ``tests/test_calibration.py`` checks 1e-6 px).
+iterations: 6e-5 px; ``tests/camera/test_calibration.py`` checks 1e-6 px).
 Regions (dense targets) are undistorted by remapping the image
 (:meth:`Calibration.undistort_image`), see :meth:`legvs.targets.Target.measure`.
 """
@@ -37,7 +37,8 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.camera.intrinsics import Intrinsics
-from legvs.errors import InputError
+from legvs.core.files import load_yaml, read_bytes
+from legvs.errors import InputError, quote
 
 #: Iteration budget and convergence threshold (normalized units) of the undistortion.
 UNDISTORT_ITERATIONS = 50
@@ -47,6 +48,17 @@ UNDISTORT_EPS = 1e-12
 OPENCV_DISTORTION_LENGTHS = (0, 4, 5, 8, 12, 14)
 #: ROS ``distortion_model`` values read, and their number of coefficients.
 ROS_DISTORTION_MODELS = {"plumb_bob": 5, "rational_polynomial": 8}
+
+#: Largest calibration file read [bytes] (a real one is about 1 kB).
+MAX_CALIBRATION_BYTES = 1024 * 1024
+#: Largest image side of a calibration [pixel].
+MAX_IMAGE_SIDE = 65536
+#: Focal lengths accepted, in pixels: from a field of view of about 179.9 degrees across the
+#: image to 1e6 px (a 0.1 degree telephoto across 2000 px).
+MAX_FOCAL_PX = 1e6
+#: Largest magnitude of a distortion coefficient (real lenses: below 1e3, rational models
+#: included).
+MAX_DISTORTION = 1e4
 
 
 @dataclass(frozen=True, eq=False)  # arrays: compared by identity
@@ -73,10 +85,21 @@ class Calibration:
         d = np.asarray(self.distortion, dtype=float).reshape(-1)
         if K.shape != (3, 3) or not np.all(np.isfinite(K)):
             raise InputError(f"{where}camera_matrix: expected a finite 3x3 matrix, got {K.shape}")
-        if K[0, 0] <= 0 or K[1, 1] <= 0:
+        for key, v in (("image_width", self.width), ("image_height", self.height)):
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | np.integer)
+                or not 0 < v <= MAX_IMAGE_SIDE
+            ):
+                raise InputError(
+                    f"{where}{key}: expected an integer in 1..{MAX_IMAGE_SIDE} [pixel], "
+                    f"got {quote(v)}"
+                )
+        low = 1e-3 * max(self.width, self.height)  # a field of view below 180 degrees
+        if not (low <= K[0, 0] <= MAX_FOCAL_PX and low <= K[1, 1] <= MAX_FOCAL_PX):
             raise InputError(
-                f"{where}camera_matrix: expected positive focal lengths fx, fy, got "
-                f"fx={K[0, 0]:g}, fy={K[1, 1]:g}"
+                f"{where}camera_matrix: expected focal lengths fx, fy in [{low:g}, "
+                f"{MAX_FOCAL_PX:g}] px, got fx={K[0, 0]:g}, fy={K[1, 1]:g}"
             )
         if K[0, 1] != 0 or np.any(K[2] != (0.0, 0.0, 1.0)) or K[1, 0] != 0:
             raise InputError(
@@ -88,9 +111,11 @@ class Calibration:
                 f"{where}distortion_coefficients: expected {OPENCV_DISTORTION_LENGTHS[1:]} "
                 f"finite numbers, got {len(d)}"
             )
-        for key, v in (("image_width", self.width), ("image_height", self.height)):
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v <= 0:
-                raise InputError(f"{where}{key}: expected a positive integer, got {v!r}")
+        if np.any(np.abs(d) > MAX_DISTORTION):
+            raise InputError(
+                f"{where}distortion_coefficients: expected magnitudes at most "
+                f"{MAX_DISTORTION:g}, got {float(np.abs(d).max()):g}"
+            )
         if not (-0.5 <= K[0, 2] <= self.width - 0.5 and -0.5 <= K[1, 2] <= self.height - 0.5):
             raise InputError(
                 f"{where}camera_matrix: expected the principal point (cx, cy) inside the "
@@ -192,14 +217,14 @@ class Calibration:
 
 # -- reading ----------------------------------------------------------------------------------
 def _fail(path: Path, key: str, expected: str, got: object) -> InputError:
-    return InputError(f"{path}: {key}: expected {expected}, got {got!r}")
+    return InputError(f"{path}: {key}: expected {expected}, got {quote(got)}")
 
 
 def _size(path: Path, key: str, value: object) -> int:
-    if isinstance(value, float) and value.is_integer():
+    if isinstance(value, float) and value.is_integer() and abs(value) <= MAX_IMAGE_SIDE:
         value = int(value)
-    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-        raise _fail(path, key, "a positive integer [pixel]", value)
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 < value <= MAX_IMAGE_SIDE:
+        raise _fail(path, key, f"an integer in 1..{MAX_IMAGE_SIDE} [pixel]", value)
     return value
 
 
@@ -209,16 +234,18 @@ def _numbers(path: Path, key: str, value: object, n: int | tuple[int, ...]) -> n
         a = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         raise _fail(path, key, f"a list of {' or '.join(map(str, sizes))} numbers", value) from None
+    if a.size > 64:  # not a calibration's (and not worth formatting)
+        raise _fail(path, key, f"{' or '.join(map(str, sizes))} numbers", f"{a.size} numbers")
     if len(a) not in sizes or not np.all(np.isfinite(a)):
         shown = value if len(str(value)) < 80 else f"{len(a)} numbers"
         raise _fail(path, key, f"{' or '.join(map(str, sizes))} finite numbers", shown)
     return a
 
 
-def _read_opencv(path: Path) -> Calibration:
+def _read_opencv(path: Path, text: str) -> Calibration:
     import cv2
 
-    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_FORMAT_AUTO)
+    fs = cv2.FileStorage(text, cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_MEMORY)
     try:
         if not fs.isOpened():
             raise InputError(f"{path}: expected an OpenCV FileStorage YAML/XML file, got none")
@@ -269,7 +296,7 @@ def _read_ros(path: Path, data: object) -> Calibration:
     d = np.zeros(0)
     if data.get("distortion_coefficients") is not None:
         model = data.get("distortion_model", "plumb_bob")
-        if model not in ROS_DISTORTION_MODELS:
+        if not isinstance(model, str) or model not in ROS_DISTORTION_MODELS:
             raise _fail(path, "distortion_model", f"one of {list(ROS_DISTORTION_MODELS)}", model)
         d = matrix("distortion_coefficients", ROS_DISTORTION_MODELS[model])
     w = _size(path, "image_width", data["image_width"])
@@ -279,6 +306,10 @@ def _read_ros(path: Path, data: object) -> Calibration:
 
 def load_calibration(path: str | Path) -> Calibration:
     """Read an OpenCV (YAML/XML) or ROS ``camera_info`` (YAML) calibration file.
+
+    The file is read whole once, bounded (:data:`MAX_CALIBRATION_BYTES`, a regular file:
+    never a FIFO or a device), and parsed from memory; ROS YAML is parsed strictly and with
+    aliases bounded (:func:`legvs.core.files.load_yaml`).
 
     The format is recognized from the content: XML, or YAML with OpenCV's ``%YAML:1.0``
     header or ``!!opencv-matrix`` tags, is read with ``cv2.FileStorage``; other YAML as ROS
@@ -290,12 +321,7 @@ def load_calibration(path: str | Path) -> Calibration:
             principal point outside the image, unknown distortion model).
     """
     path = Path(path)
-    try:
-        text = path.read_text(errors="replace")
-    except OSError as exc:
-        raise InputError(
-            f"{path}: expected a readable calibration file, got {exc.strerror}"
-        ) from None
+    text = read_bytes(path, "calibration file", MAX_CALIBRATION_BYTES).decode("utf-8", "replace")
     head = text.lstrip()[:200]
     if (
         head.startswith("<?xml")
@@ -304,22 +330,23 @@ def load_calibration(path: str | Path) -> Calibration:
         or "!!opencv-matrix" in text
     ):
         try:
-            return _read_opencv(path)
+            return _read_opencv(path, text)
         except InputError:
             raise
         except Exception as exc:  # cv2.error: a syntax error in the file
-            msg = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
             raise InputError(
-                f"{path}: expected a valid OpenCV FileStorage file, got {msg}"
+                f"{path}: expected a valid OpenCV FileStorage file, got {_cv_reason(exc)}"
             ) from None
-    import yaml
+    return _read_ros(path, load_yaml(text, str(path)))
 
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        first = str(exc).splitlines()[0]
-        raise InputError(f"{path}: expected valid YAML, got a syntax error: {first}") from None
-    return _read_ros(path, data)
+
+def _cv_reason(exc: Exception) -> str:
+    """One line of what OpenCV's parser said (its message, else the exception's type)."""
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    useful = [ln for ln in lines if "returned a result with an exception set" not in ln]
+    if isinstance(exc.__cause__ or exc.__context__, Exception) and not useful:
+        return _cv_reason(exc.__cause__ or exc.__context__)  # type: ignore[arg-type]
+    return quote(useful[-1]) if useful else "a file OpenCV cannot parse"
 
 
 def mujoco_camera(cal: Calibration, key: str = "camera.calibration") -> tuple[int, int, float]:

@@ -19,6 +19,37 @@ EXIT_BROKEN_PIPE = 141
 MESSAGE_LIMIT = 500
 
 
+def write_stdout(text: str) -> None:
+    """Write ``text`` to stdout and flush it.
+
+    Raises:
+        InputError: stdout is closed or cannot take the text (``/dev/full``, a full disk);
+            stdout is then pointed at ``/dev/null``, so that Python's own flush at exit
+            does not fail again.
+    """
+    import os
+
+    from legvs.errors import InputError
+
+    out = sys.stdout
+    if out is None:
+        raise InputError("stdout: expected an open output, got it closed")
+    try:
+        # in pieces: one huge write to a pipe whose reader has gone can report success
+        for i in range(0, len(text), 1 << 16):
+            out.write(text[i : i + (1 << 16)])
+        out.flush()
+    except BrokenPipeError:
+        raise  # the reader has enough: the command line's exit status 141
+    except (OSError, ValueError) as exc:  # ValueError: a closed file object
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), out.fileno())
+        except (OSError, ValueError):
+            pass
+        reason = getattr(exc, "strerror", None) or "a closed file"
+        raise InputError(f"stdout: expected a writable output, got {reason}") from None
+
+
 def one_line(message: str) -> str:
     """An error message as one line of at most :data:`MESSAGE_LIMIT` characters."""
     text = " ".join(message.split())

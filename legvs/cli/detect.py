@@ -27,12 +27,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from legvs.cli.console import write_stdout
 from legvs.errors import DegenerateError, InputError, TargetLost
 from legvs.real.frames import frames, read_image
 
@@ -118,36 +118,42 @@ def cmd_detect(args: argparse.Namespace) -> int:
             ) from None
     overlay = Path(args.overlay) if args.overlay else None
     if overlay is not None:
-        overlay.mkdir(parents=True, exist_ok=True)
+        from legvs.records.files import make_folder
+
+        make_folder(overlay, "overlay folder")
     try:
         for index, (label, rgb) in enumerate(frames(args.inputs, args.camera, args.frames)):
             rec = frame_record(servo, index, rgb, plane)
-            if args.json:
-                print(json.dumps(rec), flush=True)
-            else:
-                _print_text(rec, label)
+            write_stdout(json.dumps(rec) + "\n" if args.json else _text(rec, label))
             if overlay is not None:
                 import cv2
 
-                cv2.imwrite(
-                    str(overlay / f"frame_{index:06d}.png"), draw_overlay(servo, rgb, rec, label)
-                )
+                png = overlay / f"frame_{index:06d}.png"
+                try:
+                    ok = cv2.imwrite(str(png), draw_overlay(servo, rgb, rec, label))
+                except cv2.error:
+                    ok = False
+                if not ok:
+                    raise InputError(
+                        f"{png}: expected a writable overlay folder, got a write that failed "
+                        "(a full or read-only disk?)"
+                    )
     except KeyboardInterrupt:
         return 130
     return 0
 
 
-def _print_text(rec: dict, label: str) -> None:
-    print(f"frame {rec['frame']} ({label}): {rec['status']}")
-    if rec["status"] != "ok":
-        return
-    fmt = ", ".join
-    print("  points_px " + fmt(f"({u:.3f}, {v:.3f})" for u, v in rec["points_px"]))
-    print("  xy        " + fmt(f"({x:.5f}, {y:.5f})" for x, y in rec["xy"]))
-    print("  s         " + fmt(f"{n}={s:.6g}" for n, s in zip(rec["names"], rec["s"], strict=True)))
-    for n, row in zip(rec["names"], rec["L"], strict=True):
-        print(f"  L[{n}]".ljust(12) + " ".join(f"{x:10.4g}" for x in row))
-    sys.stdout.flush()
+def _text(rec: dict, label: str) -> str:
+    lines = [f"frame {rec['frame']} ({label}): {rec['status']}"]
+    if rec["status"] == "ok":
+        fmt = ", ".join
+        lines.append("  points_px " + fmt(f"({u:.3f}, {v:.3f})" for u, v in rec["points_px"]))
+        lines.append("  xy        " + fmt(f"({x:.5f}, {y:.5f})" for x, y in rec["xy"]))
+        s = fmt(f"{n}={v:.6g}" for n, v in zip(rec["names"], rec["s"], strict=True))
+        lines.append("  s         " + s)
+        for n, row in zip(rec["names"], rec["L"], strict=True):
+            lines.append(f"  L[{n}]".ljust(12) + " ".join(f"{x:10.4g}" for x in row))
+    return "\n".join(lines) + "\n"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

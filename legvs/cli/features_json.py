@@ -16,6 +16,7 @@ import warnings
 
 import numpy as np
 
+from legvs.cli.console import write_stdout
 from legvs.errors import LegvsError, quote
 from legvs.features.evaluate import SingularInteractionWarning, evaluate_pair
 from legvs.features.registry import FEATURE_SETS, make_feature_set
@@ -149,9 +150,29 @@ def evaluate_request(req: object) -> dict[str, object]:
     }
 
 
-def serve(stdin=sys.stdin, stdout=sys.stdout) -> int:
-    """Read the request(s) on ``stdin``, write the response(s) on ``stdout``; exit status."""
-    text = stdin.read()
+#: Largest request document read from stdin [characters], and most requests in one array.
+MAX_REQUEST_CHARS = 16 * 1024 * 1024
+MAX_REQUESTS = 10_000
+
+
+def serve(stdin=None, stdout=None) -> int:
+    """Read the request(s) on ``stdin``, write the response(s) on ``stdout``; exit status.
+
+    At most :data:`MAX_REQUEST_CHARS` characters are read, and an array holds at most
+    :data:`MAX_REQUESTS` requests (each costs milliseconds): beyond either, exit 2.
+    """
+    stdin = sys.stdin if stdin is None else stdin
+    if stdin is None:
+        print("legvs features: stdin: expected JSON requests, got stdin closed", file=sys.stderr)
+        return 2
+    text = stdin.read(MAX_REQUEST_CHARS + 1)
+    if len(text) > MAX_REQUEST_CHARS:
+        print(
+            f"legvs features: stdin: expected at most {MAX_REQUEST_CHARS} characters of JSON, "
+            "got more",
+            file=sys.stderr,
+        )
+        return 2
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -159,6 +180,13 @@ def serve(stdin=sys.stdin, stdout=sys.stdout) -> int:
         return 2
     except RecursionError:
         print("legvs features: stdin: invalid JSON (nesting too deep)", file=sys.stderr)
+        return 2
+    if isinstance(data, list) and len(data) > MAX_REQUESTS:
+        print(
+            f"legvs features: stdin: expected at most {MAX_REQUESTS} requests in an array, "
+            f"got {len(data)}",
+            file=sys.stderr,
+        )
         return 2
     try:
         if isinstance(data, list):
@@ -173,6 +201,9 @@ def serve(stdin=sys.stdin, stdout=sys.stdout) -> int:
     except RequestError as exc:
         print(f"legvs features: {exc}", file=sys.stderr)
         return 2
-    json.dump(out, stdout)
-    stdout.write("\n")
+    text = json.dumps(out) + "\n"
+    if stdout is None:
+        write_stdout(text)  # InputError (exit 2) when stdout cannot take it
+    else:
+        stdout.write(text)
     return 0

@@ -202,7 +202,13 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Shows defaults, keeps the descriptions' line breaks."""
+    """Shows the defaults that are values (not None, False or an empty list, which the help
+    text words itself), keeps the descriptions' line breaks."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default in (None, False, []) or "default" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -217,7 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_Formatter,
     )
     parser.add_argument("--version", action="version", version=f"legvs {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sets = sorted(FEATURE_SETS)
     p = sub.add_parser(
         "features",
@@ -260,7 +266,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", help="output directory (default: the scenario's output.directory)")
     p.add_argument("--set", **overrides)
-    p.add_argument("--video", action="store_true", help="write camera.mp4 and arm.mp4 (mujoco)")
+    p.add_argument(
+        "--video",
+        action="store_true",
+        help="write camera.mp4 (the camera's frames, annotated), camera_raw.mp4 (the frames "
+        "as measured, for replays) and arm.mp4 (mujoco)",
+    )
     p.add_argument(
         "--view", action="store_true", help="open MuJoCo's interactive viewer (needs a display)"
     )
@@ -353,7 +364,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: list[str]) -> int:
     before = signals.received()
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:  # bare `legvs`: what it can do, not a usage error
+            parser.print_help()
+            return 0
         if args.func in (cmd_run, cmd_compare, cmd_sweep):
             _first_use_note()
         if not getattr(args, "view", False):

@@ -7,9 +7,13 @@ code on first use (about 15 s for the whole package) and caches the result on di
 servo iteration costs microseconds instead of hundreds of small numpy calls.
 
 The cache lives in ``$XDG_CACHE_HOME/legvs/numba-<digest>`` (``~/.cache`` by default),
-where the digest covers every source file of the package: numba invalidates a cached
-kernel when its own file changes, but not when a kernel it calls (in another file) does,
-so a cache keyed on the whole source can never serve stale machine code. Setting
+where the digest covers every *kernel module* of the package (a module that imports this
+one: :func:`kernel_modules`): numba invalidates a cached kernel when its own file changes,
+but not when a kernel it calls (in another file) does, so a cache keyed on all the kernel
+modules together can never serve stale machine code. A kernel reads only its own module,
+other kernel modules, ``numpy`` and ``math`` (``tests/core/test_kernel.py`` checks it), so
+editing any other module (the command line, the scenario schema, the simulators) keeps
+the compiled kernels. Setting
 ``NUMBA_CACHE_DIR`` overrides the location (and that protection). The location is given
 to numba by a cache locator that serves the files of this package only (inserted in
 numba's list of locators), so the cache of your own kernels is not moved and
@@ -34,22 +38,41 @@ from numba.core import caching
 F = TypeVar("F", bound=Callable[..., object])
 
 
-def cache_dir(root: Path | None = None) -> Path:
-    """Kernel cache folder for this exact source tree (see the module docstring).
+def kernel_modules(root: Path | None = None) -> list[Path]:
+    """The package's modules that define compiled kernels (those that import this module),
+    this module, and the package's exceptions (which kernels raise).
 
     Args:
-        root: The package folder whose ``*.py`` files the digest covers (default: legvs).
+        root: The package folder (default: legvs).
     """
-    root = Path(__file__).resolve().parent if root is None else root
+    root = Path(__file__).resolve().parents[1] if root is None else root
+    always = {Path(__file__).resolve(), (root / "errors.py").resolve()}
+    return [
+        path
+        for path in sorted(root.rglob("*.py"))
+        if path.resolve() in always or _KERNEL_IMPORT in path.read_text(encoding="utf-8")
+    ]
+
+
+_KERNEL_IMPORT = "from legvs.core.kernel import"
+
+
+def cache_dir(root: Path | None = None) -> Path:
+    """Kernel cache folder for these exact kernel modules (see the module docstring).
+
+    Args:
+        root: The package folder whose kernel modules the digest covers (default: legvs).
+    """
+    root = Path(__file__).resolve().parents[1] if root is None else root
     digest = hashlib.sha256(numba.__version__.encode())
-    for path in sorted(root.rglob("*.py")):
+    for path in kernel_modules(root):
         digest.update(path.relative_to(root).as_posix().encode())
         digest.update(path.read_bytes())
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     return base / "legvs" / f"numba-{digest.hexdigest()[:16]}"
 
 
-_PACKAGE = Path(__file__).resolve().parent
+_PACKAGE = Path(__file__).resolve().parents[1]
 
 
 class _PackageCacheLocator(caching.UserProvidedCacheLocator):

@@ -226,7 +226,7 @@ def legendre_features(
 
 
 #: What one :func:`legendre_features` evaluation takes: jets, tables, coefficient pairs
-#: (``tests/test_jet.py`` checks that it is exactly this).
+#: (``tests/core/test_jet.py`` checks that it is exactly this).
 LEGENDRE_ROOM = (15, 6, 3)
 
 

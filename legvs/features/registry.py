@@ -94,3 +94,14 @@ def parse_feature_spec(spec: str) -> tuple[str, dict[str, object]]:
         options[key.strip()] = yaml.safe_load(value)
     make_feature_set(name, options)  # validates the name and the options
     return name, options
+
+
+def format_feature_spec(name: str, options: Mapping[str, object] | None = None) -> str:
+    """``(NAME, options)`` -> ``"NAME[:key=value...]"``, the inverse of
+    :func:`parse_feature_spec` (how records and tables name a set with its options)."""
+    import json
+
+    parts = [name]
+    for key, value in (options or {}).items():
+        parts.append(f"{key}={value if isinstance(value, str) else json.dumps(value)}")
+    return ":".join(parts)

@@ -17,7 +17,7 @@ per iteration but the twist (for the sweep's velocity-noise column), so memory i
 :class:`BatchRun` per start, whose status and message come from the same
 :func:`legvs.loop.status.classify` as single runs, with pose errors from
 :func:`legvs.loop.status.goal_errors`. Results equal :func:`legvs.loop.runner.simulate_kinematic` to
-rounding (``tests/test_batched.py``).
+rounding (``tests/loop/test_batched.py``).
 
 Not covered (the caller falls back to the single-run loop): image noise, region targets
 (polygon moments are not compiled), the truncated pseudo-inverse. A run whose normal

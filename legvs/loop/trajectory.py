@@ -1,4 +1,8 @@
-"""The record of a run (:class:`Trajectory`): one row per iteration, and its statuses."""
+"""The record of a run (:class:`Trajectory`): one row per iteration, and its statuses.
+
+``stopped`` is a real camera's record (:class:`legvs.real.servo.Servo`) whose caller stopped
+giving frames while the servo was still running (e.g. the end of a replayed video).
+"""
 
 from __future__ import annotations
 
@@ -14,6 +18,7 @@ STATUSES: tuple[str, ...] = (
     "diverged",
     "unreachable",
     "interrupted",
+    "stopped",
     "failed",
 )
 
@@ -69,10 +74,11 @@ class Trajectory:
         return self.status == "converged"
 
     def summary(self) -> dict[str, object]:
-        """Scalar results (JSON-ready)."""
+        """Scalar results, JSON-ready: a value that is unknown (no iteration, or a pose a
+        real camera's record does not know) is None, never NaN."""
 
         def last(a: np.ndarray) -> float | None:
-            return float(a[-1]) if len(a) else None
+            return float(a[-1]) if len(a) and np.isfinite(a[-1]) else None
 
         cond = self.condition[np.isfinite(self.condition)]
         return {
@@ -82,7 +88,7 @@ class Trajectory:
             "iterations": self.iterations,
             "sim_time_s": float(self.t[-1]) if len(self.t) else 0.0,
             "wall_time_s": self.wall_time_s,
-            "final_feature_error": float(np.linalg.norm(self.error[-1])) if len(self.t) else None,
+            "final_feature_error": last(np.linalg.norm(self.error, axis=1)),
             "feature_floor": self.feature_floor,
             "feature_tol": self.feature_tol,
             "settle_iterations": self.settle_iterations,

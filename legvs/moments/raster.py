@@ -30,21 +30,27 @@ from legvs.errors import InputError, expect
 from legvs.moments.geometric import Moments, edge_moments, triangle_mask
 from legvs.moments.planar import project_plane
 
+#: Most pixels of a target image (a 4096 x 4096 print; 128 MiB as float64 grey levels).
+MAX_TARGET_PIXELS = 4096 * 4096
+
 
 def load_grey(path: str | Path, what: str = "target.image") -> np.ndarray:
     """Grey levels of an image file in ``[0, 1]`` (``(H, W)`` float; alpha composited on white).
+
+    The file is read and checked before it is decoded (:func:`legvs.core.files.decode_image`:
+    at most :data:`MAX_TARGET_PIXELS` pixels).
 
     Raises:
         InputError: naming the file and ``what`` if it is missing or unreadable.
     """
     import cv2  # only image targets need OpenCV
 
+    from legvs.core.files import decode_image
+
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{what}: expected an image file, got no file at {str(p)!r}")
-    img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
-    if img is None or img.size == 0:
-        raise InputError(f"{what}: expected a readable image (PNG, JPEG, ...), got {str(p)!r}")
+    img = decode_image(p, what, cv2.IMREAD_UNCHANGED, MAX_TARGET_PIXELS)
     depth = 65535.0 if img.dtype == np.uint16 else 255.0
     img = img.astype(float) / depth
     if img.ndim == 3:

@@ -28,26 +28,37 @@ STYLE = {"font.size": 8, "axes.titlesize": 9, "legend.fontsize": 7}
 FORMATS: tuple[str, ...] = ("png", "pdf")
 
 
-def _figure() -> tuple[Figure, np.ndarray]:
-    """A 2 x 3 figure that renders without pyplot or a GUI backend."""
-    fig = Figure(figsize=(10, 5.6))
-    return fig, fig.subplots(2, 3)
+#: Line styles and markers that tell overlaid runs apart without colour.
+LINESTYLES = ("-", "--", ":", "-.")
+MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
-def _save(fig: Figure, stem: Path, formats: tuple[str, ...]) -> None:
-    fig.tight_layout()
+def _figure(cols: int = 3) -> tuple[Figure, np.ndarray]:
+    """A 2 x ``cols`` figure that renders without pyplot or a GUI backend."""
+    fig = Figure(figsize=(3.4 * cols, 5.6))
+    return fig, fig.subplots(2, cols)
+
+
+def _save(fig: Figure, stem: Path, formats: tuple[str, ...], bottom: float = 0.0) -> None:
+    fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0))  # ``bottom``: room for a figure legend
     for ext in formats:
         with replacing(stem.with_name(f"{stem.name}.{ext}")) as tmp:  # atomic: never a torn file
             fig.savefig(tmp, dpi=150)
 
 
-def _image_trajectory(ax: Axes, tr: Trajectory, color: str | None = None, label: str = "") -> None:
+def _image_trajectory(
+    ax: Axes, tr: Trajectory, color: str | None = None, label: str = "", style: int = 0
+) -> None:
     xy = tr.xy
+    ls, marker = LINESTYLES[style % len(LINESTYLES)], MARKERS[style % len(MARKERS)]
+    every = max(1, len(xy) // 8)  # a few markers along each path, staggered between runs:
+    marks = ((style * every) // 3 % every, every)  # paths that coincide stay told apart
     for i in range(xy.shape[1]):
         ax.plot(
-            xy[:, i, 0], xy[:, i, 1], color=color or f"C{i}", lw=1, label=label if i == 0 else None
-        )
-        ax.plot(xy[0, i, 0], xy[0, i, 1], "o", color=color or f"C{i}", ms=3, mfc="none")
+            xy[:, i, 0], xy[:, i, 1], color=color or f"C{i}", lw=1, ls=ls, marker=marker,
+            markevery=marks, ms=3, mfc="none", label=label if i == 0 else None,
+        )  # fmt: skip
+        ax.plot(xy[0, i, 0], xy[0, i, 1], "o", color=color or f"C{i}", ms=4, mfc="none")
     if len(tr.xy_star):
         ax.plot(
             tr.xy_star[:, 0], tr.xy_star[:, 1], "kx", ms=5, label="goal" if label == "" else None
@@ -79,37 +90,37 @@ def _plot_run(
     formats: tuple[str, ...],
 ) -> None:
     arm = joint_limits is not None and "q" in tr.extra
-    fig, axs = _figure()
+    fig, axs = _figure(4)
     t = tr.t
     ax = axs[0, 0]
     for i in range(3):
-        ax.plot(t, tr.v_c[:, i], label=f"v{AXES[i]}")
+        ax.plot(t, tr.v_c[:, i], LINESTYLES[i], label=f"v{AXES[i]}")
     ax.set(xlabel="t [s]", ylabel="[m/s]", title="linear velocity")
-    ax.legend()
+    ax.legend(loc="best")
     ax = axs[0, 1]
     for i in range(3):
-        ax.plot(t, tr.v_c[:, 3 + i], label=f"ω{AXES[i]}")
+        ax.plot(t, tr.v_c[:, 3 + i], LINESTYLES[i], label=f"ω{AXES[i]}")
     ax.set(xlabel="t [s]", ylabel="[rad/s]", title="angular velocity")
-    ax.legend()
+    ax.legend(loc="best")
     ax = axs[0, 2]
     for i, name in enumerate(tr.names):
-        ax.plot(t, tr.error[:, i], label=name)
+        ax.plot(t, tr.error[:, i], LINESTYLES[i % len(LINESTYLES)], label=name)
     ax.set(xlabel="t [s]", ylabel="s - s*", title="feature errors")
-    ax.legend(ncol=2)
-    _image_trajectory(axs[1, 0], tr)
-    ax = axs[1, 1]
-    ax.semilogy(t, np.maximum(tr.translation_error, 1e-9) * 1e3, label="translation [mm]")
-    ax.semilogy(t, np.maximum(tr.rotation_error, 1e-9), label="rotation [deg]")
-    ax.semilogy(t, tr.condition, "--", label="cond(L^)")
-    ax.set(xlabel="t [s]", title="pose error and conditioning")
-    ax.legend()
-    ax = axs[1, 2]
+    ax.legend(ncol=2, loc="best")
+    _image_trajectory(axs[0, 3], tr)
+    axs[1, 0].semilogy(t, np.maximum(tr.translation_error, 1e-9) * 1e3)
+    axs[1, 0].set(xlabel="t [s]", ylabel="[mm]", title="translation error")
+    axs[1, 1].semilogy(t, np.maximum(tr.rotation_error, 1e-9))
+    axs[1, 1].set(xlabel="t [s]", ylabel="[deg]", title="rotation error")
+    axs[1, 2].semilogy(t, tr.condition)
+    axs[1, 2].set(xlabel="t [s]", ylabel="cond(L^)", title="conditioning of L^")
+    ax = axs[1, 3]
     if arm:
         lo, hi = joint_limits  # type: ignore[misc]
         q = tr.extra["q"]
         frac = (q - lo) / (hi - lo)
         for j in range(q.shape[1]):
-            ax.plot(t, frac[:, j], label=f"q{j + 1}")
+            ax.plot(t, frac[:, j], LINESTYLES[j % len(LINESTYLES)], label=f"q{j + 1}")
         ax.axhline(0, color="k", lw=0.8)
         ax.axhline(1, color="k", lw=0.8)
         ax.set(
@@ -118,7 +129,7 @@ def _plot_run(
             ylim=(-0.05, 1.05),
             title="joints within their limits",
         )
-        ax.legend(ncol=3)
+        ax.legend(ncol=3, loc="best")
     else:
         ax.semilogy(t, np.maximum(np.linalg.norm(tr.error, axis=1), 1e-12))
         ax.set(xlabel="t [s]", ylabel="|s - s*|", title="feature error norm")
@@ -140,21 +151,23 @@ def _plot_comparison(
 ) -> None:
     fig, axs = _figure()
     for k, (key, tr) in enumerate(runs.items()):
-        c, t = f"C{k}", tr.t
+        c, t, ls = f"C{k}", tr.t, LINESTYLES[k % len(LINESTYLES)]
         name = f"{key} ({tr.status})"  # e.g. false_equilibrium shows in every legend
-        axs[0, 0].semilogy(t, np.maximum(np.linalg.norm(tr.error, axis=1), 1e-12), c, label=name)
-        axs[0, 1].semilogy(t, np.maximum(tr.translation_error * 1e3, 1e-6), c, label=name)
-        axs[0, 2].semilogy(t, np.maximum(tr.rotation_error, 1e-6), c, label=name)
-        axs[1, 0].plot(t, np.linalg.norm(tr.v_c[:, :3], axis=1), c, label=name)
-        axs[1, 1].plot(t, np.linalg.norm(tr.v_c[:, 3:], axis=1), c, label=name)
-        _image_trajectory(axs[1, 2], tr, color=c, label=name)
+        axs[0, 0].semilogy(t, np.maximum(np.linalg.norm(tr.error, axis=1), 1e-12), c, ls=ls,
+                           label=name)  # fmt: skip
+        axs[0, 1].semilogy(t, np.maximum(tr.translation_error * 1e3, 1e-6), c, ls=ls)
+        axs[0, 2].semilogy(t, np.maximum(tr.rotation_error, 1e-6), c, ls=ls)
+        axs[1, 0].plot(t, np.linalg.norm(tr.v_c[:, :3], axis=1), c, ls=ls)
+        axs[1, 1].plot(t, np.linalg.norm(tr.v_c[:, 3:], axis=1), c, ls=ls)
+        _image_trajectory(axs[1, 2], tr, color=c, style=k)
     axs[0, 0].set(xlabel="t [s]", ylabel="|s - s*|", title="feature error")
     axs[0, 1].set(xlabel="t [s]", ylabel="[mm]", title="translation error")
     axs[0, 2].set(xlabel="t [s]", ylabel="[deg]", title="rotation error")
     axs[1, 0].set(xlabel="t [s]", ylabel="|v| [m/s]", title="linear speed")
     axs[1, 1].set(xlabel="t [s]", ylabel="|ω| [rad/s]", title="angular speed")
-    for ax in axs.flat:
-        ax.legend()
+    # one legend for the figure, below the panels: never over the data
+    handles, labels = axs[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), frameon=False)
     if title:
         fig.suptitle(title, fontsize=9)
-    _save(fig, stem, formats)
+    _save(fig, stem, formats, bottom=0.07)

@@ -1,43 +1,24 @@
 """Frames from files and cameras: still images, video files and a live camera, in order.
 
 Decoding is bounded: an image's header is read before its pixels, and an image larger
-than :data:`MAX_IMAGE_PIXELS` is refused before it is decoded. OpenCV's and FFmpeg's own
+than :data:`legvs.core.files.MAX_IMAGE_PIXELS` is refused before it is decoded; a video's or
+a camera's frame size is checked on its first frame. OpenCV's and FFmpeg's own
 messages on the terminal are silenced (the error raised says what went wrong).
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from legvs.core.files import MAX_IMAGE_PIXELS, decode_image, quiet_stderr
 from legvs.errors import InputError
 
 #: File extensions read as still images (anything else is opened as a video).
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm", ".webp")
-
-
-@contextlib.contextmanager
-def _quiet_stderr() -> Iterator[None]:
-    """Silence what OpenCV's and FFmpeg's C code print on file descriptor 2."""
-    try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):
-        yield
-        return
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 2)
-            yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
 
 
 def read_image(path: str | Path) -> np.ndarray:
@@ -51,22 +32,27 @@ def read_image(path: str | Path) -> np.ndarray:
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{p}: expected an image or video file, got no such file")
-    with _quiet_stderr():
-        bgr = cv2.imread(str(p), cv2.IMREAD_COLOR)
-    if bgr is None:
-        raise InputError(
-            f"{p}: expected a readable image (PNG, JPEG), got data OpenCV cannot decode"
-        )
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    return cv2.cvtColor(decode_image(p, str(p)), cv2.COLOR_BGR2RGB)
+
+
+#: Camera indices ``cv2.VideoCapture`` is asked for (a negative index selects "any"
+#: backend-chosen device, which some OpenCV builds crash on).
+MAX_CAMERA_INDEX = 63
 
 
 def _capture_frames(cap: Any, label: str, what: str, limit: int | None) -> Iterator[np.ndarray]:
     import cv2
 
+    w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+    if w * h > MAX_IMAGE_PIXELS:
+        cap.release()
+        raise InputError(
+            f"{label}: expected frames of at most {MAX_IMAGE_PIXELS} pixels, got {w}x{h}"
+        )
     k = 0
     try:
         while limit is None or k < limit:
-            with _quiet_stderr():
+            with quiet_stderr():
                 ok, bgr = cap.read()
             if not ok or bgr is None:
                 if k == 0:
@@ -101,14 +87,18 @@ def frames(
         if p.suffix.lower() in IMAGE_EXTENSIONS or not p.is_file():
             yield name, read_image(p)
             continue
-        with _quiet_stderr():
+        with quiet_stderr():
             cap = cv2.VideoCapture(str(p))
         if not cap.isOpened():
             raise InputError(f"{p}: expected a readable video file, got data OpenCV cannot open")
         for k, rgb in enumerate(_capture_frames(cap, str(p), "a video", limit)):
             yield f"{name}#{k}", rgb
     if camera is not None:
-        with _quiet_stderr():
+        if isinstance(camera, bool) or not 0 <= camera <= MAX_CAMERA_INDEX:
+            raise InputError(
+                f"--camera: expected a camera index in 0..{MAX_CAMERA_INDEX}, got {camera}"
+            )
+        with quiet_stderr():
             cap = cv2.VideoCapture(camera)
         if not cap.isOpened():
             raise InputError(

@@ -305,7 +305,8 @@ class Servo:
             interaction_estimate(L, self.goal.L_star, self.law.interaction), L.shape
         )
         et, er = np.full(n, np.nan), np.full(n, np.nan)  # the desired pose is unknown
-        status = {"running": "interrupted", "ready": "interrupted"}.get(self.status, self.status)
+        # the caller stopped giving frames while the servo was still running
+        status = {"running": "stopped", "ready": "stopped"}.get(self.status, self.status)
         n_pts = len(r["xy"][0]) if n else 0
         return Trajectory(
             names=names,
@@ -330,6 +331,7 @@ class Servo:
     def save(self, directory: str | Path) -> dict[str, object]:
         """Write the record like ``legvs run``: ``summary.json``, ``trajectory.npz``,
         ``trajectory.csv``, ``scenario.yaml`` and the plots. Returns the summary."""
+        from legvs.features.registry import format_feature_spec
         from legvs.runs.experiment import write_record
 
         sc = self.scenario
@@ -337,7 +339,7 @@ class Servo:
             Path(directory),
             self.trajectory(),
             sc,
-            sc.features.set,
+            format_feature_spec(sc.features.set, sc.features.options),
             sc.backend,
             None,
             sc.output.plots,

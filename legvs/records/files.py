@@ -23,6 +23,7 @@ import errno
 import fcntl
 import itertools
 import json
+import math
 import os
 import stat
 from collections.abc import Iterator
@@ -89,8 +90,30 @@ def write_text(path: str | os.PathLike[str], text: str) -> None:
 
 
 def write_json(path: str | os.PathLike[str], data: Any) -> None:
-    """Write ``data`` as indented JSON (one trailing newline) to ``path`` atomically."""
-    write_text(path, json.dumps(data, indent=2) + "\n")
+    """Write ``data`` as indented, strict JSON (one trailing newline) to ``path`` atomically.
+
+    A float that is not finite is written ``null`` (JSON has no NaN or infinity)."""
+    write_text(path, json.dumps(finite_json(data), indent=2, allow_nan=False) + "\n")
+
+
+def finite_json(data: Any) -> Any:
+    """``data`` with every non-finite float replaced by None (strict JSON)."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: finite_json(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [finite_json(v) for v in data]
+    return data
+
+
+def remove(path: str | os.PathLike[str]) -> None:
+    """Remove ``path`` if it exists, durably (the folder flushed)."""
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        return
+    _fsync(Path(path).parent)
 
 
 def _reason(exc: OSError) -> str:

@@ -153,17 +153,37 @@ class Appender:
         self.columns = list(columns)
 
     def __enter__(self) -> Appender:
-        self._fh = self.path.open("a", newline="", encoding="utf-8")
+        try:
+            self._fh = self.path.open("a", newline="", encoding="utf-8")
+        except OSError as exc:
+            raise self._failed(exc) from None
         return self
 
     def add(self, row: Row) -> None:
-        """Append ``row`` (one record, one write, flushed)."""
+        """Append ``row`` (one record, one write, flushed).
+
+        Raises:
+            InputError: the disk cannot take it (full, read-only); the rows before it stay,
+                and a torn record is redone by the next run (:func:`read_table`).
+        """
         buf = io.StringIO(newline="")
         csv.DictWriter(buf, fieldnames=self.columns).writerow(
             {c: _text(row[c]) for c in self.columns}
         )
-        self._fh.write(buf.getvalue())
-        self._fh.flush()
+        try:
+            self._fh.write(buf.getvalue())
+            self._fh.flush()
+        except OSError as exc:
+            raise self._failed(exc) from None
+
+    def _failed(self, exc: OSError) -> InputError:
+        return InputError(
+            f"{self.path}: expected a writable table, got {exc.strerror or exc}; the rows "
+            "written so far are kept (run the same command again to resume)"
+        )
 
     def __exit__(self, *exc: object) -> None:
-        self._fh.close()
+        try:
+            self._fh.close()
+        except OSError:  # what did not reach the disk was reported by add()
+            pass

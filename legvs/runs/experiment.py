@@ -28,7 +28,7 @@ from legvs.control.visibility import VisibilityGuard
 from legvs.core.geometry import project, transform_points
 from legvs.errors import DegenerateError, InputError, TargetLost
 from legvs.features.base import FeatureSet
-from legvs.features.registry import make_feature_set
+from legvs.features.registry import format_feature_spec, make_feature_set
 from legvs.loop.runner import RunConfig, feature_floor, run_loop, settle_iterations, teach
 from legvs.loop.trajectory import Trajectory
 from legvs.robot.assets import RobotDescription, robot_description
@@ -73,7 +73,8 @@ class Experiment:
 
     Attributes:
         scenario: The validated scenario (recorded as ``scenario.yaml``).
-        name: Name in outputs; backend: the backend's name; feature_spec: the set's name.
+        name: Name in outputs; backend: the backend's name; feature_spec: the set's name
+            with its options (``geometric:invariants=pxpy``).
         features: The (unbound) feature set.
         target: The target geometry (object frame).
         plan: The backend's plan: goal and start placements, resolved once.
@@ -232,9 +233,10 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     outputs = Outputs(
         Path(o.directory) if o.directory else None, o.plots, o.video, sc.camera.rate_hz
     )
+    spec = format_feature_spec(sc.features.set, sc.features.options)
     return Experiment(
-        sc, sc.name, sc.backend, sc.features.set, features, target, plan, law, config, T_star,
-        T_oc0, outputs,
+        sc, sc.name, sc.backend, spec, features, target, plan, law, config, T_star, T_oc0,
+        outputs,
     )  # fmt: skip
 
 
@@ -368,6 +370,7 @@ def execute(
             progress(k, exp.config.max_iterations, 0.0)
 
     with FolderLock(directory, "run folder"):
+        _check_not_a_table_folder(directory)
         factories = list(sinks)
         if (video or exp.outputs.video) and exp.plan.renders:
             from legvs.output.video import Recorder
@@ -389,6 +392,19 @@ def execute(
         limits = exp.plan.joint_limits
         summary = write_outputs(exp, tr, directory)
     return RunResult(tr, directory, summary, limits)
+
+
+#: Files that mark a folder as a sweep's or a basin map's (a run must not write there).
+TABLE_FILES: tuple[str, ...] = ("sweep.csv", "sweep.json", "basin.csv", "basin.json")
+
+
+def _check_not_a_table_folder(directory: Path) -> None:
+    held = [name for name in TABLE_FILES if (directory / name).exists()]
+    if held:
+        raise InputError(
+            f"{directory}: expected a run folder, got the folder of a sweep or basin map "
+            f"({held[0]}); use another --out"
+        )
 
 
 def empty_trajectory(status: str, message: str) -> Trajectory:
@@ -433,17 +449,41 @@ def write_record(
         plots: Write ``run.png`` and ``run.pdf``.
 
     Every file is written atomically (:mod:`legvs.records.files`), the record (all but the
-    plots) with interrupts held (:func:`legvs.records.signals.deferred`), and ``summary.json``
-    last: a folder without it is a run that was killed while writing. An interrupt
-    during the plots skips the remaining ones; ``summary.json`` then says
+    plots) with interrupts held (:func:`legvs.records.signals.deferred`); an earlier
+    ``summary.json`` is removed first and the new one written last: a folder without it is
+    a run that was cut short while writing (killed, or a full disk: then ``InputError``).
+    An interrupt during the plots skips the remaining ones; ``summary.json`` then says
     ``"incomplete": ["plots"]`` and :class:`~legvs.records.signals.Interrupted` is raised.
     """
+    from legvs.records import files as records
+
+    records.make_folder(directory, "run folder")
+    try:
+        return _write_record(directory, tr, sc, feature_spec, backend, joint_limits, plots)
+    except OSError as exc:  # a full disk, a folder made read-only meanwhile
+        raise InputError(
+            f"{directory}: expected a writable run folder, got {exc.strerror or exc}; the "
+            "record is incomplete (no summary.json)"
+        ) from None
+
+
+def _write_record(
+    directory: Path,
+    tr: Trajectory,
+    sc: Scenario,
+    feature_spec: str,
+    backend: str,
+    joint_limits: tuple[np.ndarray, np.ndarray] | None,
+    plots: bool,
+) -> dict[str, object]:
     import yaml
 
     from legvs.records import files as records
     from legvs.records.signals import Interrupted, deferred
 
-    records.make_folder(directory, "run folder")
+    # The old summary goes first: a rewrite cut short (a full disk, a kill) must not leave
+    # an old summary.json beside new files, a folder that would look complete.
+    records.remove(directory / "summary.json")
     summary: dict[str, object] = {
         "scenario": sc.name,
         "features": feature_spec,

@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import re
 import types
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import field
-from pathlib import Path
 from typing import Any
 
 import yaml
@@ -25,8 +23,6 @@ from legvs.errors import InputError, quote
 
 #: Longest string a schema accepts [characters] and most items in one of its lists.
 MAX_STRING, MAX_ITEMS = 10_000, 10_000
-#: Most nodes a YAML document may hold once its aliases (``*anchor``) are expanded.
-MAX_NODES = 100_000
 
 
 def opt(
@@ -204,122 +200,3 @@ def to_plain(v: Any) -> Any:
     if isinstance(v, dict):
         return {k: to_plain(x) for k, x in v.items()}
     return v
-
-
-class _StrictLoader(yaml.SafeLoader):
-    """PyYAML's safe loader refusing duplicated keys (instead of keeping the last) and
-    documents whose aliases expand beyond :data:`MAX_NODES` nodes (a "billion laughs")."""
-
-    def compose_document(self) -> yaml.Node | None:
-        node = super().compose_document()  # aliases are shared nodes here: cheap
-        if node is not None:
-            _check_expansion(node)
-        return node
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
-        seen: set[object] = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)  # type: ignore[no-untyped-call]
-            if isinstance(key, typing.Hashable) and key in seen:
-                line = key_node.start_mark.line + 1
-                raise InputError(f"line {line}: expected each key once, got {quote(key)} twice")
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
-# YAML 1.1 (PyYAML) reads ``1e-6`` as a string; YAML 1.2 and every user read it as a number.
-_StrictLoader.yaml_implicit_resolvers = {
-    k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-
-
-def _check_expansion(root: yaml.Node) -> None:
-    """Count the nodes of ``root`` with every alias expanded, memoized by node (linear).
-
-    Raises:
-        InputError: more than :data:`MAX_NODES`, or an alias inside its own anchor.
-    """
-    sizes: dict[int, int] = {}
-    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
-    open_: set[int] = set()
-    while stack:
-        node, children_done = stack.pop()
-        if id(node) in sizes:
-            continue
-        kids: list[yaml.Node] = []
-        if isinstance(node, yaml.SequenceNode):
-            kids = list(node.value)
-        elif isinstance(node, yaml.MappingNode):
-            kids = [n for pair in node.value for n in pair]
-        if not children_done:
-            if id(node) in open_:
-                raise InputError("expected no alias inside its own anchor, got a recursive one")
-            open_.add(id(node))
-            stack.append((node, True))
-            stack.extend((k, False) for k in kids if id(k) not in sizes)
-            continue
-        open_.discard(id(node))
-        sizes[id(node)] = total = 1 + sum(sizes.get(id(k), 0) for k in kids)
-        if total > MAX_NODES:
-            line = node.start_mark.line + 1
-            raise InputError(
-                f"line {line}: expected at most {MAX_NODES} values once aliases are expanded, "
-                "got more (nested anchors)"
-            )
-
-
-def _yaml_error(exc: yaml.YAMLError) -> str:
-    """One line: the problem and where it is."""
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-    return f"{problem}{where}"
-
-
-def load_yaml(text: str, source: str) -> Any:
-    """Parse YAML text strictly (duplicate keys refused); errors are one line.
-
-    Raises:
-        InputError: ``<source>: expected valid YAML, got ...``.
-    """
-    try:
-        return yaml.load(text, Loader=_StrictLoader)
-    except InputError as exc:
-        raise InputError(f"{source}: {exc}") from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"{source}: expected valid YAML, got {_yaml_error(exc)}") from None
-    except RecursionError:
-        raise InputError(f"{source}: expected valid YAML, got nesting too deep") from None
-
-
-def load_yaml_file(path: Any, what: str = "YAML file") -> Any:
-    """Read and parse a YAML file (text, UTF-8); ``what`` names it in errors.
-
-    Raises:
-        InputError: unreadable, not text, or invalid YAML, naming the file.
-    """
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: expected a {what} (text), got binary data") from None
-    except OSError as exc:
-        raise InputError(f"{path}: expected a readable {what}, got {exc.strerror}") from None
-    return load_yaml(text, str(path))
-
-
-def file_path(value: str, source: str) -> Path:
-    """A file named in a scenario: relative to the scenario file (the working directory for
-    a mapping with no file), made absolute so that it does not depend on where legvs runs."""
-    rel = Path(value)
-    base = Path(source).parent if source != "<scenario>" else Path.cwd()
-    return (rel if rel.is_absolute() else base / rel).absolute()
-
-
-def yaml_value(text: str, what: str) -> Any:
-    """One YAML value given on a command line (``--set key=VALUE``)."""
-    return load_yaml(text, what)

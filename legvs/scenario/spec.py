@@ -23,21 +23,19 @@ import numpy as np
 import pinocchio as pin
 
 from legvs.camera.calibration import mujoco_camera
+from legvs.core.files import file_path, load_yaml_file, yaml_value
 from legvs.errors import InputError
 from legvs.features.registry import FEATURE_SETS, parse_feature_spec
 from legvs.robot.assets import ROBOTS
 from legvs.scenario.camera import read_calibration
 from legvs.scenario.schema import (
     fail,
-    file_path,
-    load_yaml_file,
     non_negative,
     opt,
     parse_section,
     positive,
     quote,
     to_plain,
-    yaml_value,
 )
 from legvs.scenario.schema import schema_markdown as _schema_markdown
 from legvs.sim.base import BACKENDS

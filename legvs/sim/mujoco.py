@@ -69,7 +69,7 @@ def render_window(renderer: mujoco.Renderer, window: Window) -> np.ndarray:
     (l' + r') / 2`` and ``frustum_width = (r' - l') / 2``, a half-width) samples the scene at
     the same points as the full frame, so the result equals the full frame's crop up to
     the float32 rounding of the projection (measured: at most 1 grey level on 0 to 1.3e-4
-    of the pixels, ``tests/test_mujoco_roi.py``).
+    of the pixels, ``tests/sim/test_mujoco_roi.py``).
 
     Args:
         renderer: The renderer, its scene updated.

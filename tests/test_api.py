@@ -263,3 +263,9 @@ def test_validating_a_kinematic_scenario_loads_no_mujoco():
         "print(rc, 'mujoco' in sys.modules, 'cv2' in sys.modules, 'matplotlib' in sys.modules)"
     )
     assert out.splitlines()[-1] == "0 False False False"
+
+
+def test_the_flat_api_declares_every_lazy_name():
+    extra = {"DegenerateError", "InputError", "LegvsError", "TargetLost", "__version__"}
+    assert set(legvs.__all__) == set(legvs._EXPORTS) | extra
+    assert len(legvs.__all__) == len(set(legvs.__all__))

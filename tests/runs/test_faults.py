@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import count_cells
+from helpers import TINY, count_cells, merged
 
 from legvs.cli import main as cli
 from legvs.errors import InputError
@@ -27,24 +27,15 @@ from legvs.records import files as records
 from legvs.runs import jobs, sweep
 from legvs.scenario.spec import from_mapping
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
-#: A short free-flying scenario (converges in about 200 iterations).
-TINY = {
-    "backend": "kinematic",
-    "target": {"shape": "quadrilateral"},
-    "start": {"translation": [0.02, 0.0, 0.05], "rpy_deg": [0.0, 0.0, 10.0]},
-    "control": {"gain": 2.0, "max_iterations": 400},
-    "output": {"plots": False},
-    "sweep": {"translation_range": [0.05, 0.05, 0.1], "rotation_range_deg": [10, 10, 20]},
-}
 #: The same, never converging (stopped by a signal; 100000 iterations last several seconds):
 #: no floor-based tolerance (the free-flying floor is rounding noise, about 2e-10, which a
 #: run reaches in about 1,200 iterations), and a gain too small for the error to underflow.
-LONG = {
-    **TINY,
-    "control": {"gain": 0.05, "max_iterations": 100000, "feature_tol": 1e-300, "floor_factor": 0},
-}
+LONG = merged(
+    TINY, {"control": {"gain": 0.05, "max_iterations": 100000, "feature_tol": 1e-300,
+                       "floor_factor": 0}}
+)  # fmt: skip
 
 
 def write_scenario(path: Path, data: dict) -> Path:
@@ -91,8 +82,8 @@ def no_temporaries(folder: Path) -> bool:
     return not [p for p in folder.iterdir() if ".tmp" in p.name]
 
 
-# -- 1: one writer per folder, atomic files -------------------------------------------------
-def test_1_second_writer_refused_and_a_killed_holder_frees_the_folder(tmp_path, capsys):
+# -- one writer per folder, atomic files -------------------------------------------------
+def test_second_writer_refused_and_a_killed_holder_frees_the_folder(tmp_path, capsys):
     path = write_scenario(tmp_path / "tiny.yaml", TINY)
     out = tmp_path / "out"
     with records.FolderLock(out):
@@ -121,7 +112,7 @@ def test_1_second_writer_refused_and_a_killed_holder_frees_the_folder(tmp_path, 
     assert no_temporaries(out)
 
 
-def test_1_atomic_files_keep_the_old_content_when_writing_fails(tmp_path):
+def test_atomic_files_keep_the_old_content_when_writing_fails(tmp_path):
     f = tmp_path / "summary.json"
     records.write_json(f, {"old": 1})
     with pytest.raises(KeyboardInterrupt), records.atomic_open(f) as fh:
@@ -144,7 +135,7 @@ def test_1_atomic_files_keep_the_old_content_when_writing_fails(tmp_path):
         records.FolderLock(f, "run folder").__enter__()
 
 
-def test_1_a_video_gets_its_name_only_when_finished(tmp_path):
+def test_a_video_gets_its_name_only_when_finished(tmp_path):
     import cv2
 
     from legvs.output.video import H264Writer
@@ -163,7 +154,7 @@ def test_1_a_video_gets_its_name_only_when_finished(tmp_path):
         video.release()
 
 
-# -- 2: damaged sweep tables ----------------------------------------------------------------
+# -- damaged sweep tables ----------------------------------------------------------------
 @pytest.fixture(scope="module")
 def full_sweep(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("full")
@@ -185,7 +176,7 @@ def damaged(tmp_path: Path, full: Path, text: str) -> Path:
     return folder
 
 
-def test_2_torn_last_row_is_redone(tmp_path, monkeypatch, full_sweep):
+def test_torn_last_row_is_redone(tmp_path, monkeypatch, full_sweep):
     text = raw(full_sweep / "sweep.csv")
     lines = text.splitlines(keepends=True)
     cut = lines[-1].index("0.") + 3  # inside a number of the last row (a full disk)
@@ -195,7 +186,7 @@ def test_2_torn_last_row_is_redone(tmp_path, monkeypatch, full_sweep):
     assert raw(folder / "sweep.csv") == text
 
 
-def test_2_torn_message_and_duplicates_count_once(tmp_path, monkeypatch, full_sweep):
+def test_torn_message_and_duplicates_count_once(tmp_path, monkeypatch, full_sweep):
     text = raw(full_sweep / "sweep.csv")
     lines = text.splitlines(keepends=True)
     # Two writers appended the same row; the last append was cut inside its message.
@@ -208,7 +199,7 @@ def test_2_torn_message_and_duplicates_count_once(tmp_path, monkeypatch, full_sw
     assert sweep.summarize(sweep.read_rows(folder / "sweep.csv"))[0]["runs"] == 2
 
 
-def test_2_damaged_middle_is_refused_with_file_and_line(tmp_path, monkeypatch, full_sweep):
+def test_damaged_middle_is_refused_with_file_and_line(tmp_path, monkeypatch, full_sweep):
     lines = raw(full_sweep / "sweep.csv").splitlines(keepends=True)
     lines[2] = lines[2][:30] + "\r\n"  # row 2 lost its end: not the last row
     folder = damaged(tmp_path, full_sweep, "".join(lines))
@@ -223,7 +214,7 @@ def test_2_damaged_middle_is_refused_with_file_and_line(tmp_path, monkeypatch, f
         resume(folder, monkeypatch)
 
 
-def test_2_repeated_cells_run_once(tmp_path, monkeypatch, full_sweep):
+def test_repeated_cells_run_once(tmp_path, monkeypatch, full_sweep):
     folder = damaged(tmp_path, full_sweep, "")
     (folder / "sweep.csv").unlink()
     calls = resume(folder, monkeypatch, noises=(0.0, 0.0, 0.5, 0.50))
@@ -231,8 +222,8 @@ def test_2_repeated_cells_run_once(tmp_path, monkeypatch, full_sweep):
     assert (folder / "sweep.csv").read_text() == (full_sweep / "sweep.csv").read_text()
 
 
-# -- 3: rows with empty fields, starts redrawn until the first frame sees the target --------
-def test_3_empty_numbers_read_back_and_summarize(tmp_path):
+# -- rows with empty fields, starts redrawn until the first frame sees the target --------
+def test_empty_numbers_read_back_and_summarize(tmp_path):
     row = {c: "" for c in jobs.COLUMNS}
     row.update(run=2, seed=9, features="legendre", noise_px=0.0, status="target_lost",
                converged=False, iterations=0, message="expected 4 dots, found 11")  # fmt: skip
@@ -245,7 +236,7 @@ def test_3_empty_numbers_read_back_and_summarize(tmp_path):
     assert s["median_translation_error_m"] is None and s["statuses"] == {"target_lost": 1}
 
 
-def test_3_arm_start_hidden_in_its_first_frame_is_redrawn():
+def test_arm_start_hidden_in_its_first_frame_is_redrawn():
     """Run 2 of ``er2 --seed 555``: in view by geometry, but an arm link hides the dots."""
     from legvs.scenario import spec as scenario
 
@@ -267,10 +258,9 @@ def test_3_arm_start_hidden_in_its_first_frame_is_redrawn():
     assert jobs.seen_start(plain, prepare(jobs.job_scenario(plain)))[0] == plain  # nothing rendered
 
 
-# -- 4: SIGTERM to a sweep ------------------------------------------------------------------
-def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path, warm):
-    path = write_scenario(tmp_path / "s.yaml", {**LONG, "control": {
-        "max_iterations": 1500, "feature_tol": 1e-300}})  # fmt: skip
+# -- SIGTERM to a sweep ------------------------------------------------------------------
+def test_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path, warm):
+    path = write_scenario(tmp_path / "s.yaml", merged(LONG, {"control": {"max_iterations": 1500}}))
     out = tmp_path / "out"
     proc = legvs("sweep", str(path), "--runs", "40", "--features", "legendre",
                  "--workers", "2", "--out", str(out))  # fmt: skip
@@ -300,9 +290,8 @@ def test_4_sigterm_stops_the_workers_and_keeps_the_rows(tmp_path, warm):
         pass
 
 
-def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path, warm):
-    path = write_scenario(tmp_path / "s.yaml", {**LONG, "control": {
-        "max_iterations": 1500, "feature_tol": 1e-300}})  # fmt: skip
+def test_a_killed_worker_is_one_line_and_exit_3(tmp_path, warm):
+    path = write_scenario(tmp_path / "s.yaml", merged(LONG, {"control": {"max_iterations": 1500}}))
     out = tmp_path / "out"
     proc = legvs("sweep", str(path), "--runs", "40", "--features", "legendre",
                  "--workers", "2", "--out", str(out))  # fmt: skip
@@ -319,8 +308,8 @@ def test_4_a_killed_worker_is_one_line_and_exit_3(tmp_path, warm):
     assert 1 <= len(sweep.read_rows(table)) < 40
 
 
-# -- 5: SIGTERM and interrupts to a run -----------------------------------------------------
-def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path, warm):
+# -- SIGTERM and interrupts to a run -----------------------------------------------------
+def test_sigterm_to_a_run_writes_an_interrupted_record(tmp_path, warm):
     path = write_scenario(tmp_path / "long.yaml", LONG)
     out = tmp_path / "out"
     proc = legvs("run", str(path), "--out", str(out))
@@ -338,11 +327,11 @@ def test_5_sigterm_to_a_run_writes_an_interrupted_record(tmp_path, warm):
     assert no_temporaries(out)
 
 
-def test_5_interrupt_in_start_up_or_plots_leaves_a_marked_record(tmp_path, monkeypatch, capsys):
+def test_interrupt_in_start_up_or_plots_leaves_a_marked_record(tmp_path, monkeypatch, capsys):
     from legvs.output import plots
     from legvs.runs import experiment
 
-    path = write_scenario(tmp_path / "tiny.yaml", {**TINY, "output": {"plots": True}})
+    path = write_scenario(tmp_path / "tiny.yaml", merged(TINY, {"output": {"plots": True}}))
 
     def interrupt(*a, **k):
         raise KeyboardInterrupt
@@ -365,7 +354,7 @@ def test_5_interrupt_in_start_up_or_plots_leaves_a_marked_record(tmp_path, monke
     assert (tmp_path / "c" / "run.png").exists() and (tmp_path / "c" / "run.pdf").exists()
 
 
-# -- 6, 7: bounded resources ----------------------------------------------------------------
+# -- bounded resources ----------------------------------------------------------------
 def alias_bomb(levels: int, key: str) -> str:
     """Nested YAML anchors: each level repeats the previous one 9 times (9^levels values)."""
     lines = ["backend: kinematic", "a0: &a0 [x, x, x, x, x, x, x, x, x]"]
@@ -373,7 +362,7 @@ def alias_bomb(levels: int, key: str) -> str:
     return "\n".join(lines) + f"\n{key}: *a{levels - 1}\n"
 
 
-def test_6_alias_bombs_and_huge_values_give_short_errors(tmp_path, capsys):
+def test_alias_bombs_and_huge_values_give_short_errors(tmp_path, capsys):
     for key in ("description", "features: {options: {rho: *a8}}\nx"):
         path = tmp_path / "bomb.yaml"
         path.write_text(alias_bomb(9, key).replace("\nx: *a8", ""))
@@ -395,13 +384,13 @@ def test_6_alias_bombs_and_huge_values_give_short_errors(tmp_path, capsys):
     from legvs.cli.features_json import serve
 
     class In:
-        def read(self):
+        def read(self, size=-1):
             return json.dumps({"set": "x" * 10**6})
 
     assert serve(In(), sys.stdout) == 2 and len(capsys.readouterr().err) < 300
 
 
-def test_7_max_iterations_is_bounded_by_the_record_memory(tmp_path, capsys):
+def test_max_iterations_is_bounded_by_the_record_memory(tmp_path, capsys):
     from legvs.scenario.spec import MAX_ITERATIONS, RECORD_BUDGET, RECORD_BYTES
 
     path = write_scenario(tmp_path / "s.yaml", TINY)
@@ -416,7 +405,7 @@ def test_7_max_iterations_is_bounded_by_the_record_memory(tmp_path, capsys):
 
     from legvs.runs import experiment
 
-    sc = from_mapping({**LONG, "control": {"max_iterations": 1000, "feature_tol": 1e-300}})
+    sc = from_mapping(merged(LONG, {"control": {"max_iterations": 1000}}))
     exp = experiment.prepare(sc)
     experiment.simulate(exp)  # warm (compiled kernels, caches)
     tracemalloc.start()
@@ -427,7 +416,7 @@ def test_7_max_iterations_is_bounded_by_the_record_memory(tmp_path, capsys):
     assert 0.5 * stated < peak / 1000 < 2 * stated
 
 
-# -- 8: tracebacks that became one line and exit 2 ------------------------------------------
+# -- tracebacks that became one line and exit 2 ------------------------------------------
 @pytest.mark.parametrize(
     "args",
     [
@@ -440,7 +429,7 @@ def test_7_max_iterations_is_bounded_by_the_record_memory(tmp_path, capsys):
         ["sweep", "{tiny}", "--runs", "1", "--out", "{tmp}/bad"],
     ],
 )
-def test_8_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args):
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args):
     tiny = write_scenario(tmp_path / "tiny.yaml", TINY)
     (tmp_path / "bin.yaml").write_bytes(bytes(range(256)))
     (tmp_path / "deep.yaml").write_text("[" * 100000 + "]" * 100000)
@@ -453,14 +442,14 @@ def test_8_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args):
     assert err.startswith("legvs: ") and err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_8_features_requests_deep_or_with_a_list_set_exit_2(capsys):
+def test_features_requests_deep_or_with_a_list_set_exit_2(capsys):
     from legvs.cli.features_json import serve
 
     class In:
         def __init__(self, text):
             self.text = text
 
-        def read(self):
+        def read(self, size=-1):
             return self.text
 
     assert serve(In("[" * 100000 + "]" * 100000), sys.stdout) == 2
@@ -469,7 +458,7 @@ def test_8_features_requests_deep_or_with_a_list_set_exit_2(capsys):
     assert "set: expected one of" in capsys.readouterr().err
 
 
-# -- 9: validate checks what the run checks -------------------------------------------------
+# -- validate checks what the run checks -------------------------------------------------
 @pytest.mark.parametrize(
     ("overrides", "key"),
     [
@@ -489,7 +478,7 @@ def test_8_features_requests_deep_or_with_a_list_set_exit_2(capsys):
         (["target.shape=square", "features.set=geometric"], "features.set"),
     ],
 )  # fmt: skip
-def test_9_validate_refuses_what_the_run_would(tmp_path, capsys, overrides, key):
+def test_validate_refuses_what_the_run_would(tmp_path, capsys, overrides, key):
     path = write_scenario(tmp_path / "s.yaml", {**TINY, "start": {}})
     sets = [a for o in overrides for a in ("--set", o)]
     assert cli.main(["validate", str(path), *sets]) == 2
@@ -497,7 +486,7 @@ def test_9_validate_refuses_what_the_run_would(tmp_path, capsys, overrides, key)
     assert f"{path}: " in err and key in err and err.count("\n") == 1
 
 
-def test_9_shipped_targets_pass_the_preflight():
+def test_shipped_targets_pass_the_preflight():
     from legvs.runs import preflight
     from legvs.targets import TARGETS, target_kind
 
@@ -511,10 +500,10 @@ def test_9_shipped_targets_pass_the_preflight():
     assert preflight._crossing_edges(np.array([[0, 0], [2, 0], [1, 0], [1, 1]], float))
 
 
-# -- 10: planes behind the camera or at infinity --------------------------------------------
+# -- planes behind the camera or at infinity --------------------------------------------
 @pytest.mark.parametrize(("plane", "desired"), [([0, 0, -2], [0, 0, 2]), ([0, 0, 0], [0, 0, 2]),
                                                 ([0, 0, 2], [2, 0, 0])])  # fmt: skip
-def test_10_features_refuses_planes_not_in_front(capsys, plane, desired):
+def test_features_refuses_planes_not_in_front(capsys, plane, desired):
     from legvs.cli.features_json import serve
 
     sq = [[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]
@@ -522,7 +511,7 @@ def test_10_features_refuses_planes_not_in_front(capsys, plane, desired):
            "desired": {"points": sq, "plane": desired, "z": 0.5}}  # fmt: skip
 
     class In:
-        def read(self):
+        def read(self, size=-1):
             return json.dumps(req)
 
     assert serve(In(), sys.stdout) == 2
@@ -531,8 +520,8 @@ def test_10_features_refuses_planes_not_in_front(capsys, plane, desired):
     assert f"legvs features: {field}: expected a plane in front of the camera" in err
 
 
-# -- 11: YAML and --set details -------------------------------------------------------------
-def test_11_yaml_details_and_names_confined_to_runs(tmp_path, capsys, monkeypatch):
+# -- YAML and --set details -------------------------------------------------------------
+def test_yaml_details_and_names_confined_to_runs(tmp_path, capsys, monkeypatch):
     path = write_scenario(tmp_path / "s.yaml", TINY)
     cases = {
         "control.gain=[1": "--set control.gain: expected valid YAML",
@@ -558,7 +547,7 @@ def test_11_yaml_details_and_names_confined_to_runs(tmp_path, capsys, monkeypatc
     assert folder.name.startswith("plain-legendre-")
 
 
-def test_5_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(monkeypatch):
+def test_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(monkeypatch):
     """Numba turns a KeyboardInterrupt landing in a kernel into a SystemError."""
     from legvs.records import signals
     from legvs.runs import experiment
@@ -577,7 +566,7 @@ def test_5_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(
     assert experiment.simulate(exp).status == "failed"  # a real failure stays one
 
 
-def test_5_an_interrupt_turned_into_an_error_exits_130(tmp_path, capsys, monkeypatch):
+def test_an_interrupt_turned_into_an_error_exits_130(tmp_path, capsys, monkeypatch):
     from legvs.records import signals
     from legvs.runs import experiment
 
@@ -595,7 +584,7 @@ def test_5_an_interrupt_turned_into_an_error_exits_130(tmp_path, capsys, monkeyp
         cli.main(["run", str(path), "--out", str(tmp_path / "o")])
 
 
-def test_5_an_interrupted_compare_stops_and_writes_what_ran(tmp_path, monkeypatch):
+def test_an_interrupted_compare_stops_and_writes_what_ran(tmp_path, monkeypatch):
     from legvs.runs import experiment
 
     def interrupt(*a, **k):
@@ -607,3 +596,116 @@ def test_5_an_interrupted_compare_stops_and_writes_what_ran(tmp_path, monkeypatc
     rows = json.loads((tmp_path / "c" / "comparison.json").read_text())
     assert [r["status"] for r in rows] == ["interrupted"]  # the second set did not start
     assert not (tmp_path / "c" / "geometric").exists()
+
+
+# -- hostile outputs: full disks, foreign folders, closed outputs -------------------------
+def test_a_rerun_that_hits_a_full_disk_leaves_no_old_summary(tmp_path, monkeypatch, capsys):
+    import errno
+
+    from legvs.cli import main as cli
+    from legvs.loop.trajectory import Trajectory
+
+    path = write_scenario(tmp_path / "s.yaml", TINY)
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out)]) == 0
+    assert (out / "summary.json").exists()
+
+    def full(self, path):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Trajectory, "save_npz", full)
+    assert cli.main(["run", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and "Traceback" not in err
+    assert not (out / "summary.json").exists()  # the folder does not look complete
+
+
+def test_a_run_into_a_sweep_folder_is_refused(tmp_path, capsys):
+    from legvs.cli import main as cli
+
+    path = write_scenario(tmp_path / "s.yaml", TINY)
+    out = tmp_path / "sweep"
+    assert cli.main(["sweep", str(path), "--runs", "2", "--workers", "1", "--out", str(out)]) == 0
+    summary = (out / "summary.json").read_text()
+    assert cli.main(["run", str(path), "--out", str(out)]) == 2
+    assert "sweep" in capsys.readouterr().err and (out / "summary.json").read_text() == summary
+
+
+def test_a_sweep_table_on_a_full_disk_is_one_line(tmp_path):
+    import errno
+
+    from legvs.records.table import Appender
+
+    class Full:
+        def write(self, text):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def close(self):
+            pass
+
+    table = tmp_path / "t.csv"
+    table.write_text("a\n")
+    with Appender(table, ["a"]) as out:
+        out._fh = Full()
+        with pytest.raises(InputError, match=r"No space left on device.*resume"):
+            out.add({"a": 1})
+
+
+@pytest.mark.parametrize("command", ["features", "detect"])
+def test_outputs_that_cannot_be_written_are_one_line(tmp_path, command):
+    quad = [[-0.2, 0.21], [0.2, 0.2], [0.2, -0.2], [-0.2, -0.25]]
+    req = json.dumps({"set": "legendre", "kind": "points", "points": quad, "plane": [0, 0, 2],
+                      "desired": {"points": quad, "plane": [0, 0, 2], "z": 0.5}})  # fmt: skip
+    if command == "features":
+        args, stdin = ("features", "--json"), req
+    else:
+        import cv2
+
+        frame = tmp_path / "f.png"
+        cv2.imwrite(str(frame), np.full((480, 640), 255, np.uint8))
+        sc = write_scenario(tmp_path / "s.yaml", TINY)
+        args, stdin = ("detect", str(frame), "--target", str(sc), "--json"), ""
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run(
+            [sys.executable, "-m", "legvs", *args], input=stdin, stdout=full,
+            stderr=subprocess.PIPE, text=True,
+            env={**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"},
+        )  # fmt: skip
+    assert proc.returncode == 2 and "No space left" in proc.stderr
+    assert "Traceback" not in proc.stderr and proc.stderr.strip().count("\n") == 0
+
+
+def test_features_reads_a_bounded_stdin(monkeypatch):
+    import io
+
+    from legvs.cli import features_json
+
+    monkeypatch.setattr(features_json, "MAX_REQUEST_CHARS", 100)
+    assert features_json.serve(io.StringIO(" " * 200), io.StringIO()) == 2
+    monkeypatch.setattr(features_json, "MAX_REQUEST_CHARS", 10**6)
+    monkeypatch.setattr(features_json, "MAX_REQUESTS", 2)
+    assert features_json.serve(io.StringIO("[{}, {}, {}]"), io.StringIO()) == 2
+
+
+@pytest.mark.parametrize("camera", ["-1", "64"])
+def test_a_camera_index_out_of_range_is_refused(tmp_path, capsys, camera):
+    from legvs.cli import main as cli
+
+    sc = write_scenario(tmp_path / "s.yaml", TINY)
+    assert cli.main(["detect", "--camera", camera, "--target", str(sc), "--json"]) == 2
+    assert "--camera: expected a camera index in 0..63" in capsys.readouterr().err
+
+
+def test_an_overlay_that_names_a_file_is_refused(tmp_path, capsys):
+    import cv2
+
+    from legvs.cli import main as cli
+
+    frame = tmp_path / "f.png"
+    cv2.imwrite(str(frame), np.full((480, 640), 255, np.uint8))
+    sc = write_scenario(tmp_path / "s.yaml", TINY)
+    taken = tmp_path / "taken"
+    taken.write_text("x")
+    argv = ["detect", str(frame), "--target", str(sc), "--overlay", str(taken)]
+    assert cli.main(argv) == 2
+    assert "overlay folder" in capsys.readouterr().err and taken.read_text() == "x"

@@ -19,7 +19,7 @@ from legvs.real.servo import Servo
 from legvs.runs import experiment
 from legvs.scenario import spec as scenario
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +95,7 @@ def test_servo_step_replays_the_recorded_run(recorded_run):
         assert np.allclose(v, tr.v_c[k], rtol=1e-9, atol=1e-12)
     # The record, saved like legvs run's.
     summary = servo.save(tmp / "replay")
-    assert summary["iterations"] == 12 and summary["status"] == "interrupted"
+    assert summary["iterations"] == 12 and summary["status"] == "stopped"
     npz = np.load(tmp / "replay" / "trajectory.npz")
     assert np.allclose(npz["s"], tr.s, atol=1e-12) and np.allclose(npz["v_c"], tr.v_c, rtol=1e-9)
     assert np.allclose(npz["T_wc"], tr.T_wc)
@@ -237,3 +237,28 @@ def test_servo_step_reproduces_the_rendered_run_of_every_shipped_scenario(name, 
         v = servo.step(frame, plane=plane)
         assert np.allclose(servo.last.s, tr.s[k], rtol=0, atol=1e-9), (k, servo.last.s - tr.s[k])
         assert np.allclose(v, tr.v_c[k], rtol=0, atol=1e-9), (k, v - tr.v_c[k])
+
+
+def test_servo_refuses_bad_inputs_before_recording_and_saves_strict_json(tmp_path):
+    path = tmp_path / "sq.yaml"
+    path.write_text(yaml.safe_dump({"backend": "kinematic", "target": {"shape": "square"},
+                                    "output": {"plots": False}}))  # fmt: skip
+    servo = Servo.from_scenario(path)
+    white = np.full((480, 640), 255, np.uint8)
+    for bad in (np.eye(3), "pose", np.full((4, 4), np.inf)[:3]):
+        with pytest.raises(InputError, match="T_wc"):
+            servo.step(white, T_wc=bad)
+    for frame, match in (
+        (white.astype(np.int64) * 2, r"\[0, 255\]"),
+        (white.astype(bool), "dtype"),
+        (white.astype(complex), "dtype"),
+        (white / 255.0, r"\[0, 1\]"),
+        (np.zeros((48, 64), np.uint8), "calibrated size"),
+    ):
+        with pytest.raises(InputError, match=match):
+            servo.step(frame)
+    assert servo.trajectory().iterations == 0 and servo.status == "ready"
+    servo.step(white)  # a frame without the target: target_lost, nothing recorded
+    summary = servo.save(tmp_path / "rec")
+    text = (tmp_path / "rec" / "summary.json").read_text()
+    assert "NaN" not in text and json.loads(text)["status"] == summary["status"] == "target_lost"

@@ -18,7 +18,7 @@ from legvs.runs import experiment
 from legvs.scenario import spec as scenario
 from legvs.targets import RegionTarget, TextureTarget
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DENSE = ("region", "region_hole", "curve", "image_region", "texture")
 
 

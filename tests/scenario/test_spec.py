@@ -20,7 +20,7 @@ from legvs.errors import InputError
 from legvs.scenario import spec as scenario
 from legvs.sim.kinematic import FreeFlyingCamera
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml"))
 
 

@@ -156,9 +156,14 @@ def test_the_documented_custom_feature_set(tmp_path, monkeypatch, rng):
     from pathlib import Path
 
     import numba
-    from test_interaction import check_feature_set
 
-    doc = (Path(__file__).parents[1] / "docs" / "features.md").read_text()
+    path = Path(__file__).parents[1] / "moments" / "test_interaction.py"
+    spec = importlib.util.spec_from_file_location("interaction_checks", path)
+    checks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(checks)
+    check_feature_set = checks.check_feature_set
+
+    doc = (Path(__file__).parents[2] / "docs" / "features.md").read_text()
     section = doc.split("## Writing a feature set", 1)[1]
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     (tmp_path / "second_moments.py").write_text(code)

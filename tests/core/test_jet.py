@@ -123,7 +123,7 @@ def test_value_only_tables_match_direct_sums(rng):
 
 
 def _strict_run(extra: str = "pass") -> subprocess.CompletedProcess:
-    script = Path(__file__).with_name("strict_jets.py")
+    script = Path(__file__).parents[1] / "strict_jets.py"
     run = f"runpy.run_path({str(script)!r}, run_name='__main__')"
     code = f"import runpy, sys; sys.argv = ['x']; {extra}; {run}"
     return subprocess.run(

@@ -11,7 +11,7 @@ import pytest
 from legvs.errors import TargetLost
 from legvs.targets import desired_pose, offset_pose
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")

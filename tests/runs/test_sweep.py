@@ -92,7 +92,7 @@ def test_a_folder_resumes_from_another_checkout_with_the_same_image(tmp_path, mo
 
     from legvs.scenario.spec import load
 
-    root = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenarios"
+    root = __import__("pathlib").Path(__file__).resolve().parents[2] / "scenarios"
     sets = ["backend=kinematic", "control.max_iterations=5"]
 
     def copy(name):  # a checkout elsewhere: the scenario and its image

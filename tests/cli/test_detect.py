@@ -211,7 +211,7 @@ def test_video_files_and_errors_exit_2_with_one_line(tmp_path, capsys):
         ([garbage], "garbage.png: expected a readable image"),
         ([broken], "broken.mp4: expected a readable video"),
         ([empty], "empty.avi: expected"),
-        (["--camera", 97], "--camera 97: expected an existing camera"),
+        (["--camera", 42], "--camera 42: expected an existing camera"),
         ([small], "image_width/image_height: expected frames of the calibrated size 640x480"),
         ([small, "--calibration", bad_cal], "bad.yaml: camera_matrix.data: expected 9 finite"),
         ([small, "--depth", -1], "--depth: expected a positive depth"),

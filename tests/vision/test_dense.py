@@ -121,7 +121,7 @@ def test_shipped_images_are_the_scripts_drawings():
 
     import cv2
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     spec = importlib.util.spec_from_file_location("draw", root / "scripts" / "draw_targets.py")
     draw = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(draw)

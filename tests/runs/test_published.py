@@ -15,19 +15,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import TINY
 
 from legvs.cli import main as cli
 from legvs.runs import experiment, jobs, sweep
 from legvs.scenario.spec import from_mapping
 
-ROOT = Path(__file__).resolve().parents[1]
-
-TINY = {
-    "backend": "kinematic",
-    "target": {"shape": "quadrilateral"},
-    "start": {"translation": [0.02, 0.0, 0.05], "rpy_deg": [0.0, 0.0, 10.0]},
-    "control": {"gain": 2.0, "max_iterations": 400},
-}
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def row(features, sigma, et, er, converged, status="converged", vl=1e-3, va=2e-3):

@@ -178,7 +178,7 @@ def test_image_file_errors(tmp_path):
         load_grey(tmp_path / "nope.png")
     bad = tmp_path / "bad.png"
     bad.write_text("not an image")
-    with pytest.raises(InputError, match=r"expected a readable image.*bad\.png"):
+    with pytest.raises(InputError, match=r"target\.image: .*bad\.png: expected a readable image"):
         load_grey(bad)
     white = tmp_path / "white.png"
     cv2.imwrite(str(white), np.full((8, 8), 255, np.uint8))

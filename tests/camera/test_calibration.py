@@ -143,7 +143,7 @@ def test_undistortion_inverts_opencv_projection():
 
 
 BAD_ROS = [
-    ("camera_matrix:\n  data: [0, 0, 320, 0, 500, 240, 0, 0, 1]", "camera_matrix", "positive"),
+    ("camera_matrix:\n  data: [0, 0, 320, 0, 500, 240, 0, 0, 1]", "camera_matrix", "focal lengths"),
     ("camera_matrix:\n  data: [500, 0, 320, 0, 500, 240]", "camera_matrix.data", "9 finite"),
     (
         "camera_matrix:\n  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\n"
@@ -180,7 +180,9 @@ def test_malformed_opencv_files_name_file_and_key(tmp_path):
     ):
         load_calibration(path)
     path.write_text(OPENCV_SAMPLE.replace("image_height: 480", "image_height: -480"))
-    with pytest.raises(InputError, match=rf"^{path}: image_height: expected a positive integer"):
+    with pytest.raises(
+        InputError, match=rf"^{path}: image_height: expected an integer in 1\.\.65536"
+    ):
         load_calibration(path)
     path.write_text(OPENCV_SAMPLE.replace("image_width: 640\n", ""))
     with pytest.raises(InputError, match=rf"^{path}: image_width: expected a value, got 'missing"):
@@ -188,7 +190,7 @@ def test_malformed_opencv_files_name_file_and_key(tmp_path):
     path.write_text(
         OPENCV_SAMPLE.replace("6.5746697944293521e+02, 0., 3.195", "-6.57e+02, 0., 3.195")
     )
-    with pytest.raises(InputError, match=rf"^{path}: camera_matrix: expected positive focal"):
+    with pytest.raises(InputError, match=rf"^{path}: camera_matrix: expected focal lengths"):
         load_calibration(path)
     with pytest.raises(InputError, match="expected a readable calibration file"):
         load_calibration(tmp_path / "missing.yaml")
@@ -239,3 +241,60 @@ def test_scenario_calibration_key(tmp_path):
         InputError, match=r"sc.yaml: camera.calibration: .*nope.yaml: expected a readable"
     ):
         scenario.load(path, ["camera.calibration=nope.yaml"])
+
+
+# -- hostile calibration files: bounded, one line each ------------------------------------
+def _ros(tmp_path, body: str):
+    path = tmp_path / "cam.yaml"
+    path.write_text(body)
+    return path
+
+
+GOOD = "image_width: 640\nimage_height: 480\ncamera_matrix: {data: [500,0,320,0,500,240,0,0,1]}\n"
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        (
+            "a0: &a0 [1,1,1,1,1,1,1,1,1]\n"
+            + "".join(f"a{i}: &a{i} [{','.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 8))
+            + "image_width: *a7\n",
+            "aliases are expanded",
+        ),
+        ("camera_matrix: " + "[" * 100_000 + "]" * 100_000 + "\n", "nesting too deep"),
+        (GOOD + "distortion_model: [1, 2]\ndistortion_coefficients: {data: [0,0,0,0,0]}\n",
+         "distortion_model"),
+        (GOOD.replace("640", "1e20"), "image_width: expected an integer in 1..65536"),
+        (GOOD.replace("500,0,320,0,500", "1e-300,0,320,0,1e-300"), "focal lengths"),
+        (GOOD + "distortion_coefficients: {data: [1e300,0,0,0,0]}\n", "magnitudes at most"),
+    ],
+)  # fmt: skip
+def test_hostile_ros_files_are_one_line_input_errors(tmp_path, body, message):
+    with pytest.raises(InputError, match=message) as err:
+        load_calibration(_ros(tmp_path, body))
+    assert "\n" not in str(err.value) and len(str(err.value)) < 300
+
+
+@pytest.mark.parametrize("special", ["/dev/zero", "fifo", "sparse"])
+def test_calibrations_are_read_bounded(tmp_path, special):
+    import os
+
+    path = special
+    if special == "fifo":
+        path = tmp_path / "cam.yaml"
+        os.mkfifo(path)
+    elif special == "sparse":
+        path = tmp_path / "cam.yaml"
+        with open(path, "wb") as fh:
+            fh.truncate(2 * 1024**3)
+    with pytest.raises(InputError, match="calibration file"):
+        load_calibration(path)
+
+
+def test_a_rejected_opencv_file_says_what_the_parser_said(tmp_path):
+    path = tmp_path / "cam.xml"
+    path.write_text("<?xml version='1.0'?>\n<opencv_storage><camera_matrix type_id='x'>")
+    with pytest.raises(InputError, match="expected a valid OpenCV FileStorage file") as err:
+        load_calibration(path)
+    assert "returned a result with an exception set" not in str(err.value)

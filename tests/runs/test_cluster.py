@@ -13,7 +13,7 @@ pytest.importorskip("dask.distributed")
 
 from legvs.runs.cluster import DaskProcesses
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = {
     "backend": "kinematic",
     "target": {"shape": "quadrilateral"},

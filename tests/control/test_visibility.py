@@ -15,7 +15,7 @@ from legvs.runs.sweep import Job
 from legvs.runs.sweep_batch import eligible
 from legvs.scenario.spec import load
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CAM = Intrinsics(320.0, 320.0, 320.0, 240.0, 640, 480)
 IDX = FeatureIndex(0, 1, 2, 3)
 S_STAR = np.array([0.0, 0.0, 0.5, 0.0])
