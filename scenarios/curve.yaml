@@ -2,8 +2,6 @@
 # 0.12 cos(2t - 0.5))), UR5 eye-in-hand in MuJoCo; exact moments by the periodic trapezoid rule.
 description: region target - smooth non-convex curve
 backend: mujoco
-camera:
-  supersample: 2
 target:
   plate_margin: 0.6
   shape: star

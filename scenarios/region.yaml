@@ -1,9 +1,7 @@
 # A filled, non-convex pentagon (dense moments), UR5 eye-in-hand in MuJoCo, ER2-like start.
-# Printed as a texture on the plate, rendered at 2x and measured by grey-level moments.
+# Printed as a texture on the plate, rendered supersampled (2x: chosen from the target, camera.supersample) and measured by grey-level moments.
 description: region target - black non-symmetric polygon on a white plate
 backend: mujoco
-camera:
-  supersample: 2
 target:
   plate_margin: 0.6
   shape: custom

@@ -1,9 +1,7 @@
 # A non-convex polygon with a hole (a frame-like "L" with a window), UR5 eye-in-hand in MuJoCo.
-# Printed as a texture on the plate, rendered at 2x and measured by grey-level moments.
+# Printed as a texture on the plate, rendered supersampled (2x: chosen from the target, camera.supersample) and measured by grey-level moments.
 description: region target - non-convex polygon with a hole
 backend: mujoco
-camera:
-  supersample: 2
 target:
   plate_margin: 0.6
   shape: custom

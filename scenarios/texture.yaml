@@ -2,8 +2,6 @@
 # photometric moments, the ink's darkness as weights, no threshold. UR5 eye-in-hand in MuJoCo.
 description: texture target - grey-level blobs
 backend: mujoco
-camera:
-  supersample: 2
 target:
   plate_margin: 0.6
   shape: image

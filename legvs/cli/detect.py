@@ -100,13 +100,17 @@ def cmd_detect(args: argparse.Namespace) -> int:
         raise InputError("detect: expected IMAGE_OR_VIDEO files or --camera N, got neither")
     if args.frames is not None and args.frames < 1:
         raise InputError(f"--frames: expected an integer >= 1, got {args.frames}")
-    threshold: float | str = args.threshold
-    if threshold != "otsu":
-        try:
-            threshold = float(threshold)
-        except ValueError:
-            raise InputError(f"--threshold: expected 0..255 or otsu, got {threshold!r}") from None
-    vision = VisionConfig(threshold=threshold)
+    vision = None  # the scenario's vision settings, as legvs run
+    if args.threshold is not None:
+        threshold: float | str = args.threshold
+        if threshold != "otsu":
+            try:
+                threshold = float(threshold)
+            except ValueError:
+                raise InputError(
+                    f"--threshold: expected 0..255 or otsu, got {threshold!r}"
+                ) from None
+        vision = VisionConfig(threshold=threshold)
     plane = _parse_plane(args)
     servo = Servo.from_scenario(args.target, args.calibration, args.set, args.centroid, vision)
     if args.goal:
@@ -187,12 +191,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--overlay", metavar="DIR", help="write each frame with the detections drawn")
     p.add_argument(
         "--centroid",
-        default="weighted",
         choices=["weighted", "binary"],
-        help="dot centroids: grey-level weighted (default) or of the thresholded pixels "
-        "(what legvs run uses)",
+        help="dot centroids: grey-level weighted or of the thresholded pixels (default: the "
+        "scenario's vision.centroid, as legvs run)",
     )
-    p.add_argument("--threshold", default="128", help="ink threshold 0..255 or otsu (default 128)")
+    p.add_argument(
+        "--threshold",
+        help="ink threshold 0..255 or otsu (default: the scenario's vision.threshold)",
+    )
     p.add_argument(
         "--set",
         action="append",

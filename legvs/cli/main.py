@@ -339,17 +339,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _first_use_note() -> None:
-    """Say why the very first run pauses (the kernels compile once, then load from disk)."""
+def _first_use_note() -> bool:
+    """Say why the very first run pauses (the kernels compile once, then load from disk);
+    True when it was said."""
     from legvs.core.kernel import cache_dir
 
     if os.environ.get("NUMBA_CACHE_DIR"):
-        return
+        return False
     folder = cache_dir()
-    if not any(folder.rglob("*.nbi")):  # no kernel index written yet
+    if any(folder.rglob("*.nbi")):  # a kernel index written already
+        return False
+    print(
+        f"legvs: first use: compiling the numeric kernels this run needs (once; cached in "
+        f"{folder})",
+        file=sys.stderr,
+    )
+    return True
+
+
+def _compiled_note(log: object) -> None:
+    """What compiling cost this command (measured), when it compiled anything."""
+    kernels, seconds = log.kernels, log.seconds  # type: ignore[attr-defined]
+    if kernels:
         print(
-            f"legvs: first use: compiling the numeric kernels (about 15 s, once; cached in "
-            f"{folder})",
+            f"legvs: compiled {len(set(kernels))} numeric kernels in {seconds:.1f} s "
+            "(cached: later runs load them)",
             file=sys.stderr,
         )
 
@@ -369,13 +383,19 @@ def _main(argv: list[str]) -> int:
         if args.command is None:  # bare `legvs`: what it can do, not a usage error
             parser.print_help()
             return 0
-        if args.func in (cmd_run, cmd_compare, cmd_sweep):
-            _first_use_note()
         if not getattr(args, "view", False):
             from legvs.sim.gl import use_gl
 
             use_gl()  # headless off-screen rendering unless MUJOCO_GL says otherwise
-        return int(args.func(args))
+        if args.func not in (cmd_run, cmd_compare, cmd_sweep) or not _first_use_note():
+            return int(args.func(args))
+        from legvs.core.kernel import compiling
+
+        with compiling() as log:
+            try:
+                return int(args.func(args))
+            finally:
+                _compiled_note(log)
     except LegvsError as exc:
         print(f"legvs: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_INVALID

@@ -25,15 +25,17 @@ feature formula with a debugger (slowly).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TypeVar
 
 import numba
-from numba.core import caching
+from numba.core import caching, event
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -122,3 +124,43 @@ def inline_kernel(fn: F) -> F:
     is an ordinary kernel.
     """
     return numba.njit(cache=True, error_model="numpy", inline="always")(fn)  # type: ignore[return-value]
+
+
+@dataclass
+class CompileLog:
+    """What was compiled while :func:`compiling` was active.
+
+    Attributes:
+        kernels: Names of the kernels compiled (each specialization counted once).
+        seconds: Wall-clock time spent compiling [s] (nested compilations counted once).
+    """
+
+    kernels: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+class _CompileListener(event.Listener):
+    def __init__(self, log: CompileLog) -> None:
+        self.log, self._depth, self._t0 = log, 0, 0.0
+
+    def on_start(self, ev: event.Event) -> None:
+        if self._depth == 0:
+            self._t0 = event.timer()
+        self._depth += 1
+        name = getattr(ev.data.get("dispatcher"), "__name__", None) if ev.data else None
+        if name:
+            self.log.kernels.append(name)
+
+    def on_end(self, ev: event.Event) -> None:
+        self._depth -= 1
+        if self._depth == 0:
+            self.log.seconds += event.timer() - self._t0
+
+
+@contextlib.contextmanager
+def compiling() -> Iterator[CompileLog]:
+    """Record the kernels compiled in the block and the time it took (numba's compile
+    events): what a first run can report instead of a guess."""
+    log = CompileLog()
+    with event.install_listener("numba:compile", _CompileListener(log)):
+        yield log

@@ -8,6 +8,7 @@ step, and records everything. The goal is taught by showing (:func:`teach`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -21,7 +22,7 @@ import pinocchio as pin
 from legvs.camera.intrinsics import Intrinsics
 from legvs.control.law import ServoLaw, interaction_estimate
 from legvs.core.linalg import condition_numbers
-from legvs.errors import expect
+from legvs.errors import DegenerateError, TargetLost, expect
 from legvs.features.base import FeatureSet
 from legvs.loop.status import classify, goal_error, goal_errors, goal_tolerance
 from legvs.loop.step import STOPPING_ERRORS, Goal, ServoStep, bind_goal, stop_status
@@ -41,7 +42,9 @@ DEFAULT_INTRINSICS = Intrinsics.from_fovy(640, 480, 75.0)
 
 @dataclass(frozen=True)
 class RunConfig:
-    """Loop settings.
+    """Loop settings. The defaults are the scenario's (``control.*``, ``camera.rate_hz``:
+    :mod:`legvs.scenario.spec` reads them from here), so the Python API and ``legvs run``
+    give the same run.
 
     Attributes:
         dt: Control period [s].
@@ -62,15 +65,15 @@ class RunConfig:
             :func:`legvs.runs.experiment.simulate` choose :func:`settle_iterations` then.
     """
 
-    dt: float = 0.04
-    max_iterations: int = 2000
-    feature_tol: float = 1e-7
+    dt: float = 1.0 / 30.0
+    max_iterations: int = 1500
+    feature_tol: float = 1e-6
     translation_tol: float | None = None
     rotation_tol: float | None = None
     divergence: float = 100.0
     goal_translation_tol: float | None = None
     goal_rotation_tol: float | None = None
-    floor_factor: float = 0.0
+    floor_factor: float = 3.0
     settle_iterations: int | None = None
 
     def __post_init__(self) -> None:
@@ -261,6 +264,63 @@ def feature_floor(
     return worst
 
 
+def stopping_rule(
+    backend: Backend, goal: Goal, law: ServoLaw, config: RunConfig, placement: object
+) -> tuple[RunConfig, float | None]:
+    """The loop settings a run servoes with, and the feature floor measured for them.
+
+    With ``config.floor_factor > 0`` the floor of the backend and target at the goal is
+    measured (:func:`feature_floor`); where ``floor_factor x floor`` exceeds
+    ``feature_tol``, it becomes the stopping tolerance, and the run waits below it for
+    ``settle_iterations`` (given, else :func:`settle_iterations`). A floor that cannot be
+    measured (the target lost a pixel away from the goal) leaves the settings as they are.
+
+    Args:
+        backend: The backend, at any placement (left at ``placement``).
+        goal: The taught goal.
+        law: The servo law (its gain at the goal sets the wait).
+        config: The loop settings asked for.
+        placement: The backend's goal placement.
+    """
+    if config.floor_factor <= 0:
+        return config, None
+    try:
+        floor = feature_floor(backend, goal, placement)
+    except (TargetLost, DegenerateError):  # lost a pixel away from the goal: unknown
+        return config, None
+    if config.floor_factor * floor <= config.feature_tol:
+        return config, floor
+    settle = config.settle_iterations
+    if settle is None:
+        settle = settle_iterations(config.floor_factor, law.gain_at_goal, config.dt)
+    tol = config.floor_factor * floor
+    return dataclasses.replace(config, feature_tol=tol, settle_iterations=settle), floor
+
+
+def servo_run(
+    backend: Backend,
+    goal: Goal,
+    law: ServoLaw,
+    config: RunConfig,
+    goal_placement: object,
+    start_placement: object,
+    on_iteration: Callable[[int, Observation], None] | None = None,
+) -> Trajectory:
+    """One servo run of a taught goal, the way every entry point runs it (``legvs run``,
+    :func:`simulate_kinematic`, :func:`simulate_arm`): the stopping rule
+    (:func:`stopping_rule`), then :func:`run_loop` from the start placement; the record
+    carries the floor, the tolerance and the settling used."""
+    config, floor = stopping_rule(backend, goal, law, config, goal_placement)
+    backend.reset(start_placement)
+    tr = run_loop(backend, goal, law, config, on_iteration)
+    return dataclasses.replace(
+        tr,
+        feature_floor=floor,
+        feature_tol=config.feature_tol,
+        settle_iterations=config.settle_iterations or 1,
+    )
+
+
 def settle_iterations(floor_factor: float, gain_at_goal: float, dt: float) -> int:
     """Iterations the error must stay below ``floor_factor x floor`` before converged.
 
@@ -324,8 +384,9 @@ def simulate_kinematic(
     T_star = desired_pose(target, depth) if T_wc_star is None else T_wc_star
     cam = FreeFlyingCamera(target, T_star, intr, features.moment_order(), noise_px, seed)
     goal = teach(cam, features, T_star)
-    cam.reset(T_wc0)
-    return run_loop(cam, goal, law or ServoLaw(), config or RunConfig(), on_iteration)
+    return servo_run(
+        cam, goal, law or ServoLaw(), config or RunConfig(), T_star, T_wc0, on_iteration
+    )
 
 
 def simulate_arm(
@@ -363,5 +424,5 @@ def simulate_arm(
         World(sim.camera, sim.target), T_oc_star, start, ArmSettings(sim.arm.description)
     )
     goal = teach(sim, features, arm_plan.goal)
-    sim.reset(arm_plan.start)
-    return run_loop(sim, goal, law or ServoLaw(), config or RunConfig(dt=1.0 / 30.0), on_iteration)
+    law, config = law or ServoLaw(), config or RunConfig()
+    return servo_run(sim, goal, law, config, arm_plan.goal, arm_plan.start, on_iteration)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from legvs.core.stats import rate_text
+
 
 def comparison_table(rows: list[dict[str, object]]) -> str:
     """Markdown table of run summaries, one row per feature set."""
@@ -33,15 +35,16 @@ def summary_markdown(summary: list[dict[str, Any]], noise: str = "noise [px]") -
         return "n/a" if v is None else f"{v * scale:.3g}"
 
     lines = [
-        f"| features | {noise} | runs | converged | median / p95 translation [mm] | "
-        "median / p95 rotation [deg] | velocity noise v [mm/s], w [mrad/s] | statuses |",
+        f"| features | {noise} | runs | converged [95 % interval] | "
+        "median / p95 translation [mm] | median / p95 rotation [deg] | "
+        "velocity noise v [mm/s], w [mrad/s] | statuses |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for s in summary:
         st = ", ".join(f"{k} {v}" for k, v in sorted(s["statuses"].items()))
         lines.append(
             f"| {s['features']} | {s['noise_px']:g} | {s['runs']} | "
-            f"{100 * s['convergence_rate']:.0f} % | "
+            f"{rate_text(round(s['convergence_rate'] * s['runs']), s['runs'])} | "
             f"{f(s['median_translation_error_m'], 1e3)} / {f(s['p95_translation_error_m'], 1e3)} | "
             f"{f(s['median_rotation_error_deg'])} / {f(s['p95_rotation_error_deg'])} | "
             f"{f(s['median_velocity_noise_linear_m_s'], 1e3)}, "

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from legvs.core.stats import wilson_interval
 from legvs.errors import InputError
 from legvs.features.registry import parse_feature_spec
 from legvs.runs import jobs
@@ -232,13 +233,17 @@ def summarize(
                 counts = rings[c.i - 1]["statuses"]
                 counts[st] = counts.get(st, 0) + 1
 
-        def rate(counts: dict[str, int]) -> float | None:
+        def rate(counts: dict[str, int]) -> dict[str, Any]:
             n = sum(v for k, v in counts.items() if k != "undefined")
-            return counts.get("converged", 0) / n if n else None
+            ok = counts.get("converged", 0)
+            if not n:
+                return {"convergence_rate": None, "convergence_rate_95ci": None, "in_view": 0}
+            ci = list(wilson_interval(ok, n))
+            return {"convergence_rate": ok / n, "convergence_rate_95ci": ci, "in_view": n}
 
         out["sets"][f] = {
-            "slices": {k: {"statuses": v, "convergence_rate": rate(v)} for k, v in slices.items()},
-            "rings": [{**g, "convergence_rate": rate(g["statuses"])} for g in rings],
+            "slices": {k: {"statuses": v, **rate(v)} for k, v in slices.items()},
+            "rings": [{**g, **rate(g["statuses"])} for g in rings],
         }
     return out
 
@@ -246,14 +251,20 @@ def summarize(
 def summary_markdown(summary: dict[str, Any]) -> str:
     """Two Markdown tables: slices (rate over in-view cells, statuses) and rings."""
 
-    def pct(v: float | None) -> str:
-        return "n/a" if v is None else f"{100 * v:.1f} %"
+    def pct(g: dict[str, Any]) -> str:
+        if g["convergence_rate"] is None:
+            return "n/a"
+        lo, hi = g["convergence_rate_95ci"]
+        return f"{100 * g['convergence_rate']:.1f} % [{100 * lo:.0f}-{100 * hi:.0f}]"
 
-    lines = ["| features | slice | converged (in view) | statuses |", "|---|---|---|---|"]
+    lines = [
+        "| features | slice | converged (in view) [95 % interval] | statuses |",
+        "|---|---|---|---|",
+    ]
     for f, s in summary["sets"].items():
         for name, g in s["slices"].items():
             st = ", ".join(f"{k} {v}" for k, v in sorted(g["statuses"].items()))
-            lines.append(f"| {f} | {name} | {pct(g['convergence_rate'])} | {st} |")
+            lines.append(f"| {f} | {name} | {pct(g)} | {st} |")
     sets = list(summary["sets"])
     if any(summary["sets"][f]["rings"] for f in sets):
         lines += ["", "| radius | " + " | ".join(sets) + " |", "|---|" + "---|" * len(sets)]
@@ -262,7 +273,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
             cellv = []
             for f in sets:
                 rg = summary["sets"][f]["rings"]
-                cellv.append(pct(rg[k]["convergence_rate"]) if k < len(rg) else "n/a")
+                cellv.append(pct(rg[k]) if k < len(rg) else "n/a")
             r = summary["plan"]["scale"] * (k + 1) / summary["plan"]["rings"]
             lines.append(f"| {r:.2f} | " + " | ".join(cellv) + " |")
     return "\n".join(lines) + "\n"

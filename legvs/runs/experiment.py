@@ -23,13 +23,14 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from legvs.camera.intrinsics import Intrinsics
 from legvs.control.law import AdaptiveGain, ServoLaw
 from legvs.control.visibility import VisibilityGuard
 from legvs.core.geometry import project, transform_points
-from legvs.errors import DegenerateError, InputError, TargetLost
+from legvs.errors import InputError, TargetLost
 from legvs.features.base import FeatureSet
 from legvs.features.registry import format_feature_spec, make_feature_set
-from legvs.loop.runner import RunConfig, feature_floor, run_loop, settle_iterations, teach
+from legvs.loop.runner import RunConfig, servo_run, teach
 from legvs.loop.trajectory import Trajectory
 from legvs.robot.assets import RobotDescription, robot_description
 from legvs.runs import preflight
@@ -198,10 +199,27 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     else:
         w, h = calibrated.width, calibrated.height
         fovy = math.degrees(2.0 * math.atan(h / (2.0 * calibrated.py)))
-    camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated, sc.camera.supersample)
+    view = calibrated or Intrinsics.from_fovy(w, h, fovy)
+    supersample = sc.camera.supersample
+    if supersample is None:  # from the target's finest detail at the goal
+        supersample = target.supersample(sc.desired.depth / view.py)
+    camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated, supersample)
+    margin = sc.target.plate_margin
+    if sc.backend == "mujoco":  # the plate covers what the camera sees, or is refused
+        if margin is None:
+            poses = [T_star] if T_oc0 is None else [T_star, T_oc0]
+            needed = preflight.plate_margin_needed(target, view, poses)
+            margin = max(needed, TargetModel.plate_margin)
+        else:  # the goal image must not show the plate's edge (the goal is taught from it)
+            needed = preflight.plate_margin_needed(target, view, [T_star])
+            try:
+                preflight.check_plate(target, margin, needed)
+            except InputError as exc:
+                raise InputError(f"{source}: {exc}") from None
+    margin = TargetModel.plate_margin if margin is None else margin
     world = World(
         camera,
-        TargetModel(target, sc.target.pose.se3(), sc.target.plate_margin),
+        TargetModel(target, sc.target.pose.se3(), margin),
         NoiseModel(sc.noise.pixel_sigma, sc.noise.frame_sigma, sc.noise.seed),
     )
     settings = None
@@ -303,29 +321,8 @@ def simulate(
             raise InputError(
                 f"desired: expected the target measured at the desired pose, got: {exc}"
             ) from None
-        config, floor = exp.config, None
-        if config.floor_factor > 0:  # a stopping tolerance above what can be measured
-            try:
-                floor = feature_floor(backend, goal, exp.plan.goal)
-            except (TargetLost, DegenerateError):  # lost a pixel away from the goal: unknown
-                floor = None
-            if floor is not None and config.floor_factor * floor > config.feature_tol:
-                # the floor sets the tolerance: wait below it (runner.settle_iterations)
-                settle = config.settle_iterations
-                if settle is None:
-                    settle = settle_iterations(config.floor_factor, exp.law.gain_at_goal, config.dt)
-                config = dataclasses.replace(
-                    config, feature_tol=config.floor_factor * floor, settle_iterations=settle
-                )
-        backend.reset(exp.plan.start)
         before = signals.received()
-        tr = run_loop(backend, goal, exp.law, config, step)
-        tr = dataclasses.replace(
-            tr,
-            feature_floor=floor,
-            feature_tol=config.feature_tol,
-            settle_iterations=config.settle_iterations or 1,
-        )
+        tr = servo_run(backend, goal, exp.law, exp.config, exp.plan.goal, exp.plan.start, step)
         if tr.status == "failed" and signals.received() > before:
             # an interrupt that landed in compiled code, which raised "SystemError: ...
             # returned a result with an exception set" instead of KeyboardInterrupt

@@ -139,3 +139,52 @@ def check_visibility(
             f"control.visibility_margin: expected a margin the goal image keeps (at most "
             f"{max(keeps, 0.0):.1f} px from the border), got {margin_px:g}"
         )
+
+
+#: Plate beyond the farthest point a view sees [m] (what the camera may see between views).
+PLATE_SLACK = 0.05
+#: Largest automatic plate margin [m] (a view that reaches the horizon is not coverable).
+MAX_PLATE_MARGIN = 2.0
+
+
+def plate_margin_needed(target: Target, intrinsics: Intrinsics, poses: list[pin.SE3]) -> float:
+    """The plate margin [m] around ``target.extent()`` that covers everything the camera sees
+    from each of ``poses`` (camera in the target frame), plus :data:`PLATE_SLACK`.
+
+    Each image corner's ray is cut with the target's plane ``z = 0``; a ray that misses it
+    (the view reaches the horizon) asks for :data:`MAX_PLATE_MARGIN`.
+    """
+    lo, hi = target.extent()
+    w, h = intrinsics.width, intrinsics.height
+    corners = intrinsics.to_normalized(np.array([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5],
+                                                 [-0.5, h - 0.5]]))  # fmt: skip
+    need = 0.0
+    for T in poses:
+        rays = np.c_[corners, np.ones(4)] @ T.rotation.T  # directions in the target frame
+        o = T.translation
+        if np.any(rays[:, 2] <= 1e-9) or o[2] >= 0:
+            return MAX_PLATE_MARGIN
+        seen = o[:2] + rays[:, :2] * (-o[2] / rays[:, 2])[:, None]
+        need = max(need, float(np.max(np.r_[lo - seen.min(axis=0), seen.max(axis=0) - hi])))
+    return float(min(MAX_PLATE_MARGIN, max(0.0, need) + PLATE_SLACK))
+
+
+def check_plate(target: Target, margin: float, needed: float) -> None:
+    """A dense target needs the plate all around it in the goal view: its grey-level
+    measurement takes a dark edge inside the frame for ink, and the goal is taught from
+    that view. (Elsewhere a plate edge that reaches the image border is left out.)
+
+    Args:
+        target: The target.
+        margin: The plate margin set [m].
+        needed: :func:`plate_margin_needed` of the goal view [m].
+
+    Raises:
+        InputError: ``target.plate_margin`` below what the goal view needs.
+    """
+    if target.dense and margin < needed - 1e-9:
+        raise InputError(
+            f"target.plate_margin: expected at least {needed:.3f} m (the plate must fill the "
+            f"camera's view at the goal for a dense target), got {margin:g} (leave the key "
+            "out to size the plate to the goal and start views)"
+        )

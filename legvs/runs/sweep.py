@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from legvs.core.stats import wilson_interval
 from legvs.errors import InputError, quote
 from legvs.features.registry import parse_feature_spec
 from legvs.output.report import summary_markdown
@@ -288,7 +289,8 @@ def run_table(
 
 
 def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per (features, noise): runs, convergence rate, final-error percentiles, velocity noise."""
+    """Per (features, noise): runs, convergence rate with its 95 % Wilson interval
+    (:func:`legvs.core.stats.wilson_interval`), final-error percentiles, velocity noise."""
     groups: dict[tuple[str, float], list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault((r["features"], r["noise_px"]), []).append(r)
@@ -306,9 +308,11 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         statuses: dict[str, int] = {}
         for r in rs:
             statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+        ok = sum(bool(r["converged"]) for r in rs)
         out.append({
             "features": f, "noise_px": sigma, "runs": len(rs),
-            "convergence_rate": float(np.mean([r["converged"] for r in rs])),
+            "convergence_rate": ok / len(rs),
+            "convergence_rate_95ci": list(wilson_interval(ok, len(rs))),
             "median_translation_error_m": pct(et, 50), "p95_translation_error_m": pct(et, 95),
             "median_rotation_error_deg": pct(er, 50), "p95_rotation_error_deg": pct(er, 95),
             "median_velocity_noise_linear_m_s": pct(vl, 50),

@@ -23,9 +23,11 @@ import numpy as np
 import pinocchio as pin
 
 from legvs.camera.calibration import mujoco_camera
+from legvs.control.law import ServoLaw
 from legvs.core.files import file_path, load_yaml_file, yaml_value
 from legvs.errors import InputError
 from legvs.features.registry import FEATURE_SETS, parse_feature_spec
+from legvs.loop.runner import RunConfig
 from legvs.robot.assets import ROBOTS
 from legvs.scenario.camera import read_calibration
 from legvs.scenario.schema import (
@@ -39,8 +41,14 @@ from legvs.scenario.schema import (
 )
 from legvs.scenario.schema import schema_markdown as _schema_markdown
 from legvs.sim.base import BACKENDS
-from legvs.sim.models import HAND_EYE_DEFAULT, T_WO_DEFAULT
+from legvs.sim.models import HAND_EYE_DEFAULT, T_WO_DEFAULT, ArmDynamics, CameraModel
 from legvs.targets import TARGET_KINDS, TARGETS
+from legvs.vision.config import VisionConfig
+
+# One set of defaults: every default that the runtime objects also have is read from them,
+# so a scenario that leaves a key out runs as the Python API does with its defaults.
+_RUN, _LAW, _DYN = RunConfig(), ServoLaw(), ArmDynamics()
+_CAM, _VISION = CameraModel, VisionConfig()
 
 #: Point-set shapes (dots or polygon vertices), then the dense-only shapes.
 POINT_SHAPES: tuple[str, ...] = (*TARGETS, "custom")
@@ -93,18 +101,29 @@ class RobotSpec:
         "dynamic", "simulate the arm's dynamics or integrate q", choices=("dynamic", "kinematic")
     )
     timestep: float = opt(
-        0.002, "physics step [s]", check=lambda v: 0 < v <= 0.01, expected="a step in (0, 0.01] s"
+        _DYN.timestep,
+        "physics step [s]",
+        check=lambda v: 0 < v <= 0.01,
+        expected="a step in (0, 0.01] s",
     )
     armature: float = opt(
-        0.1, "joint armature [kg m^2]", check=non_negative, expected="a value >= 0"
+        _DYN.armature, "joint armature [kg m^2]", check=non_negative, expected="a value >= 0"
     )
     damping: float = opt(
-        0.5, "joint viscous damping [N m s/rad]", check=non_negative, expected="a value >= 0"
+        _DYN.damping,
+        "joint viscous damping [N m s/rad]",
+        check=non_negative,
+        expected="a value >= 0",
     )
     kv_scale: float = opt(
-        1.0, "factor on the velocity actuators' gains", check=positive, expected="a positive factor"
+        _DYN.kv_scale,
+        "factor on the velocity actuators' gains",
+        check=positive,
+        expected="a positive factor",
     )
-    gravity_compensation: bool = opt(True, "cancel gravity on the arm (its controller would)")
+    gravity_compensation: bool = opt(
+        _DYN.gravity_compensation, "cancel gravity on the arm (its controller would)"
+    )
 
 
 @dataclass(frozen=True)
@@ -112,25 +131,27 @@ class CameraSpec:
     """The camera (both backends)."""
 
     resolution: tuple[int, int] = opt(
-        (640, 480),
+        (_CAM.width, _CAM.height),
         "[width, height] [pixel]",
         check=lambda v: 16 <= min(v) and max(v) <= 4096,
         expected="[width, height] between 16 and 4096",
     )
     fovy_deg: float = opt(
-        75.0,
+        _CAM.fovy_deg,
         "vertical field of view [deg]",
         check=lambda v: 1 < v < 170,
         expected="an angle in (1, 170) deg",
     )
-    supersample: int = opt(
-        1,
-        "render k times larger and area-average to the resolution (mujoco, dense targets)",
+    supersample: int | None = opt(
+        None,
+        "render k times larger and area-average to the resolution (mujoco); null: chosen "
+        "from the target's finest printed detail at the goal (1 for dots, 2 for polygons, "
+        "curves and coarse images, up to 4 for images with texels finer than a pixel)",
         check=lambda v: 1 <= v <= 4,
         expected="an integer in 1..4",
     )
     rate_hz: float = opt(
-        30.0,
+        round(1.0 / _RUN.dt, 9),
         "frame (control) rate [Hz]",
         check=lambda v: 1 <= v <= 1000,
         expected="a rate in [1, 1000] Hz",
@@ -175,6 +196,13 @@ class TargetSpec:
         "[{outer: [[x, y], ...], holes: [...]}, ...] [m]: polygons with holes (shape custom, "
         "kind region)",
     )
+    dots: str = opt(
+        "printed",
+        "how the arm's scene draws dots (kind points): printed on the plate's texture "
+        "(area-filtered edges, sub-pixel centroids) or as discs of geometry (point-sampled "
+        "edges, pixel-quantized centroids)",
+        choices=("printed", "geometry"),
+    )
     dot_radius: float = opt(
         0.02, "dot radius [m] (mujoco)", check=positive, expected="a positive radius"
     )
@@ -207,15 +235,16 @@ class TargetSpec:
     )
     texel: float = opt(
         2.5e-4,
-        "texel of the printed texture of a dense target [m] (mujoco; polygons and curves are"
-        " printed by exact coverage, images repeat their texels into blocks of at most this)",
+        "texel of the printed texture [m] (mujoco; dots, polygons and curves are printed by "
+        "exact coverage, images repeat their texels into blocks of at most this)",
         check=lambda v: 1e-5 <= v <= 0.05,
         expected="a texel in [1e-5, 0.05] m",
     )
-    plate_margin: float = opt(
-        0.25,
-        "white plate around the target [m] (mujoco; dense targets need plate all around them "
-        "in view)",
+    plate_margin: float | None = opt(
+        None,
+        "white plate around the target [m] (mujoco); null: sized to cover what the camera "
+        "sees from the goal and the start (at least 0.25 m). A dense target needs plate all "
+        "around it in view: a margin set smaller than its views need is refused",
         check=lambda v: 0 <= v <= 2,
         expected="a margin in [0, 2] m",
     )
@@ -274,15 +303,15 @@ class ControlSpec:
     """The servo law and the stopping rules."""
 
     gain: float | GainSpec = opt(
-        0.5,
+        _LAW.gain,
         "lambda [1/s], or {l0, linf, slope} for the adaptive gain",
         check=positive,
         expected="a positive gain",
     )
-    interaction: str = opt("mean", "which L^", choices=("current", "desired", "mean"))
+    interaction: str = opt(_LAW.interaction, "which L^", choices=("current", "desired", "mean"))
     pseudo_inverse: str = opt("damped", "pseudo-inverse of L^", choices=("damped", "truncated"))
     damping: float = opt(
-        0.0, "mu of the damped inverse", check=non_negative, expected="a value >= 0"
+        _LAW.damping, "mu of the damped inverse", check=non_negative, expected="a value >= 0"
     )
     max_linear: float | None = opt(
         None, "|v| limit [m/s]", check=positive, expected="a positive limit or null"
@@ -291,20 +320,20 @@ class ControlSpec:
         None, "|w| limit [rad/s]", check=positive, expected="a positive limit or null"
     )
     max_iterations: int = opt(
-        1500,
+        _RUN.max_iterations,
         f"iteration budget (at most {MAX_ITERATIONS}; the record holds about "
         f"{RECORD_BYTES[0] / 1000:g} kB + {RECORD_BYTES[1]} B per point each iteration)",
         check=lambda v: 1 <= v <= MAX_ITERATIONS,
         expected=f"an integer in [1, {MAX_ITERATIONS}]",
     )
     feature_tol: float = opt(
-        1e-6,
+        _RUN.feature_tol,
         "stop when |s - s*| is below this, or below floor_factor x the measured feature floor",
         check=positive,
         expected="a positive tolerance",
     )
     floor_factor: float = opt(
-        3.0,
+        _RUN.floor_factor,
         "stopping tolerance in units of the feature floor measured at the goal (0: none)",
         check=lambda v: 0 <= v <= 1000,
         expected="a factor in [0, 1000]",
@@ -342,7 +371,7 @@ class ControlSpec:
         expected="a positive tolerance or null",
     )
     divergence: float = opt(
-        100.0,
+        _RUN.divergence,
         "diverged when |e| exceeds this times its start",
         check=lambda v: v > 1,
         expected="a factor > 1",
@@ -391,13 +420,13 @@ class VisionSpec:
     """How a rendered (or real) frame is measured (mujoco)."""
 
     centroid: str = opt(
-        "binary",
+        _VISION.centroid,
         "dot centroids of the thresholded pixels, or weighted by ink coverage (sub-pixel: "
         "for anti-aliased frames, e.g. camera.supersample >= 2)",
         choices=("weighted", "binary"),
     )
     threshold: float = opt(
-        128.0,
+        _VISION.threshold,
         "grey level below which a pixel is ink (dots)",
         check=lambda v: 0 < v < 255,
         expected="a grey level in (0, 255)",

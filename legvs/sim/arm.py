@@ -40,7 +40,7 @@ class ArmSettings:
     dynamics: ArmDynamics = field(default_factory=ArmDynamics)
     mode: str = "dynamic"
     threshold: float | str = 128.0
-    centroid: str = "binary"
+    centroid: str = "weighted"
     roi: bool = False
 
     def __post_init__(self) -> None:

@@ -98,6 +98,13 @@ class Target(ABC):
         """Bounding box ``(lo, hi)`` of everything drawn, in the target frame [m]."""
         return self.points.min(axis=0), self.points.max(axis=0)
 
+    def supersample(self, pixel: float) -> int:
+        """How many times larger a renderer must draw this target for its measurement to
+        resolve its finest printed detail, when one camera pixel covers ``pixel`` [m] of it
+        (at the goal). A kind whose print the renderer area-filters needs none: 1.
+        """
+        return 1
+
     @abstractmethod
     def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
         """Draw the target on the plate: geoms (and meshes, textures) of ``body``.

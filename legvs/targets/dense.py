@@ -125,6 +125,18 @@ class DenseTarget(Target):
 
         return rasterize(self.shape, self.texel)  # type: ignore[arg-type]
 
+    def supersample(self, pixel: float) -> int:
+        """2 for polygons, curves and coarse images (their area-filtered edges need a few
+        sub-pixels to be measured by grey levels); for an image whose texels are finer than
+        ``1.25 pixel / 2``, the power of two (at most 4) that brings a sub-pixel down to
+        about a texel: finer texels alias at 2x (the letter of ``image_region.yaml``)."""
+        s = self.shape
+        if not isinstance(s, RasterTarget):
+            return 2
+        texel = s.width / s.weights.shape[1]
+        need = pixel / (1.25 * texel)
+        return int(min(4, max(2, 2 ** int(np.ceil(np.log2(max(need, 1.0)))))))
+
     def extent(self) -> tuple[np.ndarray, np.ndarray]:
         t = self.texture
         return t.lo.copy(), t.lo + t.size

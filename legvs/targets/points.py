@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -15,6 +16,7 @@ from legvs.targets.base import Target
 if TYPE_CHECKING:
     from legvs.camera.calibration import Calibration
     from legvs.camera.intrinsics import Intrinsics
+    from legvs.targets.printing import PlateTexture
     from legvs.vision.segment import Detection, VisionConfig
 
 
@@ -25,12 +27,19 @@ class PointsTarget(Target):
     Attributes:
         points: ``(N, 2)`` dot centres [m].
         dot_radius: Radius of the printed (rendered) dots [m].
+        printed: How the rendered scene draws them: printed on the plate as a texture
+            (the renderer area-filters it: anti-aliased edges that move continuously, whose
+            coverage-weighted centroids are sub-pixel) or, False, as black cylinders
+            (point-sampled edges: centroids quantized by the pixels).
+        texel: Texel of the printed texture [m].
     """
 
     kind: ClassVar[str] = "points"
     dense: ClassVar[bool] = False
 
     dot_radius: float = 0.02
+    printed: bool = True
+    texel: float = 2.5e-4
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -40,8 +49,10 @@ class PointsTarget(Target):
 
     @classmethod
     def from_spec(cls, points: npt.ArrayLike, spec: Any) -> PointsTarget:
-        """Dots of radius ``target.dot_radius``."""
-        return cls(np.asarray(points, dtype=float), spec.dot_radius)
+        """Dots of radius ``target.dot_radius``, drawn as ``target.dots``."""
+        return cls(
+            np.asarray(points, dtype=float), spec.dot_radius, spec.dots == "printed", spec.texel
+        )
 
     def moments(self, xy: npt.ArrayLike, order: int) -> Moments:
         """Discrete moments of the dot centres seen at ``xy``."""
@@ -51,10 +62,27 @@ class PointsTarget(Target):
         lo, hi = super().extent()
         return lo - self.dot_radius, hi + self.dot_radius
 
+    @functools.cached_property
+    def texture(self) -> PlateTexture:
+        """The dots printed as a texture: each a 512-gon (chord sag 2e-5 of the radius)
+        rasterized by its exact coverage (:func:`legvs.targets.printing.rasterize`)."""
+        from legvs.moments.multipolygon import MultiPolygon
+        from legvs.targets.printing import rasterize
+
+        a = np.linspace(0.0, 2.0 * np.pi, 512, endpoint=False)
+        circle = self.dot_radius * np.c_[np.cos(a), np.sin(a)]
+        return rasterize(MultiPolygon.from_rings([p + circle for p in self.points]), self.texel)
+
     def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
-        """One thin black cylinder per dot."""
+        """The dots printed on a textured quad (:attr:`printed`), or one thin black cylinder
+        per dot."""
         from legvs.core.mj import mujoco
 
+        if self.printed:
+            from legvs.targets.printing import add_texture_quad
+
+            add_texture_quad(spec, body, self.texture, plate=spec.geom("plate"))
+            return
         h = ink_half_thickness
         for k, (x, y) in enumerate(self.points):
             body.add_geom(

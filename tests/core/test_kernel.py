@@ -98,3 +98,21 @@ def test_the_finite_difference_checks_pass_as_plain_python():
     )  # fmt: skip
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert " passed" in res.stdout and "skipped" not in res.stdout
+
+
+def test_compiling_records_what_compiled_and_how_long():
+    import numba
+
+    from legvs.core.kernel import compiling
+
+    @numba.njit
+    def twice(x):
+        return 2 * x
+
+    with compiling() as log:
+        assert twice(3) == 6
+        assert twice(1.5) == 3.0  # a second specialization
+    assert log.kernels.count("twice") == 2 and log.seconds > 0
+    with compiling() as again:
+        twice(4)
+    assert again.kernels == [] and again.seconds == 0.0

@@ -79,7 +79,7 @@ def test_servo_step_replays_the_recorded_run(recorded_run):
     path, prep, tr, saved, tmp = recorded_run
     assert tr.iterations == 12
     cal = Calibration.from_intrinsics(prep.plan.world.camera.intrinsics)
-    servo = Servo.from_scenario(path, calibration=cal, centroid="binary")  # legvs run's centroids
+    servo = Servo.from_scenario(path, calibration=cal)  # the scenario's vision, as legvs run
     servo.teach(
         cv2.cvtColor(cv2.imread(str(tmp / "goal.png")), cv2.COLOR_BGR2RGB), saved["goal_plane"]
     )
@@ -110,7 +110,7 @@ def test_legvs_detect_replays_the_recorded_s(recorded_run, capsys):
     cal = tmp / "sim_cam.xml"
     write_opencv(cal, Calibration.from_intrinsics(prep.plan.world.camera.intrinsics))
     argv = ["detect", *map(str, saved["frames"]), "--target", str(path), "--calibration", str(cal)]
-    argv += ["--goal", str(tmp / "goal.png"), "--centroid", "binary", "--json"]
+    argv += ["--goal", str(tmp / "goal.png"), "--json"]
     assert cli.main(argv) == 0
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert len(lines) == 12

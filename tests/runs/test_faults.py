@@ -557,11 +557,13 @@ def test_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(mo
             signals._raise_interrupt(signal.SIGTERM, None)  # what the handler does
         return experiment.empty_trajectory("failed", "SystemError: ... with an exception set")
 
+    from legvs.loop import runner
+
     exp = experiment.prepare(from_mapping(TINY, "tiny"))
-    monkeypatch.setattr(experiment, "run_loop", loop)
+    monkeypatch.setattr(runner, "run_loop", loop)
     assert experiment.simulate(exp).status == "interrupted"
     monkeypatch.setattr(
-        experiment, "run_loop", lambda *a, **k: experiment.empty_trajectory("failed", "bug")
+        runner, "run_loop", lambda *a, **k: experiment.empty_trajectory("failed", "bug")
     )
     assert experiment.simulate(exp).status == "failed"  # a real failure stays one
 

@@ -48,7 +48,11 @@ def test_plane_parameters_give_point_depths():
 def run(name, pts, kind, T0, **law):
     tg = make_target(kind, pts)
     return simulate_kinematic(
-        make_feature_set(name), tg, T0, ServoLaw(**law), RunConfig(dt=0.05, max_iterations=1500)
+        make_feature_set(name),
+        tg,
+        T0,
+        ServoLaw(**law),
+        RunConfig(dt=0.05, max_iterations=1500, feature_tol=1e-7),
     )
 
 
