@@ -1,6 +1,10 @@
 """Benchmarks (not tests): servo-loop throughput.
 
-    python scripts/bench.py [--repeats 5] [--iterations 400] [--json]
+    python scripts/bench.py [--repeats 5] [--iterations 400] [--json] [--first-run [SCENARIO...]]
+
+``cold_first_run_<scenario>_s`` / ``warm_run_<scenario>_s`` (``--first-run``): ``legvs run``
+as a whole process with an empty kernel cache, then again with the cache it filled, side by
+side (the first run compiles what it needs once).
 
 ``kinematic_it_per_s``: the free-flying servo loop on the paper's four-point quadrilateral
 (projection, moments, ``legendre`` features with their exact interaction matrix, servo law,
@@ -265,6 +269,33 @@ def mujoco_region_rate(iterations: int, repeats: int, supersample: int = 2) -> d
     return res
 
 
+def first_run_rates(scenario: str, repeats: int) -> dict[str, float]:
+    """``cold_first_run_s`` and ``warm_run_s``: ``legvs run SCENARIO`` as a new user's first
+    command (an empty kernel cache: ``XDG_CACHE_HOME`` a fresh folder) and right after it
+    (the same cache, now warm), side by side, medians of ``repeats`` pairs; whole processes."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    cold, warm = [], []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
+            env = {**os.environ, "XDG_CACHE_HOME": cache}
+            env.pop("NUMBA_CACHE_DIR", None)
+            cmd = [sys.executable, "-m", "legvs", "run", scenario, "--set", "output.plots=false"]
+            for times, folder in ((cold, "cold"), (warm, "warm")):
+                t = time.perf_counter()
+                subprocess.run([*cmd, "--out", f"{out}/{folder}"], env=env, check=False,
+                               capture_output=True)  # fmt: skip
+                times.append(time.perf_counter() - t)
+    name = Path(scenario).stem
+    return {
+        f"cold_first_run_{name}_s": statistics.median(cold),
+        f"warm_run_{name}_s": statistics.median(warm),
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=5)
@@ -273,6 +304,13 @@ def main() -> None:
     ap.add_argument("--batched-workers", type=int, default=2)
     ap.add_argument("--batched-runs", type=int, default=500, help="runs per batched worker")
     ap.add_argument("--skip-mujoco", action="store_true", help="only the free-flying loop")
+    ap.add_argument(
+        "--first-run",
+        nargs="*",
+        metavar="SCENARIO",
+        help="also time legvs run SCENARIO cold (fresh kernel cache) against warm, side by "
+        "side (default with no value: scenarios/er2.yaml, sim_quad.yaml, region.yaml)",
+    )
     args = ap.parse_args()
     res = {}
     for name in ("legendre", "geometric"):
@@ -294,11 +332,18 @@ def main() -> None:
         for w, h in ((640, 480), (320, 240)):
             res.update(mujoco_rate(w, h, 150, args.repeats))
         res.update(mujoco_region_rate(150, args.repeats))
+    if args.first_run is not None:
+        root = Path(__file__).resolve().parents[1] / "scenarios"
+        names = args.first_run or [
+            str(root / f) for f in ("er2.yaml", "sim_quad.yaml", "region.yaml")
+        ]
+        for scenario in names:
+            res.update(first_run_rates(scenario, max(1, args.repeats // 2)))
     if args.json:
         print(json.dumps(res))
     else:
         for k, v in res.items():
-            unit = k.rsplit("_", 1)[1] if k.endswith(("_ms", "_us")) else "it/s"
+            unit = "it/s" if k.endswith("_per_s") else k.rsplit("_", 1)[1]
             print(f"{k}: {v:,.2f} {unit} (median)")
 
 

@@ -94,6 +94,7 @@ def _quad(extra: list[str]):
     )
 
 
+@pytest.mark.slow
 def test_the_guard_keeps_the_target_in_view_where_the_plain_law_loses_it():
     plain = simulate(prepare(_quad([])))
     guarded = simulate(prepare(_quad(["control.visibility_margin=20"])))

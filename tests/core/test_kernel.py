@@ -6,6 +6,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 from legvs.core.kernel import cache_dir, kernel_modules
 
 PACKAGE = Path(__file__).resolve().parents[2] / "legvs"
@@ -80,6 +82,7 @@ def test_first_use_is_announced_once(tmp_path, monkeypatch, capsys):
     assert capsys.readouterr().err == ""
 
 
+@pytest.mark.slow
 def test_the_finite_difference_checks_pass_as_plain_python():
     """``NUMBA_DISABLE_JIT=1`` runs the kernels' source as Python (for reading and stepping
     through in a debugger, reports/speed.md): the interaction matrices must still match the

@@ -166,6 +166,7 @@ def test_interrupted_or_failed_run_still_writes_its_record(
     assert len(np.load(out / "trajectory.npz")["t"]) == 20
 
 
+@pytest.mark.slow
 def test_compare_and_arm_video_at_320(tmp_path):
     path = tmp_path / "arm.yaml"
     path.write_text(
