@@ -2,8 +2,10 @@
 
 The loop is backend-agnostic (:class:`legvs.sim.base.Backend`): a backend observes
 (``Observation``: image points, plane, moments) and applies a camera twist for one
-period. Each iteration evaluates the bound feature set, the servo law and the backend
-step, and records everything. The goal is taught by showing (:func:`teach`).
+period. Each iteration is the one servo step of :class:`legvs.loop.step.ServoStep`
+(features, law, stopping rules), then the backend's step; everything is recorded. The goal
+is taught by showing (:func:`teach`); :func:`servo_run` is a whole run as every entry point
+runs it (the floor-based stopping rule, then the loop).
 """
 
 from __future__ import annotations
