@@ -32,7 +32,7 @@ import pinocchio as pin
 from legvs.camera.intrinsics import Intrinsics
 from legvs.control.law import ServoLaw, servo
 from legvs.control.visibility import FeatureIndex
-from legvs.errors import DegenerateError, TargetLost
+from legvs.errors import DegenerateError, InputError, TargetLost
 from legvs.features.base import FeatureSet, FeatureValue
 from legvs.sim.observation import Observation
 
@@ -184,8 +184,6 @@ def as_pose(T: pin.SE3 | npt.ArrayLike | None) -> np.ndarray:
     Raises:
         InputError: not an SE3 or a finite-or-NaN ``(4, 4)`` array.
     """
-    from legvs.errors import InputError
-
     if T is None:
         return np.full((4, 4), np.nan)
     if isinstance(T, pin.SE3):

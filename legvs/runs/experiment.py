@@ -23,7 +23,6 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from legvs.camera.intrinsics import Intrinsics
 from legvs.control.law import AdaptiveGain, ServoLaw
 from legvs.control.visibility import VisibilityGuard
 from legvs.core.geometry import project, transform_points
@@ -199,11 +198,12 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     else:
         w, h = calibrated.width, calibrated.height
         fovy = math.degrees(2.0 * math.atan(h / (2.0 * calibrated.py)))
-    view = calibrated or Intrinsics.from_fovy(w, h, fovy)
+    camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated)
+    view = camera.intrinsics
     supersample = sc.camera.supersample
     if supersample is None:  # from the target's finest detail at the goal
         supersample = target.supersample(sc.desired.depth / view.py)
-    camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated, supersample)
+    camera = dataclasses.replace(camera, supersample=supersample)
     margin = sc.target.plate_margin
     if sc.backend == "mujoco":  # the plate covers what the camera sees, or is refused
         if margin is None:
