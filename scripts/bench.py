@@ -33,6 +33,13 @@ iteration down by stage at the start pose (target >= 150 it/s at 640x480).
 printed pentagon rendered at 2x and measured by grey-level moments), 150 iterations from
 its start, the target tracked in a region of interest; ``_full_frame_it_per_s`` the same
 loop rendering every frame in full, interleaved with it (target >= 100 it/s).
+
+``scene_kinematic_320x240_it_per_s`` and ``scene_mujoco_640x480_it_per_s``: the textured
+scene (``scenarios/sim_scene.yaml`` and ``scene.yaml``, the 1.2 m poster, ``legendre`` on
+weighted photometric moments) from its start, everything included: the free-flying camera
+warping the poster through the plane's homography at 320x240, and the arm rendering it in
+MuJoCo at 640x480 (targets >= 300 and >= 100 it/s). ``scene_*_ms`` break one iteration down
+(render or warp, measure, features and law).
 """
 
 from __future__ import annotations
@@ -269,6 +276,58 @@ def mujoco_region_rate(iterations: int, repeats: int, supersample: int = 2) -> d
     return res
 
 
+def scene_rates(iterations: int, repeats: int) -> dict[str, float]:
+    """The textured-scene loops (module docstring), medians of ``repeats`` runs each."""
+    from legvs.sim.gl import use_gl
+
+    use_gl()
+    res = scene_rate("sim_scene", "scene_kinematic_320x240", iterations, repeats)
+    res.update(scene_rate("scene", "scene_mujoco_640x480", iterations, repeats))
+    return res
+
+
+def scene_rate(name: str, key: str, iterations: int, repeats: int) -> dict[str, float]:
+    """One textured-scene loop: its rate and its stages at the start pose."""
+    from legvs.loop.runner import teach
+    from legvs.moments.planar import plane_homography
+    from legvs.runs import experiment
+    from legvs.scenario import spec as scenario
+    from legvs.vision.config import VisionConfig
+
+    sc = scenario.load(ROOT / "scenarios" / f"{name}.yaml")
+    control = dataclasses.replace(sc.control, max_iterations=iterations, feature_tol=1e-300)
+    exp = experiment.prepare(dataclasses.replace(sc, control=control), f"{name}.yaml")
+    backend = exp.plan.build(exp.features.moment_order())
+    goal = teach(backend, exp.features, exp.plan.goal)
+    rates = []
+    for _ in range(repeats):
+        backend.reset(exp.plan.start)
+        t = time.perf_counter()
+        tr = run_loop(backend, goal, exp.law, exp.config)
+        rates.append(tr.iterations / (time.perf_counter() - t))
+    res = {f"{key}_it_per_s": statistics.median(rates)}
+    backend.reset(exp.plan.start)
+    obs = backend.observe()
+    target, intr, order = exp.target, backend.intrinsics, exp.features.moment_order()
+    if sc.backend == "kinematic":
+        H = plane_homography(backend.T_wc.inverse())
+        frame = target.render(H)
+        res[f"{key}_render_ms"] = stage_ms(lambda: target.render(H))
+    else:
+        frame = backend.render()
+        res[f"{key}_render_ms"] = stage_ms(backend.render)
+    res[f"{key}_measure_ms"] = stage_ms(lambda: target.measure(frame, intr, order, VisionConfig()))
+
+    def features_control() -> None:
+        f = goal.features.evaluate(obs.moments, obs.plane)
+        servo(f.error(goal.s_star), f.L, goal.L_star, exp.law)
+
+    res[f"{key}_features_control_ms"] = stage_ms(features_control)
+    if hasattr(backend, "close"):
+        backend.close()
+    return res
+
+
 def first_run_rates(scenario: str, repeats: int) -> dict[str, float]:
     """``cold_first_run_s`` and ``warm_run_s``: ``legvs run SCENARIO`` as a new user's first
     command (an empty kernel cache: ``XDG_CACHE_HOME`` a fresh folder) and right after it
@@ -304,6 +363,7 @@ def main() -> None:
     ap.add_argument("--batched-workers", type=int, default=2)
     ap.add_argument("--batched-runs", type=int, default=500, help="runs per batched worker")
     ap.add_argument("--skip-mujoco", action="store_true", help="only the free-flying loop")
+    ap.add_argument("--only-scenes", action="store_true", help="only the textured-scene loops")
     ap.add_argument(
         "--first-run",
         nargs="*",
@@ -312,7 +372,13 @@ def main() -> None:
         "side (default with no value: scenarios/er2.yaml, sim_quad.yaml, region.yaml)",
     )
     args = ap.parse_args()
-    res = {}
+    res: dict[str, float] = {}
+    if args.only_scenes:
+        res.update(scene_rates(150, args.repeats))
+        for k, v in res.items():
+            unit = "it/s" if k.endswith("_per_s") else k.rsplit("_", 1)[1]
+            print(f"{k}: {v:,.2f} {unit} (median)")
+        return
     for name in ("legendre", "geometric"):
         kinematic_rate(name, 20)  # warm caches
         rates = [kinematic_rate(name, args.iterations) for _ in range(args.repeats)]
@@ -332,6 +398,7 @@ def main() -> None:
         for w, h in ((640, 480), (320, 240)):
             res.update(mujoco_rate(w, h, 150, args.repeats))
         res.update(mujoco_region_rate(150, args.repeats))
+    res.update(scene_rates(150, args.repeats) if not args.skip_mujoco else {})
     if args.first_run is not None:
         root = Path(__file__).resolve().parents[1] / "scenarios"
         names = args.first_run or [

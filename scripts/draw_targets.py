@@ -1,10 +1,13 @@
-"""Draw the shipped target images: ``scenarios/images/letter.png`` and ``blobs.png``.
+"""Draw the shipped target images: ``scenarios/images/letter.png``, ``blobs.png``, ``poster.png``.
 
 ``letter.png`` is binary (0 / 255): a bold, non-symmetric letter ``R`` with a hole, for
 ``kind: region`` (dark = target). ``blobs.png`` is a grey-level texture for
 ``kind: texture``: five anisotropic Gaussian blobs of different darkness, quantized to 16
 grey levels (a printer's posterization; it also merges equal jumps into long edges), fading
-to white at the border so the plate's white is the zero level. Deterministic; run from
+to white at the border so the plate's white is the zero level. ``poster.png`` is a scene
+for ``kind: scene``: 1200 x 900 texels of smooth, non-symmetric content at several scales
+(blurred discs, ellipses and bars of random darkness), printed 1.2 m wide: it fills and
+overflows the view. Deterministic; run from
 anywhere: ``python scripts/draw_targets.py``.
 """
 
@@ -54,9 +57,33 @@ def blobs() -> np.ndarray:
     return grey.astype(np.uint8)
 
 
+def poster(seed: int = 2015) -> np.ndarray:
+    """``(900, 1200)`` uint8 grey scene: shapes at three scales, blurred, on a grey ramp."""
+    rng = np.random.default_rng(seed)
+    H, W = 900, 1200
+    v, u = np.mgrid[0:H, 0:W].astype(float)
+    dark = 0.15 + 0.1 * (u / W) - 0.05 * (v / H)  # a faint ramp: no flat white anywhere
+    img = np.zeros((H, W), np.float32)
+    for count, (r0, r1) in ((12, (60, 140)), (40, (20, 60)), (120, (6, 20))):
+        for _ in range(count):
+            c = (int(rng.integers(0, W)), int(rng.integers(0, H)))
+            axes = (int(rng.uniform(r0, r1)), int(rng.uniform(r0, r1) * rng.uniform(0.3, 1.0)))
+            level = float(rng.uniform(-0.35, 0.6))
+            shape = np.zeros((H, W), np.float32)
+            if rng.random() < 0.7:
+                cv2.ellipse(shape, c, axes, float(rng.uniform(0, 180)), 0, 360, 1.0, -1)
+            else:
+                box = cv2.boxPoints(((c[0], c[1]), (2 * axes[0], axes[1] / 2), rng.uniform(0, 180)))
+                cv2.fillConvexPoly(shape, box.astype(np.int32), 1.0)
+            img += level * shape
+    img = cv2.GaussianBlur(img, (0, 0), 3.0)
+    dark = np.clip(dark + img, 0.02, 0.95)
+    return np.round(255.0 * (1.0 - dark)).astype(np.uint8)
+
+
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
-    for name, img in (("letter.png", letter()), ("blobs.png", blobs())):
+    for name, img in (("letter.png", letter()), ("blobs.png", blobs()), ("poster.png", poster())):
         cv2.imwrite(str(OUT / name), img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
         print(f"{OUT / name}: {img.shape[1]}x{img.shape[0]}, {(OUT / name).stat().st_size} bytes")
 

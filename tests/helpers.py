@@ -69,6 +69,22 @@ def fd_jacobian(value, T_wc: pin.SE3, h: float = 1e-4) -> np.ndarray:
     return (4 * central(h / 2) - central(h)) / 3
 
 
+def smooth_poster(rng: np.random.Generator, width: float = 1.2):
+    """A :class:`legvs.targets.poster.Poster` of random smooth blobs (600 x 450 texels), not
+    quantized: an 8-bit poster's terraces are steps that the image gradient of a pixel
+    feature smooths over (about 9 % per-pixel error in ``L_I`` on this poster, against 1 %
+    unquantized)."""
+    from legvs.targets.poster import Poster
+
+    v, u = np.mgrid[0:450, 0:600].astype(float)
+    dark = np.full(u.shape, 0.1)
+    for _ in range(80):
+        cu, cv = rng.uniform(0, 600), rng.uniform(0, 450)
+        s = rng.uniform(6, 25)
+        dark += rng.uniform(-0.3, 0.6) * np.exp(-((u - cu) ** 2 + (v - cv) ** 2) / (2 * s * s))
+    return Poster(np.clip(dark, 0.0, 1.0), width)
+
+
 def count_cells(monkeypatch) -> list:
     """Record the key of every sweep cell run from now on (alone or in a batch)."""
     from legvs.runs import sweep, sweep_batch

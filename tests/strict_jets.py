@@ -73,6 +73,8 @@ def main() -> int:
                 fs = make_feature_set(set_name, options)
             except legvs.InputError:
                 continue
+            if fs.scene_only:  # numpy on a scene's frame: no jet kernel to check
+                continue
             for cls in (PointsTarget, RegionTarget):
                 for shape in (QUADRILATERAL, SQUARE):
                     target = cls(shape)

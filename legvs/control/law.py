@@ -19,7 +19,7 @@ from legvs.core.linalg import damped_solve, truncated_solve
 from legvs.errors import expect
 
 INTERACTIONS: tuple[str, ...] = ("current", "desired", "mean")
-PSEUDO_INVERSES: tuple[str, ...] = ("damped", "truncated")
+PSEUDO_INVERSES: tuple[str, ...] = ("damped", "truncated", "levenberg-marquardt")
 
 
 @dataclass(frozen=True)
@@ -53,9 +53,12 @@ class ServoLaw:
     Attributes:
         gain: Constant gain [1/s] or an :class:`AdaptiveGain`.
         interaction: Which ``L^``: ``current``, ``desired`` or ``mean``.
-        pseudo_inverse: ``damped`` (``(L^T L + mu^2 I)^-1 L^T``) or ``truncated`` (SVD,
-            singular values below ``rcond * s_max`` dropped).
-        damping: ``mu`` of the damped inverse (0: plain least squares).
+        pseudo_inverse: ``damped`` (``(L^T L + mu^2 I)^-1 L^T``), ``truncated`` (SVD,
+            singular values below ``rcond * s_max`` dropped) or ``levenberg-marquardt``
+            (``(H + mu diag(H))^-1 L^T``, ``H = L^T L``: Collewet & Marchand 2011's law for
+            photometric servoing).
+        damping: ``mu`` of the damped or Levenberg-Marquardt inverse (0: plain least
+            squares).
         rcond: Relative threshold of the truncated inverse.
         max_linear: Saturation of ``|v|`` [m/s] (None: none). The whole twist is scaled.
         max_angular: Saturation of ``|w|`` [rad/s] (None: none).
@@ -117,6 +120,12 @@ def pseudo_inverse_solve(L: np.ndarray, e: np.ndarray, law: ServoLaw) -> np.ndar
     """``L^+ e`` by the configured pseudo-inverse."""
     if law.pseudo_inverse == "truncated":
         return truncated_solve(L, e, law.rcond)
+    if law.pseudo_inverse == "levenberg-marquardt":
+        H = L.T @ L
+        try:
+            return np.linalg.solve(H + law.damping * np.diag(np.diag(H)), L.T @ e)
+        except np.linalg.LinAlgError:
+            return truncated_solve(L, e, law.rcond)
     return damped_solve(L, e, law.damping, law.rcond)
 
 

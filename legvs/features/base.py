@@ -24,7 +24,7 @@ import numpy.typing as npt
 from legvs.core.jet import Workspace, atan2, div, lincomb, mul, new_jet, new_rows, rdiv, scale, sqrt
 from legvs.core.kernel import inline_kernel, kernel
 from legvs.errors import DegenerateError, InputError
-from legvs.features.moment_jet import moment_jet, seed
+from legvs.features.moment_jet import moment_jet, seed, seed_plane
 from legvs.moments.geometric import Moments
 from legvs.moments.transforms import about
 
@@ -82,6 +82,9 @@ class FeatureSet(ABC):
     """
 
     name: ClassVar[str]
+    #: True for a set that reads a scene's frame or weighted moments (target kind ``scene``)
+    #: rather than any moment table.
+    scene_only: ClassVar[bool] = False
     z_star: float | None = bound_state()
     a_star: float | None = bound_state()
 
@@ -165,7 +168,7 @@ class FeatureSet(ABC):
             )
         n1 = self.moment_order() + 1
         m = np.ascontiguousarray(moments.m[:n1, :n1], dtype=float)
-        abc = np.asarray(plane, dtype=float).reshape(3)
+        abc = seed_plane(moments, plane, n1)  # (A, B, C) [+ the moments' own L_m]
         out, finite = self._features(m, moments.dense, abc, self.a_star, self.z_star)
         if not finite:
             bad = [

@@ -35,13 +35,25 @@ def seed(
 @kernel
 def _seed(m: np.ndarray, dense: bool, plane: np.ndarray, out: np.ndarray) -> np.ndarray:
     """:func:`seed` into the zero table ``out`` (plain arrays: see
-    :func:`legvs.moments.transforms._about`)."""
+    :func:`legvs.moments.transforms._about`).
+
+    ``plane`` is ``(A, B, C)``, or ``(A, B, C)`` followed by the moments' own interaction
+    matrices, the ``(n + 1, n + 1, 6)`` table of ``m`` flattened (weighted photometric
+    moments, :class:`legvs.moments.photometric.PhotometricMoments`), which are then used
+    instead of those of plain regions or point sets.
+    """
     n1 = out.shape[0]
+    N1 = m.shape[0]
     A, B, C = plane[0], plane[1], plane[2]
+    given = plane.shape[0] > 3
     for p in range(n1):
         for q in range(n1 - p):
             out[p, q, 0] = m[p, q]
-            interaction_row(m, dense, A, B, C, p, q, out[p, q, 1:])
+            if given:
+                k = 3 + 6 * (p * N1 + q)
+                out[p, q, 1:] = plane[k : k + 6]
+            else:
+                interaction_row(m, dense, A, B, C, p, q, out[p, q, 1:])
     return out
 
 
@@ -55,5 +67,19 @@ def moment_jet(moments: Moments, plane: npt.ArrayLike) -> np.ndarray:
     Returns:
         ``(n, n, 7)`` jets: ``[p, q, 0] = m_pq`` and ``[p, q, 1:] = L_m_pq``.
     """
-    plane = np.asarray(plane, dtype=float).reshape(3)
-    return seed(np.ascontiguousarray(moments.m, dtype=float), moments.dense, plane)
+    return seed(
+        np.ascontiguousarray(moments.m, dtype=float), moments.dense, seed_plane(moments, plane)
+    )
+
+
+def seed_plane(moments: Moments, plane: npt.ArrayLike, size: int | None = None) -> np.ndarray:
+    """The ``plane`` argument of :func:`seed` for ``moments``: ``(A, B, C)``, followed by the
+    moments' own interaction matrices when they carry them (weighted photometric moments),
+    of the table's first ``size`` rows and columns (default: all)."""
+    abc = np.asarray(plane, dtype=float).reshape(3)
+    interaction = getattr(moments, "interaction", None)
+    if interaction is None:
+        return abc
+    L = interaction(abc)
+    n1 = L.shape[0] if size is None else size
+    return np.concatenate([abc, np.ascontiguousarray(L[:n1, :n1]).ravel()])

@@ -23,6 +23,8 @@ FEATURE_SETS: dict[str, str] = {
     "legendre-paper": "legvs.features.legendre:LegendrePaperFeatures",
     "geometric": "legvs.features.geometric:GeometricFeatures",
     "legendre-redundant": "legvs.features.redundant:LegendreRedundantFeatures",
+    "photometric": "legvs.features.photometric:PhotometricFeatures",
+    "tchebichef": "legvs.features.tchebichef:TchebichefFeatures",
 }
 
 

@@ -350,7 +350,7 @@ def simulate_batch(
     config = config or RunConfig()
     intr = intrinsics or DEFAULT_INTRINSICS
     goal = desired_state(features, target, intr, depth, T_wc_star)
-    goals = equivalent_goals(goal.T_wc_star, target.points)
+    goals = equivalent_goals(goal.T_wc_star, target.points, k=target.symmetry_order())
     tol = goal_tolerance(
         FreeFlyingCamera.goal_tolerance, config.goal_translation_tol, config.goal_rotation_tol
     )

@@ -40,6 +40,9 @@ if TYPE_CHECKING:
 #: 640x480, 75 deg vertical field of view: the paper's quadrilateral spans y in [-0.6, 0.5]
 #: (normalized) at the desired pose, outside a 60 deg field of view.
 DEFAULT_INTRINSICS = Intrinsics.from_fovy(640, 480, 75.0)
+#: Most features whose interaction matrices a record keeps at every iteration (a
+#: photometric set has thousands: its record keeps the conditioning of ``L^`` only).
+RECORD_L_MAX = 64
 
 
 @dataclass(frozen=True)
@@ -135,6 +138,7 @@ def run_loop(
         config.divergence,
     )
     extras: dict[str, list[np.ndarray]] = {}
+    big = len(features.names()) > RECORD_L_MAX
     start = time.perf_counter()
     try:
         for k in range(config.max_iterations):
@@ -149,7 +153,11 @@ def run_loop(
             rec["v"].append(it.v_c)
             rec["T"].append(backend.T_wc.homogeneous)
             rec["xy"].append(obs.xy)
-            rec["L"].append(it.value.L)
+            if big:  # L^T L of L^ only: cond(L^) without k x 6 numbers per iteration
+                L_hat = interaction_estimate(it.value.L, goal.L_star, law.interaction)
+                rec["L"].append(L_hat.T @ L_hat)
+            else:
+                rec["L"].append(it.value.L)
             for key, value in backend.record().items():
                 extras.setdefault(key, []).append(value)
             if on_iteration is not None:
@@ -173,7 +181,7 @@ def run_loop(
 
     n_pts = len(rec["xy"][0]) if n else 0
     T = arr("T", (4, 4))
-    L = arr("L", (k, 6))
+    L = arr("L", (6, 6) if big else (k, 6))
     et, er = goal_errors(T, goals)
     status, message = classify(
         status,
@@ -186,9 +194,14 @@ def run_loop(
             backend.goal_tolerance, config.goal_translation_tol, config.goal_rotation_tol
         ),
     )
-    # L^ of every iteration; "desired" is the one L*, repeated
-    L_hat = np.broadcast_to(interaction_estimate(L, np.asarray(L_star), law.interaction), L.shape)
-    condition = condition_numbers(L_hat)
+    if big:  # L^T L was recorded: cond(L^) = sqrt(cond(L^T L))
+        condition = np.sqrt(condition_numbers(L))
+        L = np.zeros((0, k, 6))
+    else:  # L^ of every iteration; "desired" is the one L*, repeated
+        L_hat = np.broadcast_to(
+            interaction_estimate(L, np.asarray(L_star), law.interaction), L.shape
+        )
+        condition = condition_numbers(L_hat)
     return Trajectory(
         names=features.names(),
         s_star=np.asarray(s_star),

@@ -37,7 +37,8 @@ class Trajectory:
         status: One of :data:`STATUSES`; message: why the run stopped.
         extra: Backend-specific ``(n, ...)`` series (joint positions for the arm).
         xy_star: ``(N, 2)`` image points seen at the desired pose.
-        L: ``(n, k, 6)`` interaction matrices at the current pose.
+        L: ``(n, k, 6)`` interaction matrices at the current pose (``(0, k, 6)`` for a set of
+            more than :data:`legvs.loop.runner.RECORD_L_MAX` features).
         feature_floor: The measured feature floor at the goal, when measured
             (:func:`legvs.loop.runner.feature_floor`); feature_tol: the stopping tolerance used;
             settle_iterations: how many consecutive iterations below it made ``converged``.

@@ -33,6 +33,10 @@ LINESTYLES = ("-", "--", ":", "-.")
 MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
+#: Most features drawn one line each (a photometric set has thousands).
+MAX_FEATURE_LINES = 24
+
+
 def _figure(cols: int = 3) -> tuple[Figure, np.ndarray]:
     """A 2 x ``cols`` figure that renders without pyplot or a GUI backend."""
     fig = Figure(figsize=(3.4 * cols, 5.6))
@@ -103,10 +107,17 @@ def _plot_run(
     ax.set(xlabel="t [s]", ylabel="[rad/s]", title="angular velocity")
     ax.legend(loc="best")
     ax = axs[0, 2]
-    for i, name in enumerate(tr.names):
-        ax.plot(t, tr.error[:, i], LINESTYLES[i % len(LINESTYLES)], label=name)
-    ax.set(xlabel="t [s]", ylabel="s - s*", title="feature errors")
-    ax.legend(ncol=2, loc="best")
+    if len(tr.names) <= MAX_FEATURE_LINES:
+        for i, name in enumerate(tr.names):
+            ax.plot(t, tr.error[:, i], LINESTYLES[i % len(LINESTYLES)], label=name)
+        ax.set(xlabel="t [s]", ylabel="s - s*", title="feature errors")
+        ax.legend(ncol=2, loc="best")
+    else:  # thousands of pixels: their spread, not a line each
+        e = tr.error
+        ax.plot(t, np.sqrt(np.mean(e**2, axis=1)), "-", label="rms")
+        ax.plot(t, np.max(np.abs(e), axis=1), "--", label="max |e_i|")
+        ax.set(xlabel="t [s]", ylabel="s - s*", title=f"feature errors ({len(tr.names)})")
+        ax.legend(loc="best")
     _image_trajectory(axs[0, 3], tr)
     axs[1, 0].semilogy(t, np.maximum(tr.translation_error, 1e-9) * 1e3)
     axs[1, 0].set(xlabel="t [s]", ylabel="[mm]", title="translation error")

@@ -109,12 +109,27 @@ def _robot(sc: Scenario) -> RobotDescription:
 
 
 def in_view(world: World, T_oc: pin.SE3) -> bool:
-    """True when the camera at ``T_oc`` (target frame) sees every point of the target."""
-    p = transform_points(T_oc.inverse(), world.target.target.points_3d)
+    """True when the camera at ``T_oc`` (target frame) sees every point of the target (a
+    scene: when the image centre sees its poster)."""
+    target = world.target.target
+    if target.fills_view:
+        return preflight.sees_poster(target, world.camera.intrinsics, T_oc)
+    p = transform_points(T_oc.inverse(), target.points_3d)
     return bool(np.all(p[:, 2] > 1e-3)) and world.camera.intrinsics.in_view(project(p))
 
 
 def _check_in_view(world: World, T_oc: pin.SE3, key: str, source: str) -> None:
+    if world.target.target.fills_view and key == "desired":
+        try:
+            preflight.check_covers(world.target.target, world.camera.intrinsics, T_oc)
+        except InputError as exc:
+            raise InputError(f"{source}: {exc}") from None
+        return
+    if world.target.target.fills_view and not in_view(world, T_oc):
+        raise InputError(
+            f"{source}: {key}: expected a pose whose image centre sees the poster, got "
+            f"camera at {np.round(T_oc.translation, 3).tolist()} m (target frame)"
+        )
     if not in_view(world, T_oc):
         raise InputError(
             f"{source}: {key}: expected a pose with the whole target in view, "
@@ -204,6 +219,10 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     if supersample is None:  # from the target's finest detail at the goal
         supersample = target.supersample(sc.desired.depth / view.py)
     camera = dataclasses.replace(camera, supersample=supersample)
+    try:
+        target = target.for_camera(view, sc.desired.depth)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
     margin = sc.target.plate_margin
     if sc.backend == "mujoco":  # the plate covers what the camera sees, or is refused
         if margin is None:
@@ -213,14 +232,15 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         else:  # the goal image must not show the plate's edge (the goal is taught from it)
             needed = preflight.plate_margin_needed(target, view, [T_star])
             try:
-                preflight.check_plate(target, margin, needed)
+                if not target.fills_view:  # a scene's goal view is all poster
+                    preflight.check_plate(target, margin, needed)
             except InputError as exc:
                 raise InputError(f"{source}: {exc}") from None
     margin = TargetModel.plate_margin if margin is None else margin
     world = World(
         camera,
         TargetModel(target, sc.target.pose.se3(), margin),
-        NoiseModel(sc.noise.pixel_sigma, sc.noise.frame_sigma, sc.noise.seed),
+        NoiseModel(sc.noise.pixel_sigma, sc.noise.frame_sigma, sc.noise.seed, sc.noise.lighting),
     )
     settings = None
     if sc.backend == "mujoco":
@@ -520,12 +540,17 @@ def _write_record(
 
 
 def _write_trajectory_csv(fh: IO[str], tr: Trajectory) -> None:
+    """One row per iteration; a column per feature error unless the set has more than
+    :data:`~legvs.loop.runner.RECORD_L_MAX` features (pixels: ``trajectory.npz`` has them)."""
+    from legvs.loop.runner import RECORD_L_MAX
+
+    each = len(tr.names) <= RECORD_L_MAX
     w = csv.writer(fh)
     w.writerow(
         [
             "t_s",
             "error_norm",
-            *[f"e_{n}" for n in tr.names],
+            *[f"e_{n}" for n in (tr.names if each else ())],
             "vx_m_s",
             "vy_m_s",
             "vz_m_s",
@@ -542,7 +567,7 @@ def _write_trajectory_csv(fh: IO[str], tr: Trajectory) -> None:
             [
                 f"{tr.t[k]:.6g}",
                 f"{np.linalg.norm(tr.error[k]):.6g}",
-                *(f"{x:.6g}" for x in tr.error[k]),
+                *(f"{x:.6g}" for x in (tr.error[k] if each else ())),
                 *(f"{x:.6g}" for x in tr.v_c[k]),
                 f"{tr.translation_error[k]:.6g}",
                 f"{tr.rotation_error[k]:.6g}",

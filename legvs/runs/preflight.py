@@ -102,6 +102,11 @@ def check_goal(features: FeatureSet, target: Target, T_oc_star: pin.SE3) -> None
         InputError: ``features.set: expected features defined at the desired pose, got ...``
             or ``target.points: ...`` when the target's moments are degenerate there.
     """
+    if features.scene_only and not target.fills_view:
+        raise InputError(
+            f"features.set: expected a set for target kind {target.kind!r} (the set "
+            f"{features.name!r} reads a scene's frame: target.kind scene), got {features.name!r}"
+        )
     T_co = T_oc_star.inverse()
     xy = project(transform_points(T_co, target.points_3d))
     plane = plane_parameters(T_co)
@@ -167,6 +172,48 @@ def plate_margin_needed(target: Target, intrinsics: Intrinsics, poses: list[pin.
         seen = o[:2] + rays[:, :2] * (-o[2] / rays[:, 2])[:, None]
         need = max(need, float(np.max(np.r_[lo - seen.min(axis=0), seen.max(axis=0) - hi])))
     return float(min(MAX_PLATE_MARGIN, max(0.0, need) + PLATE_SLACK))
+
+
+def plane_view(intrinsics: Intrinsics, T_oc: pin.SE3) -> np.ndarray | None:
+    """``(5, 2)`` points of the plane ``z = 0`` [m] that the image's four corners and its
+    centre see from ``T_oc`` (camera in the target frame); None when a ray misses it."""
+    w, h = intrinsics.width, intrinsics.height
+    uv = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5], [-0.5, h - 0.5],
+                   [intrinsics.u0, intrinsics.v0]])  # fmt: skip
+    rays = np.c_[intrinsics.to_normalized(uv), np.ones(5)] @ T_oc.rotation.T
+    o = T_oc.translation
+    if np.any(rays[:, 2] <= 1e-9) or o[2] >= 0:
+        return None
+    return o[:2] + rays[:, :2] * (-o[2] / rays[:, 2])[:, None]
+
+
+def sees_poster(target: Target, intrinsics: Intrinsics, T_oc: pin.SE3) -> bool:
+    """True when the image centre sees the poster of a scene from ``T_oc``."""
+    seen = plane_view(intrinsics, T_oc)
+    lo, hi = target.extent()
+    return seen is not None and bool(np.all((seen[4] > lo) & (seen[4] < hi)))
+
+
+def check_covers(target: Target, intrinsics: Intrinsics, T_oc_star: pin.SE3) -> None:
+    """A scene's poster must fill the camera's view at the goal (its goal image is all
+    poster, so what the weight sees at the goal is the scene, not the plate).
+
+    Raises:
+        InputError: ``target.width: expected a poster that covers the view at the goal ...``.
+    """
+    seen = plane_view(intrinsics, T_oc_star)
+    lo, hi = target.extent()
+    if seen is None:
+        raise InputError("desired: expected a goal that looks at the poster, got a view "
+                         "that reaches the horizon")  # fmt: skip
+    short = float(np.max(np.r_[lo - seen[:4].min(axis=0), seen[:4].max(axis=0) - hi]))
+    if short > 0:
+        size = hi - lo
+        raise InputError(
+            f"target.width: expected a poster that covers the camera's view at the goal (the "
+            f"view reaches {short:.3f} m beyond its edge), got a poster of "
+            f"{size[0]:.3f} x {size[1]:.3f} m"
+        )
 
 
 def check_plate(target: Target, margin: float, needed: float) -> None:

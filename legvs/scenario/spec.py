@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from legvs.camera.calibration import mujoco_camera
-from legvs.control.law import ServoLaw
+from legvs.control.law import PSEUDO_INVERSES, ServoLaw
 from legvs.core.files import file_path, load_yaml_file, yaml_value
 from legvs.errors import InputError
 from legvs.features.registry import FEATURE_SETS, parse_feature_spec
@@ -175,6 +175,26 @@ class ComponentSpec:
 
 
 @dataclass(frozen=True)
+class WeightSpec:
+    """The border weight of a scene's photometric moments (docs/scenes.md)."""
+
+    band: float = opt(
+        0.75,
+        "width of the band over which the weight rises from 0 to 1, as a fraction of the "
+        "distance from the inset to the centre of the image's smaller side (1: a bump, no "
+        "flat interior)",
+        check=lambda v: 0 < v <= 1,
+        expected="a fraction in (0, 1]",
+    )
+    inset: float = opt(
+        2.0,
+        "pixels along the image border where the weight is 0 [pixel]",
+        check=lambda v: v >= 0,
+        expected="an inset >= 0 px",
+    )
+
+
+@dataclass(frozen=True)
 class TargetSpec:
     """The planar target, on the plane z = 0 of its frame (z into the plate)."""
 
@@ -185,7 +205,9 @@ class TargetSpec:
     )
     kind: str = opt(
         "points",
-        "dots (discrete moments), a printed region, or a grey-level texture (photometric)",
+        "dots (discrete moments), a printed region, a grey-level texture (photometric), or a "
+        "scene: an image printed as a poster that may overflow the view (weighted "
+        "photometric moments)",
         choices=tuple(TARGET_KINDS),
     )
     points: tuple[tuple[float, float], ...] | None = opt(
@@ -227,6 +249,7 @@ class TargetSpec:
     width: float = opt(
         0.3, "printed width of the image [m] (shape image)", check=positive, expected="> 0 m"
     )
+    weight: WeightSpec = opt(WeightSpec(), "border weight of the photometric moments (kind scene)")
     threshold: float = opt(
         0.5,
         "grey level in (0, 1) below which the image is ink (shape image, kind region)",
@@ -309,7 +332,12 @@ class ControlSpec:
         expected="a positive gain",
     )
     interaction: str = opt(_LAW.interaction, "which L^", choices=("current", "desired", "mean"))
-    pseudo_inverse: str = opt("damped", "pseudo-inverse of L^", choices=("damped", "truncated"))
+    pseudo_inverse: str = opt(
+        "damped",
+        "pseudo-inverse of L^: damped least squares, truncated SVD, or Levenberg-Marquardt "
+        "(the damping scales diag(L^T L))",
+        choices=PSEUDO_INVERSES,
+    )
     damping: float = opt(
         _LAW.damping, "mu of the damped inverse", check=non_negative, expected="a value >= 0"
     )
@@ -413,6 +441,13 @@ class NoiseSpec:
         check=lambda v: 0 <= v < 2**63,
         expected="an integer in [0, 2^63)",
     )
+    lighting: tuple[float, float] = opt(
+        (1.0, 0.0),
+        "[gain, offset]: a lighting change between the goal image and the run, "
+        "g' = gain g + offset on the grey levels of every frame of a scene (kind scene)",
+        check=lambda v: v[0] > 0,
+        expected="[gain, offset] with a positive gain",
+    )
 
 
 @dataclass(frozen=True)
@@ -506,8 +541,8 @@ def _check_consistency(sc: Scenario) -> None:
     t = sc.target
     if t.kind == "points" and t.shape not in POINT_SHAPES:
         raise fail("target.shape", f"one of {list(POINT_SHAPES)} for kind points", t.shape)
-    if t.kind == "texture" and t.shape != "image":
-        raise fail("target.shape", "image for kind texture", t.shape)
+    if t.kind in ("texture", "scene") and t.shape != "image":
+        raise fail("target.shape", f"image for kind {t.kind}", t.shape)
     if t.shape == "image" and t.image is None:
         raise fail("target.image", "an image file when target.shape is image", None)
     if t.components is not None and (t.shape != "custom" or t.kind != "region"):
@@ -551,6 +586,14 @@ def _check_consistency(sc: Scenario) -> None:
             "dense targets there; use noise.pixel_sigma)",
             sc.noise.frame_sigma,
         )
+    if sc.noise.pixel_sigma > 0 and t.kind == "scene":
+        raise fail(
+            "noise.pixel_sigma",
+            "0 for a scene (it has no image points; noise.frame_sigma adds grey-level noise)",
+            sc.noise.pixel_sigma,
+        )
+    if tuple(sc.noise.lighting) != (1.0, 0.0) and t.kind != "scene":
+        raise fail("noise.lighting", "[1, 0] unless target.kind is scene", sc.noise.lighting)
     if sc.start.joints is not None and sc.backend != "mujoco":
         raise fail("start.joints", "null for the kinematic backend (give a pose)", sc.start.joints)
     if (sc.robot.urdf is None) != (sc.robot.tool_frame is None):

@@ -78,6 +78,7 @@ class ArmPlan(BackendPlan):
             centroid=s.centroid,
             frame_noise=w.noise.frame_sigma,
             centroid_noise_px=w.noise.pixel_sigma,
+            lighting=w.noise.lighting,
         )
         return make_eye_in_hand(
             s.robot, w.camera, w.target, order, s.dynamics, vision, s.mode, w.noise.seed, s.roi

@@ -56,7 +56,9 @@ class FreeFlyingCamera(Backend):
         order: Order of the moment tables produced by :meth:`observe`.
         frame_sigma: Grey-level noise of the frames of a dense target [grey levels], applied
             to its moments as the measurement of a noisy frame would see it
-            (:mod:`legvs.sim.frame_noise`), 0 for none.
+            (:mod:`legvs.sim.frame_noise`), 0 for none. A scene (a target that fills the
+            view) is rendered instead, and its frames measured with this noise added.
+        lighting: ``(gain, offset)`` of a scene's frames after the goal [grey levels].
     """
 
     #: Exact geometry: ``|s - s*| < 1e-6`` leaves about 1e-7 m at the goal (up to about
@@ -72,6 +74,7 @@ class FreeFlyingCamera(Backend):
         noise_px: float = 0.0,
         seed: int = 0,
         frame_sigma: float = 0.0,
+        lighting: tuple[float, float] = (1.0, 0.0),
     ) -> None:
         expect(noise_px >= 0, "noise.pixel_sigma", "a standard deviation >= 0 px", noise_px)
         expect(
@@ -89,7 +92,12 @@ class FreeFlyingCamera(Backend):
         self._box = intrinsics.view_box()
         self._sigma = noise_px / np.array([intrinsics.px, intrinsics.py])
         self._frame = None
-        if frame_sigma > 0:
+        self._vision = None
+        if target.fills_view:  # rendered and measured, like a frame of the arm's camera
+            from legvs.vision.config import VisionConfig
+
+            self._vision = VisionConfig(frame_noise=frame_sigma, lighting=tuple(lighting))
+        elif frame_sigma > 0:
             from legvs.sim.frame_noise import FrameNoise
 
             self._frame = FrameNoise(frame_sigma)
@@ -102,7 +110,7 @@ class FreeFlyingCamera(Backend):
         return self._T_wc
 
     def goal_poses(self, T_wc_star: pin.SE3) -> np.ndarray:
-        return equivalent_goals(T_wc_star, self.target.points)
+        return equivalent_goals(T_wc_star, self.target.points, k=self.target.symmetry_order())
 
     def reset(self, placement: pin.SE3) -> None:
         """Put the camera at the pose ``placement`` (target frame)."""
@@ -112,6 +120,16 @@ class FreeFlyingCamera(Backend):
         """Project the target; raise :class:`TargetLost` if it is not fully in view."""
         H_cw = inverse_pose(self.T_wc.homogeneous)
         xy, plane, d, z_min, inside = view(H_cw, self.target.points_3d, *self._box)
+        if self._vision is not None:  # a scene: the view is rendered and measured
+            from legvs.moments.planar import plane_homography
+            from legvs.vision.config import VisionConfig
+
+            if plane[2] <= 0:
+                raise TargetLost("camera behind the poster's plane")
+            vision = self._vision if noisy else VisionConfig()
+            frame = self.target.render(plane_homography(pin.SE3(H_cw)))  # type: ignore[attr-defined]
+            det = self.target.measure(frame, self.intrinsics, self.order, vision, self._rng)
+            return Observation(xy, plane, det.moments)
         if z_min <= 1e-6:
             raise TargetLost("target behind the camera")
         if abs(d) < 1e-12:
@@ -148,6 +166,7 @@ class KinematicPlan(BackendPlan):
             n.pixel_sigma,
             n.seed,
             n.frame_sigma,
+            n.lighting,
         )
 
 

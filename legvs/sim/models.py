@@ -127,11 +127,14 @@ class NoiseModel:
         pixel_sigma: Gaussian noise on image points / dot centroids [pixel].
         frame_sigma: Gaussian noise on rendered grey levels [grey levels].
         seed: Seed of every random draw.
+        lighting: ``(gain, offset)`` of the grey levels of every frame of a run, not of the
+            goal's [grey levels] (a lighting change, for scenes on either backend).
     """
 
     pixel_sigma: float = 0.0
     frame_sigma: float = 0.0
     seed: int = 0
+    lighting: tuple[float, float] = (1.0, 0.0)
 
     def __post_init__(self) -> None:
         expect(

@@ -229,7 +229,9 @@ class EyeInHand(Backend):
         """The vision settings, without noise unless ``noisy``."""
         if noisy:
             return self.vision
-        return dataclasses.replace(self.vision, frame_noise=0.0, centroid_noise_px=0.0)
+        return dataclasses.replace(
+            self.vision, frame_noise=0.0, centroid_noise_px=0.0, lighting=(1.0, 0.0)
+        )
 
     def detect(self, rgb: np.ndarray, noisy: bool = True) -> Detection:
         """Segment the target in ``rgb`` (noise as configured unless ``noisy`` is False)."""
@@ -349,7 +351,8 @@ class EyeInHand(Backend):
         mujoco.mj_forward(m, d)  # camera pose and sensors at the new state, for rendering
 
     def goal_poses(self, T_wc_star: pin.SE3) -> np.ndarray:
-        return equivalent_goals(T_wc_star, self.target.target.points, self.target.T_wo)
+        t = self.target.target
+        return equivalent_goals(T_wc_star, t.points, self.target.T_wo, t.symmetry_order())
 
     def record(self) -> dict[str, np.ndarray]:
         """Per-iteration extras for the trajectory: joint positions, velocities, commands."""

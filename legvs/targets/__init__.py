@@ -15,6 +15,7 @@ from legvs.targets.base import Target
 from legvs.targets.points import PointsTarget
 from legvs.targets.poses import desired_pose, offset_pose
 from legvs.targets.region import RegionTarget
+from legvs.targets.scene import SceneTarget
 from legvs.targets.texture import TextureTarget
 
 #: Symmetric target of the paper's simulations: a square of side 0.2 m.
@@ -33,6 +34,7 @@ TARGET_KINDS: dict[str, type[Target]] = {
     PointsTarget.kind: PointsTarget,
     RegionTarget.kind: RegionTarget,
     TextureTarget.kind: TextureTarget,
+    SceneTarget.kind: SceneTarget,
 }
 
 #: Other words accepted for a kind (the features JSON's historical ``polygon``).
@@ -64,6 +66,7 @@ __all__ = [
     "TARGET_KINDS",
     "PointsTarget",
     "RegionTarget",
+    "SceneTarget",
     "Target",
     "TextureTarget",
     "desired_pose",

@@ -16,6 +16,7 @@ Adding a kind means one module in ``legvs/targets/`` with a subclass, and one li
 from __future__ import annotations
 
 import functools
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -48,6 +49,10 @@ class Target(ABC):
     dense: ClassVar[bool]
     #: Fewest points the kind needs.
     min_points: ClassVar[int] = 1
+    #: True for a kind that may overflow the view (a scene): the free-flying camera renders
+    #: and measures it (``render(xy)``, :meth:`measure`) instead of calling
+    #: :meth:`moments`, and its points need not be in view.
+    fills_view: ClassVar[bool] = False
 
     points: np.ndarray
 
@@ -98,6 +103,17 @@ class Target(ABC):
         """Bounding box ``(lo, hi)`` of everything drawn, in the target frame [m]."""
         return self.points.min(axis=0), self.points.max(axis=0)
 
+    def symmetry_order(self) -> int:
+        """Largest ``k`` such that turning the target by ``2 pi / k`` about its centroid
+        leaves its image unchanged (1: none); default: that of :attr:`points`
+        (:func:`symmetry_order`). The goal poses a run may end at."""
+        return symmetry_order(self.points)
+
+    def for_camera(self, intrinsics: Intrinsics, depth: float) -> Target:
+        """The target bound to the camera that will see it from about ``depth`` [m] (the
+        goal's); default: itself. A scene renders its free-flying views for it."""
+        return self
+
     def supersample(self, pixel: float) -> int:
         """How many times larger a renderer must draw this target for its measurement to
         resolve its finest printed detail, when one camera pixel covers ``pixel`` [m] of it
@@ -144,3 +160,25 @@ class Target(ABC):
         Raises:
             TargetLost: when the target is not found whole inside the frame.
         """
+
+
+def symmetry_order(points: npt.ArrayLike, max_order: int = 8, tol: float = 1e-9) -> int:
+    """Largest ``k <= max_order`` such that turning the planar target by ``2 pi / k`` about
+    its centroid maps it onto itself (1: no rotational symmetry).
+
+    Args:
+        points: ``(N, 2)`` target points or polygon vertices [m].
+        tol: Match tolerance relative to the target's size.
+    """
+    p = np.asarray(points, dtype=float)
+    c = p.mean(axis=0)
+    q = p - c
+    size = max(float(np.abs(q).max()), 1e-300)
+    for k in range(max_order, 1, -1):
+        a = 2.0 * math.pi / k
+        R = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+        turned = q @ R.T
+        d = np.linalg.norm(turned[:, None, :] - q[None, :, :], axis=-1)
+        if np.all(d.min(axis=1) < tol * size) and np.all(d.min(axis=0) < tol * size):
+            return k
+    return 1

@@ -137,6 +137,11 @@ class DenseTarget(Target):
         need = pixel / (1.25 * texel)
         return int(min(4, max(2, 2 ** int(np.ceil(np.log2(max(need, 1.0)))))))
 
+    def symmetry_order(self) -> int:
+        """That of the anchors for polygons and curves; 1 for an image (its corners are
+        symmetric, its content in general not)."""
+        return 1 if isinstance(self.shape, RasterTarget) else super().symmetry_order()
+
     def extent(self) -> tuple[np.ndarray, np.ndarray]:
         t = self.texture
         return t.lo.copy(), t.lo + t.size

@@ -10,7 +10,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.errors import expect
-from legvs.targets.base import Target
+from legvs.targets.base import Target, symmetry_order
 
 
 def desired_pose(target: Target, depth: float = 0.5) -> pin.SE3:
@@ -40,30 +40,8 @@ def offset_pose(
     return T * pin.SE3(np.eye(3), np.asarray(translation, dtype=float))
 
 
-def symmetry_order(points: npt.ArrayLike, max_order: int = 8, tol: float = 1e-9) -> int:
-    """Largest ``k <= max_order`` such that turning the planar target by ``2 pi / k`` about
-    its centroid maps it onto itself (1: no rotational symmetry).
-
-    Args:
-        points: ``(N, 2)`` target points or polygon vertices [m].
-        tol: Match tolerance relative to the target's size.
-    """
-    p = np.asarray(points, dtype=float)
-    c = p.mean(axis=0)
-    q = p - c
-    size = max(float(np.abs(q).max()), 1e-300)
-    for k in range(max_order, 1, -1):
-        a = 2.0 * math.pi / k
-        R = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
-        turned = q @ R.T
-        d = np.linalg.norm(turned[:, None, :] - q[None, :, :], axis=-1)
-        if np.all(d.min(axis=1) < tol * size) and np.all(d.min(axis=0) < tol * size):
-            return k
-    return 1
-
-
 def equivalent_goals(
-    T_wc_star: pin.SE3, points: npt.ArrayLike, T_wo: pin.SE3 | None = None
+    T_wc_star: pin.SE3, points: npt.ArrayLike, T_wo: pin.SE3 | None = None, k: int | None = None
 ) -> np.ndarray:
     """Goal poses that see the same image as ``T_wc_star``: ``(k, 4, 4)``, the first one
     ``T_wc_star`` itself.
@@ -76,9 +54,11 @@ def equivalent_goals(
         T_wc_star: The desired camera pose in the world.
         points: ``(N, 2)`` target points on the plane ``z_o = 0`` of the target frame [m].
         T_wo: Target frame in the world (default: the world frame).
+        k: The target's symmetry order (default: that of ``points``;
+            :meth:`legvs.targets.base.Target.symmetry_order`).
     """
     p = np.asarray(points, dtype=float)
-    k = symmetry_order(p)
+    k = symmetry_order(p) if k is None else k
     c = np.r_[p.mean(axis=0), 0.0]
     T_wo = pin.SE3.Identity() if T_wo is None else T_wo
     goals = []

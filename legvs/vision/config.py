@@ -27,6 +27,9 @@ class VisionConfig:
             (grey level, in the dot and a ring around it): sub-pixel where the frame is
             anti-aliased (printed dots, supersampled renders, real cameras); or ``binary``,
             the mean of the thresholded pixels' centres (the same on aliased geometry).
+        lighting: ``(gain, offset)`` applied to the grey levels of every frame of a run but
+            not of the goal's: ``g' = gain g + offset`` [grey levels], a lighting change
+            between the goal image and the run (simulation; scenes).
     """
 
     threshold: float | str = 128.0
@@ -34,6 +37,7 @@ class VisionConfig:
     frame_noise: float = 0.0
     centroid_noise_px: float = 0.0
     centroid: str = "weighted"
+    lighting: tuple[float, float] = (1.0, 0.0)
 
     def __post_init__(self) -> None:
         if isinstance(self.threshold, str):
@@ -52,6 +56,12 @@ class VisionConfig:
             "noise.frame_sigma",
             "a standard deviation >= 0",
             self.frame_noise,
+        )
+        expect(
+            len(self.lighting) == 2 and self.lighting[0] > 0,
+            "noise.lighting",
+            "[gain, offset] with a positive gain",
+            self.lighting,
         )
         expect(
             self.centroid_noise_px >= 0,

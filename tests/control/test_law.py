@@ -65,3 +65,17 @@ def test_saturation_keeps_direction():
 def test_invalid_law(kwargs, match):
     with pytest.raises(InputError, match=match):
         ServoLaw(**kwargs)
+
+
+def test_levenberg_marquardt_scales_the_diagonal_of_the_hessian(rng):
+    """``v = -lambda (H + mu diag(H))^-1 L^T e``, ``H = L^T L`` (Collewet & Marchand 2011);
+    ``mu = 0`` is least squares."""
+    L = rng.normal(size=(40, 6)) * np.array([1, 2, 3, 0.5, 0.2, 4])
+    e = rng.normal(size=40)
+    H = L.T @ L
+    lm = "levenberg-marquardt"
+    law = ServoLaw(gain=0.7, interaction="current", pseudo_inverse=lm, damping=0.3)
+    v = servo(e, L, L, law).v_c
+    np.testing.assert_allclose(v, -0.7 * np.linalg.solve(H + 0.3 * np.diag(np.diag(H)), L.T @ e))
+    ls = ServoLaw(gain=0.7, interaction="current", pseudo_inverse=lm)
+    np.testing.assert_allclose(servo(e, L, L, ls).v_c, -0.7 * np.linalg.lstsq(L, e, rcond=None)[0])

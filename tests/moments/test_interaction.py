@@ -106,4 +106,66 @@ def test_theta4_interaction_on_the_square(kind, rng):
 
 
 def test_every_registered_set_is_checked():
-    assert {name for name, _ in CASES} == set(FEATURE_SETS)
+    assert {name for name, _ in CASES + SCENE_CASES} == set(FEATURE_SETS)
+
+
+#: Sets on a scene's weighted photometric moments and frame (rendered by warping a poster).
+SCENE_CASES = [
+    ("legendre", {}),
+    ("geometric", {"invariants": "pxpy"}),
+    ("legendre-redundant", {}),
+    ("tchebichef", {"order": 4}),
+    ("photometric", {}),
+]
+
+
+@pytest.mark.parametrize("name,options", SCENE_CASES)
+def test_scene_feature_interaction_matrices(name, options, rng):
+    """``L_s`` on a scene against finite differences of the features of rendered frames
+    (3 x 3 samples per pixel, steps of 2 mm / 2 mrad, 0.3 mm / 0.3 mrad for pixels) at tilted
+    poses. Moment sets: each
+    feature's row within 2 % of its largest entry (the pixel sums' discretization, amplified
+    by the feature formulas); photometric: the pixel features' matrix within 3 % (Frobenius;
+    the image gradient is a 3 x 3 Sobel filter of the frame, 1.4 % measured)."""
+    import dataclasses
+
+    from helpers import smooth_poster
+
+    from legvs.camera.intrinsics import Intrinsics
+    from legvs.core.geometry import plane_parameters
+    from legvs.moments.planar import plane_homography
+    from legvs.targets.scene import SceneTarget
+    from legvs.vision.config import VisionConfig
+
+    intr = Intrinsics.from_fovy(320, 240, 60.0)
+    sc = dataclasses.replace(SceneTarget.of(smooth_poster(rng)), subsamples=3).for_camera(intr, 0.5)
+    fs = make_feature_set(name, options)
+    order = fs.moment_order()
+
+    def seen(T_oc):
+        T_co = T_oc.inverse()
+        frame = sc.render(plane_homography(T_co))
+        return sc.measure(frame, intr, order, VisionConfig()).moments, plane_parameters(T_co)
+
+    T_star = pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.5]))
+    m_star, plane_star = seen(T_star)
+    bound = fs.bind(m_star, 1.0 / plane_star[2])
+    for _ in range(2):
+        R = pin.rpy.rpyToMatrix(*np.radians(rng.uniform(-15, 15, 3)))
+        T = pin.SE3(R, np.r_[rng.uniform(-0.04, 0.04, 2), 0.0] - R[:, 2] * rng.uniform(0.45, 0.55))
+        fv = bound.evaluate(*seen(T))
+        ang = np.asarray(fv.angles)
+
+        def value(Tm, fv=fv, ang=ang):
+            d = bound.evaluate(*seen(Tm)).s - fv.s
+            d[ang] = wrap_angle(d[ang])
+            return fv.s + d
+
+        # pixels: a step of 0.1 pixel (intensities are not linear over a pixel)
+        L_fd = fd_jacobian(value, T, h=3e-4 if name == "photometric" else 2e-3)
+        if name == "photometric":
+            rel = np.linalg.norm(fv.L - L_fd) / np.linalg.norm(L_fd)
+            assert rel < 0.03, rel
+        else:
+            err = np.abs(fv.L - L_fd).max(axis=1) / np.abs(L_fd).max(axis=1)
+            assert err.max() < 2e-2, (name, err)

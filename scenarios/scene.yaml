@@ -1,0 +1,21 @@
+# A textured scene larger than the view: images/poster.png (drawn by scripts/draw_targets.py)
+# printed 1.2 m x 0.9 m, seen from 0.5 m by a UR5 eye-in-hand camera (640x480) in MuJoCo, the poster drawn as
+# a texture, rendered 2x and area-averaged. Weighted photometric moments:
+# the border weight brings content entering or leaving the view to zero. The start is that of
+# the reference library's photometric example relative to its goal: 0.2 m farther along the
+# optical axis, turned 15, -5, 20 degrees.
+description: textured scene (poster 1.2 x 0.9 m), UR5 eye-in-hand, weighted photometric moments
+backend: mujoco
+target:
+  shape: image
+  kind: scene
+  image: images/poster.png
+  width: 1.2
+start:
+  translation: [0.0, 0.0, -0.2]
+  rpy_deg: [15.0, -5.0, 20.0]
+features:
+  set: legendre
+control:
+  gain: 0.5
+  max_iterations: 1500

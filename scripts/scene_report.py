@@ -1,0 +1,234 @@
+"""The "Textured scenes" section of reports/RESULTS.md: every set on a poster larger than the view.
+
+    python scripts/scene_report.py [--runs 100] [--arm-runs 20] [--noise-runs 30] [--grid 7]
+                                   [--seed 2015] [--workers 2] [--quick] [--no-docs]
+
+On the poster of ``scenarios/sim_scene.yaml`` / ``scene.yaml`` (1.2 x 0.9 m seen from 0.5 m),
+for the weighted-moment sets (``legendre``, ``geometric``, ``legendre-redundant``), the
+discrete orthogonal moments (``tchebichef``) and direct photometric servoing
+(``photometric``):
+
+1. ``legvs sweep`` from ``--runs`` uniform random starts about the goal in the issue's two
+   boxes, +-(0.05, 0.05, 0.1) m x +-(10, 10, 20) deg and +-(0.12, 0.12, 0.2) m x
+   +-(20, 20, 40) deg, on the free-flying camera (320x240, the poster warped through the
+   plane's homography), and ``photometric`` with the Levenberg-Marquardt law (mu 0.01,
+   ``L^`` current) in the first box;
+2. ``--arm-runs`` starts of the first box on the UR5 in MuJoCo (640x480);
+3. ``--noise-runs`` starts of the first box with grey-level noise (sigma 2 and 5 grey levels)
+   and with a lighting change between the goal and the run (gain 1.2, offset -10);
+4. ``legvs basin`` maps (slices tx:pitch and tz:yaw, ``--grid`` cells a side, +-2 x the
+   first box) of ``legendre`` and ``tchebichef`` against ``photometric``.
+
+A run reaches the goal pose when it ends within 5 mm / 0.5 deg of it (the sweep's rule,
+whatever its status); rates carry their 95 % Wilson interval. Median and
+p95 final errors are over the converged runs. Every number of the section is printed by
+this script in the same run; rerunning it resumes the sweeps (their CSV tables).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from legvs.core.stats import wilson_interval
+from legvs.runs import basin, sweep
+from legvs.scenario.spec import load
+
+ROOT = Path(__file__).resolve().parents[1]
+BOXES = {
+    "narrow": ((0.05, 0.05, 0.1), (10.0, 10.0, 20.0)),
+    "wide": ((0.12, 0.12, 0.2), (20.0, 20.0, 40.0)),
+}
+SETS = ("legendre", "geometric", "legendre-redundant", "tchebichef", "photometric")
+LM = ["control.pseudo_inverse=levenberg-marquardt", "control.damping=0.01",
+      "control.interaction=current"]  # fmt: skip
+START, END = "<!-- scenes:start -->", "<!-- scenes:end -->"
+
+
+def scenario(name: str, box: str, extra: list[str]) -> object:
+    tr, rr = BOXES[box]
+    return load(
+        ROOT / "scenarios" / name,
+        [
+            "start.translation=[0.0, 0.0, 0.0]",
+            "start.rpy_deg=[0.0, 0.0, 0.0]",
+            f"sweep.translation_range={list(tr)}",
+            f"sweep.rotation_range_deg={list(rr)}",
+            "output.plots=false",
+            *extra,
+        ],
+    )
+
+
+def row(label: str, rows: list[dict], arm: bool = False) -> str:
+    """``| set | runs | rate [CI] | median / p95 mm | median / p95 deg | statuses |``."""
+    n = len(rows)
+    ok = [r for r in rows if r["converged"] in (True, "True", "true", 1)]
+    lo, hi = wilson_interval(len(ok), n) if n else (0.0, 0.0)
+    st: dict[str, int] = {}
+    for r in rows:
+        st[r["status"]] = st.get(r["status"], 0) + 1
+    if ok:
+        t = np.array([float(r["final_translation_error_m"]) for r in ok]) * 1e3
+        a = np.array([float(r["final_rotation_error_deg"]) for r in ok])
+        err = f"{np.median(t):.3g} / {np.percentile(t, 95):.3g} | "
+        err += f"{np.median(a):.3g} / {np.percentile(a, 95):.3g}"
+    else:
+        err = "- | -"
+    rate = f"{100 * len(ok) / n:.0f} % [{100 * lo:.0f}-{100 * hi:.0f}]" if n else "-"
+    extra = ""
+    if arm and ok:
+        t = np.array([float(r["final_translation_error_m"]) for r in ok])
+        a = np.array([float(r["final_rotation_error_deg"]) for r in ok])
+        extra = f" | {int(np.sum((t < 5e-4) & (a < 0.05)))} of {n}"
+    statuses = ", ".join(f"{k} {v}" for k, v in sorted(st.items()))
+    return f"| {label} | {n} | {rate} | {err}{extra} | {statuses} |"
+
+
+HEAD = "| set | runs | reach the goal pose | final mm (median / p95) | final deg (median / p95) |"
+
+
+def table(arm: bool = False) -> list[str]:
+    if arm:
+        return [HEAD + " within 0.5 mm / 0.05 deg | statuses |", "|---|---|---|---|---|---|---|"]
+    return [HEAD + " statuses |", "|---|---|---|---|---|---|"]
+
+
+def run(sc: object, out: Path, runs: int, feats: list[str], seed: int, workers: int) -> list:
+    rows = sweep.run_sweep(sc, out, runs, feats, (0.0,), seed, workers)
+    print(f"{out.name}: {len(rows)} rows")
+    return rows
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--runs", type=int, default=100)
+    ap.add_argument("--arm-runs", type=int, default=20)
+    ap.add_argument("--noise-runs", type=int, default=30)
+    ap.add_argument("--grid", type=int, default=7)
+    ap.add_argument("--seed", type=int, default=2015)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--quick", action="store_true", help="10 runs, 4 arm runs, grid 3")
+    ap.add_argument("--out", default=str(ROOT / "runs" / "scene-report"))
+    ap.add_argument("--no-docs", action="store_true", help="do not touch reports/")
+    ap.add_argument("--skip", default="", help="comma-separated parts to skip: ff,arm,noise,basin")
+    args = ap.parse_args()
+    if args.quick:
+        args.runs, args.arm_runs, args.noise_runs, args.grid = 10, 4, 4, 3
+    skip = set(filter(None, args.skip.split(",")))
+    out = Path(args.out)
+    t0 = time.perf_counter()
+    feats = list(SETS)
+    md = [
+        START,
+        "## Textured scenes (a poster larger than the view)",
+        "",
+        f"Generated by `python scripts/scene_report.py --runs {args.runs} --arm-runs "
+        f"{args.arm_runs} --noise-runs {args.noise_runs} --grid {args.grid} --seed "
+        f"{args.seed}` in {{elapsed}} s on a 2-core CPU; every number below was printed by "
+        "that run. The poster `scenarios/images/poster.png` printed 1.2 x 0.9 m, the goal "
+        "0.5 m in front of its centre; starts uniform in a box about the goal; gain 0.5, "
+        "`L^` mean (unless said), stop at `|s - s*| < 1e-6` (or the measured floor, "
+        "`control.floor_factor`) or 1,500 iterations. Weighted moments: `target.weight` band "
+        "0.75, inset 2 px. *Reach the goal pose*: the run ends within 5 mm / 0.5 deg of it "
+        "(the sweep's rule), with its 95 % Wilson interval; final errors over those runs. "
+        "Method and derivations: docs/scenes.md, docs/derivations.md section 7.",
+        "",
+    ]
+    if "ff" not in skip:
+        for box, (tr, rr) in BOXES.items():
+            rows = run(scenario("sim_scene.yaml", box, []), out / f"ff-{box}", args.runs,
+                       feats, args.seed, args.workers)  # fmt: skip
+            lines = table()
+            for f in feats:
+                lines.append(row(f, [r for r in rows if r["features"] == f]))
+            if box == "narrow":
+                lm = run(scenario("sim_scene.yaml", box, LM), out / "ff-narrow-lm", args.runs,
+                         ["photometric"], args.seed, args.workers)  # fmt: skip
+                lines.append(row("photometric, Levenberg-Marquardt (mu 0.01, L^ current)", lm))
+            md += [f"### Free-flying camera (320x240), box {box}: +-{tr} m, +-{rr} deg", ""]
+            md += [*lines, ""]
+            print("\n".join(lines))
+    if "arm" not in skip:
+        tr, rr = BOXES["narrow"]
+        rows = run(scenario("scene.yaml", "narrow", []), out / "arm-narrow", args.arm_runs,
+                   feats, args.seed, args.workers)  # fmt: skip
+        lines = table(arm=True)
+        for f in feats:
+            lines.append(row(f, [r for r in rows if r["features"] == f], arm=True))
+        md += [f"### UR5 in MuJoCo (640x480), box narrow: +-{tr} m, +-{rr} deg", ""]
+        md += [*lines, ""]
+        print("\n".join(lines))
+    if "noise" not in skip:
+        lines = [
+            "| set | condition | runs | reach the goal pose | final mm (median / p95) | "
+            "final deg (median / p95) | statuses |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        noise_sets = ["legendre", "tchebichef", "photometric"]
+        for label, extra in (
+            ("grey noise sigma 2", ["noise.frame_sigma=2.0"]),
+            ("grey noise sigma 5", ["noise.frame_sigma=5.0"]),
+            ("lighting gain 1.2, offset -10", ["noise.lighting=[1.2, -10.0]"]),
+        ):
+            name = label.split(",")[0].replace(" ", "-")
+            rows = run(scenario("sim_scene.yaml", "narrow", extra), out / f"ff-{name}",
+                       args.noise_runs, noise_sets, args.seed, args.workers)  # fmt: skip
+            for f in noise_sets:
+                r = row(f, [x for x in rows if x["features"] == f])
+                lines.append(r.replace(f"| {f} |", f"| {f} | {label} |", 1))
+        md += ["### Grey-level noise and a lighting change (free-flying, box narrow)", ""]
+        md += [*lines, ""]
+        print("\n".join(lines))
+    if "basin" not in skip:
+        sc = scenario("sim_scene.yaml", "narrow", [])
+        plan = basin.BasinPlan(("tx:pitch", "tz:yaw"), args.grid, 0, 0, 2.0)
+        bsets = ["legendre", "tchebichef", "photometric"]
+        d = out / "basin"
+        rows = basin.run_basin(sc, d, bsets, plan, args.workers)
+        s = basin.summarize(rows, basin.cells(sc, plan), bsets, plan)
+        md += [
+            "### Basin maps (free-flying)",
+            "",
+            f"Slices tx:pitch and tz:yaw over +-2 x the narrow box, {args.grid} x {args.grid} "
+            "cells (the four other offsets 0):",
+            "",
+            basin.summary_markdown(s),
+            "",
+        ]
+        figs = sorted(d.glob("basin-*.png"))
+        md.append("Figures: " + ", ".join(f"`figures/scene-{p.name}`" for p in figs) + ".")
+        md.append("")
+        print(basin.summary_markdown(s))
+        if not args.no_docs:
+            for p in figs:
+                shutil.copy(p, ROOT / "reports" / "figures" / f"scene-{p.name}")
+            dd = ROOT / "reports" / "results-data" / "scene-basin"
+            dd.mkdir(parents=True, exist_ok=True)
+            for name in ("summary.md", "summary.json"):
+                if (d / name).exists():
+                    shutil.copy(d / name, dd / name)
+    elapsed = time.perf_counter() - t0
+    text = "\n".join(md).replace("{elapsed}", f"{elapsed:.0f}") + "\n" + END
+    print(f"elapsed {elapsed:.0f} s")
+    (out / "section.md").parent.mkdir(parents=True, exist_ok=True)
+    (out / "section.md").write_text(text + "\n")
+    (out / "meta.json").write_text(json.dumps({"elapsed_s": elapsed, "args": vars(args)}))
+    if not args.no_docs:
+        doc = ROOT / "reports" / "RESULTS.md"
+        old = doc.read_text()
+        if START in old:
+            head, rest = old.split(START, 1)
+            doc.write_text(head + text + rest.split(END, 1)[1])
+        else:
+            doc.write_text(old.rstrip("\n") + "\n\n" + text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

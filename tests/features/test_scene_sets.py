@@ -1,0 +1,71 @@
+"""The sets that read a scene: the photometric pixels and the Tchebichef moments."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from helpers import smooth_poster
+
+from legvs.camera.intrinsics import Intrinsics
+from legvs.errors import InputError
+from legvs.features import make_feature_set
+from legvs.features.photometric import MAX_PIXELS
+from legvs.features.tchebichef import normalized_basis, tchebichef_basis
+from legvs.moments import polygon_moments
+from legvs.moments.planar import plane_homography
+from legvs.targets import SceneTarget
+from legvs.vision.config import VisionConfig
+
+INTR = Intrinsics.from_fovy(320, 240, 60.0)
+
+
+@pytest.fixture
+def goal(rng):
+    sc = SceneTarget.of(smooth_poster(rng)).for_camera(INTR, 0.5)
+    frame = sc.render(plane_homography(pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.5]))))
+    return sc.measure(frame, INTR, 6, VisionConfig()).moments
+
+
+def test_photometric_keeps_a_pixel_grid_inside_the_border(goal):
+    fs = make_feature_set("photometric").bind(goal, 0.5)
+    rows, cols = fs.grid
+    assert len(rows) * len(cols) <= MAX_PIXELS
+    assert min(rows) >= 8 and max(rows) < 240 - 8 and min(cols) >= 8 and max(cols) < 320 - 8
+    fv = fs.evaluate(goal, (0.0, 0.0, 2.0))
+    assert fv.s.shape == (len(rows) * len(cols),) and fv.L.shape == (len(fv.s), 6)
+    full = make_feature_set("photometric", {"stride": 1, "border": 10}).bind(goal, 0.5)
+    assert len(full.names()) == 220 * 300
+
+
+def test_the_scene_sets_refuse_plain_moments():
+    square = polygon_moments(np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]), 6)
+    for name in ("photometric", "tchebichef"):
+        with pytest.raises(InputError, match="scene"):
+            make_feature_set(name).bind(square, 0.5)
+
+
+def test_tchebichef_polynomials_are_orthonormal_on_the_grid():
+    N, n = 37, 6
+    C = tchebichef_basis(N, n)
+    t = (2.0 * np.arange(N) - N + 1) / N
+    T = (t[:, None] ** np.arange(n + 1)) @ C.T  # T[u, p] = t_p(u)
+    np.testing.assert_allclose(T.T @ T, np.eye(n + 1), atol=1e-10)
+    # the same polynomials in the normalized coordinate of a camera
+    B = normalized_basis(N, n, 50.0, 18.0)
+    x = (np.arange(N) - 18.0) / 50.0
+    np.testing.assert_allclose((x[:, None] ** np.arange(n + 1)) @ B.T, T, atol=1e-9)
+
+
+def test_tchebichef_is_one_at_the_goal_and_lists_its_moments(goal):
+    fs = make_feature_set("tchebichef", {"order": 2}).bind(goal, 0.5)
+    assert fs.names() == ("T00", "T10", "T01", "T20", "T11", "T02")
+    fv = fs.evaluate(goal, (0.0, 0.0, 2.0))
+    assert fv.s[0] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("bad", [{"order": 0}, {"order": 9}, {"gradient": "canny"}])
+def test_bad_options_are_refused(bad):
+    name = "tchebichef" if "order" in bad else "photometric"
+    with pytest.raises(InputError, match="options"):
+        make_feature_set(name, bad)
