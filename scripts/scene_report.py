@@ -1,6 +1,6 @@
 """The "Textured scenes" section of reports/RESULTS.md: every set on a poster larger than the view.
 
-    python scripts/scene_report.py [--runs 100] [--arm-runs 20] [--noise-runs 30] [--grid 7]
+    python scripts/scene_report.py [--runs 100] [--arm-runs 20] [--noise-runs 20] [--grid 5]
                                    [--seed 2015] [--workers 2] [--quick] [--no-docs]
 
 On the poster of ``scenarios/sim_scene.yaml`` / ``scene.yaml`` (1.2 x 0.9 m seen from 0.5 m),
@@ -12,7 +12,7 @@ discrete orthogonal moments (``tchebichef``) and direct photometric servoing
    boxes, +-(0.05, 0.05, 0.1) m x +-(10, 10, 20) deg and +-(0.12, 0.12, 0.2) m x
    +-(20, 20, 40) deg, on the free-flying camera (320x240, the poster warped through the
    plane's homography), and ``photometric`` with the Levenberg-Marquardt law (mu 0.01,
-   ``L^`` current) in the first box;
+   ``L^`` current) from ``--noise-runs`` starts of the first box;
 2. ``--arm-runs`` starts of the first box on the UR5 in MuJoCo (640x480);
 3. ``--noise-runs`` starts of the first box with grey-level noise (sigma 2 and 5 grey levels)
    and with a lighting change between the goal and the run (gain 1.2, offset -10);
@@ -48,6 +48,8 @@ SETS = ("legendre", "geometric", "legendre-redundant", "tchebichef", "photometri
 LM = ["control.pseudo_inverse=levenberg-marquardt", "control.damping=0.01",
       "control.interaction=current"]  # fmt: skip
 START, END = "<!-- scenes:start -->", "<!-- scenes:end -->"
+#: Iterations of every run (33 s simulated at 30 Hz; runs that reach the goal take 400-700).
+MAX_ITERATIONS = 1000
 
 
 def scenario(name: str, box: str, extra: list[str]) -> object:
@@ -60,6 +62,7 @@ def scenario(name: str, box: str, extra: list[str]) -> object:
             f"sweep.translation_range={list(tr)}",
             f"sweep.rotation_range_deg={list(rr)}",
             "output.plots=false",
+            f"control.max_iterations={MAX_ITERATIONS}",
             *extra,
         ],
     )
@@ -109,8 +112,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=100)
     ap.add_argument("--arm-runs", type=int, default=20)
-    ap.add_argument("--noise-runs", type=int, default=30)
-    ap.add_argument("--grid", type=int, default=7)
+    ap.add_argument("--noise-runs", type=int, default=20)
+    ap.add_argument("--grid", type=int, default=5)
     ap.add_argument("--seed", type=int, default=2015)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="10 runs, 4 arm runs, grid 3")
@@ -134,7 +137,7 @@ def main() -> int:
         "that run. The poster `scenarios/images/poster.png` printed 1.2 x 0.9 m, the goal "
         "0.5 m in front of its centre; starts uniform in a box about the goal; gain 0.5, "
         "`L^` mean (unless said), stop at `|s - s*| < 1e-6` (or the measured floor, "
-        "`control.floor_factor`) or 1,500 iterations. Weighted moments: `target.weight` band "
+        "`control.floor_factor`) or 1,000 iterations. Weighted moments: `target.weight` band "
         "0.75, inset 2 px. *Reach the goal pose*: the run ends within 5 mm / 0.5 deg of it "
         "(the sweep's rule), with its 95 % Wilson interval; final errors over those runs. "
         "Method and derivations: docs/scenes.md, docs/derivations.md section 7.",
@@ -148,8 +151,8 @@ def main() -> int:
             for f in feats:
                 lines.append(row(f, [r for r in rows if r["features"] == f]))
             if box == "narrow":
-                lm = run(scenario("sim_scene.yaml", box, LM), out / "ff-narrow-lm", args.runs,
-                         ["photometric"], args.seed, args.workers)  # fmt: skip
+                lm = run(scenario("sim_scene.yaml", box, LM), out / "ff-narrow-lm",
+                         args.noise_runs, ["photometric"], args.seed, args.workers)  # fmt: skip
                 lines.append(row("photometric, Levenberg-Marquardt (mu 0.01, L^ current)", lm))
             md += [f"### Free-flying camera (320x240), box {box}: +-{tr} m, +-{rr} deg", ""]
             md += [*lines, ""]
@@ -187,7 +190,7 @@ def main() -> int:
         print("\n".join(lines))
     if "basin" not in skip:
         sc = scenario("sim_scene.yaml", "narrow", [])
-        plan = basin.BasinPlan(("tx:pitch", "tz:yaw"), args.grid, 0, 0, 2.0)
+        plan = basin.BasinPlan(("tx:pitch", "tz:yaw"), args.grid, 0, 1, 2.0)
         bsets = ["legendre", "tchebichef", "photometric"]
         d = out / "basin"
         rows = basin.run_basin(sc, d, bsets, plan, args.workers)
