@@ -28,23 +28,33 @@ from legvs.features.base import FeatureSet, FeatureValue, bound_state
 from legvs.moments.geometric import Moments
 from legvs.moments.photometric import PhotometricMoments
 
-GRADIENTS: tuple[str, ...] = ("sobel", "central")
+GRADIENTS: tuple[str, ...] = ("sobel", "central", "7tap")
+#: Taps of the 7-tap derivative filter (the reference C++ library's ``derivativeFilterX``):
+#: ``(2047 (I[+1] - I[-1]) + 913 (I[+2] - I[-2]) + 112 (I[+3] - I[-3])) / 8418``, exact on
+#: a ramp (``8418 = 2 (2047 + 2 x 913 + 3 x 112)``).
+TAPS_7 = (2047.0 / 8418.0, 913.0 / 8418.0, 112.0 / 8418.0)
 #: Most pixels the automatic stride keeps.
 MAX_PIXELS = 2500
 
 
 def image_gradient(D: np.ndarray, how: str) -> tuple[np.ndarray, np.ndarray]:
-    """``(dD/du, dD/dv)`` [per pixel]: the 3x3 Sobel filter divided by 8, or central
-    differences (zero on the outer ring)."""
+    """``(dD/du, dD/dv)`` [per pixel]: the 3x3 Sobel filter divided by 8, central
+    differences, or the 7-tap derivative (:data:`TAPS_7`); zero where a filter leaves the
+    image."""
     if how == "sobel":
         import cv2
 
-        return cv2.Sobel(D, cv2.CV_64F, 1, 0, ksize=3) / 8.0, cv2.Sobel(
-            D, cv2.CV_64F, 0, 1, ksize=3
-        ) / 8.0
+        gu = cv2.Sobel(D, cv2.CV_64F, 1, 0, ksize=3) / 8.0
+        return gu, cv2.Sobel(D, cv2.CV_64F, 0, 1, ksize=3) / 8.0
     gu, gv = np.zeros_like(D), np.zeros_like(D)
-    gu[:, 1:-1] = 0.5 * (D[:, 2:] - D[:, :-2])
-    gv[1:-1] = 0.5 * (D[2:] - D[:-2])
+    if how == "central":
+        gu[:, 1:-1] = 0.5 * (D[:, 2:] - D[:, :-2])
+        gv[1:-1] = 0.5 * (D[2:] - D[:-2])
+        return gu, gv
+    H, W = D.shape
+    for k, a in enumerate(TAPS_7, start=1):
+        gu[:, 3 : W - 3] += a * (D[:, 3 + k : W - 3 + k] - D[:, 3 - k : W - 3 - k])
+        gv[3 : H - 3] += a * (D[3 + k : H - 3 + k] - D[3 - k : H - 3 - k])
     return gu, gv
 
 
@@ -53,7 +63,9 @@ class PhotometricFeatures(FeatureSet):
     """Pixel intensities on a grid (Collewet & Marchand 2011).
 
     Attributes:
-        gradient: ``sobel`` (3x3, the reference library's choice) or ``central`` differences.
+        gradient: ``sobel`` (3x3), ``central`` differences, or ``7tap``, the reference C++
+            library's derivative filter (with ``stride: 1``, ``border: 10`` this set is its
+            luminance feature: ``tests/features/test_scene_sets.py``).
         stride: Keep every ``stride``-th pixel along rows and columns; 0 picks the smallest
             stride that keeps at most 2500 pixels.
         border: Pixels left out along the image border [pixel] (the gradient's support, and

@@ -69,3 +69,28 @@ def test_bad_options_are_refused(bad):
     name = "tchebichef" if "order" in bad else "photometric"
     with pytest.raises(InputError, match="options"):
         make_feature_set(name, bad)
+
+
+def test_photometric_matches_the_reference_librarys_luminance_feature():
+    """``tests/data/visp_luminance.json``: ``vpFeatureLuminance`` of ViSP 3.5.0 on an 80x60
+    image (px 100, py 110, u0 39.5, v0 29.5, Z 0.7; its border of 10 pixels, its 7-tap
+    derivative). Its ``s`` is the grey level ``g``, ours the darkness ``1 - g/255``: the
+    same features up to that map, so ``L_ours = -L_visp / 255``."""
+    import json
+    from pathlib import Path
+
+    from legvs.moments.photometric import BorderWeight, weighted_moments
+
+    ref = json.loads((Path(__file__).parents[1] / "data" / "visp_luminance.json").read_text())
+    g = np.array(ref["image"], dtype=float)
+    H, W = g.shape
+    intr = Intrinsics(ref["px"], ref["py"], ref["u0"], ref["v0"], W, H)
+    m = weighted_moments(1.0 - g / 255.0, intr, 1, BorderWeight())
+    fs = make_feature_set("photometric", {"gradient": "7tap", "stride": 1, "border": ref["border"]})
+    fs = fs.bind(m, ref["Z"])
+    rows, cols = fs.grid
+    assert [[r, c] for r in rows for c in cols] == ref["pixels"]
+    fv = fs.evaluate(m, (0.0, 0.0, 1.0 / ref["Z"]))
+    np.testing.assert_allclose(1.0 - np.array(ref["s"]) / 255.0, fv.s, atol=1e-15)
+    L = -np.array(ref["L"]) / 255.0
+    assert np.abs(fv.L - L).max() <= 1e-9 * np.abs(L).max()  # the fixture's 10 digits

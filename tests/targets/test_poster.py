@@ -48,7 +48,8 @@ def test_the_view_moves_continuously_under_sub_pixel_motion(rng):
     stay at the level of a linear interpolation's (no fixed-point sub-texel grid)."""
     poster = smooth_poster(rng)
     step = 0.5 / INTR.px * 0.02  # 0.02 pixel at 0.5 m
-    m = np.array([warp(poster, fronto(dx=k * step), INTR, 2, 0)[:, 40:120].sum() for k in range(12)])  # fmt: skip
+    frames = [warp(poster, fronto(dx=k * step), INTR, 2, 0) for k in range(12)]
+    m = np.array([f[:, 40:120].sum() for f in frames])
     first = np.diff(m)
     assert np.all(np.abs(np.diff(first)) < 0.05 * np.abs(first).mean())
 
