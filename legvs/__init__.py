@@ -38,6 +38,7 @@ if TYPE_CHECKING:  # the same names, for type checkers and IDEs (imported lazily
         points_moments,
         polygon_moments,
     )
+    from legvs.moments.photometric import BorderWeight, weighted_moments
     from legvs.real.servo import Servo
     from legvs.robot.assets import robot_description
     from legvs.runs.experiment import execute, prepare
@@ -54,6 +55,7 @@ if TYPE_CHECKING:  # the same names, for type checkers and IDEs (imported lazily
         TARGET_KINDS,
         PointsTarget,
         RegionTarget,
+        SceneTarget,
         Target,
         desired_pose,
         make_target,
@@ -70,6 +72,7 @@ __all__ = [
     "T_WO_DEFAULT",
     "AdaptiveGain",
     "Backend",
+    "BorderWeight",
     "Calibration",
     "CameraModel",
     "DegenerateError",
@@ -85,6 +88,7 @@ __all__ = [
     "RegionTarget",
     "RunConfig",
     "Scenario",
+    "SceneTarget",
     "Servo",
     "ServoLaw",
     "ServoStep",
@@ -114,6 +118,7 @@ __all__ = [
     "simulate_kinematic",
     "teach",
     "use_gl",
+    "weighted_moments",
 ]
 
 _EXPORTS: dict[str, str] = {
@@ -121,6 +126,7 @@ _EXPORTS: dict[str, str] = {
     "Target": "legvs.targets",
     "PointsTarget": "legvs.targets",
     "RegionTarget": "legvs.targets",
+    "SceneTarget": "legvs.targets",
     "TARGET_KINDS": "legvs.targets",
     "make_target": "legvs.targets",
     "SQUARE": "legvs.targets",
@@ -134,6 +140,8 @@ _EXPORTS: dict[str, str] = {
     "image_moments": "legvs.moments",
     "moment_interaction": "legvs.moments",
     "legendre_from_geometric": "legvs.moments",
+    "BorderWeight": "legvs.moments.photometric",
+    "weighted_moments": "legvs.moments.photometric",
     "FeatureSet": "legvs.features",
     "FeatureValue": "legvs.features",
     "FEATURE_SETS": "legvs.features",

@@ -68,26 +68,31 @@ def scenario(name: str, box: str, extra: list[str]) -> object:
     )
 
 
+def ok(r: dict) -> bool:
+    """The run ended within the sweep's 5 mm / 0.5 deg of the goal."""
+    return r["converged"] in (True, "True", "true", 1)
+
+
 def row(label: str, rows: list[dict], arm: bool = False) -> str:
     """``| set | runs | rate [CI] | median / p95 mm | median / p95 deg | statuses |``."""
     n = len(rows)
-    ok = [r for r in rows if r["converged"] in (True, "True", "true", 1)]
-    lo, hi = wilson_interval(len(ok), n) if n else (0.0, 0.0)
+    good = [r for r in rows if ok(r)]
+    lo, hi = wilson_interval(len(good), n) if n else (0.0, 0.0)
     st: dict[str, int] = {}
     for r in rows:
         st[r["status"]] = st.get(r["status"], 0) + 1
-    if ok:
-        t = np.array([float(r["final_translation_error_m"]) for r in ok]) * 1e3
-        a = np.array([float(r["final_rotation_error_deg"]) for r in ok])
+    if good:
+        t = np.array([float(r["final_translation_error_m"]) for r in good]) * 1e3
+        a = np.array([float(r["final_rotation_error_deg"]) for r in good])
         err = f"{np.median(t):.3g} / {np.percentile(t, 95):.3g} | "
         err += f"{np.median(a):.3g} / {np.percentile(a, 95):.3g}"
     else:
         err = "- | -"
-    rate = f"{100 * len(ok) / n:.0f} % [{100 * lo:.0f}-{100 * hi:.0f}]" if n else "-"
+    rate = f"{100 * len(good) / n:.0f} % [{100 * lo:.0f}-{100 * hi:.0f}]" if n else "-"
     extra = ""
-    if arm and ok:
-        t = np.array([float(r["final_translation_error_m"]) for r in ok])
-        a = np.array([float(r["final_rotation_error_deg"]) for r in ok])
+    if arm and good:
+        t = np.array([float(r["final_translation_error_m"]) for r in good])
+        a = np.array([float(r["final_rotation_error_deg"]) for r in good])
         extra = f" | {int(np.sum((t < 5e-4) & (a < 0.05)))} of {n}"
     statuses = ", ".join(f"{k} {v}" for k, v in sorted(st.items()))
     return f"| {label} | {n} | {rate} | {err}{extra} | {statuses} |"
@@ -167,6 +172,33 @@ def main() -> int:
         md += [f"### UR5 in MuJoCo (640x480), box narrow: +-{tr} m, +-{rr} deg", ""]
         md += [*lines, ""]
         print("\n".join(lines))
+        # the same starts on the free-flying camera with the arm's camera (640x480)
+        ff = run(scenario("sim_scene.yaml", "narrow", ["camera.resolution=[640, 480]"]),
+                 out / "ff-narrow-640", args.arm_runs, feats, args.seed, args.workers)  # fmt: skip
+        agree = [
+            "| set | starts | same outcome (reach the goal or not) | same status | "
+            "largest final-pose gap where both reach the goal [mm] |",
+            "|---|---|---|---|---|",
+        ]
+        for f in feats:
+            a = {str(r["run"]): r for r in rows if r["features"] == f}
+            b = {str(r["run"]): r for r in ff if r["features"] == f}
+            keys = sorted(set(a) & set(b))
+            same = sum(ok(a[k]) == ok(b[k]) for k in keys)
+            status = sum(a[k]["status"] == b[k]["status"] for k in keys)
+            both = [k for k in keys if ok(a[k]) and ok(b[k])]
+            te = "final_translation_error_m"
+            gap = max((float(a[k][te]) + float(b[k][te]) for k in both), default=0.0)
+            agree.append(f"| {f} | {len(keys)} | {same} | {status} | {1e3 * gap:.3g} |")
+        md += [
+            "The same starts on the free-flying camera with the arm's 640x480 camera (one "
+            "truth from both simulators; the gap bounds the distance between the two final "
+            "poses by the sum of their distances to the goal):",
+            "",
+            *agree,
+            "",
+        ]
+        print("\n".join(agree))
     if "noise" not in skip:
         lines = [
             "| set | condition | runs | reach the goal pose | final mm (median / p95) | "

@@ -178,21 +178,24 @@ class SceneTarget(Target):
         Raises:
             TargetLost: no texture under the weight (the view left the poster).
         """
-        from legvs.vision.dense import area_downsample, grey_levels
-        from legvs.vision.segment import Detection
+        from legvs.vision.dense import area_downsample
+        from legvs.vision.segment import Detection, grey_frame
 
-        img = np.asarray(rgb)
-        g = grey_levels(img) if img.ndim == 3 or img.dtype == np.uint8 else img
+        g = grey_frame(rgb)  # 8-bit grey from RGB (or the grey frame as given)
         k = max(1, g.shape[1] // intrinsics.width)
-        g = area_downsample(np.asarray(g, dtype=np.float32), k)
+        if k > 1:
+            g = area_downsample(g.astype(np.float32), k)
         if lens is not None:
-            g = lens.undistort_image(g)
+            g = lens.undistort_image(g.astype(np.float32))
         if config.frame_noise > 0:
             rng = rng or np.random.default_rng(0)
             g = g + rng.normal(0.0, config.frame_noise, g.shape)
         gain, offset = config.lighting
-        # the darkness 1 - (gain g + offset) / 255, in one pass
-        D = (1.0 - offset / 255.0) - (gain / 255.0) * np.asarray(g, dtype=float)
+        # the darkness 1 - (gain g + offset) / 255, in one float32 pass (a frame's grey
+        # levels carry 8 bits; float32 keeps 24)
+        D = np.float32(1.0 - offset / 255.0) - np.float32(gain / 255.0) * g
+        if D.dtype != np.float32:
+            D = D.astype(np.float32)
         m = weighted_moments(D, intrinsics, max(order, 1), self.weight)
         w = self.weight.image(intrinsics.width, intrinsics.height)
         seen = D[::4, ::4][w[::4, ::4] > 0]  # a sparse grid is enough to see a uniform view

@@ -13,7 +13,7 @@ from legvs.runs import experiment
 from legvs.scenario import spec
 
 ROOT = Path(__file__).resolve().parents[2]
-DENSE = ("region", "region_hole", "curve", "image_region", "texture")
+DENSE = ("region", "region_hole", "curve", "image_region", "texture", "scene")
 #: A start from which the region of interest made the curve's measured features jump (xn
 #: 35 times its neighbours with ``vision.roi: true``; 5 times without).
 CURVE_PXPY = [
