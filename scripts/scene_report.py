@@ -5,8 +5,9 @@
 
 On the poster of ``scenarios/sim_scene.yaml`` / ``scene.yaml`` (1.2 x 0.9 m seen from 0.5 m),
 for the weighted-moment sets (``legendre``, ``geometric``, ``legendre-redundant``), the
-discrete orthogonal moments (``tchebichef``) and direct photometric servoing
-(``photometric``):
+discrete orthogonal moments (``tchebichef``, and its zero-mean unit-norm variant
+``tchebichef:normalize=true``, invariant to a gain and offset of the intensities) and direct
+photometric servoing (``photometric``):
 
 1. ``legvs sweep`` from ``--runs`` uniform random starts about the goal in the issue's two
    boxes, +-(0.05, 0.05, 0.1) m x +-(10, 10, 20) deg and +-(0.12, 0.12, 0.2) m x
@@ -44,7 +45,14 @@ BOXES = {
     "narrow": ((0.05, 0.05, 0.1), (10.0, 10.0, 20.0)),
     "wide": ((0.12, 0.12, 0.2), (20.0, 20.0, 40.0)),
 }
-SETS = ("legendre", "geometric", "legendre-redundant", "tchebichef", "photometric")
+SETS = (
+    "legendre",
+    "geometric",
+    "legendre-redundant",
+    "tchebichef",
+    "tchebichef:normalize=true",
+    "photometric",
+)
 LM = ["control.pseudo_inverse=levenberg-marquardt", "control.damping=0.01",
       "control.interaction=current"]  # fmt: skip
 START, END = "<!-- scenes:start -->", "<!-- scenes:end -->"
@@ -205,7 +213,13 @@ def main() -> int:
             "final deg (median / p95) | statuses |",
             "|---|---|---|---|---|---|---|",
         ]
-        noise_sets = ["legendre", "tchebichef", "photometric"]
+        noise_sets = [
+            "legendre",
+            "legendre-redundant",
+            "tchebichef",
+            "tchebichef:normalize=true",
+            "photometric",
+        ]
         for label, extra in (
             ("grey noise sigma 2", ["noise.frame_sigma=2.0"]),
             ("grey noise sigma 5", ["noise.frame_sigma=5.0"]),

@@ -14,6 +14,12 @@ variable, well conditioned). Each ``t_p`` is a polynomial of degree ``p`` in ``u
 so ``T = C_x m C_y^T`` is linear in the weighted geometric moments ``m`` of orders ``<= n``
 (:mod:`legvs.moments.photometric`), and ``L_T = C_x L_m C_y^T`` is exact. The features are
 ``T_pq / T_00*`` (a constant scale set at the goal).
+
+With ``normalize``, the moments of the frame's deviation from its weighted mean, scaled to
+unit norm: ``v = T - mu T^1`` (``p + q >= 1``), ``mu = T_00 / T^1_00`` the weighted mean
+intensity, ``T^1`` the moments of the weight alone (a constant frame: ``L = 0``), and
+``s = v / |v|``, ``L_s = (I - s s^T) L_v / |v|``. A lighting change ``I' = a I + b``
+(``a > 0``) gives ``v' = a v``, so ``s`` is exactly invariant to it.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from typing import ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from legvs.errors import InputError, expect
+from legvs.errors import DegenerateError, InputError, expect
 from legvs.features.base import FeatureSet, FeatureValue, bound_state
 from legvs.features.moment_jet import moment_jet
 from legvs.moments.geometric import Moments
@@ -64,6 +70,8 @@ class TchebichefFeatures(FeatureSet):
 
     Attributes:
         order: Highest total order ``n`` (``(n + 1)(n + 2) / 2`` features), 1..8.
+        normalize: Zero-mean, unit-norm moments (invariant to a gain and offset of the
+            intensities, module docstring); ``T_00`` is then left out.
         scale: ``T_00`` at the goal (set by :meth:`bind`).
         basis: ``(B_x, B_y)`` polynomial coefficients in normalized coordinates (set by
             :meth:`bind` from the desired frame's camera).
@@ -72,8 +80,12 @@ class TchebichefFeatures(FeatureSet):
     name: ClassVar[str] = "tchebichef"
     scene_only: ClassVar[bool] = True
     order: int = 3
+    normalize: bool = False
     scale: float = bound_state(1.0)
     basis: tuple[np.ndarray, np.ndarray] | None = dataclasses.field(
+        default=None, metadata={"bound": True}, compare=False
+    )
+    ones: np.ndarray | None = dataclasses.field(
         default=None, metadata={"bound": True}, compare=False
     )
 
@@ -87,7 +99,8 @@ class TchebichefFeatures(FeatureSet):
 
     def names(self) -> tuple[str, ...]:
         n = self.order
-        return tuple(f"T{p}{k - p}" for k in range(n + 1) for p in range(k, -1, -1))
+        names = tuple(f"T{p}{k - p}" for k in range(n + 1) for p in range(k, -1, -1))
+        return names[1:] if self.normalize else names
 
     def moment_order(self) -> int:
         return self.order + 1  # the jets of order n come from a table of order n + 1
@@ -96,7 +109,7 @@ class TchebichefFeatures(FeatureSet):
         return (False,) * len(self.names())
 
     def options(self) -> dict[str, object]:
-        return {"order": self.order}
+        return {"order": self.order, "normalize": self.normalize}
 
     def _features(self, m, dense, plane, a_star, z_star):  # type: ignore[no-untyped-def]
         raise InputError("feature set 'tchebichef': evaluated from a scene's moments")
@@ -130,12 +143,36 @@ class TchebichefFeatures(FeatureSet):
         T00 = float(self._moments(desired, (0.0, 0.0, 1.0), basis)[0, 0])
         if not (math.isfinite(T00) and T00 > 0):
             raise InputError(f"feature set 'tchebichef': expected a textured goal, got T00 = {T00}")
-        return dataclasses.replace(self, z_star=float(z_star), a_star=1.0, scale=T00, basis=basis)
+        from legvs.moments.photometric import weighted_moments
+
+        flat = weighted_moments(np.ones(pm.frame.shape), intr, n + 1, pm.weight)  # type: ignore[arg-type, union-attr]
+        ones = self._moments(flat, (0.0, 0.0, 1.0), basis)[:, 0]
+        bound = dataclasses.replace(
+            self, z_star=float(z_star), a_star=1.0, scale=T00, basis=basis, ones=ones
+        )
+        if self.normalize:
+            v = self._moments(desired, (0.0, 0.0, 1.0), basis)[:, 0]
+            dev = v[1:] - ones[1:] * v[0] / ones[0]
+            if not np.linalg.norm(dev) > 1e-12 * abs(v[0]):
+                raise InputError("feature set 'tchebichef': expected a textured goal, got a "
+                                 "uniform one (no deviation from its mean)")  # fmt: skip
+        return bound
 
     def evaluate(self, moments: Moments, plane: npt.ArrayLike) -> FeatureValue:
         """``s = T / T_00*`` and ``L_s = C_x L_m C_y^T / T_00*`` (module docstring)."""
         if self.basis is None:
             raise InputError("feature set 'tchebichef': call bind(desired, z_star) first")
-        jets = self._moments(self._scene(moments), plane, self.basis) / self.scale
+        jets = self._moments(self._scene(moments), plane, self.basis)
         names, angles = self._layout
-        return FeatureValue(names, jets[:, 0].copy(), jets[:, 1:].copy(), angles)
+        if not self.normalize:
+            jets = jets / self.scale
+            return FeatureValue(names, jets[:, 0].copy(), jets[:, 1:].copy(), angles)
+        ones = self.ones
+        mu = jets[0] / ones[0]  # type: ignore[index]  # the weighted mean, as a jet
+        v = jets[1:] - ones[1:, None] * mu[None, :]  # type: ignore[index]
+        norm = float(np.linalg.norm(v[:, 0]))
+        if not norm > 0:
+            raise DegenerateError("feature set 'tchebichef': a uniform view (no deviation)")
+        s = v[:, 0] / norm
+        L = (v[:, 1:] - np.outer(s, s @ v[:, 1:])) / norm
+        return FeatureValue(names, s, L, angles)

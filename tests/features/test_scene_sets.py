@@ -94,3 +94,20 @@ def test_photometric_matches_the_reference_librarys_luminance_feature():
     np.testing.assert_allclose(1.0 - np.array(ref["s"]) / 255.0, fv.s, atol=1e-15)
     L = -np.array(ref["L"]) / 255.0
     assert np.abs(fv.L - L).max() <= 1e-9 * np.abs(L).max()  # the fixture's 10 digits
+
+
+def test_normalized_tchebichef_is_invariant_to_a_lighting_change(rng):
+    """``normalize``: a gain and offset of the grey levels leave ``s`` unchanged, exactly
+    (up to the float32 frame), where the plain moments move."""
+    sc = SceneTarget.of(smooth_poster(rng)).for_camera(INTR, 0.5)
+    T = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.05, 0.2), np.array([0.02, -0.01, 0.5]))
+    frame = sc.render(plane_homography(T))
+    m = sc.measure(frame, INTR, 4, VisionConfig()).moments
+    lit = sc.measure(frame, INTR, 4, VisionConfig(lighting=(1.3, -20.0))).moments
+    for normalize, moved in ((True, False), (False, True)):
+        fs = make_feature_set("tchebichef", {"normalize": normalize}).bind(m, 0.5)
+        a, b = fs.evaluate(m, (0.0, 0.0, 2.0)).s, fs.evaluate(lit, (0.0, 0.0, 2.0)).s
+        assert (np.abs(a - b).max() > 1e-2) == moved, np.abs(a - b).max()
+        if normalize:
+            np.testing.assert_allclose(a, b, atol=1e-6)
+            assert len(a) == 9 and np.linalg.norm(a) == pytest.approx(1.0)

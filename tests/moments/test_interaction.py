@@ -115,6 +115,7 @@ SCENE_CASES = [
     ("geometric", {"invariants": "pxpy"}),
     ("legendre-redundant", {}),
     ("tchebichef", {"order": 4}),
+    ("tchebichef", {"normalize": True}),
     ("photometric", {}),
 ]
 
