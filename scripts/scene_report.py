@@ -12,7 +12,8 @@ photometric servoing (``photometric``):
 1. ``legvs sweep`` from ``--runs`` uniform random starts about the goal in the issue's two
    boxes, +-(0.05, 0.05, 0.1) m x +-(10, 10, 20) deg and +-(0.12, 0.12, 0.2) m x
    +-(20, 20, 40) deg, on the free-flying camera (320x240, the poster warped through the
-   plane's homography), and ``photometric`` with the Levenberg-Marquardt law (mu 0.01,
+   plane's homography), the two best sets with the widest weight (band 1.0), and
+   ``photometric`` with the Levenberg-Marquardt law (mu 0.01,
    ``L^`` current) from ``--noise-runs`` starts of the first box;
 2. ``--arm-runs`` starts of the first box on the UR5 in MuJoCo (640x480);
 3. ``--noise-runs`` starts of the first box with grey-level noise (sigma 2 and 5 grey levels)
@@ -163,6 +164,13 @@ def main() -> int:
             lines = table()
             for f in feats:
                 lines.append(row(f, [r for r in rows if r["features"] == f]))
+            # the widest weight (a bump with no flat interior) for the two best sets
+            wide_w = run(scenario("sim_scene.yaml", box, ["target.weight.band=1.0"]),
+                         out / f"ff-{box}-band1", args.runs, ["legendre-redundant", "tchebichef"],
+                         args.seed, args.workers)  # fmt: skip
+            for f in ("legendre-redundant", "tchebichef"):
+                rs = [r for r in wide_w if r["features"] == f]
+                lines.append(row(f"{f}, weight band 1.0", rs))
             if box == "narrow":
                 lm = run(scenario("sim_scene.yaml", box, LM), out / "ff-narrow-lm",
                          args.noise_runs, ["photometric"], args.seed, args.workers)  # fmt: skip
