@@ -55,6 +55,17 @@ def _permutations(n: int) -> np.ndarray:
     return np.array(list(itertools.permutations(range(n))), dtype=int)
 
 
+def one_blas_thread() -> None:
+    """Run BLAS on one thread in this process from now on. Between two of its calls an
+    idle BLAS worker thread spins for a while on a core that the software renderer's
+    threads need: a scene's 640x480 loop ran at 91 it/s with two BLAS threads and 119 with
+    one (``python scripts/bench.py``), and a frame's moment sums are too small to gain from
+    a second thread."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1, user_api="blas")
+
+
 def render_window(renderer: mujoco.Renderer, window: Window) -> np.ndarray:
     """Render only columns ``[x0, x1)`` and rows ``[y0, y1)`` of the renderer's frame.
 
@@ -163,6 +174,7 @@ class EyeInHand(Backend):
         self.data = mujoco.MjData(scene.model)
         k = camera.supersample
         self.renderer = mujoco.Renderer(scene.model, camera.height * k, camera.width * k)
+        one_blas_thread()
         self._rng = np.random.default_rng(seed)
         self._last_uv: np.ndarray | None = None
         self._last_q_dot = np.zeros(len(scene.joint_names))
