@@ -26,7 +26,7 @@ import numpy.typing as npt
 from legvs.errors import InputError, expect
 from legvs.features.base import FeatureSet, FeatureValue, bound_state
 from legvs.moments.geometric import Moments
-from legvs.moments.photometric import PhotometricMoments
+from legvs.moments.photometric import scene_moments
 
 GRADIENTS: tuple[str, ...] = ("sobel", "central", "7tap")
 #: Taps of the 7-tap derivative filter (the reference C++ library's ``derivativeFilterX``):
@@ -111,18 +111,9 @@ class PhotometricFeatures(FeatureSet):
     def _features(self, m, dense, plane, a_star, z_star):  # type: ignore[no-untyped-def]
         raise InputError("feature set 'photometric': expected a frame, not a moment table")
 
-    @staticmethod
-    def _frame(moments: Moments) -> PhotometricMoments:
-        if not isinstance(moments, PhotometricMoments) or moments.frame is None:
-            raise InputError(
-                "feature set 'photometric': expected the frame of a scene (target.kind: "
-                f"scene), got {type(moments).__name__}"
-            )
-        return moments
-
     def bind(self, desired: Moments, z_star: float) -> FeatureSet:
         """Fix the pixel grid from the desired frame's size."""
-        pm = self._frame(desired)
+        pm = scene_moments(desired, self.name)
         H, W = pm.frame.shape  # type: ignore[union-attr]
         b = self.border
         expect(2 * b < min(H, W) - 1, "options.border", f"a border below {min(H, W) // 2} px", b)
@@ -139,7 +130,7 @@ class PhotometricFeatures(FeatureSet):
         docstring)."""
         if not self.grid[0]:
             raise InputError("feature set 'photometric': call bind(desired, z_star) first")
-        pm = self._frame(moments)
+        pm = scene_moments(moments, self.name)
         D, intr = pm.frame, pm.intrinsics
         rows, cols = np.array(self.grid[0]), np.array(self.grid[1])
         gu, gv = image_gradient(np.asarray(D, dtype=float), self.gradient)

@@ -36,7 +36,7 @@ from legvs.errors import DegenerateError, InputError, expect
 from legvs.features.base import FeatureSet, FeatureValue, bound_state
 from legvs.features.moment_jet import moment_jet
 from legvs.moments.geometric import Moments
-from legvs.moments.photometric import PhotometricMoments
+from legvs.moments.photometric import scene_moments
 
 
 def tchebichef_basis(N: int, n: int) -> np.ndarray:
@@ -114,15 +114,6 @@ class TchebichefFeatures(FeatureSet):
     def _features(self, m, dense, plane, a_star, z_star):  # type: ignore[no-untyped-def]
         raise InputError("feature set 'tchebichef': evaluated from a scene's moments")
 
-    @staticmethod
-    def _scene(moments: Moments) -> PhotometricMoments:
-        if not isinstance(moments, PhotometricMoments) or moments.intrinsics is None:
-            raise InputError(
-                "feature set 'tchebichef': expected the weighted moments of a scene "
-                f"(target.kind: scene), got {type(moments).__name__}"
-            )
-        return moments
-
     def _moments(self, moments: Moments, plane: npt.ArrayLike, basis: tuple) -> np.ndarray:
         """``(k, 7)`` jets of ``T_pq`` (unscaled), in :meth:`names` order."""
         n1 = self.order + 1
@@ -134,7 +125,7 @@ class TchebichefFeatures(FeatureSet):
 
     def bind(self, desired: Moments, z_star: float) -> FeatureSet:
         """Fix the polynomial basis (the desired frame's camera) and ``T_00*``."""
-        pm = self._scene(desired)
+        pm = scene_moments(desired, self.name)
         intr, n = pm.intrinsics, self.order
         basis = (
             normalized_basis(intr.width, n, intr.px, intr.u0),  # type: ignore[union-attr]
@@ -162,7 +153,7 @@ class TchebichefFeatures(FeatureSet):
         """``s = T / T_00*`` and ``L_s = C_x L_m C_y^T / T_00*`` (module docstring)."""
         if self.basis is None:
             raise InputError("feature set 'tchebichef': call bind(desired, z_star) first")
-        jets = self._moments(self._scene(moments), plane, self.basis)
+        jets = self._moments(scene_moments(moments, self.name), plane, self.basis)
         names, angles = self._layout
         if not self.normalize:
             jets = jets / self.scale

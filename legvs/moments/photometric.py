@@ -151,6 +151,20 @@ class PhotometricMoments(Moments):
         return P[0] + A * P[1] + B * P[2] + C * P[3]
 
 
+def scene_moments(moments: Moments, who: str) -> PhotometricMoments:
+    """``moments`` as a scene's measurement (its frame, camera and parts), for ``who``.
+
+    Raises:
+        InputError: ``feature set 'NAME': expected the weighted moments of a scene ...``.
+    """
+    if not isinstance(moments, PhotometricMoments) or moments.frame is None:
+        raise InputError(
+            f"feature set {who!r}: expected the weighted moments and frame of a scene "
+            f"(target.kind: scene), got {type(moments).__name__}"
+        )
+    return moments
+
+
 def _rows(M: np.ndarray, a: np.ndarray, b: np.ndarray, axis: int) -> np.ndarray:
     """``∬ I g x^a y^b (row of L_x)`` for the moment table ``M`` of ``I g``: ``(K, 4, 6)``
     split into the constant, ``A``, ``B`` and ``C`` parts. ``axis`` 0: the ``ẋ`` row
