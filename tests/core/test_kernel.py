@@ -95,6 +95,7 @@ def test_the_finite_difference_checks_pass_as_plain_python():
     tests = Path(__file__).parents[1]
     res = subprocess.run(
         [sys.executable, "-m", "pytest", "-o", "addopts=", "-q", "-p", "no:cacheprovider",
+         "-k", "not scene",  # rendered frames: the warp as plain Python would take hours
          str(tests / "moments" / "test_interaction.py")],
         env=dict(os.environ, NUMBA_DISABLE_JIT="1"), cwd=tests.parent,
         capture_output=True, text=True, timeout=600,
