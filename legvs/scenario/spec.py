@@ -250,6 +250,13 @@ class TargetSpec:
         0.3, "printed width of the image [m] (shape image)", check=positive, expected="> 0 m"
     )
     weight: WeightSpec = opt(WeightSpec(), "border weight of the photometric moments (kind scene)")
+    texel_pixels: float = opt(
+        1.5,
+        "largest texel of the poster level both simulators read, in pixels at the goal "
+        "(kind scene): finer is more accurate, coarser renders faster on the arm",
+        check=lambda v: 0.25 <= v <= 8,
+        expected="a size in [0.25, 8] pixels",
+    )
     threshold: float = opt(
         0.5,
         "grey level in (0, 1) below which the image is ink (shape image, kind region)",

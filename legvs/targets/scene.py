@@ -35,9 +35,10 @@ if TYPE_CHECKING:
 
 #: The border weight a scene uses unless told otherwise.
 DEFAULT_WEIGHT = BorderWeight()
-#: Largest texel of the printed level, in pixels at the goal (:meth:`SceneTarget.for_camera`):
-#: a finer texture costs the renderer more (a 1200 x 900 poster at 1 mm texels: 11 ms per
-#: 640x480 frame against 6.7 ms at 2 mm) for detail the camera hardly resolves.
+#: Largest texel of the printed level, in pixels at the goal, by default
+#: (:meth:`SceneTarget.for_camera`, ``target.texel_pixels``): a finer texture costs the arm's
+#: renderer more (a 1200 x 900 poster at 1 mm texels: 11 ms per 640x480 frame against
+#: 6.7 ms at 2 mm); a coarser one moves the measurement floor up (``docs/scenes.md``).
 TEXEL_PIXELS = 1.5
 #: Grey-level spread [per unit grey] under the weight below which a frame shows no
 #: texture (the view left the poster: the plate's uniform white).
@@ -74,6 +75,7 @@ class SceneTarget(Target):
         weight: The border weight of the moments.
         camera: The camera a free-flying view renders for (set by :meth:`for_camera`).
         subsamples: Sub-pixels per pixel side of the free-flying render.
+        texel_pixels: Largest texel of the level read, in pixels at the goal.
         level: Pyramid level read by the free-flying render and printed as the arm's
             texture (set by :meth:`for_camera`).
     """
@@ -87,6 +89,7 @@ class SceneTarget(Target):
     weight: BorderWeight = DEFAULT_WEIGHT
     camera: Intrinsics | None = None
     subsamples: int = 1
+    texel_pixels: float = TEXEL_PIXELS
     level: int = 0
 
     @classmethod
@@ -106,14 +109,15 @@ class SceneTarget(Target):
         darkness = printed(1.0 - load_grey(spec.image))
         check_texture(darkness, what)
         w = spec.weight
-        return cls.of(Poster(darkness, spec.width), BorderWeight(w.band, w.inset))
+        scene = cls.of(Poster(darkness, spec.width), BorderWeight(w.band, w.inset))
+        return dataclasses.replace(scene, texel_pixels=spec.texel_pixels)
 
     def for_camera(self, intrinsics: Intrinsics, depth: float) -> SceneTarget:
         """The scene bound to a camera: the free-flying render's frame, and the pyramid level
-        both simulators read, whose texel is at most :data:`TEXEL_PIXELS` pixels at
+        both simulators read, whose texel is at most :attr:`texel_pixels` pixels at
         ``depth`` [m] (the goal's)."""
         self.weight.check(intrinsics.width, intrinsics.height)
-        sample = TEXEL_PIXELS * depth / intrinsics.py / self.subsamples
+        sample = self.texel_pixels * depth / intrinsics.py / self.subsamples
         level = self.poster.level_for(sample)  # type: ignore[union-attr]
         return dataclasses.replace(self, camera=intrinsics, level=level)
 
