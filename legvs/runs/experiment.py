@@ -119,21 +119,21 @@ def in_view(world: World, T_oc: pin.SE3) -> bool:
 
 
 def _check_in_view(world: World, T_oc: pin.SE3, key: str, source: str) -> None:
-    if world.target.target.fills_view and key == "desired":
+    target = world.target.target
+    if target.fills_view and key == "desired":  # a scene's goal image is all poster
         try:
-            preflight.check_covers(world.target.target, world.camera.intrinsics, T_oc)
+            preflight.check_covers(target, world.camera.intrinsics, T_oc)
         except InputError as exc:
             raise InputError(f"{source}: {exc}") from None
-        return
-    if world.target.target.fills_view and not in_view(world, T_oc):
-        raise InputError(
-            f"{source}: {key}: expected a pose whose image centre sees the poster, got "
-            f"camera at {np.round(T_oc.translation, 3).tolist()} m (target frame)"
+    elif not in_view(world, T_oc):
+        what = (
+            "whose image centre sees the poster"
+            if target.fills_view
+            else "with the whole target in view"
         )
-    if not in_view(world, T_oc):
         raise InputError(
-            f"{source}: {key}: expected a pose with the whole target in view, "
-            f"got camera at {np.round(T_oc.translation, 3).tolist()} m (target frame)"
+            f"{source}: {key}: expected a pose {what}, got camera at "
+            f"{np.round(T_oc.translation, 3).tolist()} m (target frame)"
         )
 
 
