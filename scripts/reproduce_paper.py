@@ -644,10 +644,12 @@ def main() -> None:
     )
     body = "\n".join(text).replace("{elapsed}", elapsed).replace("{reused}", note)
     path = out_dir / "RESULTS.md"
-    start, end = "<!-- basin:start -->", "<!-- basin:end -->"  # scripts/basin_report.py's
     previous = path.read_text() if path.exists() else ""
-    if start in previous and end in previous:  # keep the convergence-domain section
-        body += "\n\n" + previous[previous.index(start) : previous.index(end) + len(end)]
+    # keep the sections other scripts write: basin_report.py's and scene_report.py's
+    for name in ("basin", "scenes"):
+        start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
+        if start in previous and end in previous:
+            body += "\n\n" + previous[previous.index(start) : previous.index(end) + len(end)]
     path.write_text(body + "\n")
     print(f"wrote {out_dir / 'RESULTS.md'} in {elapsed}")
 
