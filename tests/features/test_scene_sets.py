@@ -74,7 +74,8 @@ def test_bad_options_are_refused(bad):
 def test_photometric_matches_the_reference_librarys_luminance_feature():
     """``tests/data/visp_luminance.json``: ``vpFeatureLuminance`` of ViSP 3.5.0 on an 80x60
     image (px 100, py 110, u0 39.5, v0 29.5, Z 0.7; its border of 10 pixels, its 7-tap
-    derivative). Its ``s`` is the grey level ``g``, ours the darkness ``1 - g/255``: the
+    derivative; rebuilt by ``scripts/visp_luminance/make_fixture.py``). Its ``s`` is the grey
+    level ``g``, ours the darkness ``1 - g/255``: the
     same features up to that map, so ``L_ours = -L_visp / 255``."""
     import json
     from pathlib import Path
