@@ -89,6 +89,10 @@ class BorderWeight:
         """``(height, width)`` weight of each pixel (read-only, computed once per size)."""
         return _weight_image(self, width, height)
 
+    def support(self, width: int, height: int) -> np.ndarray:
+        """``(height, width)`` mask of the pixels that weigh (read-only, computed once)."""
+        return _support(self, width, height)
+
 
 @functools.lru_cache(maxsize=16)
 def _weight_image(weight: BorderWeight, width: int, height: int) -> np.ndarray:
@@ -98,6 +102,13 @@ def _weight_image(weight: BorderWeight, width: int, height: int) -> np.ndarray:
     w = hv[:, None] * hu[None, :]
     w.flags.writeable = False
     return w
+
+
+@functools.lru_cache(maxsize=16)
+def _support(weight: BorderWeight, width: int, height: int) -> np.ndarray:
+    mask = _weight_image(weight, width, height) > 0
+    mask.flags.writeable = False
+    return mask
 
 
 @functools.lru_cache(maxsize=16)

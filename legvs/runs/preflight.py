@@ -160,16 +160,12 @@ def plate_margin_needed(target: Target, intrinsics: Intrinsics, poses: list[pin.
     (the view reaches the horizon) asks for :data:`MAX_PLATE_MARGIN`.
     """
     lo, hi = target.extent()
-    w, h = intrinsics.width, intrinsics.height
-    corners = intrinsics.to_normalized(np.array([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5],
-                                                 [-0.5, h - 0.5]]))  # fmt: skip
     need = 0.0
     for T in poses:
-        rays = np.c_[corners, np.ones(4)] @ T.rotation.T  # directions in the target frame
-        o = T.translation
-        if np.any(rays[:, 2] <= 1e-9) or o[2] >= 0:
+        view = plane_view(intrinsics, T)
+        if view is None:
             return MAX_PLATE_MARGIN
-        seen = o[:2] + rays[:, :2] * (-o[2] / rays[:, 2])[:, None]
+        seen = view[:4]  # the image corners
         need = max(need, float(np.max(np.r_[lo - seen.min(axis=0), seen.max(axis=0) - hi])))
     return float(min(MAX_PLATE_MARGIN, max(0.0, need) + PLATE_SLACK))
 

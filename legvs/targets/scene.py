@@ -128,7 +128,7 @@ class SceneTarget(Target):
     def supersample(self, pixel: float) -> int:
         """1: a scene's texture is printed at about a pixel per texel at the goal (its
         mipmaps filter it further), and supersampling a frame full of texture costs 3
-        times the render time (``reports/scenes.md``)."""
+        times the render time (``docs/scenes.md``)."""
         return 1
 
     def symmetry_order(self) -> int:
@@ -201,10 +201,10 @@ class SceneTarget(Target):
         if D.dtype != np.float32:
             D = D.astype(np.float32)
         m = weighted_moments(D, intrinsics, max(order, 1), self.weight)
-        w = self.weight.image(intrinsics.width, intrinsics.height)
-        seen = D[::4, ::4][w[::4, ::4] > 0]  # a sparse grid is enough to see a uniform view
+        support = self.weight.support(intrinsics.width, intrinsics.height)
+        seen = D[::4, ::4][support[::4, ::4]]  # a sparse grid is enough to see a uniform view
         if not (seen.size and float(np.ptp(seen)) > MIN_SPREAD):
             raise TargetLost("no texture under the weight (the view left the poster)")
         xy = np.array([[m.m[1, 0] / m.m[0, 0], m.m[0, 1] / m.m[0, 0]]])
         uv = intrinsics.to_pixels(xy) if lens is None else lens.distort_points(xy)
-        return Detection(uv, xy, m, w > 0)
+        return Detection(uv, xy, m, support)
