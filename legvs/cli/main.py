@@ -339,31 +339,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _first_use_note() -> bool:
-    """Say why the very first run pauses (the kernels compile once, then load from disk);
-    True when it was said."""
+def _compiling_note(name: str) -> None:
+    """Say why a command pauses when it starts compiling (once per command)."""
     from legvs.core.kernel import cache_dir
 
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return False
-    folder = cache_dir()
-    if any(folder.rglob("*.nbi")):  # a kernel index written already
-        return False
+    where = os.environ.get("NUMBA_CACHE_DIR") or str(cache_dir())
     print(
-        f"legvs: first use: compiling the numeric kernels this run needs (once; cached in "
-        f"{folder})",
+        f"legvs: compiling numeric kernels for this machine, starting with {name} (once: "
+        f"cached in {where})",
         file=sys.stderr,
     )
-    return True
 
 
 def _compiled_note(log: object) -> None:
     """What compiling cost this command (measured), when it compiled anything."""
-    kernels, seconds = log.kernels, log.seconds  # type: ignore[attr-defined]
-    if kernels:
+    outer, seconds = log.outer, log.seconds  # type: ignore[attr-defined]
+    if outer:
+        names = list(dict.fromkeys(outer))
+        shown = ", ".join(names[:6]) + (f" and {len(names) - 6} more" if len(names) > 6 else "")
+        count = len(set(log.kernels))  # type: ignore[attr-defined]
         print(
-            f"legvs: compiled {len(set(kernels))} numeric kernels in {seconds:.1f} s "
-            "(cached: later runs load them)",
+            f"legvs: compiled {count} numeric kernels in {seconds:.1f} s ({shown}; cached: "
+            "later runs load them)",
             file=sys.stderr,
         )
 
@@ -387,11 +384,11 @@ def _main(argv: list[str]) -> int:
             from legvs.sim.gl import use_gl
 
             use_gl()  # headless off-screen rendering unless MUJOCO_GL says otherwise
-        if args.func not in (cmd_run, cmd_compare, cmd_sweep) or not _first_use_note():
+        if args.command not in ("run", "compare", "sweep", "basin"):  # the servo commands
             return int(args.func(args))
         from legvs.core.kernel import compiling
 
-        with compiling() as log:
+        with compiling(_compiling_note) as log:
             try:
                 return int(args.func(args))
             finally:

@@ -29,13 +29,18 @@ import contextlib
 import functools
 import hashlib
 import os
+import threading
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TypeVar
 
 import numba
-from numba.core import caching, event
+from numba.core import caching, event, types
+from numba.core.compiler_lock import global_compiler_lock
+from numba.core.dispatcher import OmittedArg
+from numba.core.registry import CPUDispatcher
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -104,13 +109,151 @@ if _PackageCacheLocator not in _locators:
     _locators.insert(1, _PackageCacheLocator)
 
 
-def kernel(fn: F) -> F:
-    """Compile ``fn`` with numba (nopython mode, on-disk cache).
+#: How Python calls reach the kernels (``LEGVS_JIT``, or :func:`set_jit`): ``auto`` (the
+#: default: :class:`TieredDispatcher`), ``eager`` (compile at the first call, whatever it
+#: costs) or ``python`` (never compile from Python; compiled callers still compile).
+JIT_MODES: tuple[str, ...] = ("auto", "eager", "python")
+
+#: Seconds a formula kernel may spend running as Python, in one process, before it is
+#: compiled (``LEGVS_JIT_AFTER``): about what compiling one costs, so that a workload pays
+#: at most twice what the better of the two choices would have cost (the ski-rental rule).
+HOT_SECONDS = 10.0
+
+
+def _env_jit() -> tuple[str, float]:
+    mode = os.environ.get("LEGVS_JIT") or "auto"
+    try:
+        after = float(os.environ.get("LEGVS_JIT_AFTER") or HOT_SECONDS)
+    except ValueError:
+        after = HOT_SECONDS
+    return (mode if mode in JIT_MODES else "auto"), max(0.0, after)
+
+
+_JIT = list(_env_jit())
+
+
+def set_jit(mode: str, after: float | None = None) -> tuple[str, float]:
+    """Set how Python calls reach the kernels (see :data:`JIT_MODES`); returns the previous
+    ``(mode, after)``.
+
+    Args:
+        mode: ``auto`` | ``eager`` | ``python``.
+        after: :data:`HOT_SECONDS` for ``auto`` (default: unchanged).
+    """
+    if mode not in JIT_MODES:
+        raise ValueError(f"jit mode: expected one of {JIT_MODES}, got {mode!r}")
+    previous = (str(_JIT[0]), float(_JIT[1]))
+    _JIT[0] = mode
+    if after is not None:
+        _JIT[1] = max(0.0, float(after))
+    return previous
+
+
+class _Interpreting(threading.local):
+    depth = 0
+
+
+_interpreting = _Interpreting()
+
+
+class TieredDispatcher(CPUDispatcher):
+    """A numba dispatcher that compiles a kernel where compiling pays.
+
+    Compiling the feature formulas costs seconds to tens of seconds (they chain dozens of
+    jet rules), running one as Python about a millisecond: a single servo run of a few
+    hundred iterations is over before compiling would have paid. So a call from Python
+    runs the kernel's machine code when it is at hand (compiled in this process, or in the
+    disk cache for these argument types) and otherwise runs the kernel as the Python
+    function it is, until it has spent ``after`` seconds so (:data:`HOT_SECONDS`); the next
+    call compiles it. A call from compiled code always compiles the callee (numba's rule),
+    and *eager* kernels (loops over points or pixels: compiled in a fraction of a second,
+    slow as Python) compile at their first call. Kernels called by a kernel running as
+    Python run as Python too. Both forms compute the same thing
+    (``tests/core/test_kernel.py`` compares them).
+    """
+
+    _legvs_eager = False
+    _legvs_spent = 0.0
+
+    def _compile_for_args(self, *args: object, **kws: object) -> object:
+        mode, after = _JIT
+        if self._legvs_eager or mode == "eager":
+            return super()._compile_for_args(*args, **kws)
+        if _interpreting.depth:
+            return self._legvs_nested
+        argtypes = tuple(
+            types.Omitted(a.value) if isinstance(a, OmittedArg) else self.typeof_pyval(a)
+            for a in args
+        )
+        missing = self.__dict__.setdefault("_legvs_missing", set())
+        if argtypes not in missing:
+            entry = self._legvs_load(argtypes)
+            if entry is not None:
+                return entry
+            missing.add(argtypes)
+        if mode == "auto" and self._legvs_spent >= after:
+            return super()._compile_for_args(*args, **kws)
+        return self._legvs_python
+
+    def _legvs_load(self, argtypes: tuple[object, ...]) -> object | None:
+        """The machine code for ``argtypes`` from the disk cache, or None (nothing compiled)."""
+        self._compilation_chain_init_hook()
+        with global_compiler_lock:
+            existing = self.overloads.get(argtypes)
+            if existing is not None:
+                return existing.entry_point
+            cres = self._cache.load_overload(argtypes, self.targetctx)
+            if cres is None:
+                return None
+            self._cache_hits[argtypes] += 1
+            self.targetctx.insert_user_function(cres.entry_point, cres.fndesc, [cres.library])
+            self.add_overload(cres)
+            return cres.entry_point
+
+    def _legvs_python(self, *args: object) -> object:
+        t0 = time.perf_counter()
+        try:
+            return self._legvs_nested(*args)
+        finally:
+            self._legvs_spent += time.perf_counter() - t0
+
+    def _legvs_nested(self, *args: object) -> object:
+        _interpreting.depth += 1
+        try:
+            return self.py_func(*(a.value if isinstance(a, OmittedArg) else a for a in args))
+        finally:
+            _interpreting.depth -= 1
+
+
+def _dispatcher(fn: F, eager: bool, inline: str) -> F:
+    if numba.config.DISABLE_JIT:
+        return fn
+    disp = TieredDispatcher(
+        py_func=fn,
+        locals={},
+        targetoptions={
+            "nopython": True,
+            "boundscheck": None,
+            "error_model": "numpy",
+            "inline": inline,
+        },
+    )
+    disp._legvs_eager = eager
+    disp.enable_caching()
+    return disp  # type: ignore[return-value]
+
+
+def kernel(fn: F | None = None, *, eager: bool = False) -> F:
+    """Compile ``fn`` with numba (nopython mode, on-disk cache) where compiling pays.
 
     ``error_model="numpy"``: a division by zero gives ``inf``/``nan`` as in numpy instead of
     raising, so degenerate moments surface as non-finite features, reported by the caller.
+    ``eager=True`` for a loop over data (points, pixels): compiled at its first call even
+    from Python (see :class:`TieredDispatcher`).
     """
-    return numba.njit(cache=True, error_model="numpy")(fn)  # type: ignore[return-value]
+    if fn is None:
+        return functools.partial(kernel, eager=eager)  # type: ignore[return-value]
+    return _dispatcher(fn, eager, "never")
 
 
 def inline_kernel(fn: F) -> F:
@@ -123,7 +266,7 @@ def inline_kernel(fn: F) -> F:
     caller's reference counting and its optimizer see through it. Called from Python it
     is an ordinary kernel.
     """
-    return numba.njit(cache=True, error_model="numpy", inline="always")(fn)  # type: ignore[return-value]
+    return _dispatcher(fn, False, "always")
 
 
 @dataclass
@@ -131,23 +274,31 @@ class CompileLog:
     """What was compiled while :func:`compiling` was active.
 
     Attributes:
-        kernels: Names of the kernels compiled (each specialization counted once).
+        kernels: Names of the kernels compiled (each specialization counted once), callees
+            included.
+        outer: Names of the kernels whose compilation was asked for from Python (each
+            compiles its callees with it), in order.
         seconds: Wall-clock time spent compiling [s] (nested compilations counted once).
     """
 
     kernels: list[str] = field(default_factory=list)
+    outer: list[str] = field(default_factory=list)
     seconds: float = 0.0
 
 
 class _CompileListener(event.Listener):
-    def __init__(self, log: CompileLog) -> None:
-        self.log, self._depth, self._t0 = log, 0, 0.0
+    def __init__(self, log: CompileLog, announce: Callable[[str], None] | None) -> None:
+        self.log, self._depth, self._t0, self._announce = log, 0, 0.0, announce
 
     def on_start(self, ev: event.Event) -> None:
+        name = getattr(ev.data.get("dispatcher"), "__name__", None) if ev.data else None
         if self._depth == 0:
             self._t0 = event.timer()
+            if name:
+                if self._announce is not None and not self.log.outer:
+                    self._announce(name)
+                self.log.outer.append(name)
         self._depth += 1
-        name = getattr(ev.data.get("dispatcher"), "__name__", None) if ev.data else None
         if name:
             self.log.kernels.append(name)
 
@@ -158,9 +309,13 @@ class _CompileListener(event.Listener):
 
 
 @contextlib.contextmanager
-def compiling() -> Iterator[CompileLog]:
+def compiling(announce: Callable[[str], None] | None = None) -> Iterator[CompileLog]:
     """Record the kernels compiled in the block and the time it took (numba's compile
-    events): what a first run can report instead of a guess."""
+    events): what a command can report instead of a guess.
+
+    Args:
+        announce: Called with the kernel's name when the block's first compilation starts.
+    """
     log = CompileLog()
-    with event.install_listener("numba:compile", _CompileListener(log)):
+    with event.install_listener("numba:compile", _CompileListener(log, announce)):
         yield log

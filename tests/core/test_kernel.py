@@ -33,6 +33,7 @@ def test_cache_folder_follows_every_kernel_module_and_no_other(tmp_path, monkeyp
 
 def _kernels(tree: ast.Module) -> list[ast.FunctionDef]:
     def compiled(d: ast.expr) -> bool:
+        d = d.func if isinstance(d, ast.Call) else d  # @kernel(eager=True)
         name = d.id if isinstance(d, ast.Name) else getattr(d, "attr", "")
         return name in ("kernel", "inline_kernel")
 
@@ -67,19 +68,6 @@ def test_kernels_read_only_kernel_modules_numpy_and_math():
                     if imported[n.id] not in allowed:
                         foreign.append(f"{path.name}:{fn.name} reads {n.id} ({imported[n.id]})")
     assert kernel_mods and foreign == []
-
-
-def test_first_use_is_announced_once(tmp_path, monkeypatch, capsys):
-    from legvs.cli import main as cli
-
-    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
-    cli._first_use_note()
-    assert "compiling the numeric kernels" in capsys.readouterr().err
-    (cache_dir() / "features_x").mkdir(parents=True)
-    (cache_dir() / "features_x" / "base.area-1.py311.nbi").write_bytes(b"")
-    cli._first_use_note()
-    assert capsys.readouterr().err == ""
 
 
 @pytest.mark.slow
@@ -120,3 +108,117 @@ def test_compiling_records_what_compiled_and_how_long():
     with compiling() as again:
         twice(4)
     assert again.kernels == [] and again.seconds == 0.0
+
+
+def _busy(n: int) -> float:
+    s = 0.0
+    for i in range(n):
+        s += i * 0.5
+    return s
+
+
+def _busy2(n: int) -> float:
+    return _busy(n)
+
+
+def _busy3(n: int) -> float:
+    return 2.0 * n
+
+
+def test_a_kernel_runs_as_python_until_compiling_pays(tmp_path, monkeypatch):
+    """``auto``: uncompiled calls until the kernel has spent ``after`` seconds as Python, then
+    compiled; a later dispatcher of the same function loads the machine code from disk."""
+    import numba
+
+    from legvs.core.kernel import compiling, kernel, set_jit
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    previous = set_jit("auto", after=0.05)
+    try:
+        busy = kernel(_busy)
+        with compiling() as log:
+            assert busy(10) == 22.5
+        assert log.kernels == [] and not busy.overloads and busy._legvs_spent > 0
+        while busy._legvs_spent < 0.05:
+            busy(20000)
+        assert not busy.overloads
+        with compiling() as log:
+            assert busy(10) == 22.5  # the call after the budget compiles
+        assert log.outer == ["_busy"] and len(busy.overloads) == 1
+        again = kernel(_busy)  # as in a new process: the disk cache serves it
+        with compiling() as log:
+            assert again(10) == 22.5
+        assert log.kernels == [] and len(again.overloads) == 1 and again._legvs_spent == 0
+        set_jit("python", after=0.0)  # never compile from Python (the cache is still read)
+        other = kernel(_busy2)
+        with compiling() as log:
+            assert other(10) == 22.5 and other(10) == 22.5
+        assert log.kernels == [] and not other.overloads
+    finally:
+        set_jit(*previous)
+
+
+def test_eager_kernels_compile_at_their_first_call(tmp_path, monkeypatch):
+    import numba
+
+    from legvs.core.kernel import compiling, kernel, set_jit
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    previous = set_jit("auto", after=1e9)
+    try:
+        with compiling() as log:
+            assert kernel(eager=True)(_busy)(4) == 3.0
+        assert log.outer == ["_busy"]
+        set_jit("eager")
+        with compiling() as log:
+            assert kernel(_busy3)(4) == 8.0
+        assert log.outer == ["_busy3"]
+        with pytest.raises(ValueError, match="auto"):
+            set_jit("sometimes")
+    finally:
+        set_jit(*previous)
+
+
+_SAME_SCRIPT = """
+import sys
+import numpy as np, pinocchio as pin
+from helpers import generic_pose, moments_of, observe
+from legvs.features import make_feature_set
+from legvs.targets import QUADRILATERAL
+rng = np.random.default_rng(5)
+rows = []
+for kind in ("points", "region"):
+    for name in ("legendre", "legendre-paper", "geometric", "legendre-redundant"):
+        fs = make_feature_set(name)
+        xy, _ = observe(pin.SE3(np.eye(3), np.r_[QUADRILATERAL.mean(0), -0.5]), QUADRILATERAL)
+        b = fs.bind(moments_of(xy, kind, fs.moment_order()), 0.5)
+        for _ in range(4):
+            xy, plane = observe(generic_pose(rng, QUADRILATERAL.mean(0)), QUADRILATERAL)
+            fv = b.evaluate(moments_of(xy, kind, b.moment_order()), plane)
+            rows.append(np.c_[fv.s, fv.L])
+np.save(sys.argv[1], np.concatenate(rows))
+"""
+
+
+def test_the_feature_kernels_compute_the_same_as_python_and_compiled(tmp_path):
+    """What lets a run start uncompiled and compile midway: both forms of every moment set's
+    kernel give the same ``s`` and ``L`` at generic tilted poses (points and regions)."""
+    import os
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    tests = Path(__file__).parents[1]
+    out = {}
+    for form, env in (("python", {"NUMBA_DISABLE_JIT": "1"}), ("compiled", {"LEGVS_JIT": "eager"})):
+        path = tmp_path / f"{form}.npy"
+        res = subprocess.run(
+            [sys.executable, "-c", _SAME_SCRIPT, str(path)],
+            env=dict(os.environ, PYTHONPATH=str(tests), **env), capture_output=True, text=True,
+        )  # fmt: skip
+        assert res.returncode == 0, res.stderr[-3000:]
+        out[form] = np.load(path)
+    a, b = out["python"], out["compiled"]
+    assert a.shape == b.shape == (2 * 4 * (3 * 6 + 8), 7)  # two kinds, four poses, four sets
+    assert np.abs(a - b).max() <= 1e-14 * np.abs(b).max()

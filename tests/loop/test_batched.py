@@ -8,6 +8,7 @@ import pytest
 
 from legvs.control.law import AdaptiveGain, ServoLaw
 from legvs.core.geometry import exp6, integrate
+from legvs.core.kernel import set_jit
 from legvs.features import make_feature_set
 from legvs.loop.batched import simulate_batch
 from legvs.loop.runner import RunConfig, simulate_kinematic
@@ -66,6 +67,16 @@ CASES = {
         ServoLaw(gain=1.0), RunConfig(dt=0.1, max_iterations=150),
     ),
 }  # fmt: skip
+
+
+@pytest.fixture(scope="module", autouse=True)
+def compiled_kernels():
+    """Every kernel compiled, also those the single runs and their summaries call from
+    Python: the comparison is of two compiled loops, to the last bit (a kernel run as Python
+    differs in the last bits: the machine code fuses multiply-adds)."""
+    previous = set_jit("eager")
+    yield
+    set_jit(*previous)
 
 
 @pytest.fixture(scope="module")
