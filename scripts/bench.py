@@ -55,6 +55,7 @@ import numpy as np
 
 from legvs.control.law import ServoLaw, servo
 from legvs.core.geometry import integrate
+from legvs.core.kernel import set_jit
 from legvs.features import make_feature_set
 from legvs.loop.runner import (
     DEFAULT_INTRINSICS,
@@ -342,6 +343,7 @@ def first_run_rates(scenario: str, repeats: int) -> dict[str, float]:
         with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
             env = {**os.environ, "XDG_CACHE_HOME": cache}
             env.pop("NUMBA_CACHE_DIR", None)
+            env.pop("LEGVS_JIT", None)
             cmd = [sys.executable, "-m", "legvs", "run", scenario, "--set", "output.plots=false"]
             for times, folder in ((cold, "cold"), (warm, "warm")):
                 t = time.perf_counter()
@@ -372,6 +374,7 @@ def main() -> None:
         "side (default with no value: scenarios/er2.yaml, sim_quad.yaml, region.yaml)",
     )
     args = ap.parse_args()
+    set_jit("eager")  # the speed of the compiled loops (the cold first run has its own pair)
     res: dict[str, float] = {}
     if args.only_scenes:
         res.update(scene_rates(150, args.repeats))

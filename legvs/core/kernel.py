@@ -2,9 +2,24 @@
 
 The hot numeric code (moment sums, the moments' interaction matrices, the moment transforms
 and every feature formula on jets) is plain Python written in the subset that numba
-compiles: loops and small arrays, no Python objects. :func:`kernel` compiles it to machine
-code on first use (about 15 s for the whole package) and caches the result on disk, so a
-servo iteration costs microseconds instead of hundreds of small numpy calls.
+compiles: loops and small arrays, no Python objects. :func:`kernel` makes such a function a
+:class:`TieredDispatcher`, which compiles it to machine code where compiling pays and caches
+the result on disk, so a servo iteration of a long study costs microseconds instead of a
+millisecond:
+
+* a loop over data (points, pixels: ``@kernel(eager=True)``) compiles at its first call;
+* a feature formula runs as Python until it has spent ``LEGVS_JIT_AFTER`` seconds so in the
+  process (:data:`HOT_SECONDS`, 10), then compiles: compiling one costs seconds to tens of
+  seconds, running it as Python about a millisecond a call, so a single run of a few hundred
+  iterations never pays that price, and a study pays at most about twice what the better
+  choice would have cost;
+* machine code already in the disk cache is always used, and a compiled caller (the batched
+  loop) compiles what it calls.
+
+``LEGVS_JIT=eager`` compiles every kernel at its first call instead (the test suite and the
+benchmarks do), ``LEGVS_JIT=python`` never from Python; :func:`set_jit` does the same from
+code. ``legvs run``, ``compare``, ``sweep`` and ``basin`` say what they compiled and how
+long it took (:func:`compiling`).
 
 The cache lives in ``$XDG_CACHE_HOME/legvs/numba-<digest>`` (``~/.cache`` by default),
 where the digest covers every *kernel module* of the package (a module that imports this
@@ -19,8 +34,8 @@ to numba by a cache locator that serves the files of this package only (inserted
 numba's list of locators), so the cache of your own kernels is not moved and
 ``numba.config.CACHE_DIR`` is left as it was.
 
-``NUMBA_DISABLE_JIT=1`` runs the same functions as ordinary Python, e.g. to step through a
-feature formula with a debugger (slowly).
+``NUMBA_DISABLE_JIT=1`` makes every kernel the plain Python function (no dispatcher at all),
+e.g. to step through a feature formula with a debugger.
 """
 
 from __future__ import annotations

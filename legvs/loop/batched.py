@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from numba import literally
 
 from legvs.camera.intrinsics import Intrinsics
 from legvs.control.law import AdaptiveGain, ServoLaw
@@ -148,7 +147,6 @@ def run_batch(
     intr: np.ndarray,
     box: np.ndarray,
     order: int,
-    features_code: int,
     packed: tuple,
     a_star: float,
     z_star: float,
@@ -171,9 +169,6 @@ def run_batch(
     The loop of :func:`legvs.loop.runner.run_loop` (same order of operations and rules).
 
     Args:
-        features_code: ``packed[0]``, the code of the set's kernel (:data:`KERNELS`): the
-            loop is compiled for each code apart (``numba.literally``), so a sweep compiles
-            the one feature kernel it runs, not all four.
         packed: :func:`pack` of the bound feature set.
         gain: ``(4,)``: ``[0, lambda, 0, 0]`` constant or ``[1, l0, linf, l0_slope]`` adaptive.
         interaction: 0 current, 1 desired, 2 mean ``L^``.
@@ -222,7 +217,7 @@ def run_batch(
                 break
             m = power_sums(xy, order)
             out, finite = set_features(
-                literally(features_code),
+                packed[0],
                 m,
                 plane,
                 a_star,
@@ -387,7 +382,7 @@ def simulate_batch(
         H0 = np.ascontiguousarray([T.homogeneous for T in part])
         try:
             code, iters, enorm, H_last, bad, v_hist = run_batch(
-                H0, target.points_3d, *box, fs.moment_order(), packed[0], packed, float(fs.a_star),
+                H0, target.points_3d, *box, fs.moment_order(), packed, float(fs.a_star),
                 float(fs.z_star), np.ascontiguousarray(s_star), np.ascontiguousarray(L_star),
                 angles, gain, _INTERACTION[law.interaction], float(law.damping), limits,
                 float(config.dt), int(config.max_iterations), float(config.feature_tol),

@@ -17,6 +17,9 @@ from legvs.runs.sweep_batch import BatchJob, group_jobs, run_unit
 from legvs.scenario.spec import from_mapping
 from legvs.targets import QUADRILATERAL, SQUARE, PointsTarget, desired_pose, offset_pose
 
+# with the other tests that compile the batched loop: in one test worker, so it compiles once
+pytestmark = pytest.mark.xdist_group("batched")
+
 
 def test_exp6_matches_pinocchio():
     rng = np.random.default_rng(0)

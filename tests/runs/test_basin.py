@@ -13,6 +13,9 @@ from legvs.errors import InputError
 from legvs.runs import basin, jobs
 from legvs.scenario.spec import from_mapping
 
+# with the other tests that compile the batched loop: in one test worker, so it compiles once
+pytestmark = pytest.mark.xdist_group("batched")
+
 SCENARIO = {
     "backend": "kinematic",
     "target": {"shape": "quadrilateral"},

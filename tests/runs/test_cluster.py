@@ -13,6 +13,9 @@ pytest.importorskip("dask.distributed")
 
 from legvs.runs.cluster import DaskProcesses
 
+# with the other tests that compile the batched loop: in one test worker, so it compiles once
+pytestmark = pytest.mark.xdist_group("batched")
+
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = {
     "backend": "kinematic",

@@ -14,6 +14,9 @@ from legvs.cli import main as cli
 from legvs.runs import sweep
 from legvs.scenario.spec import from_mapping
 
+# with the other tests that compile the batched loop: in one test worker, so it compiles once
+pytestmark = pytest.mark.xdist_group("batched")
+
 SCENARIO = {
     "backend": "kinematic",
     "target": {"shape": "quadrilateral"},
