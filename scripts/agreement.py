@@ -32,8 +32,7 @@ def sweep(scenario: Path, backend: str, args: argparse.Namespace) -> dict[str, l
     cmd = [sys.executable, "-m", "legvs", "sweep", str(scenario), "--runs", str(args.runs)]
     cmd += ["--seed", str(args.seed), "--noise", "0", "--features", args.features]
     cmd += ["--workers", str(args.workers), "--set", override, "--out", str(folder)]
-    if not (folder / "sweep.csv").exists():  # a folder from an earlier call is reused
-        subprocess.run(cmd, check=True, capture_output=True)
+    subprocess.run(cmd, check=True, capture_output=True)  # the sweep resumes its own folder
     rows: dict[str, list[dict]] = {}
     with (folder / "sweep.csv").open() as f:
         for row in csv.DictReader(f):

@@ -36,7 +36,7 @@ from legvs.errors import DegenerateError, InputError, expect
 from legvs.features.base import FeatureSet, FeatureValue, bound_state
 from legvs.features.moment_jet import moment_jet
 from legvs.moments.geometric import Moments
-from legvs.moments.photometric import scene_moments
+from legvs.moments.photometric import scene_moments, weighted_moments
 
 
 def tchebichef_basis(N: int, n: int) -> np.ndarray:
@@ -134,8 +134,6 @@ class TchebichefFeatures(FeatureSet):
         T00 = float(self._moments(desired, (0.0, 0.0, 1.0), basis)[0, 0])
         if not (math.isfinite(T00) and T00 > 0):
             raise InputError(f"feature set 'tchebichef': expected a textured goal, got T00 = {T00}")
-        from legvs.moments.photometric import weighted_moments
-
         flat = weighted_moments(np.ones(pm.frame.shape), intr, n + 1, pm.weight)  # type: ignore[arg-type, union-attr]
         ones = self._moments(flat, (0.0, 0.0, 1.0), basis)[:, 0]
         bound = dataclasses.replace(
