@@ -2,13 +2,13 @@
 
     python scripts/agreement.py SCENARIO... [--runs 20] [--seed 11] [--workers 2] [--out DIR]
 
-For each scenario, ``legvs sweep SCENARIO --runs N --seed S --noise 0 --features SETS`` twice
-on the same starts (the sweep draws them from the seed): the rendered arm in
-``robot.mode: kinematic`` (joint positions integrated exactly) and the free-flying camera
-(``backend: kinematic``, exact moments). Prints, per set, how many starts end with the same
-status (of the starts both drew: a sweep redraws a start hidden from its simulator's first
-view), each simulator's convergence rate on them with its 95 % Wilson interval, and the
-starts that differ (Markdown, the table of ``reports/accuracy.md``).
+For each scenario, ``legvs sweep SCENARIO --runs N --seed S --noise 0 --features SETS`` on
+the rendered arm in ``robot.mode: kinematic`` (joint positions integrated exactly), then the
+same sweep on the free-flying camera (``backend: kinematic``, exact moments) from the arm's
+starts (``--starts`` its ``sweep.csv``: a start the arm redrew because its first frame
+missed the target is the one both run). Prints, per set, how many starts end with the same
+status, each simulator's convergence rate with its 95 % Wilson interval, and the starts that
+differ (Markdown, the table of ``reports/accuracy.md``).
 """
 
 from __future__ import annotations
@@ -25,11 +25,14 @@ ROOT = Path(__file__).resolve().parents[1]
 SETS = "legendre,geometric:invariants=pxpy"
 
 
-def sweep(scenario: Path, backend: str, args: argparse.Namespace) -> dict[str, list[dict]]:
+def sweep(
+    scenario: Path, backend: str, args: argparse.Namespace, starts: Path | None = None
+) -> dict[str, list[dict]]:
     """Rows of one ``legvs sweep`` by feature set, in run order."""
     folder = args.out / f"{scenario.stem}-{backend}"
     override = "robot.mode=kinematic" if backend == "arm" else "backend=kinematic"
     cmd = [sys.executable, "-m", "legvs", "sweep", str(scenario), "--runs", str(args.runs)]
+    cmd += [] if starts is None else ["--starts", str(starts)]
     cmd += ["--seed", str(args.seed), "--noise", "0", "--features", args.features]
     cmd += ["--workers", str(args.workers), "--set", override, "--out", str(folder)]
     subprocess.run(cmd, check=True, capture_output=True)  # the sweep resumes its own folder
@@ -63,20 +66,19 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|")
     for scenario in args.scenarios:
-        arm, free = sweep(scenario, "arm", args), sweep(scenario, "free", args)
+        arm = sweep(scenario, "arm", args)
+        free = sweep(scenario, "free", args, args.out / f"{scenario.stem}-arm" / "sweep.csv")
         for features, a_runs in arm.items():
-            # a start the sweep redrew on one simulator (hidden from its first view) is not
-            # shared: only the starts both drew are compared
-            free_at = {_start(f): f for f in free[features]}
-            pairs = [(a, free_at[_start(a)]) for a in a_runs if _start(a) in free_at]
+            pairs = list(zip(a_runs, free[features], strict=True))
+            if any(_start(a) != _start(f) for a, f in pairs):  # --starts gives the arm's
+                raise SystemExit(f"{scenario}: the two sweeps ran different starts")
             differ = [
                 (a["run"], a["status"], f["status"]) for a, f in pairs if a["status"] != f["status"]
             ]
             shown = "; ".join(f"run {n}: {x}, {y}" for n, x, y in differ) or "none"
             print(
                 f"| {scenario.stem} | `{features}` | {len(pairs) - len(differ)} / {len(pairs)} "
-                f"(of {len(a_runs)} drawn) | {rate([a for a, _ in pairs])} | "
-                f"{rate([f for _, f in pairs])} | {shown} |",
+                f"| {rate([a for a, _ in pairs])} | {rate([f for _, f in pairs])} | {shown} |",
                 flush=True,
             )
 

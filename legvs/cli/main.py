@@ -148,13 +148,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         noises = [float(x) for x in args.noise.split(",")]
     except ValueError:
         raise LegvsError(f"--noise: expected comma-separated numbers, got {args.noise!r}") from None
+    starts = None
+    if args.starts is not None:
+        from legvs.runs.jobs import read_starts
+
+        starts = read_starts(args.starts)
+    runs = args.runs if args.runs is not None else (len(starts) if starts else None)
+    if runs is None:
+        raise LegvsError("--runs: expected the number of random starts (or --starts FILE)")
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-sweep-{args.seed}"
     bar = Progress(f"sweep {sc.name}")
     try:
         rows = sweep.run_sweep(
             sc,
             out,
-            args.runs,
+            runs,
             names,
             noises,
             args.seed,
@@ -162,6 +170,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             args.executor,
             args.scheduler,
             lambda k, n: bar(k - 1, max(n, 1), 0.0),
+            starts,
         )
     except KeyboardInterrupt:
         bar.done()
@@ -303,7 +312,13 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_Formatter,
     )
     p.add_argument("file", help="scenario YAML file")
-    p.add_argument("--runs", type=int, required=True, help="random starts")
+    p.add_argument("--runs", type=int, help="random starts (with --starts: the first RUNS)")
+    p.add_argument(
+        "--starts",
+        metavar="CSV",
+        help="run these starts instead of random ones: a CSV with the columns tx_m, ty_m, tz_m, "
+        "roll_deg, pitch_deg, yaw_deg (another sweep's sweep.csv: its runs' starts)",
+    )
     p.add_argument(
         "--features", default="legendre,geometric", help=f"comma-separated specs (sets: {sets})"
     )

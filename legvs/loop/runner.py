@@ -221,6 +221,7 @@ def run_loop(
         extra={key: np.array(values[:n]) for key, values in extras.items()},
         xy_star=np.asarray(goal.xy_star),
         L=L,
+        T_wc_star=T_wc_star.homogeneous,
     )
 
 

@@ -42,6 +42,8 @@ class Trajectory:
         feature_floor: The measured feature floor at the goal, when measured
             (:func:`legvs.loop.runner.feature_floor`); feature_tol: the stopping tolerance used;
             settle_iterations: how many consecutive iterations below it made ``converged``.
+        T_wc_star: ``(4, 4)`` the desired camera pose in the same world as ``T_wc`` (NaN
+            where unknown: a real camera's goal taught from an image).
     """
 
     names: tuple[str, ...]
@@ -65,6 +67,7 @@ class Trajectory:
     feature_floor: float | None = None
     feature_tol: float | None = None
     settle_iterations: int | None = None
+    T_wc_star: np.ndarray = field(default_factory=lambda: np.full((4, 4), np.nan))
 
     @property
     def iterations(self) -> int:

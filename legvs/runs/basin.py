@@ -141,7 +141,7 @@ def cells(sc: Scenario, plan: BasinPlan) -> list[Cell]:
 def _job(sc: Scenario, cell: Cell, features: str) -> jobs.Job:
     t = tuple(float(x) for x in np.add(sc.start.translation, cell.offset[:3]))
     r = tuple(float(x) for x in np.add(sc.start.rpy_deg, cell.offset[3:]))
-    return jobs.Job(sc, cell.run, 0, features, 0.0, t, r)
+    return jobs.Job(sc, cell.run, 0, features, 0.0, t, r, redraw=False)  # a cell is its start
 
 
 def run_basin(

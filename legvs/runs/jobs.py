@@ -10,11 +10,12 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from legvs.errors import InputError, LegvsError
+from legvs.errors import InputError, LegvsError, quote
 from legvs.features.registry import parse_feature_spec
 
 if TYPE_CHECKING:
@@ -101,6 +102,9 @@ class Job:
     noise_px: float
     translation: tuple[float, ...]
     rpy_deg: tuple[float, ...]
+    #: Whether a start hidden from a rendered first frame may be redrawn (a drawn start);
+    #: False for a start given by the user or a grid cell, which runs as it is.
+    redraw: bool = True
 
     @property
     def key(self) -> tuple[int, str, float]:
@@ -153,7 +157,7 @@ def seen_start(job: Job, exp: Any) -> tuple[Job, Any]:
     from legvs.runs.experiment import replan_start
     from legvs.targets import offset_pose
 
-    if not exp.plan.renders or _first_frame_sees_target(exp):
+    if not job.redraw or not exp.plan.renders or _first_frame_sees_target(exp):
         return job, exp
     try:
         t, r = draw_start(job.scenario, job.seed, check_frame=True, exp=exp)
@@ -205,15 +209,93 @@ def run_job(job: Job) -> dict[str, Any]:
     return row
 
 
+#: A start as a sweep row gives it: translation [m] and roll, pitch, yaw [deg] (the
+#: scenario's ``start.translation`` and ``start.rpy_deg``).
+Start = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
 def plan(
-    sc: Scenario, runs: int, features: Sequence[str], noises: Sequence[float], seed: int
+    sc: Scenario,
+    runs: int,
+    features: Sequence[str],
+    noises: Sequence[float],
+    seed: int,
+    starts: Sequence[Start] | None = None,
 ) -> list[Job]:
-    """Every job of a sweep (starts drawn once per run, shared by all cells of that run)."""
+    """Every job of a sweep (starts drawn once per run, shared by all cells of that run).
+
+    ``starts``: the starts of runs ``0 .. runs - 1`` instead of drawn ones (run ``i`` still
+    takes its noise seed from ``seed``); they run as given, never redrawn.
+    """
     jobs = []
     for i in range(runs):
         si = run_seed(seed, i)
-        t, r = draw_start(sc, si)
+        t, r = draw_start(sc, si) if starts is None else starts[i]
         for f in features:
             for sigma in noises:
-                jobs.append(Job(sc, i, si, f, float(sigma), t, r))
+                jobs.append(Job(sc, i, si, f, float(sigma), t, r, redraw=starts is None))
     return jobs
+
+
+#: Columns of a starts file (a ``sweep.csv`` has them).
+START_COLUMNS: tuple[str, ...] = COLUMNS[4:10]
+
+
+def read_starts(path: str | Path) -> list[Start]:
+    """The starts of a CSV file with the columns :data:`START_COLUMNS` (other columns are
+    ignored), in row order; a file with a ``run`` column (a ``sweep.csv``) gives each run's
+    start once, in run order.
+
+    Raises:
+        InputError: a missing or unreadable file, a missing column, a value that is not a
+            finite number, two rows of one run with different starts, or no start at all,
+            naming the file, line and column.
+    """
+    import csv
+    import io
+    import math
+
+    from legvs.core.files import read_bytes
+
+    try:
+        text = read_bytes(path, "starts file (CSV)").decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: expected a UTF-8 CSV file of starts, got binary data") from None
+    reader = csv.DictReader(io.StringIO(text))
+    missing = [c for c in START_COLUMNS if c not in (reader.fieldnames or [])]
+    if missing:
+        raise InputError(
+            f"{path}: expected the columns {', '.join(START_COLUMNS)}, got "
+            f"{quote(reader.fieldnames or [])} (missing {', '.join(missing)})"
+        )
+    by_run: dict[int, Start] = {}
+    ordered: list[Start] = []
+    for row in reader:
+        line = reader.line_num
+        values = []
+        for c in START_COLUMNS:
+            raw = row.get(c)
+            try:
+                x = float(raw)  # type: ignore[arg-type]
+            except (TypeError, ValueError):
+                x = math.nan
+            if not math.isfinite(x):
+                raise InputError(f"{path}: line {line}, column {c}: expected a finite number, "
+                                 f"got {quote(raw)}")  # fmt: skip
+            values.append(x)
+        start: Start = (tuple(values[:3]), tuple(values[3:]))  # type: ignore[assignment]
+        if "run" not in row:
+            ordered.append(start)
+            continue
+        try:
+            run = int(row["run"])
+        except (TypeError, ValueError):
+            raise InputError(f"{path}: line {line}, column run: expected an integer, got "
+                             f"{quote(row['run'])}") from None  # fmt: skip
+        if by_run.setdefault(run, start) != start:
+            raise InputError(f"{path}: line {line}: expected one start per run, got another "
+                             f"start for run {run}")  # fmt: skip
+    starts = [by_run[k] for k in sorted(by_run)] if by_run else ordered
+    if not starts:
+        raise InputError(f"{path}: expected at least one start, got none")
+    return starts

@@ -30,7 +30,7 @@ from legvs.records import files as records
 from legvs.records.files import FolderLock
 from legvs.records.signals import ignore_stop_signals
 from legvs.records.table import Appender, TableRead, read_table, write_table
-from legvs.runs.jobs import COLUMNS, Job, plan
+from legvs.runs.jobs import COLUMNS, Job, Start, plan
 from legvs.scenario.spec import Scenario, from_mapping, to_mapping
 
 EXECUTORS: tuple[str, ...] = ("processes", "dask")
@@ -196,12 +196,17 @@ def run_sweep(
     executor: str = "processes",
     scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    starts: Sequence[Start] | None = None,
 ) -> list[dict[str, Any]]:
     """Run (or resume) a sweep into ``out``; returns every row, sorted.
 
-    Writes ``sweep.csv`` (one row per run), ``sweep.json`` (scenario and seed, to refuse
-    mixing two different sweeps) and ``summary.md`` / ``summary.json`` (per set and noise,
-    for the cells of this request).
+    Writes ``sweep.csv`` (one row per run), ``sweep.json`` (scenario, seed and given starts,
+    to refuse mixing two different sweeps) and ``summary.md`` / ``summary.json`` (per set
+    and noise, for the cells of this request).
+
+    ``starts``: run ``i`` from ``starts[i]`` (:func:`legvs.runs.jobs.read_starts`, e.g. the
+    starts of another sweep) instead of a drawn start, as given: a start hidden from a
+    rendered first frame is not redrawn, its run reports it. ``runs`` at most their number.
     """
     if executor not in EXECUTORS:
         raise InputError(f"--executor: expected one of {list(EXECUTORS)}, got {executor!r}")
@@ -209,11 +214,13 @@ def run_sweep(
         raise InputError(f"--runs: expected an integer >= 1, got {runs}")
     if not 0 <= seed < 2**63:  # np.random.SeedSequence takes non-negative integers
         raise InputError(f"--seed: expected an integer in [0, 2^63), got {seed}")
+    if starts is not None and runs > len(starts):
+        raise InputError(f"--runs: expected at most the {len(starts)} given starts, got {runs}")
     for spec in features:
         parse_feature_spec(spec)  # reject a bad set or option before any run
     with FolderLock(out, "sweep folder"):  # one writer: a second sweep here is refused
         return _run_locked(sc, out, runs, features, noises, seed, workers, executor, scheduler,
-                           progress)  # fmt: skip
+                           progress, starts)  # fmt: skip
 
 
 def _run_locked(
@@ -227,12 +234,14 @@ def _run_locked(
     executor: str,
     scheduler: str | None,
     progress: Callable[[int, int], None] | None,
+    starts: Sequence[Start] | None,
 ) -> list[dict[str, Any]]:
     # A row depends only on the scenario, the seed and its (run, features, noise) key, so a
     # folder can be resumed, or extended with more runs, sets or noise levels, as long as
     # the scenario and the seed are the same.
     files = _file_digests(sc)
-    meta = {"scenario": to_mapping(sc), "seed": seed, "files": files}
+    given = None if starts is None else [[*t, *r] for t, r in starts[:runs]]
+    meta = {"scenario": to_mapping(sc), "seed": seed, "files": files, "starts": given}
     meta_path, table = out / "sweep.json", out / "sweep.csv"
     old = _read_meta(meta_path)
     if old is not None:
@@ -245,9 +254,17 @@ def _run_locked(
                 f"{out}: expected the same scenario and seed to resume or extend a sweep, got "
                 "different ones; use another --out"
             )
+        kept = old.get("starts")  # drawn (None), or given: the same first runs
+        if (kept is None) != (given is None) or (
+            given is not None and kept[: len(given)] != given[: len(kept)]
+        ):
+            raise InputError(
+                f"{out}: expected the same starts (--starts) to resume or extend a sweep, "
+                "got different ones; use another --out"
+            )
     records.write_json(meta_path, meta)
     done = {_key(r) for r in _read(table).rows}
-    jobs = [j for j in plan(sc, runs, features, noises, seed) if j.key not in done]
+    jobs = [j for j in plan(sc, runs, features, noises, seed, starts) if j.key not in done]
     rows = run_table(table, jobs, executor, workers, scheduler, progress)
     wanted = {(i, f, float(x)) for i in range(runs) for f in features for x in noises}
     rows = [r for r in rows if _key(r) in wanted]  # this request's cells only

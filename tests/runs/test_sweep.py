@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import threading
 
 import pytest
@@ -11,7 +12,7 @@ import yaml
 from helpers import count_cells
 
 from legvs.cli import main as cli
-from legvs.runs import sweep
+from legvs.runs import jobs, sweep
 from legvs.scenario.spec import from_mapping
 
 # with the other tests that compile the batched loop: in one test worker, so it compiles once
@@ -23,6 +24,9 @@ SCENARIO = {
     "control": {"max_iterations": 60},
     "sweep": {"translation_range": [0.05, 0.05, 0.1], "rotation_range_deg": [10, 10, 20]},
 }
+
+
+HEADER = ",".join(jobs.START_COLUMNS)
 
 
 def scenario():
@@ -160,3 +164,67 @@ def test_cli_sweep_and_undefined_rows(tmp_path, capsys):
     assert "| legendre | 0 | 2 |" in capsys.readouterr().out
     assert (out / "summary.md").exists() and (out / "summary.json").exists()
     assert cli.main(["sweep", str(path), "--runs", "1", "--noise", "a"]) == 2
+
+
+def test_given_starts_run_as_given_and_resume_only_with_the_same(tmp_path):
+    sc = scenario()
+    drawn = sweep.run_sweep(sc, tmp_path / "drawn", 3, ("legendre",), (0.0,), seed=4, workers=1)
+    starts = jobs.read_starts(tmp_path / "drawn" / "sweep.csv")  # a sweep.csv is a starts file
+    assert starts == [(tuple(r[c] for c in jobs.START_COLUMNS[:3]),
+                       tuple(r[c] for c in jobs.START_COLUMNS[3:])) for r in drawn]  # fmt: skip
+    # another seed, the same starts: the rows start there (the seed only sets the noise)
+    given = sweep.run_sweep(
+        sc, tmp_path / "given", 3, ("legendre",), (0.0,), seed=9, workers=1, starts=starts
+    )
+    for a, b in zip(drawn, given, strict=True):
+        assert [a[c] for c in jobs.START_COLUMNS] == [b[c] for c in jobs.START_COLUMNS]
+        assert a["final_translation_error_m"] == b["final_translation_error_m"]
+    with pytest.raises(sweep.InputError, match="same starts"):
+        sweep.run_sweep(sc, tmp_path / "given", 3, ("legendre",), (0.0,), seed=9, workers=1,
+                        starts=starts[::-1])  # fmt: skip
+    with pytest.raises(sweep.InputError, match="same starts"):  # drawn vs given
+        sweep.run_sweep(sc, tmp_path / "given", 3, ("legendre",), (0.0,), seed=9, workers=1)
+    with pytest.raises(sweep.InputError, match="at most the 3 given starts"):
+        sweep.run_sweep(sc, tmp_path / "x", 4, ("legendre",), (0.0,), starts=starts)
+
+
+def test_a_given_start_is_never_redrawn():
+    sc = scenario()
+    (job,) = jobs.plan(sc, 1, ("legendre",), (0.0,), 3, starts=[((9.0, 0, 0), (0, 0, 0))])
+    assert not job.redraw and job.translation == (9.0, 0, 0)
+    assert all(j.redraw for j in jobs.plan(sc, 2, ("legendre",), (0.0,), 3))
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("tx_m,ty_m\n1,2\n", "missing tz_m, roll_deg, pitch_deg, yaw_deg"),
+        (f"{HEADER}\n0,0,x,0,0,0\n", "line 2, column tz_m: expected a finite number, got 'x'"),
+        (f"{HEADER}\n0,0,0,0,0,nan\n", "line 2, column yaw_deg: expected a finite number"),
+        (f"{HEADER}\n0,0,0,0,0\n", "line 2, column yaw_deg: expected a finite number, got None"),
+        (f"run,{HEADER}\n0,0,0,0,0,0,0\n0,1,0,0,0,0,0\n", "line 3: expected one start per run"),
+        (f"run,{HEADER}\nA,0,0,0,0,0,0\n", "line 2, column run: expected an integer"),
+        (f"{HEADER}\n", "expected at least one start, got none"),
+    ],
+)
+def test_bad_starts_files_are_refused_in_one_line(tmp_path, text, message):
+    path = tmp_path / "starts.csv"
+    path.write_text(text)
+    with pytest.raises(sweep.InputError, match=re.escape(message)) as err:
+        jobs.read_starts(path)
+    assert str(path) in str(err.value)
+
+
+def test_cli_sweep_from_a_starts_file(tmp_path, capsys):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(SCENARIO))
+    starts = tmp_path / "starts.csv"
+    starts.write_text(f"{HEADER}\n0.01,0,-0.05,2,0,5\n0,0.02,0.03,0,-3,0\n")
+    out = tmp_path / "out"
+    args = ["sweep", str(path), "--starts", str(starts), "--features", "legendre"]
+    assert cli.main([*args, "--out", str(out), "--workers", "1"]) == 0
+    rows = jobs.read_starts(out / "sweep.csv")
+    assert rows == [((0.01, 0.0, -0.05), (2.0, 0.0, 5.0)), ((0.0, 0.02, 0.03), (0.0, -3.0, 0.0))]
+    assert cli.main(["sweep", str(path), "--starts", str(tmp_path / "none.csv")]) == 2
+    assert "none.csv: expected a readable starts file" in capsys.readouterr().err
+    assert cli.main(["sweep", str(path)]) == 2  # neither --runs nor --starts

@@ -1,0 +1,103 @@
+"""The path bound between the two simulators: its propagation, its sensitivities against the
+law's own linearization at the goal, and the rendered arm's path within it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from legvs.loop.runner import teach
+from legvs.runs import agreement, experiment
+from legvs.scenario import spec
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_the_bound_of_a_contraction_is_its_geometric_series():
+    a, b, f, n = 0.9, 0.05, 1e-3, 40
+    G = np.broadcast_to(a * np.eye(6), (n, 6, 6))
+    B = np.broadcast_to(b * np.eye(6), (n, 6, 6))
+    d0 = np.r_[3e-4, 0, 0, 0, 4e-4, 0]
+    out = agreement.propagated_bound(G, B, f, d0)
+    k = np.arange(n)
+    series = f * b * (1 - a**k) / (1 - a)
+    np.testing.assert_allclose(out[:, 0], 3e-4 * a**k + series, rtol=1e-12)
+    np.testing.assert_allclose(out[:, 1], 4e-4 * a**k + series, rtol=1e-12)
+    # a per-iteration error weighs each term by its own size: the last one counts at once
+    eps = np.zeros(n)
+    eps[5] = f
+    one = agreement.propagated_bound(G, B, eps)
+    np.testing.assert_allclose(one[6:, 0], f * b * a ** (k[6:] - 6), rtol=1e-12)
+    assert not one[:6].any()
+
+
+def test_no_error_sequence_within_the_floor_escapes_the_bound_and_one_reaches_it():
+    rng = np.random.default_rng(3)
+    n, f = 12, 1e-3
+    G = np.eye(6) + 0.05 * rng.normal(size=(n, 6, 6))
+    B = 0.1 * rng.normal(size=(n, 6, 6))
+    bound = agreement.propagated_bound(G, B, f)
+    for _ in range(200):
+        d = np.zeros(6)
+        for k in range(n):
+            assert np.linalg.norm(d[:3]) <= bound[k, 0] * (1 + 1e-12)
+            assert np.linalg.norm(d[3:]) <= bound[k, 1] * (1 + 1e-12)
+            e = rng.normal(size=6)
+            d = G[k] @ d + B[k] @ (f * e / np.linalg.norm(e))
+    # tight where the terms align: a constant error along one axis of a diagonal system
+    a, b = 0.9, 0.05
+    d, e = np.zeros(6), np.r_[f, 0, 0, 0, 0, 0]
+    diag = agreement.propagated_bound(np.broadcast_to(a * np.eye(6), (n, 6, 6)),
+                                      np.broadcast_to(b * np.eye(6), (n, 6, 6)), f)  # fmt: skip
+    for k in range(n):
+        assert np.linalg.norm(d[:3]) == pytest.approx(diag[k, 0], rel=1e-12, abs=1e-18)
+        d = a * d + b * e
+
+
+@pytest.mark.parametrize("interaction", ["current", "mean", "desired"])
+def test_the_sensitivities_at_the_goal_are_the_linearized_law(interaction):
+    """At the goal ``L^ = L*`` whatever the estimate, so one iteration is
+    ``x' = (1 - lambda dt) x - lambda dt L*^+ e``: the finite differences of the real loop
+    must give ``G = (1 - lambda dt) I`` and ``B = -lambda dt L*^+``."""
+    sc = spec.load(ROOT / "scenarios" / "sim_quad.yaml",
+                   ["noise.pixel_sigma=0", f"control.interaction={interaction}"])  # fmt: skip
+    exp = experiment.prepare(sc)
+    backend = exp.plan.build(exp.features.moment_order())
+    goal = teach(backend, exp.features, exp.plan.goal)
+    lam, dt = exp.law.gain_at_goal, exp.config.dt
+    T = goal.T_wc_star.homogeneous[None]
+    G, B = agreement.sensitivities(backend, goal, exp.law, backend.intrinsics, dt, T)
+    np.testing.assert_allclose(G[0], (1 - lam * dt) * np.eye(6), atol=2e-6)
+    np.testing.assert_allclose(B[0], -lam * dt * np.linalg.pinv(goal.L_star), atol=2e-6)
+
+
+def test_goal_relative_poses():
+    T_star = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.r_[0.1, 0.2, -0.5])
+    x = np.r_[0.01, -0.02, 0.03, 0.04, -0.05, 0.06]
+    H = (T_star * pin.exp6(x)).homogeneous
+    np.testing.assert_allclose(agreement.goal_relative(H[None], T_star.homogeneous)[0], x,
+                               atol=1e-14)  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("name", "start"),
+    [
+        ("er2", []),
+        ("region", ["start.translation=[0.02,-0.01,-0.15]", "start.rpy_deg=[10,-8,15]"]),
+    ],
+)
+def test_the_arm_stays_within_the_bound_of_its_measurement_error(name, start):
+    """The rendered arm (``robot.mode: kinematic``) against the free-flying camera from one
+    start, the first 100 iterations: its goal-relative pose never strays beyond the bound
+    propagated from its own measurement error along the path, and that error is larger than
+    the floor at the goal (why the floor alone bounds only the end of the path)."""
+    path = str(ROOT / "scenarios" / f"{name}.yaml")
+    c = agreement.compare_paths(path, [*start, "control.max_iterations=100"])
+    assert len(c.deviation) == 100
+    assert c.within(measured=True).all(), np.flatnonzero(~c.within(measured=True))
+    assert c.deviation[1:].min() > 0  # two simulators, really
+    assert c.measurement_error.max() > c.floor
