@@ -27,6 +27,7 @@ import shutil
 import time
 from pathlib import Path
 
+from legvs.core.stats import wilson_interval
 from legvs.runs import basin, sweep
 from legvs.scenario.spec import load
 
@@ -70,6 +71,12 @@ def scenario(target: str, box: str, extra: list[str]) -> object:
 
 def pct(v: float | None) -> str:
     return "n/a" if v is None else f"{100 * v:.1f} %"
+
+
+def rate(k: int, n: int) -> str:
+    """``k`` of ``n`` runs with its 95 % Wilson interval: ``"98.0 % [95-99]"``."""
+    lo, hi = wilson_interval(k, n)
+    return f"{100 * k / n:.1f} % [{100 * lo:.0f}-{100 * hi:.0f}]"
 
 
 def main() -> int:
@@ -125,7 +132,8 @@ def main() -> int:
             basin.summary_markdown(s),
         ]
         box_lines = [
-            "| features | box | runs | reach the goal pose | false equilibria | statuses |",
+            "| features | box | runs | reach the goal pose [95 % interval] | false equilibria "
+            "| statuses |",
             "|---|---|---|---|---|---|",
         ]
         for box, (tr, rr) in BOXES.items():
@@ -141,7 +149,7 @@ def main() -> int:
                 n = len(rs)
                 box_lines.append(
                     f"| {f} | {box}: +-{tr} m, +-{rr} deg | {n} | "
-                    f"{pct(st.get('converged', 0) / n)} | "
+                    f"{rate(st.get('converged', 0), n)} | "
                     f"{pct(st.get('false_equilibrium', 0) / n)} | "
                     + ", ".join(f"{k} {v}" for k, v in sorted(st.items()))
                     + " |"

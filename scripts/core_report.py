@@ -17,6 +17,7 @@ import warnings
 import numpy as np
 
 from legvs.control.law import ServoLaw
+from legvs.core.stats import wilson_interval
 from legvs.errors import LegvsError
 from legvs.features import FeatureValue, make_feature_set
 from legvs.features.evaluate import conditioning
@@ -25,6 +26,14 @@ from legvs.targets import TARGETS, PointsTarget, desired_pose, offset_pose
 
 SETS = ["legendre", "geometric", "legendre-paper"]
 TOL_T, TOL_R = 5e-4, 0.05
+
+
+def count_text(k: int, n: int) -> str:
+    """``k`` of ``n`` runs with its 95 % Wilson interval: ``"18/20 [70-97 %]"``."""
+    if n < 1:
+        return f"{k}/{n}"
+    lo, hi = wilson_interval(k, n)
+    return f"{k}/{n} [{100 * lo:.0f}-{100 * hi:.0f} %]"
 
 
 def fmt_matrix(L: np.ndarray) -> str:
@@ -105,7 +114,7 @@ def convergence_section(n_random: int) -> list[str]:
                 ("ER2", [([0.1, -0.1, -0.3], [15, -10, 30])]),
                 ("random", starts),
             ]
-            for _, group in named:
+            for label, group in named:
                 ok = 0
                 for t, r in group:
                     try:
@@ -129,7 +138,9 @@ def convergence_section(n_random: int) -> list[str]:
                     ok += good
                     if not good:
                         failures[why] = failures.get(why, 0) + 1
-                cells.append(f"{ok}/{len(group)}")
+                # the single ER1 / ER2 starts stay k/n; the random starts carry the interval
+                n = len(group)
+                cells.append(count_text(ok, n) if label == "random" else f"{ok}/{n}")
             fail = ", ".join(f"{k}: {v}" for k, v in failures.items()) or "-"
             out.append(f"| {name} | {tname} | {' | '.join(cells)} | {fail} |")
             print(out[-1], flush=True)

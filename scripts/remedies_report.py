@@ -28,6 +28,7 @@ import numpy as np
 from basin_report import BOXES, scenario
 from reproduce_paper import exponential_deviation, noise_scenario
 
+from legvs.core.stats import wilson_interval
 from legvs.runs import sweep
 from legvs.runs.experiment import prepare, simulate
 from legvs.scenario.spec import from_mapping, load
@@ -55,9 +56,16 @@ def pct(a: int, n: int) -> str:
     return f"{100 * a / n:.1f} %"
 
 
+def rate(a: int, n: int) -> str:
+    """``a`` of ``n`` runs with its 95 % Wilson interval: ``"98.0 % [95-99]"``."""
+    lo, hi = wilson_interval(a, n)
+    return f"{100 * a / n:.1f} % [{100 * lo:.0f}-{100 * hi:.0f}]"
+
+
 def boxes(out: Path, runs: int, workers: int) -> list[str]:
     lines = [
-        "| target | variant | box | reach the goal pose | false equilibria | target lost | other |",
+        "| target | variant | box | reach the goal pose [95 % interval] | false equilibria "
+        "| target lost | other |",
         "|---|---|---|---|---|---|---|",
     ]
     for target in ("quadrilateral", "square"):
@@ -77,7 +85,7 @@ def boxes(out: Path, runs: int, workers: int) -> list[str]:
                     st.get(k, 0) for k in ("converged", "false_equilibrium", "target_lost")
                 )
                 lines.append(
-                    f"| {target} | {label} | {box} | {pct(st.get('converged', 0), n)} | "
+                    f"| {target} | {label} | {box} | {rate(st.get('converged', 0), n)} | "
                     f"{pct(st.get('false_equilibrium', 0), n)} | "
                     f"{pct(st.get('target_lost', 0), n)} | {pct(other, n)} |"
                 )

@@ -28,6 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from legvs.core.stats import rate_text
 from legvs.errors import LegvsError
 from legvs.features import make_feature_set
 from legvs.features.registry import parse_feature_spec
@@ -343,6 +344,14 @@ def fmt(v: float | None) -> str:
     return "n/a" if v is None else f"{v:.3g}"
 
 
+def converged(c: dict[str, Any] | None) -> str:
+    """A summary cell's convergence rate with its 95 % Wilson interval: ``"98 % [93-99]"``."""
+    if c is None:
+        return "n/a"
+    # convergence_rate is the unrounded converged / runs of sweep.summarize
+    return rate_text(round(c["convergence_rate"] * c["runs"]), c["runs"])
+
+
 def paper_literal(noise: dict[str, list[dict[str, Any]]]) -> str:
     parts = []
     for target, summ in noise.items():
@@ -351,8 +360,7 @@ def paper_literal(noise: dict[str, list[dict[str, Any]]]) -> str:
         )
         if c is not None:
             parts.append(
-                f"{100 * c['convergence_rate']:.0f}% converged on the {target} without "
-                f"noise (statuses {c['statuses']})"
+                f"{converged(c)} converged on the {target} without noise (statuses {c['statuses']})"
             )
     return "; ".join(parts) or "not run"
 
@@ -398,8 +406,8 @@ def noise_claim(
                     f"{m.replace('median_', '')} {fmt(lq[m])} vs {fmt(gq[m])}"
                     for m in NOISE_METRICS
                 )
-                + f", converged {100 * lq['convergence_rate']:.0f}% vs "
-                f"{100 * gq['convergence_rate']:.0f}% ({'better' if all(wins) else 'not better'})"
+                + f", converged {converged(lq)} vs {converged(gq)} "
+                f"({'better' if all(wins) else 'not better'})"
             )
             if gq["median_translation_error_m"] and lq["median_translation_error_m"]:
                 r_t.append(lq["median_translation_error_m"] / gq["median_translation_error_m"])
@@ -474,7 +482,7 @@ def verdicts(
         f"**Claim 2 — s_lambda works for the symmetric square where the geometric set "
         f"fails: {c2}.** Rule: legendre converges from >= 95% of the noise-free random "
         f"starts on the square and geometric from fewer. Measured (section 4, square, "
-        f"sigma 0): legendre {100 * lr:.0f}%, geometric {100 * gr:.0f}% (statuses "
+        f"sigma 0): legendre {converged(leg0)}, geometric {converged(geo0)} (statuses "
         f"{gstat}). The package's legendre set needs an order-4 angle (theta4) for this; "
         f"the paper's own beta cannot orient the square (docs/features.md).",
         "",
