@@ -1,6 +1,6 @@
 """Regenerate reports/core-results.md: L* at the desired pose and the convergence table.
 
-    python scripts/core_report.py [--runs 20] [--out reports/core-results.md]
+    python scripts/core_report.py [--runs 100] [--out reports/core-results.md]
 
 Every number in the output is computed here: L* (with rank and condition number) of each
 feature set at the paper's desired pose (parallel, Z* = 0.5 m, target centred) for both
@@ -149,7 +149,7 @@ def convergence_section(n_random: int) -> list[str]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--runs", type=int, default=20)
+    ap.add_argument("--runs", type=int, default=100)
     ap.add_argument("--out", default="reports/core-results.md")
     args = ap.parse_args()
     t0 = time.perf_counter()
