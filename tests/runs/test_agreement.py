@@ -101,3 +101,17 @@ def test_the_arm_stays_within_the_bound_of_its_measurement_error(name, start):
     assert c.within(measured=True).all(), np.flatnonzero(~c.within(measured=True))
     assert c.deviation[1:].min() > 0  # two simulators, really
     assert c.measurement_error.max() > c.floor
+
+
+def test_an_exact_camera_has_no_measurement_error():
+    """The free-flying camera against itself: its ``s``, its ``L`` and its motion are the
+    exact ones, so every term of the error the law sees is zero (to rounding)."""
+    sc = spec.load(ROOT / "scenarios" / "sim_quad.yaml",
+                   ["noise.pixel_sigma=0", "control.max_iterations=40"])  # fmt: skip
+    exp = experiment.prepare(sc)
+    tr = experiment.simulate(exp)
+    backend = exp.plan.build(exp.features.moment_order())
+    goal = teach(backend, exp.features, exp.plan.goal)
+    parts = agreement.measurement_error(tr, backend, goal, exp.law, exp.config.dt, 40)
+    assert parts.shape == (40, 3)
+    assert parts.max() < 1e-9, parts.max(axis=0)
