@@ -21,6 +21,7 @@ invariant to 2-D translation and scale, hence to ``vx, vy, vz`` at fronto-parall
 from __future__ import annotations
 
 import dataclasses
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
@@ -378,5 +379,22 @@ class LegendreFeatures(FeatureSet):
     def _features(
         self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
     ) -> tuple[np.ndarray, bool]:
+        # With a workspace, as the batched loop calls it: one compiled overload serves both
+        # (numba compiles one per argument types; the legendre kernel is the costliest).
         fn, args = self.compiled()
-        return fn(m, dense, plane, a_star, z_star, *args)
+        if fn is not legendre_features:  # a subclass's kernel (legendre-redundant)
+            return fn(m, dense, plane, a_star, z_star, *args)
+        out, ok = fn(m, dense, plane, a_star, z_star, *args, _workspace(bool(args[2])))
+        return out.copy(), ok  # the rows live in the workspace until its next use
+
+
+_THREAD = threading.local()
+
+
+def _workspace(order4: bool) -> Workspace:
+    """This thread's :func:`legendre_workspace` (one per thread: a kernel running as Python
+    can be interrupted by another thread's evaluation)."""
+    cache = _THREAD.__dict__.setdefault("workspaces", {})
+    if order4 not in cache:
+        cache[order4] = legendre_workspace(order4)
+    return cache[order4]

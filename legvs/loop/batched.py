@@ -70,6 +70,7 @@ _INTERACTION = {"current": 0, "desired": 1, "mean": 2}
 def set_features(
     code: int,
     m: np.ndarray,
+    dense: bool,
     plane: np.ndarray,
     a_star: float,
     z_star: float,
@@ -92,12 +93,12 @@ def set_features(
     every new process (a whole compilation per worker).
     """
     if code == 0:
-        return legendre_features(m, False, plane, a_star, z_star, f0, f1, flag, ref, ws)
+        return legendre_features(m, dense, plane, a_star, z_star, f0, f1, flag, ref, ws)
     if code == 1:
-        return geometric_features(m, False, plane, a_star, z_star, which, ref)
+        return geometric_features(m, dense, plane, a_star, z_star, which, ref)
     if code == 2:
-        return paper_features(m, False, plane, a_star, z_star, f0, f1, ref)
-    return redundant_features(m, False, plane, a_star, z_star, f0, f1, flag, ref, extra)
+        return paper_features(m, dense, plane, a_star, z_star, f0, f1, ref)
+    return redundant_features(m, dense, plane, a_star, z_star, f0, f1, flag, ref, extra)
 
 
 #: The compiled feature kernels :func:`set_features` can call, by code.
@@ -163,6 +164,7 @@ def run_batch(
     pose_tol: np.ndarray,
     goals: np.ndarray,
     divergence: float,
+    dense: bool,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Servo ``B`` free-flying cameras from ``H0`` (``(B, 4, 4)``) until each stops.
 
@@ -175,6 +177,11 @@ def run_batch(
         limits: ``(2,)`` ``|v|`` [m/s] and ``|w|`` [rad/s] limits, ``<= 0`` for none.
         pose_tol: ``(2,)`` pose stopping rule [m], [deg], ``<= 0`` for none.
         goals: ``(G, 4, 4)`` equivalent goal poses.
+        dense: Whether ``m`` are region moments (False: this loop projects points), passed
+            by the caller rather than written here: a constant would type as
+            ``Literal[bool]`` and make numba compile every feature kernel a second time for
+            this loop, instead of reusing the overloads single runs compile (``bool``, and
+            the legendre kernel's workspace: :meth:`LegendreFeatures._features`).
 
     Returns:
         ``(code, iterations, error_norm, H_last, bad, v_hist)``: end code per run, recorded
@@ -219,6 +226,7 @@ def run_batch(
             out, finite = set_features(
                 packed[0],
                 m,
+                dense,
                 plane,
                 a_star,
                 z_star,
@@ -386,7 +394,7 @@ def simulate_batch(
                 float(fs.z_star), np.ascontiguousarray(s_star), np.ascontiguousarray(L_star),
                 angles, gain, _INTERACTION[law.interaction], float(law.damping), limits,
                 float(config.dt), int(config.max_iterations), float(config.feature_tol),
-                pose_tol, goals, float(config.divergence),
+                pose_tol, goals, float(config.divergence), bool(target.dense),
             )  # fmt: skip
         except Exception:  # a feature kernel raised (e.g. DegenerateError): run them one by one
             for T0 in part:
