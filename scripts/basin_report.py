@@ -1,6 +1,6 @@
 """The "Convergence domain" section of reports/RESULTS.md: basins of attraction per feature set.
 
-    python scripts/basin_report.py [--grid 21] [--rings 10] [--ring-runs 50] [--runs 200]
+    python scripts/basin_report.py [--grid 21] [--rings 10] [--ring-runs 100] [--runs 200]
                                    [--workers 2] [--quick] [--features A,B] [--set K=V] [--no-docs]
 
 For the quadrilateral and the square of four points and the printed pentagon of
@@ -83,7 +83,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--grid", type=int, default=21)
     ap.add_argument("--rings", type=int, default=10)
-    ap.add_argument("--ring-runs", type=int, default=50)
+    ap.add_argument("--ring-runs", type=int, default=100)
     ap.add_argument("--runs", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="grid 7, 3 rings of 10, 30 runs")

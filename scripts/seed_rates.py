@@ -44,8 +44,9 @@ def main() -> None:
     ap.add_argument("--scenarios", nargs="+", default=list(SCENARIOS))
     args = ap.parse_args()
     seeds = ", ".join(map(str, args.seeds))
-    print(f"| scenario | features | per seed ({seeds}) | pooled | 95 % interval | misses |")
-    print("|---|---|---|---|---|---|")
+    print(f"| scenario | features | per seed ({seeds}; {args.runs} starts each) | "
+          "pooled [95 % interval] | misses |")  # fmt: skip
+    print("|---|---|---|---|---|")
     for scenario in args.scenarios:
         rows: dict[str, list[dict]] = {}
         for seed in args.seeds:
@@ -66,7 +67,7 @@ def main() -> None:
             miss = ", ".join(f"{k} {v}" for k, v in sorted(misses.items())) or "none"
             print(
                 f"| `{scenario}.yaml` | `{features}` | {each} | {100 * sum(conv) / n:.0f} % "
-                f"of {n} | {100 * lo:.0f}-{100 * hi:.0f} % | {miss} |",
+                f"[{100 * lo:.0f}-{100 * hi:.0f}] of {n} | {miss} |",
                 flush=True,
             )
 
