@@ -122,6 +122,14 @@ def run(sc: object, out: Path, runs: int, feats: list[str], seed: int, workers: 
     return rows
 
 
+def _thin(n: int, what: str) -> list[str]:
+    """A warning above a table whose rates rest on fewer than 100 starts of one seed."""
+    if n >= 100:
+        return []
+    return [f"*{n} {what}, one seed: fewer than the 100 starts (or three seeds) a rate is "
+            "held to in these reports; read the intervals, not the percentages.*", ""]  # fmt: skip
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=100)
@@ -188,7 +196,7 @@ def main() -> int:
         for f in feats:
             lines.append(row(f, [r for r in rows if r["features"] == f], arm=True))
         md += [f"### UR5 in MuJoCo (640x480), box narrow: +-{tr} m, +-{rr} deg", ""]
-        md += [*lines, ""]
+        md += [*_thin(args.arm_runs, "starts"), *lines, ""]
         print("\n".join(lines))
         # the same starts on the free-flying camera with the arm's camera (640x480)
         ff = run(scenario("sim_scene.yaml", "narrow", ["camera.resolution=[640, 480]"]),
@@ -242,7 +250,7 @@ def main() -> int:
                 r = row(f, [x for x in rows if x["features"] == f])
                 lines.append(r.replace(f"| {f} |", f"| {f} | {label} |", 1))
         md += ["### Grey-level noise and a lighting change (free-flying, box narrow)", ""]
-        md += [*lines, ""]
+        md += [*_thin(args.noise_runs, "starts"), *lines, ""]
         print("\n".join(lines))
     if "basin" not in skip:
         sc = scenario("sim_scene.yaml", "narrow", [])
@@ -257,6 +265,7 @@ def main() -> int:
             f"Slices tx:pitch and tz:yaw over +-2 x the narrow box, {args.grid} x {args.grid} "
             "cells (the four other offsets 0):",
             "",
+            *_thin(args.grid**2, "cells per slice"),
             basin.summary_markdown(s),
             "",
         ]
