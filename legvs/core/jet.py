@@ -25,8 +25,10 @@ of rules on a temporary allocates once.
 A loop that evaluates a feature kernel many times (:mod:`legvs.loop.batched`) passes it a
 :func:`workspace`: preallocated jets, tables and rows that the kernel's temporaries are
 taken from (:func:`new_jet`, :func:`new_table`, :func:`new_pair`, :func:`new_rows`) instead
-of the heap, so an evaluation allocates nothing. Without one (``ws=None``, the default
-everywhere) each temporary is a new array, as a single evaluation from Python wants.
+of the heap, so an evaluation allocates nothing. Without one (``ws=None``, the default)
+each temporary is a new array. The legendre kernel takes one from single evaluations too
+(:class:`legvs.features.legendre.LegendreFeatures`), so that both callers share one
+compiled overload.
 """
 
 from __future__ import annotations
