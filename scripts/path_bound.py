@@ -11,7 +11,9 @@ iteration, by (a) the feature floor ``f`` measured at the goal and (b) the measu
 error measured along the path. Prints one Markdown row per start: both statuses, ``f``, the
 largest measurement error along the path in units of ``f``, the share of iterations within
 each bound, the first iteration from which the floor's bound holds to the end, and the
-largest deviation over the measured bound (<= 1: within).
+largest deviation over the measured bound (<= 1: within). "Measured": from the arm's twist
+error along the path (its law on its measurement against the law on the exact one, and
+the twist its joints did not realise).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from legvs.core.kernel import set_jit
+from legvs.errors import LegvsError
 from legvs.features.registry import parse_feature_spec
 from legvs.runs import jobs
 from legvs.runs.agreement import compare_paths
@@ -39,11 +42,14 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--features", default="legendre,geometric:invariants=pxpy")
-    ap.add_argument("--starts", type=Path, help="a starts CSV (else the sweep's draws)")
+    ap.add_argument("--starts", type=Path, help="a starts CSV for one scenario (else the "
+                    "sweep's draws)")  # fmt: skip
     args = ap.parse_args()
     set_jit("eager")  # thousands of one-step finite differences: compile them
     paths = args.scenarios or [ROOT / "scenarios" / f"{n}.yaml" for n in SCENARIOS]
-    print("| scenario | features | run | arm | free-flying | floor f | max error / f | "
+    if args.starts is not None and len(paths) != 1:
+        ap.error("--starts: expected one scenario (the starts are that scenario's)")
+    print("| scenario | features | run | arm | free-flying | floor f | max s error / f | "
           "within f-bound | f-bound holds from | within measured bound | max deviation / "
           "measured bound |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -52,20 +58,26 @@ def main() -> int:
         if args.starts is not None:
             starts = jobs.read_starts(args.starts)[: args.runs]
         else:
-            starts = [jobs.draw_start(sc, jobs.run_seed(args.seed, i)) for i in range(args.runs)]
+            # as the sweep runs them: a start hidden from the arm's first frame redrawn
+            starts = [jobs.draw_start(sc, jobs.run_seed(args.seed, i), check_frame=True)
+                      for i in range(args.runs)]  # fmt: skip
         for features in args.features.split(","):
             name, options = parse_feature_spec(features)
             chosen = [f"features.set={name}", f"features.options={json.dumps(options)}"]
             for i, (t, r) in enumerate(starts):
                 at = [f"start.translation={list(t)}", f"start.rpy_deg={list(r)}"]
-                c = compare_paths(str(path), [*chosen, *at])
+                try:
+                    c = compare_paths(str(path), [*chosen, *at])
+                except LegvsError as exc:
+                    print(f"| {path.stem} | `{features}` | {i} | {exc} |", flush=True)
+                    continue
                 inside_f, inside_m = c.within(), c.within(measured=True)
                 outside = np.flatnonzero(~inside_f)
                 holds_from = int(outside[-1]) + 1 if len(outside) else 0
                 ratio = np.max(c.deviation[1:] / np.maximum(c.bound_measured[1:], 1e-300))
                 print(
                     f"| {path.stem} | `{features}` | {i} | {c.arm.status} | {c.free.status} | "
-                    f"{c.floor:.1e} | {c.measurement_error.max() / c.floor:.1f} | "
+                    f"{c.floor:.1e} | {c.error_parts[:, 0].max() / c.floor:.1f} | "
                     f"{100 * inside_f.mean():.0f} % | {holds_from} of {len(inside_f)} | "
                     f"{100 * inside_m.mean():.0f} % | {ratio:.2f} |",
                     flush=True,

@@ -26,35 +26,42 @@ products of ``G`` grow: the bound says how much a floor-sized error can be ampli
 which is where the two simulators can end differently.
 
 The bound is computed twice: from the floor ``f`` alone (what the goal's measurement
-allows), and from the arm's error measured along its path (:func:`measurement_error`: the
-error of its ``s``, of its ``L`` times the remaining error, and of its realisation of the
-twist), which far from the goal is many times ``f``.
+allows), and from what the arm did differently, measured along its path: the twist error
+``u_k`` (its law on its measurement against the law on the exact one at its pose, plus the
+twist its joints did not realise, :func:`measurement_error`), which enters as ``C_k u_k``
+with ``C_k = dPhi/dv`` and far from the goal is many times what ``f`` allows.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from legvs.camera.intrinsics import Intrinsics
 from legvs.control.law import ServoLaw
 from legvs.errors import InputError
 from legvs.loop.runner import teach
 from legvs.loop.step import Goal, ServoStep
 from legvs.loop.trajectory import Trajectory
+from legvs.sim.base import Backend
 
-#: Finite-difference steps: of the pose [m, rad] and of ``s*`` [feature units].
+#: Finite-difference steps: of the pose [m, rad], of ``s*`` [feature units] and of the
+#: twist [m/s, rad/s].
 POSE_STEP = 1e-6
 FEATURE_STEP = 1e-7
+TWIST_STEP = 1e-6
 
 
 def goal_relative(T_wc: npt.ArrayLike, T_wc_star: npt.ArrayLike) -> np.ndarray:
     """``log6(T_wc*^-1 T_wc)`` of each pose: ``(n, 6)`` [m, rad] from ``(n, 4, 4)``."""
     inv = pin.SE3(np.asarray(T_wc_star, dtype=float)).inverse()
-    return np.array([pin.log6(inv * pin.SE3(H)).vector for H in np.asarray(T_wc, dtype=float)])
+    poses = np.asarray(T_wc, dtype=float)
+    return np.array([pin.log6(inv * pin.SE3(H)).vector for H in poses]).reshape(-1, 6)
 
 
 def propagated_bound(
@@ -88,42 +95,51 @@ def propagated_bound(
 
 
 def sensitivities(
-    backend: object, goal: Goal, law: object, intrinsics: object, dt: float, T_wc: npt.ArrayLike
-) -> tuple[np.ndarray, np.ndarray]:
-    """``G_k = dx_{k+1}/dx_k`` and ``B_k = -dx_{k+1}/ds*`` at each pose of a path.
+    backend: Backend,
+    goal: Goal,
+    law: ServoLaw,
+    intrinsics: Intrinsics,
+    dt: float,
+    T_wc: npt.ArrayLike,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``G_k = dx_{k+1}/dx_k``, ``B_k = -dx_{k+1}/ds*`` and ``C_k = dx_{k+1}/dv`` at each
+    pose of a path.
 
     Central differences of one iteration of the real loop (:class:`ServoStep` then the
     backend's step) at the poses ``T_wc`` ``(n, 4, 4)`` of a noise-free backend (the
-    free-flying camera: exact measurements), in goal-relative coordinates.
+    free-flying camera: exact measurements), in goal-relative coordinates. ``C`` is the
+    effect of an error ``u`` [m/s, rad/s] added to the twist the law gives.
 
     Returns:
-        ``(n, 6, 6)`` and ``(n, 6, k)``.
+        ``(n, 6, 6)``, ``(n, 6, k)`` and ``(n, 6, 6)``.
     """
     T_star = pin.SE3(np.asarray(goal.T_wc_star.homogeneous, dtype=float))  # type: ignore[union-attr]
     T_star_inv = T_star.inverse()
     k = len(goal.s_star)
 
-    def iterate(x: np.ndarray, s_star: np.ndarray) -> np.ndarray:
-        backend.reset(T_star * pin.exp6(x))  # type: ignore[attr-defined]
-        rule = ServoStep(dataclasses.replace(goal, s_star=s_star), law, intrinsics, 0.0)  # type: ignore[arg-type]
-        v_c = rule(backend.observe(noisy=False)).v_c  # type: ignore[attr-defined]
-        backend.step(v_c, dt)  # type: ignore[attr-defined]
-        return pin.log6(T_star_inv * backend.T_wc).vector  # type: ignore[attr-defined]
+    def iterate(x: np.ndarray, s_star: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
+        backend.reset(T_star * pin.exp6(x))
+        rule = ServoStep(dataclasses.replace(goal, s_star=s_star), law, intrinsics, 0.0)
+        v_c = rule(backend.observe(noisy=False)).v_c
+        backend.step(v_c if u is None else v_c + u, dt)
+        return pin.log6(T_star_inv * backend.T_wc).vector
 
-    G = np.zeros((len(T_wc), 6, 6))
-    B = np.zeros((len(T_wc), 6, k))
+    n = len(np.asarray(T_wc))
+    G, B, C = np.zeros((n, 6, 6)), np.zeros((n, 6, k)), np.zeros((n, 6, 6))
     s_star = np.asarray(goal.s_star, dtype=float)
     for i, x in enumerate(goal_relative(T_wc, T_star.homogeneous)):
         for j in range(6):
             h = np.zeros(6)
             h[j] = POSE_STEP
             G[i, :, j] = (iterate(x + h, s_star) - iterate(x - h, s_star)) / (2 * POSE_STEP)
+            h[j] = TWIST_STEP
+            C[i, :, j] = (iterate(x, s_star, h) - iterate(x, s_star, -h)) / (2 * TWIST_STEP)
         for j in range(k):
             h = np.zeros(k)
             h[j] = FEATURE_STEP
             # an error e on s is the goal moved by -e
             B[i, :, j] = (iterate(x, s_star - h) - iterate(x, s_star + h)) / (2 * FEATURE_STEP)
-    return G, B
+    return G, B, C
 
 
 @dataclass(frozen=True)
@@ -136,11 +152,12 @@ class PathComparison:
         deviation: ``(n, 2)`` ``|x'_k - x_k|``, translation [m] and rotation [rad] parts of
             the goal-relative poses (``n``: the iterations both ran).
         bound: ``(n, 2)`` the first-order bound from ``f`` (:func:`propagated_bound`).
-        bound_measured: ``(n, 2)`` the same bound from the measurement error as measured
-            along the path, ``max(f, measurement_error[k])`` at iteration ``k``.
-        measurement_error: ``(n,)`` the arm's error along its path (:func:`measurement_error`:
-            its ``s`` and ``L`` against the exact ones at the same pose, and the twist it did
-            not realise), the sum of ``error_parts`` ``(n, 3)``.
+        bound_measured: ``(n, 2)`` the bound from the twist error measured along the path,
+            ``sum_j ||(G ... G C_j)[part]|| |u_j|`` (:func:`propagated_bound` with ``C``).
+        twist_error: ``(n,)`` ``|u_k|``, the arm's twist error along its path: its law's
+            twist against the exact one at the same pose, plus the twist it did not realise
+            (columns 1 and 2 of ``error_parts``) [m/s, rad/s].
+        error_parts: ``(n, 3)`` :func:`measurement_error`.
         error: ``(n,)`` ``|s - s*|`` of the free-flying path.
     """
 
@@ -150,7 +167,7 @@ class PathComparison:
     deviation: np.ndarray
     bound: np.ndarray
     bound_measured: np.ndarray
-    measurement_error: np.ndarray
+    twist_error: np.ndarray
     error_parts: np.ndarray
     error: np.ndarray
 
@@ -167,91 +184,115 @@ class PathComparison:
         return int(below[0]) if len(below) else len(self.error)
 
 
-def compare_paths(path: str, overrides: list[str] = []) -> PathComparison:  # noqa: B006
+def compare_paths(path: str, overrides: Sequence[str] = ()) -> PathComparison:
     """Run a scenario on the arm (``robot.mode: kinematic``, no noise) and on the
     free-flying camera from the same start, and bound the arm's deviation by its floor.
 
     Args:
-        path: A scenario file with the arm (``backend: mujoco``).
+        path: A scenario file with the arm (``backend: mujoco``), a target of points or a
+            printed region (not a scene: the free-flying camera renders those, and finite
+            differences of rendered frames measure nothing), a start given as a pose.
         overrides: ``--set`` overrides (``key=value``) for both runs.
 
     Raises:
-        InputError: a scenario without the arm.
+        InputError: another backend, a scene, a start given as joint angles, a feature set
+            whose ``L`` is not recorded, or runs that stop before their first iteration.
     """
+    from legvs.loop.runner import RECORD_L_MAX
     from legvs.runs import experiment
     from legvs.scenario import spec
 
     common = [*overrides, "noise.pixel_sigma=0", "noise.frame_sigma=0", "output.plots=false"]
     sc_arm = spec.load(path, [*common, "robot.mode=kinematic"])
     if sc_arm.backend != "mujoco":
-        raise InputError(f"{path}: expected backend mujoco (the arm), got {sc_arm.backend!r}")
-    arm = experiment.simulate(experiment.prepare(sc_arm, path))
+        raise InputError(f"{path}: backend: expected mujoco (the arm), got {sc_arm.backend!r}")
+    if sc_arm.start.joints is not None:
+        raise InputError(f"{path}: start.joints: expected a start pose (start.translation, "
+                         "start.rpy_deg) both simulators can take, got joint angles")  # fmt: skip
     exp = experiment.prepare(spec.load(path, [*common, "backend=kinematic"]), path)
+    if exp.target.fills_view:
+        raise InputError(
+            f"{path}: target.kind: expected points or a printed region, got a scene "
+            "(rendered on both simulators: nothing exact to compare with)"
+        )
+    if len(exp.features.names()) > RECORD_L_MAX:
+        raise InputError(f"{path}: features: expected a set of at most {RECORD_L_MAX} "
+                         "features (whose L the record keeps), got "
+                         f"{len(exp.features.names())}")  # fmt: skip
+    arm = experiment.simulate(experiment.prepare(sc_arm, path))
     free = experiment.simulate(exp)
+    n = min(arm.iterations, free.iterations)
+    if n < 1 or arm.feature_floor is None:
+        raise InputError(
+            f"{path}: expected both runs to measure a floor and servo, got {arm.iterations} "
+            f"iterations on the arm ({arm.status}: {arm.message}) and {free.iterations} on "
+            f"the free-flying camera ({free.status})"
+        )
     backend = exp.plan.build(exp.features.moment_order())
     try:
         goal = teach(backend, exp.features, exp.plan.goal)
-        n = min(arm.iterations, free.iterations)
-        G, B = sensitivities(backend, goal, exp.law, backend.intrinsics, exp.config.dt,
-                             free.T_wc[:n])  # fmt: skip
+        G, B, C = sensitivities(backend, goal, exp.law, backend.intrinsics, exp.config.dt,
+                                free.T_wc[:n])  # fmt: skip
         x_arm = goal_relative(arm.T_wc[:n], arm.T_wc_star)
         x_free = goal_relative(free.T_wc[:n], free.T_wc_star)
         d = x_arm - x_free
-        floor = float(arm.feature_floor or 0.0)
+        floor = float(arm.feature_floor)
         parts = measurement_error(arm, backend, goal, exp.law, exp.config.dt, n)
     finally:
         backend.close()
+    twist = parts[:, 1] + parts[:, 2]
     return PathComparison(
         arm=arm,
         free=free,
         floor=floor,
         deviation=np.c_[np.linalg.norm(d[:, :3], axis=1), np.linalg.norm(d[:, 3:], axis=1)],
         bound=propagated_bound(G, B, floor, d[0]),
-        bound_measured=propagated_bound(G, B, np.maximum(floor, parts.sum(axis=1)), d[0]),
-        measurement_error=parts.sum(axis=1),
+        bound_measured=propagated_bound(G, C, twist, d[0]),
+        twist_error=twist,
         error_parts=parts,
         error=np.linalg.norm(free.error[:n], axis=1),
     )
 
 
 def measurement_error(
-    arm: Trajectory, backend: object, goal: Goal, law: ServoLaw, dt: float, n: int
+    arm: Trajectory, backend: Backend, goal: Goal, law: ServoLaw, dt: float, n: int
 ) -> np.ndarray:
-    """``(n, 3)`` what the arm's law sees wrong at each of its first ``n`` iterations, as
-    feature errors that would change the twist as much (``docs/derivations.md`` section 8):
+    """``(n, 3)`` what the arm did differently from the exact law at each of its first ``n``
+    iterations (``docs/derivations.md`` section 8):
 
     0. ``|e_s|``: the arm's measured ``s' - s*'`` minus the exact ``s - s*`` at the same
-       goal-relative pose (each about its own goal: a constant bias of the rendering cancels);
-    1. ``||(L^' - L^) L^+||_2 |s' - s*'|``: the error of the measured interaction matrix
-       (``L^'``, ``L^``: the law's estimates from the measured and the exact ``L``,
-       :func:`legvs.control.law.interaction_estimate`), which multiplies the remaining error;
-    2. ``|L^ r| / lambda``: what the arm did not realise of the twist, ``r = log6(T_k^-1
-       T_{k+1}) / dt - v_k`` (its joint velocities are held over ``dt``; 0 at the last
-       iteration).
+       goal-relative pose, each about its own goal (a constant bias of the rendering
+       cancels) [feature units];
+    1. ``|v' - v|``: the arm's twist (its law on its measured ``s``, ``L``) against the
+       twist the law gives on the exact measurement at the same pose
+       (:class:`~legvs.loop.step.ServoStep`: the same pseudo-inverse, damping, visibility
+       guard and saturation) [m/s, rad/s, one Euclidean norm];
+    2. ``|r|``: what the arm did not realise of its twist, ``r = log6(T_k^-1 T_{k+1}) / dt -
+       v'_k`` (its joint velocities are held over ``dt``; 0 at the last iteration)
+       [m/s, rad/s].
+
+    Columns 1 and 2 bound the twist error ``u_k`` the arm's path is driven by.
 
     Args:
         arm: The arm's trajectory.
         backend: The free-flying camera (exact measurements), moved by this function.
         goal: The free-flying camera's taught goal (exact ``s*``, ``L*``).
         law: The servo law both ran; dt: its period [s].
-        n: How many iterations.
-    """
-    from legvs.control.law import interaction_estimate
+        n: How many iterations, at most ``arm.iterations``.
 
+    Raises:
+        InputError: ``n`` beyond the record.
+    """
+    if not 0 <= n <= arm.iterations:
+        raise InputError(f"n: expected at most the {arm.iterations} recorded iterations, got {n}")
     T_star = pin.SE3(np.asarray(goal.T_wc_star.homogeneous, dtype=float))  # type: ignore[union-attr]
     out = np.zeros((n, 3))
     for k, x in enumerate(goal_relative(arm.T_wc[:n], arm.T_wc_star)):
-        backend.reset(T_star * pin.exp6(x))  # type: ignore[attr-defined]
-        obs = backend.observe(noisy=False)  # type: ignore[attr-defined]
-        fv = goal.features.evaluate(obs.moments, obs.plane)
-        L_hat = interaction_estimate(fv.L, goal.L_star, law.interaction)
-        L_arm = interaction_estimate(arm.L[k], arm.L_star, law.interaction)
-        norm = float(np.linalg.norm(arm.error[k]))
-        out[k, 0] = np.linalg.norm(arm.error[k] - fv.error(goal.s_star))
-        out[k, 1] = np.linalg.norm((L_arm - L_hat) @ np.linalg.pinv(L_hat), 2) * norm
+        backend.reset(T_star * pin.exp6(x))
+        exact = ServoStep(goal, law, backend.intrinsics, 0.0)(backend.observe(noisy=False))
+        out[k, 0] = np.linalg.norm(arm.error[k] - exact.error)
+        out[k, 1] = np.linalg.norm(arm.v_c[k] - exact.v_c)
         if k + 1 < len(arm.T_wc):
             step = pin.SE3(arm.T_wc[k]).inverse() * pin.SE3(arm.T_wc[k + 1])
-            r = pin.log6(step).vector / dt - arm.v_c[k]
-            gain = law.gain if isinstance(law.gain, float | int) else law.gain(norm)
-            out[k, 2] = np.linalg.norm(L_hat @ r) / gain
+            out[k, 2] = np.linalg.norm(pin.log6(step).vector / dt - arm.v_c[k])
     return out

@@ -261,7 +261,7 @@ def read_starts(path: str | Path) -> list[Start]:
         text = read_bytes(path, "starts file (CSV)").decode("utf-8-sig")
     except UnicodeDecodeError:
         raise InputError(f"{path}: expected a UTF-8 CSV file of starts, got binary data") from None
-    reader = csv.DictReader(io.StringIO(text))
+    reader = csv.DictReader(io.StringIO(text), skipinitialspace=True)
     missing = [c for c in START_COLUMNS if c not in (reader.fieldnames or [])]
     if missing:
         raise InputError(
@@ -290,11 +290,18 @@ def read_starts(path: str | Path) -> list[Start]:
         try:
             run = int(row["run"])
         except (TypeError, ValueError):
-            raise InputError(f"{path}: line {line}, column run: expected an integer, got "
-                             f"{quote(row['run'])}") from None  # fmt: skip
+            run = -1
+        if run < 0:
+            raise InputError(f"{path}: line {line}, column run: expected an integer >= 0, got "
+                             f"{quote(row['run'])}")  # fmt: skip
         if by_run.setdefault(run, start) != start:
-            raise InputError(f"{path}: line {line}: expected one start per run, got another "
-                             f"start for run {run}")  # fmt: skip
+            raise InputError(f"{path}: line {line}: expected one start per run, got "
+                             f"{start} for run {run}, which started at {by_run[run]} "
+                             "on an earlier line")  # fmt: skip
+    missing = sorted(set(range(len(by_run))) - set(by_run))
+    if missing:  # run i must start where run i of the sweep started: no renumbering
+        raise InputError(f"{path}: expected the runs 0 to {len(by_run) - 1}, got no row for "
+                         f"run {missing[0]} (an interrupted sweep: resume it first)")  # fmt: skip
     starts = [by_run[k] for k in sorted(by_run)] if by_run else ordered
     if not starts:
         raise InputError(f"{path}: expected at least one start, got none")

@@ -215,7 +215,8 @@ def run_sweep(
     if not 0 <= seed < 2**63:  # np.random.SeedSequence takes non-negative integers
         raise InputError(f"--seed: expected an integer in [0, 2^63), got {seed}")
     if starts is not None and runs > len(starts):
-        raise InputError(f"--runs: expected at most the {len(starts)} given starts, got {runs}")
+        raise InputError(f"--runs: expected at most the {len(starts)} given starts "
+                         f"(--starts), got {runs}")  # fmt: skip
     for spec in features:
         parse_feature_spec(spec)  # reject a bad set or option before any run
     with FolderLock(out, "sweep folder"):  # one writer: a second sweep here is refused
@@ -262,8 +263,19 @@ def _run_locked(
                 f"{out}: expected the same starts (--starts) to resume or extend a sweep, "
                 "got different ones; use another --out"
             )
+        if given is not None and len(kept) > len(given):
+            meta["starts"] = kept  # a shorter request keeps the record of every run's start
+    found = _read(table).rows
+    if given is not None:  # each finished row carries its start: it must be the one given
+        for row in found:
+            at = [float(row[c]) for c in COLUMNS[4:10]]
+            if row["run"] < len(given) and at != given[row["run"]]:
+                raise InputError(
+                    f"{table}: expected run {row['run']} to start at {given[row['run']]} "
+                    f"(--starts), got a row that started at {at}; use another --out"
+                )
     records.write_json(meta_path, meta)
-    done = {_key(r) for r in _read(table).rows}
+    done = {_key(r) for r in found}
     jobs = [j for j in plan(sc, runs, features, noises, seed, starts) if j.key not in done]
     rows = run_table(table, jobs, executor, workers, scheduler, progress)
     wanted = {(i, f, float(x)) for i in range(runs) for f in features for x in noises}

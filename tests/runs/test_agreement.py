@@ -69,9 +69,40 @@ def test_the_sensitivities_at_the_goal_are_the_linearized_law(interaction):
     goal = teach(backend, exp.features, exp.plan.goal)
     lam, dt = exp.law.gain_at_goal, exp.config.dt
     T = goal.T_wc_star.homogeneous[None]
-    G, B = agreement.sensitivities(backend, goal, exp.law, backend.intrinsics, dt, T)
+    G, B, C = agreement.sensitivities(backend, goal, exp.law, backend.intrinsics, dt, T)
     np.testing.assert_allclose(G[0], (1 - lam * dt) * np.eye(6), atol=2e-6)
     np.testing.assert_allclose(B[0], -lam * dt * np.linalg.pinv(goal.L_star), atol=2e-6)
+    np.testing.assert_allclose(C[0], dt * np.eye(6), atol=1e-9)  # x' = u dt from rest
+
+
+def test_the_linear_model_predicts_a_constant_measurement_error_along_a_path():
+    """Away from the goal: the real loop run with its goal moved by ``-e`` (a constant
+    feature error ``e``) departs from the exact run as ``d_(k+1) = G_k d_k + B_k e``, with
+    ``G``, ``B`` taken along the exact path (what the bound sums, term by term)."""
+    import dataclasses
+
+    from legvs.loop.runner import run_loop
+
+    sc = spec.load(ROOT / "scenarios" / "sim_quad.yaml",
+                   ["noise.pixel_sigma=0", "control.max_iterations=60"])  # fmt: skip
+    exp = experiment.prepare(sc)
+    backend = exp.plan.build(exp.features.moment_order())
+    goal = teach(backend, exp.features, exp.plan.goal)
+    e = 2e-5 * np.array([1.0, -2.0, 1.5, 3.0, -1.0, 2.0])
+    paths = []
+    for g in (goal, dataclasses.replace(goal, s_star=goal.s_star - e)):
+        backend.reset(exp.plan.start)
+        paths.append(run_loop(backend, g, exp.law, exp.config))
+    assert paths[0].iterations == paths[1].iterations == 60
+    G, B, _ = agreement.sensitivities(backend, goal, exp.law, backend.intrinsics,
+                                      exp.config.dt, paths[0].T_wc)  # fmt: skip
+    x = [agreement.goal_relative(p.T_wc, goal.T_wc_star.homogeneous) for p in paths]
+    actual = x[1] - x[0]
+    d = np.zeros(6)
+    for k in range(60):
+        assert np.linalg.norm(actual[k] - d) <= 0.02 * np.linalg.norm(actual[k]) + 1e-12, k
+        d = G[k] @ d + B[k] @ e
+    assert np.linalg.norm(actual[-1]) > 1e-5  # the error moved the path, measurably
 
 
 def test_goal_relative_poses():
@@ -80,6 +111,15 @@ def test_goal_relative_poses():
     H = (T_star * pin.exp6(x)).homogeneous
     np.testing.assert_allclose(agreement.goal_relative(H[None], T_star.homogeneous)[0], x,
                                atol=1e-14)  # fmt: skip
+
+
+def test_what_cannot_be_compared_is_refused():
+    joints = ["start.joints=[0.0, -1.2, 1.6, -1.9, -1.57, 0.0]"]
+    for name, extra, why in (("sim_quad", [], "backend: expected mujoco"),
+                             ("scene", [], "target.kind: expected points or a printed region"),
+                             ("er2", joints, "start.joints: expected a start pose")):  # fmt: skip
+        with pytest.raises(agreement.InputError, match=why):
+            agreement.compare_paths(str(ROOT / "scenarios" / f"{name}.yaml"), extra)
 
 
 @pytest.mark.slow
@@ -93,14 +133,16 @@ def test_goal_relative_poses():
 def test_the_arm_stays_within_the_bound_of_its_measurement_error(name, start):
     """The rendered arm (``robot.mode: kinematic``) against the free-flying camera from one
     start, the first 100 iterations: its goal-relative pose never strays beyond the bound
-    propagated from its own measurement error along the path, and that error is larger than
-    the floor at the goal (why the floor alone bounds only the end of the path)."""
+    propagated from its own twist error along the path, and its measured ``s`` errs by more
+    than the floor at the goal (why the floor alone bounds only the end of the path)."""
     path = str(ROOT / "scenarios" / f"{name}.yaml")
     c = agreement.compare_paths(path, [*start, "control.max_iterations=100"])
     assert len(c.deviation) == 100
     assert c.within(measured=True).all(), np.flatnonzero(~c.within(measured=True))
+    # and not loose: the deviation comes within a fifth of it (0.3-0.7 measured)
+    assert np.max(c.deviation[1:] / c.bound_measured[1:]) > 0.2
     assert c.deviation[1:].min() > 0  # two simulators, really
-    assert c.measurement_error.max() > c.floor
+    assert c.error_parts[:, 0].max() > c.floor  # the arm's s errs by more than its floor
 
 
 def test_an_exact_camera_has_no_measurement_error():
@@ -112,6 +154,9 @@ def test_an_exact_camera_has_no_measurement_error():
     tr = experiment.simulate(exp)
     backend = exp.plan.build(exp.features.moment_order())
     goal = teach(backend, exp.features, exp.plan.goal)
+    assert tr.iterations >= 40
     parts = agreement.measurement_error(tr, backend, goal, exp.law, exp.config.dt, 40)
     assert parts.shape == (40, 3)
     assert parts.max() < 1e-9, parts.max(axis=0)
+    with pytest.raises(agreement.InputError, match="at most the"):
+        agreement.measurement_error(tr, backend, goal, exp.law, exp.config.dt, tr.iterations + 1)

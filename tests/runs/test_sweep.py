@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import re
 import threading
@@ -188,11 +189,45 @@ def test_given_starts_run_as_given_and_resume_only_with_the_same(tmp_path):
         sweep.run_sweep(sc, tmp_path / "x", 4, ("legendre",), (0.0,), starts=starts)
 
 
-def test_a_given_start_is_never_redrawn():
+def test_a_sweep_of_given_starts_resumes_and_extends_only_with_them(tmp_path, monkeypatch):
+    sc, out = scenario(), tmp_path / "s"
+    a = [((0.01 * i, 0.0, -0.02), (1.0, -1.0, 2.0 * i)) for i in range(3)]
+    sweep.run_sweep(sc, out, 3, ("legendre",), (0.0,), seed=2, workers=1, starts=a)
+    calls = count_cells(monkeypatch)
+    sweep.run_sweep(sc, out, 3, ("legendre",), (0.0,), seed=2, workers=1, starts=a)
+    assert calls == []  # the same request: nothing runs again
+    sweep.run_sweep(sc, out, 1, ("legendre",), (0.0,), seed=2, workers=1, starts=a[:1])
+    # a shorter request keeps the record of every start: another third start is refused
+    b = [*a[:2], ((0.03, 0.0, 0.0), (0.0, 0.0, 0.0))]
+    with pytest.raises(sweep.InputError, match="same starts"):
+        sweep.run_sweep(sc, out, 3, ("legendre",), (0.0,), seed=2, workers=1, starts=b)
+    # a longer list with the same first starts extends the sweep by the new runs only
+    sweep.run_sweep(sc, out, 4, ("legendre",), (0.0,), seed=2, workers=1,
+                    starts=[*a, ((0.0, 0.01, 0.0), (0.0, 2.0, 0.0))])  # fmt: skip
+    assert [c[0] for c in calls] == [3]
+
+
+def test_a_given_start_is_never_redrawn(monkeypatch):
     sc = scenario()
     (job,) = jobs.plan(sc, 1, ("legendre",), (0.0,), 3, starts=[((9.0, 0, 0), (0, 0, 0))])
     assert not job.redraw and job.translation == (9.0, 0, 0)
     assert all(j.redraw for j in jobs.plan(sc, 2, ("legendre",), (0.0,), 3))
+    # a rendering backend whose first frame misses the target: a drawn start is redrawn,
+    # a given one runs as it is (its run reports the loss)
+    import types
+
+    exp = types.SimpleNamespace(plan=types.SimpleNamespace(renders=True))
+    redraws = []
+
+    def no_start(*args, **kwargs):
+        redraws.append(args)
+        raise jobs.LegvsError("no start in view")  # seen_start then keeps the job
+
+    monkeypatch.setattr(jobs, "_first_frame_sees_target", lambda exp: False)
+    monkeypatch.setattr(jobs, "draw_start", no_start)
+    assert jobs.seen_start(job, exp) == (job, exp) and redraws == []
+    drawn = dataclasses.replace(job, redraw=True)
+    assert jobs.seen_start(drawn, exp) == (drawn, exp) and len(redraws) == 1
 
 
 @pytest.mark.parametrize(
@@ -205,6 +240,8 @@ def test_a_given_start_is_never_redrawn():
         (f"run,{HEADER}\n0,0,0,0,0,0,0\n0,1,0,0,0,0,0\n", "line 3: expected one start per run"),
         (f"run,{HEADER}\nA,0,0,0,0,0,0\n", "line 2, column run: expected an integer"),
         (f"{HEADER}\n", "expected at least one start, got none"),
+        (f"run,{HEADER}\n0,0,0,0,0,0,0\n2,0,0,0,0,0,0\n", "got no row for run 1"),
+        (f"run,{HEADER}\n-1,0,0,0,0,0,0\n", "column run: expected an integer >= 0, got '-1'"),
     ],
 )
 def test_bad_starts_files_are_refused_in_one_line(tmp_path, text, message):
@@ -213,6 +250,12 @@ def test_bad_starts_files_are_refused_in_one_line(tmp_path, text, message):
     with pytest.raises(sweep.InputError, match=re.escape(message)) as err:
         jobs.read_starts(path)
     assert str(path) in str(err.value)
+
+
+def test_a_starts_file_may_have_a_byte_order_mark_and_spaces(tmp_path):
+    path = tmp_path / "starts.csv"
+    path.write_text("\ufeff" + ", ".join(jobs.START_COLUMNS) + "\n1, 2, 3, 4, 5, 6\n")
+    assert jobs.read_starts(path) == [((1.0, 2.0, 3.0), (4.0, 5.0, 6.0))]
 
 
 def test_cli_sweep_from_a_starts_file(tmp_path, capsys):
