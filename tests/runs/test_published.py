@@ -127,7 +127,7 @@ def test_exponential_deviation_of_hand_made_records():
 
 
 def cell(features, sigma, rate, et=1e-3, er=0.1, vl=1e-3, va=1e-3):
-    return {"features": features, "noise_px": sigma, "convergence_rate": rate,
+    return {"features": features, "noise_px": sigma, "convergence_rate": rate, "runs": 100,
             "median_translation_error_m": et, "median_rotation_error_deg": er,
             "median_velocity_noise_linear_m_s": vl, "median_velocity_noise_angular_rad_s": va,
             "statuses": {}}  # fmt: skip
