@@ -153,12 +153,12 @@ def test_the_strict_jets_catch_a_product_of_two_jets():
     assert res.returncode != 0 and "of two jets" in res.stderr
 
 
-_WORKSPACE_SCRIPT = """
-import sys
+#: Three evaluations with a workspace reused against a new one (and, with ``plain``,
+#: against none), to the last bit; ``theta4`` and ``plain`` are set by the caller.
+_WORKSPACE_CHECK = """
 import numpy as np
 from legvs.features.legendre import LEGENDRE_ROOM, legendre_features, legendre_workspace
 from legvs.moments.geometric import points_moments
-theta4 = sys.argv[1] == "True"
 rng = np.random.default_rng(4)
 ws = legendre_workspace(theta4)
 for _ in range(3):
@@ -166,10 +166,14 @@ for _ in range(3):
     m = points_moments(xy, 5).m
     plane = np.array([0.1, -0.2, 2.0]) + rng.normal(size=3) * 0.1
     args = (m, False, plane, 0.05, 0.5, 0.1, 0.1, theta4, 0.3)
-    plain, ok = legendre_features(*args)
+    fresh, ok = legendre_features(*args, legendre_workspace(theta4))
+    fresh = fresh.copy()
     reused, ok_ws = legendre_features(*args, ws)
-    assert ok and ok_ws and np.array_equal(plain, reused)
+    assert ok and ok_ws and np.array_equal(fresh, reused)
     assert tuple(ws[4]) == LEGENDRE_ROOM
+    if plain:
+        alone, ok_alone = legendre_features(*args)
+        assert ok_alone and np.array_equal(alone, reused)
 print("same")
 """
 
@@ -179,23 +183,10 @@ def test_a_legendre_evaluation_takes_its_whole_workspace_and_changes_nothing(the
     """With a workspace every temporary comes from it (none allocated: exactly
     ``LEGENDRE_ROOM`` taken) and the features are the same to the last bit, call after call:
     compiled, a workspace reused against a new one; as Python (``NUMBA_DISABLE_JIT``, in a
-    process of its own), with a workspace against without (every legvs evaluation takes
-    one, so the compiled form without one is not compiled for this test alone)."""
-    from legvs.features.legendre import LEGENDRE_ROOM, legendre_features, legendre_workspace
-
-    rng = np.random.default_rng(4)
-    ws = legendre_workspace(theta4)
-    for _ in range(3):
-        xy = rng.normal(size=(5, 2)) * 0.2 + rng.normal(size=2) * 0.1
-        m = points_moments(xy, 5).m
-        plane = np.array([0.1, -0.2, 2.0]) + rng.normal(size=3) * 0.1
-        args = (m, False, plane, 0.05, 0.5, 0.1, 0.1, theta4, 0.3)
-        fresh, ok = legendre_features(*args, legendre_workspace(theta4))
-        fresh = fresh.copy()
-        reused, ok_ws = legendre_features(*args, ws)
-        assert ok and ok_ws and np.array_equal(fresh, reused)
-        assert tuple(ws[4]) == LEGENDRE_ROOM
-    res = subprocess.run([sys.executable, "-c", _WORKSPACE_SCRIPT, str(theta4)],
-                         env=dict(os.environ, NUMBA_DISABLE_JIT="1"), capture_output=True,
-                         text=True)  # fmt: skip
-    assert res.returncode == 0 and res.stdout.split()[-1] == "same", res.stderr[-3000:]
+    process of its own), also with a workspace against without (every legvs evaluation
+    takes one, so the compiled form without one is not compiled for this test alone)."""
+    exec(_WORKSPACE_CHECK, {"theta4": theta4, "plain": False})
+    script = f"theta4, plain = {theta4}, True\n" + _WORKSPACE_CHECK
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    res = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)
+    assert res.returncode == 0 and res.stdout.split()[-1:] == ["same"], res.stderr[-3000:]
