@@ -21,7 +21,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from legvs.core.stats import wilson_interval
+from legvs.core.stats import rate_text
 
 ROOT = Path(__file__).resolve().parents[1]
 SETS = "legendre,geometric:invariants=pxpy"
@@ -52,9 +52,7 @@ def sweep(
 
 
 def rate(runs: list[dict]) -> str:
-    k = sum(r["status"] == "converged" for r in runs)
-    lo, hi = wilson_interval(k, len(runs))
-    return f"{100 * k / len(runs):.0f} % [{100 * lo:.0f}-{100 * hi:.0f}]"
+    return rate_text(sum(r["status"] == "converged" for r in runs), len(runs))
 
 
 def main() -> None:

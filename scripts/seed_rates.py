@@ -17,7 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from legvs.core.stats import wilson_interval
+from legvs.core.stats import rate_text
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("er2", "region", "region_hole", "curve", "image_region", "texture")
@@ -55,7 +55,6 @@ def main() -> None:
         for features, per_seed in rows.items():
             conv = [round(r["convergence_rate"] * r["runs"]) for r in per_seed]
             n = sum(r["runs"] for r in per_seed)
-            lo, hi = wilson_interval(sum(conv), n)
             misses: dict[str, int] = {}
             for r in per_seed:
                 for status, count in r["statuses"].items():
@@ -66,8 +65,8 @@ def main() -> None:
             )
             miss = ", ".join(f"{k} {v}" for k, v in sorted(misses.items())) or "none"
             print(
-                f"| `{scenario}.yaml` | `{features}` | {each} | {100 * sum(conv) / n:.0f} % "
-                f"[{100 * lo:.0f}-{100 * hi:.0f}] of {n} | {miss} |",
+                f"| `{scenario}.yaml` | `{features}` | {each} | {rate_text(sum(conv), n)} of {n} "
+                f"| {miss} |",
                 flush=True,
             )
 
