@@ -42,7 +42,6 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from legvs.camera.intrinsics import Intrinsics
 from legvs.control.law import ServoLaw
 from legvs.errors import InputError
 from legvs.loop.runner import teach
@@ -98,7 +97,6 @@ def sensitivities(
     backend: Backend,
     goal: Goal,
     law: ServoLaw,
-    intrinsics: Intrinsics,
     dt: float,
     T_wc: npt.ArrayLike,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -113,13 +111,13 @@ def sensitivities(
     Returns:
         ``(n, 6, 6)``, ``(n, 6, k)`` and ``(n, 6, 6)``.
     """
-    T_star = pin.SE3(np.asarray(goal.T_wc_star.homogeneous, dtype=float))  # type: ignore[union-attr]
+    T_star: pin.SE3 = goal.T_wc_star  # type: ignore[assignment]  # a taught goal has one
     T_star_inv = T_star.inverse()
     k = len(goal.s_star)
 
     def iterate(x: np.ndarray, s_star: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
         backend.reset(T_star * pin.exp6(x))
-        rule = ServoStep(dataclasses.replace(goal, s_star=s_star), law, intrinsics, 0.0)
+        rule = ServoStep(dataclasses.replace(goal, s_star=s_star), law, backend.intrinsics, 0.0)
         v_c = rule(backend.observe(noisy=False)).v_c
         backend.step(v_c if u is None else v_c + u, dt)
         return pin.log6(T_star_inv * backend.T_wc).vector
@@ -177,12 +175,6 @@ class PathComparison:
         bound = self.bound_measured if measured else self.bound
         return np.all(self.deviation <= bound, axis=1)
 
-    def floor_reached(self, factor: float = 1.0) -> int:
-        """The first iteration at which the free path's ``|s - s*|`` is below ``factor f``
-        (``n`` if never)."""
-        below = np.flatnonzero(self.error < factor * self.floor)
-        return int(below[0]) if len(below) else len(self.error)
-
 
 def compare_paths(path: str, overrides: Sequence[str] = ()) -> PathComparison:
     """Run a scenario on the arm (``robot.mode: kinematic``, no noise) and on the
@@ -231,8 +223,7 @@ def compare_paths(path: str, overrides: Sequence[str] = ()) -> PathComparison:
     backend = exp.plan.build(exp.features.moment_order())
     try:
         goal = teach(backend, exp.features, exp.plan.goal)
-        G, B, C = sensitivities(backend, goal, exp.law, backend.intrinsics, exp.config.dt,
-                                free.T_wc[:n])  # fmt: skip
+        G, B, C = sensitivities(backend, goal, exp.law, exp.config.dt, free.T_wc[:n])
         x_arm = goal_relative(arm.T_wc[:n], arm.T_wc_star)
         x_free = goal_relative(free.T_wc[:n], free.T_wc_star)
         d = x_arm - x_free
@@ -285,7 +276,7 @@ def measurement_error(
     """
     if not 0 <= n <= arm.iterations:
         raise InputError(f"n: expected at most the {arm.iterations} recorded iterations, got {n}")
-    T_star = pin.SE3(np.asarray(goal.T_wc_star.homogeneous, dtype=float))  # type: ignore[union-attr]
+    T_star: pin.SE3 = goal.T_wc_star  # type: ignore[assignment]  # a taught goal has one
     out = np.zeros((n, 3))
     for k, x in enumerate(goal_relative(arm.T_wc[:n], arm.T_wc_star)):
         backend.reset(T_star * pin.exp6(x))

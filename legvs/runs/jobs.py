@@ -27,6 +27,9 @@ COLUMNS: tuple[str, ...] = (
     "final_translation_error_m", "final_rotation_error_deg", "velocity_noise_linear_m_s",
     "velocity_noise_angular_rad_s", "message",
 )  # fmt: skip
+#: A run's start: translation [m] and roll, pitch, yaw [deg] (the columns of a starts file;
+#: a ``sweep.csv`` has them).
+START_COLUMNS: tuple[str, ...] = COLUMNS[4:10]
 
 
 def run_seed(seed: int, run: int) -> int:
@@ -128,7 +131,7 @@ def job_row(job: Job) -> dict[str, Any]:
         "features": job.features,
         "noise_px": job.noise_px,
     }
-    row.update(zip(COLUMNS[4:10], (*job.translation, *job.rpy_deg), strict=True))
+    row.update(zip(START_COLUMNS, (*job.translation, *job.rpy_deg), strict=True))
     return row
 
 
@@ -235,10 +238,6 @@ def plan(
             for sigma in noises:
                 jobs.append(Job(sc, i, si, f, float(sigma), t, r, redraw=starts is None))
     return jobs
-
-
-#: Columns of a starts file (a ``sweep.csv`` has them).
-START_COLUMNS: tuple[str, ...] = COLUMNS[4:10]
 
 
 def read_starts(path: str | Path) -> list[Start]:

@@ -30,7 +30,7 @@ from legvs.records import files as records
 from legvs.records.files import FolderLock
 from legvs.records.signals import ignore_stop_signals
 from legvs.records.table import Appender, TableRead, read_table, write_table
-from legvs.runs.jobs import COLUMNS, Job, Start, plan
+from legvs.runs.jobs import COLUMNS, START_COLUMNS, Job, Start, plan
 from legvs.scenario.spec import Scenario, from_mapping, to_mapping
 
 EXECUTORS: tuple[str, ...] = ("processes", "dask")
@@ -268,7 +268,7 @@ def _run_locked(
     found = _read(table).rows
     if given is not None:  # each finished row carries its start: it must be the one given
         for row in found:
-            at = [float(row[c]) for c in COLUMNS[4:10]]
+            at = [float(row[c]) for c in START_COLUMNS]
             if row["run"] < len(given) and at != given[row["run"]]:
                 raise InputError(
                     f"{table}: expected run {row['run']} to start at {given[row['run']]} "

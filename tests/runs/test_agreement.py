@@ -69,7 +69,7 @@ def test_the_sensitivities_at_the_goal_are_the_linearized_law(interaction):
     goal = teach(backend, exp.features, exp.plan.goal)
     lam, dt = exp.law.gain_at_goal, exp.config.dt
     T = goal.T_wc_star.homogeneous[None]
-    G, B, C = agreement.sensitivities(backend, goal, exp.law, backend.intrinsics, dt, T)
+    G, B, C = agreement.sensitivities(backend, goal, exp.law, dt, T)
     np.testing.assert_allclose(G[0], (1 - lam * dt) * np.eye(6), atol=2e-6)
     np.testing.assert_allclose(B[0], -lam * dt * np.linalg.pinv(goal.L_star), atol=2e-6)
     np.testing.assert_allclose(C[0], dt * np.eye(6), atol=1e-9)  # x' = u dt from rest
@@ -94,8 +94,7 @@ def test_the_linear_model_predicts_a_constant_measurement_error_along_a_path():
         backend.reset(exp.plan.start)
         paths.append(run_loop(backend, g, exp.law, exp.config))
     assert paths[0].iterations == paths[1].iterations == 60
-    G, B, _ = agreement.sensitivities(backend, goal, exp.law, backend.intrinsics,
-                                      exp.config.dt, paths[0].T_wc)  # fmt: skip
+    G, B, _ = agreement.sensitivities(backend, goal, exp.law, exp.config.dt, paths[0].T_wc)
     x = [agreement.goal_relative(p.T_wc, goal.T_wc_star.homogeneous) for p in paths]
     actual = x[1] - x[0]
     d = np.zeros(6)
