@@ -179,7 +179,7 @@ class GeometricFeatures(FeatureSet):
         return dataclasses.replace(self, invariants=inv, alpha_ref=alpha)
 
     def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
-        ref = np.nan if self.alpha_ref is None else self.alpha_ref
+        ref = np.nan if self.alpha_ref is None else float(self.alpha_ref)
         return geometric_features, (self.invariants, ref)
 
     def _features(

@@ -276,7 +276,8 @@ class LegendrePaperFeatures(FeatureSet):
         return dataclasses.replace(self, beta_ref=float(np.arctan2(num[0], den[0])))
 
     def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
-        return paper_features, (self.rho, self.sigma, self.beta_ref)
+        # floats, whatever the YAML gave: an int would compile another overload of the kernel
+        return paper_features, (float(self.rho), float(self.sigma), float(self.beta_ref))
 
     def _features(
         self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
@@ -369,11 +370,12 @@ class LegendreFeatures(FeatureSet):
         return dataclasses.replace(self, orientation=choice, angle_ref=ref)
 
     def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
+        # floats, whatever the YAML gave: an int would compile another overload of the kernel
         return legendre_features, (
-            self.rho,
-            self.sigma,
+            float(self.rho),
+            float(self.sigma),
             self.orientation == "theta4",
-            self.angle_ref,
+            float(self.angle_ref),
         )
 
     def _features(

@@ -82,9 +82,9 @@ class LegendreRedundantFeatures(LegendreFeatures):
 
     def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
         return redundant_features, (
-            self.rho,
-            self.sigma,
+            float(self.rho),
+            float(self.sigma),
             self.orientation == "theta4",
-            self.angle_ref,
-            self.extra,
+            float(self.angle_ref),
+            int(self.extra),
         )
