@@ -174,7 +174,7 @@ def paper_features(
     return six_rows(None, xn, yn, an, r1, r2, relative_angle(num, den, ref, 1))
 
 
-@inline_kernel
+@kernel
 def legendre_core(
     m: np.ndarray,
     dense: bool,
@@ -185,14 +185,19 @@ def legendre_core(
     sigma: float,
     order4: bool,
     ref: float,
-    ws: Workspace | None = None,
+    ws: Workspace | None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """What every legendre set computes: ``(xn, yn, an, theta, Lambda)``, the normalized
     Legendre moments ``Lambda`` (of order 3, or 4 with ``theta4``) taken in the frame turned
-    by the orientation ``theta``.
+    by the orientation ``theta``, every jet taken from the :func:`legendre_workspace` ``ws``
+    (new arrays when None).
 
     The sets read ``Lambda`` up to order 3 and ``theta4`` reads ``mu`` of order 4, so the
     jets are seeded to that order only (every transform keeps the total order).
+
+    A kernel called, not inlined, by the sets' kernels: compiled once for all of them (the
+    chain of rules it inlines is most of what compiling a legendre set costs), for one
+    call per evaluation.
     """
     n = 4 if order4 else 3
     mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star, n, ws)

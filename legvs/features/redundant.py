@@ -28,7 +28,12 @@ import numpy as np
 from legvs.core.kernel import kernel
 from legvs.errors import expect
 from legvs.features.base import finite_rows
-from legvs.features.legendre import LegendreFeatures, beta_terms, legendre_core
+from legvs.features.legendre import (
+    LegendreFeatures,
+    beta_terms,
+    legendre_core,
+    legendre_workspace,
+)
 
 
 @kernel
@@ -44,8 +49,15 @@ def redundant_features(
     ref: float,
     extra: int,
 ) -> tuple[np.ndarray, bool]:
-    """``[xn, yn, an, r1, r2, theta, r3, r4(, r5)]`` of :class:`LegendreRedundantFeatures`."""
-    xn, yn, an, theta, lam = legendre_core(m, dense, plane, a_star, z_star, rho, sigma, order4, ref)
+    """``[xn, yn, an, r1, r2, theta, r3, r4(, r5)]`` of :class:`LegendreRedundantFeatures`.
+
+    The legendre set's own :func:`~legvs.features.legendre.legendre_core` (one compiled
+    kernel for both sets) in a workspace of its own, the extra rows computed from it.
+    """
+    ws = legendre_workspace(order4)
+    xn, yn, an, theta, lam = legendre_core(
+        m, dense, plane, a_star, z_star, rho, sigma, order4, ref, ws
+    )
     r1, r2 = beta_terms(lam)
     r3 = lam[1, 2] - lam[3, 0]
     r4 = lam[2, 1] - lam[0, 3]

@@ -5,7 +5,8 @@
 the target (:func:`~legvs.sim.kinematic.view`), takes the point moments
 (:func:`~legvs.moments.geometric.power_sums`), evaluates the bound feature set's own kernel
 (:meth:`~legvs.features.base.FeatureSet.compiled`, through :func:`set_features`: values
-and exact ``L_s`` on jets), solves
+and exact ``L_s`` on jets; numba compiles one loop per feature kernel, with that kernel
+only), solves
 the servo law with the same normal-equations kernel as :func:`~legvs.core.linalg.damped_solve`,
 applies the same stopping rules, and integrates the pose exactly (the same compiled
 :func:`~legvs.core.geometry.exp6` and :func:`~legvs.core.geometry.compose` as
@@ -68,7 +69,6 @@ _INTERACTION = {"current": 0, "desired": 1, "mean": 2}
 
 @kernel
 def set_features(
-    code: int,
     m: np.ndarray,
     dense: bool,
     plane: np.ndarray,
@@ -81,24 +81,33 @@ def set_features(
     which: str,
     extra: int,
     ws: Workspace,
+    legendre: bool | None,
+    geometric: bool | None,
+    paper: bool | None,
+    redundant: bool | None,
 ) -> tuple[np.ndarray, bool]:
     """The kernel of :meth:`~legvs.features.base.FeatureSet.compiled` for point moments,
-    chosen by ``code`` (:data:`KERNELS`) with its arguments packed by :func:`pack`.
+    the one of the four switches that is not None (:func:`switches`), with its arguments
+    packed by :func:`pack`.
 
     ``ws``: the :func:`~legvs.features.legendre.legendre_workspace` the ``legendre`` kernel
     takes its temporaries and result from (the other kernels allocate theirs).
 
-    A switch on an integer rather than the kernel passed as an argument: numba keys a
-    kernel taking another kernel on that kernel's address, so its disk cache would miss in
-    every new process (a whole compilation per worker).
+    Switches typed ``None`` rather than an integer code: numba removes a branch on
+    ``x is not None`` when ``x`` is typed ``None`` before it compiles anything, so a loop
+    compiles only the feature kernel it runs (each costs tens of seconds to compile), and
+    rather than the kernel passed as an argument: numba keys a kernel taking another kernel
+    on that kernel's address, so its disk cache would miss in every new process.
     """
-    if code == 0:
+    if legendre is not None:
         return legendre_features(m, dense, plane, a_star, z_star, f0, f1, flag, ref, ws)
-    if code == 1:
+    if geometric is not None:
         return geometric_features(m, dense, plane, a_star, z_star, which, ref)
-    if code == 2:
+    if paper is not None:
         return paper_features(m, dense, plane, a_star, z_star, f0, f1, ref)
-    return redundant_features(m, dense, plane, a_star, z_star, f0, f1, flag, ref, extra)
+    if redundant is not None:
+        return redundant_features(m, dense, plane, a_star, z_star, f0, f1, flag, ref, extra)
+    raise InputError("set_features: expected one feature kernel switched on, got none")
 
 
 #: The compiled feature kernels :func:`set_features` can call, by code.
@@ -133,6 +142,20 @@ def pack(fs: FeatureSet) -> tuple[int, float, float, bool, float, str, int] | No
     return None
 
 
+def switches(code: int) -> tuple[bool | None, bool | None, bool | None, bool | None]:
+    """The switches of :func:`set_features` for the kernel of :data:`KERNELS` code ``code``."""
+    return tuple(True if i == code else None for i in range(len(KERNELS)))  # type: ignore[return-value]
+
+
+@kernel
+def _copy44(src: np.ndarray, dst: np.ndarray) -> None:
+    # element by element: an array assigned to a slice compiles numba's shape-mismatch
+    # error path (string formatting), seconds per kernel that uses it
+    for i in range(4):
+        for j in range(4):
+            dst[i, j] = src[i, j]
+
+
 @kernel
 def _norm(x: np.ndarray) -> float:
     s = 0.0
@@ -149,6 +172,7 @@ def run_batch(
     box: np.ndarray,
     order: int,
     packed: tuple,
+    select: tuple,
     a_star: float,
     z_star: float,
     s_star: np.ndarray,
@@ -172,6 +196,8 @@ def run_batch(
 
     Args:
         packed: :func:`pack` of the bound feature set.
+        select: :func:`switches` of its code (numba compiles one loop per kernel, each with
+            that kernel only).
         gain: ``(4,)``: ``[0, lambda, 0, 0]`` constant or ``[1, l0, linf, l0_slope]`` adaptive.
         interaction: 0 current, 1 desired, 2 mean ``L^``.
         limits: ``(2,)`` ``|v|`` [m/s] and ``|w|`` [rad/s] limits, ``<= 0`` for none.
@@ -209,7 +235,7 @@ def run_batch(
     H_cw, E = poses[2], poses[3]
     for b in range(B):
         H, H_next = poses[0], poses[1]
-        H[:, :] = H0[b]
+        _copy44(H0[b], H)
         e0 = -1.0
         for it in range(max_iterations):
             xy, plane, d, z_min, inside = view(inverse_pose(H, H_cw), p_w, intr, box)
@@ -224,7 +250,6 @@ def run_batch(
                 break
             m = power_sums(xy, order)
             out, finite = set_features(
-                packed[0],
                 m,
                 dense,
                 plane,
@@ -237,6 +262,10 @@ def run_batch(
                 packed[5],
                 packed[6],
                 ws,
+                select[0],
+                select[1],
+                select[2],
+                select[3],
             )
             if not finite:
                 for i in range(k):
@@ -279,11 +308,12 @@ def run_batch(
                 e0 = ne
             iters[b] = it + 1
             enorm[b] = ne
-            H_last[b] = H
-            v_hist[b, it] = v
+            _copy44(H, H_last[b])
+            for j in range(6):
+                v_hist[b, it, j] = v[j]
             converged = ne < feature_tol
             if pose_tol[0] > 0 and not converged:
-                Hp[0] = H
+                _copy44(H, Hp[0])
                 et, er = goal_errors(Hp, goals)
                 converged = et[0] < pose_tol[0] and er[0] < pose_tol[1]
             if converged:
@@ -372,6 +402,7 @@ def simulate_batch(
         for T0 in starts:
             yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
         return
+    select = switches(packed[0])
     names, angles = fs.names(), np.array(fs.angles(), dtype=np.bool_)
     g = law.gain
     gain = (
@@ -390,7 +421,7 @@ def simulate_batch(
         H0 = np.ascontiguousarray([T.homogeneous for T in part])
         try:
             code, iters, enorm, H_last, bad, v_hist = run_batch(
-                H0, target.points_3d, *box, fs.moment_order(), packed, float(fs.a_star),
+                H0, target.points_3d, *box, fs.moment_order(), packed, select, float(fs.a_star),
                 float(fs.z_star), np.ascontiguousarray(s_star), np.ascontiguousarray(L_star),
                 angles, gain, _INTERACTION[law.interaction], float(law.damping), limits,
                 float(config.dt), int(config.max_iterations), float(config.feature_tol),

@@ -10,7 +10,7 @@ from legvs.control.law import AdaptiveGain, ServoLaw
 from legvs.core.geometry import exp6, integrate
 from legvs.core.kernel import set_jit
 from legvs.features import make_feature_set
-from legvs.loop.batched import simulate_batch
+from legvs.loop.batched import KERNELS, set_features, simulate_batch, switches
 from legvs.loop.runner import RunConfig, simulate_kinematic
 from legvs.runs import jobs, sweep
 from legvs.runs.sweep_batch import BatchJob, group_jobs, run_unit
@@ -70,6 +70,15 @@ CASES = {
         ServoLaw(gain=1.0), RunConfig(dt=0.1, max_iterations=150),
     ),
 }  # fmt: skip
+
+
+def test_each_kernel_code_switches_on_one_kernel_of_set_features():
+    import inspect
+
+    params = list(inspect.signature(set_features.py_func).parameters)[-len(KERNELS) :]
+    for fn, code in KERNELS.items():
+        on = [name for name, s in zip(params, switches(code), strict=True) if s is not None]
+        assert on == [params[code]] and fn.__name__.startswith(params[code])
 
 
 @pytest.fixture(scope="module", autouse=True)
