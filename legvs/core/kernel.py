@@ -55,7 +55,6 @@ import numba
 from numba.core import caching, event, types
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.dispatcher import OmittedArg
-from numba.core.inline_closurecall import InlineWorker
 from numba.core.registry import CPUDispatcher
 
 F = TypeVar("F", bound=Callable[..., object])
@@ -123,43 +122,6 @@ def _package_cache() -> Path:
 _locators = caching.CacheImpl._locator_classes
 if _PackageCacheLocator not in _locators:
     _locators.insert(1, _PackageCacheLocator)
-
-
-def _memoized_front_end(run_untyped_passes: Callable[..., object]) -> Callable[..., object]:
-    """numba's front end for a callee to inline, run once per legvs kernel instead of at
-    every call site.
-
-    To inline a call (``inline="always"``), numba runs the callee's untyped passes, its own
-    inlining included, then copies the resulting IR into the caller (it copies before it
-    mutates). It does so anew at each call site, so a rule inlined into a rule inlined into
-    a feature formula is re-processed once per path through the call tree: measured, the
-    larger part of compiling a feature kernel. The IR depends only on the function and the
-    compilation's options (the same for every legvs kernel), so it is kept per function.
-    """
-    memo: dict[tuple[object, ...], object] = {}
-
-    @functools.wraps(run_untyped_passes)
-    def front_end(self: object, func: Callable[..., object], enable_ssa: bool = False) -> object:
-        if not getattr(func, "__module__", "").startswith("legvs."):
-            return run_untyped_passes(self, func, enable_ssa)
-        key = (
-            func,
-            enable_ssa,
-            repr(getattr(self, "flags", None)),
-            repr(getattr(self, "locals", None)),
-        )
-        if key not in memo:
-            memo[key] = run_untyped_passes(self, func, enable_ssa)
-        else:
-            self.flags.enable_ssa = enable_ssa  # what the real front end also leaves behind
-        return memo[key]
-
-    front_end._legvs_memo = memo  # type: ignore[attr-defined]
-    return front_end
-
-
-if not hasattr(InlineWorker.run_untyped_passes, "_legvs_memo"):
-    InlineWorker.run_untyped_passes = _memoized_front_end(InlineWorker.run_untyped_passes)
 
 
 #: How Python calls reach the kernels (``LEGVS_JIT``, or :func:`set_jit`): ``auto`` (the
@@ -317,9 +279,8 @@ def inline_kernel(fn: F) -> F:
     arguments, the status check, the reference counts of the arrays passed and returned),
     more than the few flops of such a rule; inlined (numba's ``inline="always"``), the
     caller's reference counting and its optimizer see through it. Called from Python it
-    is an ordinary kernel. numba prepares an inlined rule once per process, not once per
-    call site (:func:`_memoized_front_end`). Inline small rules only: a kernel that chains
-    many of them is better called (``legendre_core``: compiled once for every set using it).
+    is an ordinary kernel. Inline small rules only: a kernel that chains many of them is
+    better called (``legendre_core``: compiled once for every set that uses it).
     """
     return _dispatcher(fn, False, "always")
 

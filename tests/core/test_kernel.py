@@ -110,35 +110,6 @@ def test_compiling_records_what_compiled_and_how_long():
     assert again.kernels == [] and again.seconds == 0.0
 
 
-def test_the_front_end_of_an_inlined_legvs_rule_runs_once():
-    """numba prepares a callee anew at every call site it inlines; legvs keeps the IR of
-    its own rules (same function, same options) and leaves everyone else's alone."""
-    from types import SimpleNamespace
-
-    from legvs.core import jet
-    from legvs.core.kernel import _memoized_front_end
-
-    calls = []
-
-    def front_end(worker, func, enable_ssa=False):
-        calls.append(func)
-        return ("ir", func, enable_ssa)
-
-    memo = _memoized_front_end(front_end)
-    worker = SimpleNamespace(flags=SimpleNamespace(enable_ssa=True), locals={})
-    rule = jet.mul.py_func
-    first = memo(worker, rule)
-    assert memo(worker, rule) is first and calls == [rule]  # kept
-    assert worker.flags.enable_ssa is False  # as the real front end leaves it
-    assert memo(worker, rule, True) == ("ir", rule, True) and len(calls) == 2  # other options
-    other = SimpleNamespace(flags=SimpleNamespace(enable_ssa=False, error_model="python"))
-    memo(other, rule)
-    assert len(calls) == 3  # other flags: prepared again
-    memo(worker, _busy3)
-    memo(worker, _busy3)
-    assert calls[3:] == [_busy3, _busy3]  # not a legvs kernel: numba's own behaviour
-
-
 def test_a_switch_typed_none_keeps_its_branch_out_of_the_compilation():
     """What the batched loop relies on to compile only the feature kernel it runs
     (``legvs.loop.batched.set_features``): a branch on ``x is not None`` with ``x`` typed
