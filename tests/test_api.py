@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import doctest
+import io
 import json
 import os
 import subprocess
@@ -242,17 +243,13 @@ def test_features_json_accepts_polygon_as_an_alias_of_region():
             "z": 0.5,
         },
     }
+    from legvs.cli import features_json
+
     outs = []
     for kind in ("region", "polygon"):
-        p = subprocess.run(
-            [sys.executable, "-m", "legvs", "features", "--json"],
-            input=json.dumps({**req, "kind": kind}),
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
-        assert p.returncode == 0, p.stderr
-        outs.append(json.loads(p.stdout))
+        out = io.StringIO()
+        assert features_json.serve(io.StringIO(json.dumps({**req, "kind": kind})), out) == 0
+        outs.append(json.loads(out.getvalue()))
     assert outs[0] == outs[1]
 
 

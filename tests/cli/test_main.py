@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import subprocess
 import sys
@@ -14,15 +16,23 @@ QUAD = [[-0.37, 0.5], [0.03, 0.3], [0.53, -0.6], [-0.19, -0.2]]
 
 
 def call(payload, raw: bool = False):
+    """``legvs features --json`` on ``payload``: (exit status, stdout, stderr).
+
+    In this process, through the command line's own entry point (parser, error handling and
+    exit statuses): a subprocess would compile the feature kernels again on a cold cache
+    (about half a minute). The real process, pipes and all, is tested below.
+    """
+    from legvs.cli.main import main
+
     text = payload if raw else json.dumps(payload)
-    p = subprocess.run(
-        [sys.executable, "-m", "legvs.cli.main", "features", "--json"],
-        input=text,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    return p.returncode, p.stdout, p.stderr
+    out, err, stdin = io.StringIO(), io.StringIO(), sys.stdin
+    sys.stdin = io.StringIO(text)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            rc = main(["features", "--json"])
+    finally:
+        sys.stdin = stdin
+    return rc, out.getvalue(), err.getvalue()
 
 
 def request(**kw):
@@ -110,3 +120,15 @@ def test_a_reader_that_closes_the_pipe_gets_no_traceback():
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141, err
     assert len(head) == 100 and "Traceback" not in err and err == ""
+
+
+def test_the_real_process_exits_2_naming_the_field_without_a_traceback():
+    p = subprocess.run(
+        [sys.executable, "-m", "legvs", "features", "--json"],
+        input=json.dumps(request(kind="blob")),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 2 and p.stdout == ""
+    assert p.stderr.startswith("legvs features: kind") and "Traceback" not in p.stderr
