@@ -122,6 +122,22 @@ def run(sc: object, out: Path, runs: int, feats: list[str], seed: int, workers: 
     return rows
 
 
+def _differences(f: str, arm: list[dict], free: list[dict]) -> str:
+    """One line: the starts of set ``f`` whose outcome differs, where each simulator ended."""
+
+    def where(rows: list[dict]) -> str:
+        t = np.median([float(r["final_translation_error_m"]) for r in rows]) * 1e3
+        a = np.median([float(r["final_rotation_error_deg"]) for r in rows])
+        e = np.median([float(r["final_feature_error"]) for r in rows])
+        st: dict[str, int] = {}
+        for r in rows:
+            st[r["status"]] = st.get(r["status"], 0) + 1
+        statuses = ", ".join(f"{k} {v}" for k, v in sorted(st.items()))
+        return f"{t:.3g} mm / {a:.3g} deg, |s - s*| {e:.3g} ({statuses})"
+
+    return f"- `{f}`, {len(arm)} starts: arm {where(arm)}; free-flying {where(free)}."
+
+
 def _thin(n: int, what: str) -> list[str]:
     """A warning above a table whose rates rest on fewer than 100 starts of one seed."""
     if n >= 100:
@@ -203,6 +219,7 @@ def main() -> int:
         # the same starts on the free-flying camera with the arm's camera (640x480)
         ff = run(scenario("sim_scene.yaml", "narrow", ["camera.resolution=[640, 480]"]),
                  out / "ff-narrow-640", args.arm_runs, feats, args.seed, args.workers)  # fmt: skip
+        differences: list[str] = []
         agree = [
             "| set | starts | same outcome (reach the goal or not) | same status | "
             "largest final-pose gap where both reach the goal [mm] |",
@@ -218,6 +235,9 @@ def main() -> int:
             te = "final_translation_error_m"
             gap = max((float(a[k][te]) + float(b[k][te]) for k in both), default=0.0)
             agree.append(f"| {f} | {len(keys)} | {same} | {status} | {1e3 * gap:.3g} |")
+            differ = [k for k in keys if ok(a[k]) != ok(b[k])]
+            if differ:
+                differences.append(_differences(f, [a[k] for k in differ], [b[k] for k in differ]))
         md += [
             "The same starts on the free-flying camera with the arm's 640x480 camera (one "
             "truth from both simulators; the gap bounds the distance between the two final "
@@ -226,6 +246,10 @@ def main() -> int:
             *agree,
             "",
         ]
+        if differences:
+            md.append("Where the outcomes differ, how far from the goal each simulator ended "
+                      "(medians over those starts):")  # fmt: skip
+            md += ["", *differences, ""]
         print("\n".join(agree))
     if "noise" not in skip:
         lines = [
