@@ -33,6 +33,7 @@ import argparse
 import json
 import shutil
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -87,9 +88,6 @@ def row(label: str, rows: list[dict], arm: bool = False) -> str:
     n = len(rows)
     good = [r for r in rows if ok(r)]
     lo, hi = wilson_interval(len(good), n) if n else (0.0, 0.0)
-    st: dict[str, int] = {}
-    for r in rows:
-        st[r["status"]] = st.get(r["status"], 0) + 1
     if good:
         t = np.array([float(r["final_translation_error_m"]) for r in good]) * 1e3
         a = np.array([float(r["final_rotation_error_deg"]) for r in good])
@@ -103,8 +101,7 @@ def row(label: str, rows: list[dict], arm: bool = False) -> str:
         t = np.array([float(r["final_translation_error_m"]) for r in good])
         a = np.array([float(r["final_rotation_error_deg"]) for r in good])
         extra = f" | {int(np.sum((t < 5e-4) & (a < 0.05)))} of {n}"
-    statuses = ", ".join(f"{k} {v}" for k, v in sorted(st.items()))
-    return f"| {label} | {n} | {rate} | {err}{extra} | {statuses} |"
+    return f"| {label} | {n} | {rate} | {err}{extra} | {_statuses(rows)} |"
 
 
 HEAD = "| set | runs | reach the goal pose | final mm (median / p95) | final deg (median / p95) |"
@@ -122,6 +119,11 @@ def run(sc: object, out: Path, runs: int, feats: list[str], seed: int, workers: 
     return rows
 
 
+def _statuses(rows: list[dict]) -> str:
+    """``status count, ...`` in alphabetical order."""
+    return ", ".join(f"{k} {v}" for k, v in sorted(Counter(r["status"] for r in rows).items()))
+
+
 def _differences(f: str, arm: list[dict], free: list[dict]) -> str:
     """One line: the starts of set ``f`` whose outcome differs, where each simulator ended."""
 
@@ -129,11 +131,7 @@ def _differences(f: str, arm: list[dict], free: list[dict]) -> str:
         t = np.median([float(r["final_translation_error_m"]) for r in rows]) * 1e3
         a = np.median([float(r["final_rotation_error_deg"]) for r in rows])
         e = np.median([float(r["final_feature_error"]) for r in rows])
-        st: dict[str, int] = {}
-        for r in rows:
-            st[r["status"]] = st.get(r["status"], 0) + 1
-        statuses = ", ".join(f"{k} {v}" for k, v in sorted(st.items()))
-        return f"{t:.3g} mm / {a:.3g} deg, |s - s*| {e:.3g} ({statuses})"
+        return f"{t:.3g} mm / {a:.3g} deg, |s - s*| {e:.3g} ({_statuses(rows)})"
 
     return f"- `{f}`, {len(arm)} starts: arm {where(arm)}; free-flying {where(free)}."
 
