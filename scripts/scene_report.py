@@ -306,11 +306,11 @@ def main() -> int:
                 if (d / name).exists():
                     shutil.copy(d / name, dd / name)
     elapsed = time.perf_counter() - t0
-    # the first invocation into ``out`` ran every sweep: its time is what a rerun from nothing
-    # costs (later ones read the CSV tables back)
+    # what a rerun from nothing costs: every invocation into ``out`` so far (one that resumes
+    # runs the sweeps an earlier one left; reading the CSV tables back adds seconds)
     meta = out / "meta.json"
     prev = json.loads(meta.read_text()) if meta.exists() else {}
-    from_nothing = prev.get("from_nothing_s", prev.get("elapsed_s", elapsed))
+    from_nothing = prev.get("from_nothing_s", 0.0) + elapsed
     text = "\n".join(md).replace("{elapsed}", f"{elapsed:.0f}")
     text = text.replace("{from_nothing}", f"{from_nothing / 60:.0f}") + "\n" + END
     print(f"elapsed {elapsed:.0f} s")
