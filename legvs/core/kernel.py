@@ -57,18 +57,25 @@ from numba.core.compiler_lock import global_compiler_lock
 from numba.core.dispatcher import OmittedArg
 from numba.core.registry import CPUDispatcher
 
+from legvs.core import inlining
+
 F = TypeVar("F", bound=Callable[..., object])
 
 
 def kernel_modules(root: Path | None = None) -> list[Path]:
     """The package's modules that define compiled kernels (those that import this module),
-    this module, and the package's exceptions (which kernels raise).
+    this module, the compiler it gives them (:mod:`legvs.core.inlining`), and the
+    package's exceptions (which kernels raise).
 
     Args:
         root: The package folder (default: legvs).
     """
     root = Path(__file__).resolve().parents[1] if root is None else root
-    always = {Path(__file__).resolve(), (root / "errors.py").resolve()}
+    always = {
+        Path(__file__).resolve(),
+        Path(inlining.__file__).resolve(),
+        (root / "errors.py").resolve(),
+    }
     return [
         path
         for path in sorted(root.rglob("*.py"))
@@ -246,6 +253,7 @@ def _dispatcher(fn: F, eager: bool, inline: str) -> F:
     disp = TieredDispatcher(
         py_func=fn,
         locals={},
+        pipeline_class=inlining.Compiler,  # numba's, without its copies of inlined code
         targetoptions={
             "nopython": True,
             "boundscheck": None,
