@@ -95,10 +95,18 @@ def compiled_kernels():
 def compared():
     statuses = set()
     pairs = []
-    for name, (fs, pts, n, tr, rr, law, cfg) in CASES.items():
+    # every batched loop first, then the single runs: on a cold cache the other test worker
+    # starts with single runs of its own (legendre first), whose kernels this one then loads
+    # instead of compiling them a second time at the same moment
+    order = sorted(CASES, key=lambda name: CASES[name][0] == "legendre")
+    runs = {}
+    for name in order:
+        fs, pts, n, tr, rr, law, cfg = CASES[name]
         tg = PointsTarget(pts)
         Ts = starts(tg, n, tr, rr, seed=len(name))
-        batch = list(simulate_batch(make_feature_set(fs), tg, Ts, law, cfg, chunk=64))
+        runs[name] = tg, Ts, list(simulate_batch(make_feature_set(fs), tg, Ts, law, cfg, chunk=64))
+    for name, (fs, _, _, _, _, law, cfg) in CASES.items():
+        tg, Ts, batch = runs[name]
         single = [simulate_kinematic(make_feature_set(fs), tg, T, law, cfg) for T in Ts]
         # the adaptive gain and the saturation take |e|, |v|, |w| with numpy's norm (BLAS) in
         # legvs.control.law and with a plain sum in the kernel: a last-bit difference (first seen
