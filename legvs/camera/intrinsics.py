@@ -97,7 +97,7 @@ class Intrinsics:
         return np.array([self.u0, self.px, self.v0, self.py]), box
 
 
-@kernel(eager=True)
+@kernel(loop=True)
 def pixels_inside(xy: np.ndarray, intr: np.ndarray, box: np.ndarray) -> bool:
     """All pixels ``(u0 + px x, v0 + py y)`` within ``box = (u_lo, u_hi, v_lo, v_hi)``."""
     for k in range(xy.shape[0]):

@@ -123,7 +123,7 @@ def compose(A: np.ndarray, B: np.ndarray, out: np.ndarray | None = None) -> np.n
     return out
 
 
-@kernel(eager=True)
+@kernel(loop=True)
 def rigid_transform(H: np.ndarray, p: np.ndarray) -> np.ndarray:
     """``R p + t`` row by row, with ``H = [[R, t], [0, 1]]``."""
     out = np.empty((p.shape[0], 3))
@@ -138,7 +138,7 @@ def transform_points(T_ab: pin.SE3, p_b: npt.ArrayLike) -> np.ndarray:
     return rigid_transform(T_ab.homogeneous, np.ascontiguousarray(p_b, dtype=float).reshape(-1, 3))
 
 
-@kernel(eager=True)
+@kernel(loop=True)
 def perspective(p: np.ndarray) -> tuple[np.ndarray, float]:
     """``(X/Z, Y/Z)`` of each row and the smallest ``Z``."""
     xy = np.empty((p.shape[0], 2))

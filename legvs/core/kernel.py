@@ -7,7 +7,12 @@ compiles: loops and small arrays, no Python objects. :func:`kernel` makes such a
 the result on disk, so a servo iteration of a long study costs microseconds instead of a
 millisecond:
 
-* a loop over data (points, pixels: ``@kernel(eager=True)``) compiles at its first call;
+* a loop over data (points, pixels: ``@kernel(loop=True)``) compiles at its first call on
+  a large input (more than :data:`SMALL_INPUT` array elements: a frame's pixels, a dense
+  contour); on a small one (the four points of a dot target) it runs as Python until it has
+  spent :data:`LOOP_SECONDS` (0.25) so in the process, about what compiling it costs, so a
+  single run on a few points compiles nothing;
+* the batched loop (``@kernel(eager=True)``) compiles at its first call;
 * a feature formula runs as Python until it has spent ``LEGVS_JIT_AFTER`` seconds so in the
   process (:data:`HOT_SECONDS`, 10), then compiles: compiling one costs seconds to tens of
   seconds, running it as Python about a millisecond a call, so a single run of a few hundred
@@ -52,6 +57,7 @@ from pathlib import Path
 from typing import TypeVar
 
 import numba
+import numpy as np
 from numba.core import caching, event, types
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.dispatcher import OmittedArg
@@ -141,6 +147,14 @@ JIT_MODES: tuple[str, ...] = ("auto", "eager", "python")
 #: at most twice what the better of the two choices would have cost (the ski-rental rule).
 HOT_SECONDS = 10.0
 
+#: Seconds a loop over data (``@kernel(loop=True)``) may spend running as Python, in one
+#: process, before it is compiled: about what compiling one costs (0.15-0.25 s measured).
+LOOP_SECONDS = 0.25
+
+#: Array elements (all array arguments together) above which a loop over data compiles at
+#: its first call: as Python such a call alone would cost more than compiling it.
+SMALL_INPUT = 1024
+
 
 def _env_jit() -> tuple[str, float]:
     mode = os.environ.get("LEGVS_JIT") or "auto"
@@ -187,19 +201,24 @@ class TieredDispatcher(CPUDispatcher):
     runs the kernel's machine code when it is at hand (compiled in this process, or in the
     disk cache for these argument types) and otherwise runs the kernel as the Python
     function it is, until it has spent ``after`` seconds so (:data:`HOT_SECONDS`); the next
-    call compiles it. A call from compiled code always compiles the callee (numba's rule),
-    and *eager* kernels (loops over points or pixels: compiled in a fraction of a second,
-    slow as Python) compile at their first call. Kernels called by a kernel running as
-    Python run as Python too. Both forms compute the same thing
+    call compiles it. A call from compiled code always compiles the callee (numba's rule).
+    A *loop* kernel (over points or pixels: compiled in a fraction of a second, slow as
+    Python on many elements) compiles at its first call on more than :data:`SMALL_INPUT`
+    array elements, and otherwise after :data:`LOOP_SECONDS` as Python; an *eager* one
+    (the batched loop) compiles at its first call. Kernels called by a kernel running as
+    Python run as Python too (but for a loop on a large input). Both forms compute the same thing
     (``tests/core/test_kernel.py`` compares them).
     """
 
     _legvs_eager = False
+    _legvs_loop = False
     _legvs_spent = 0.0
 
     def _compile_for_args(self, *args: object, **kws: object) -> object:
         mode, after = _JIT
         if self._legvs_eager or mode == "eager":
+            return super()._compile_for_args(*args, **kws)
+        if self._legvs_loop and mode == "auto" and _elements(args) > SMALL_INPUT:
             return super()._compile_for_args(*args, **kws)
         if _interpreting.depth:
             return self._legvs_nested
@@ -213,7 +232,8 @@ class TieredDispatcher(CPUDispatcher):
             if entry is not None:
                 return entry
             missing.add(argtypes)
-        if mode == "auto" and self._legvs_spent >= after:
+        budget = min(after, LOOP_SECONDS) if self._legvs_loop else after
+        if mode == "auto" and self._legvs_spent >= budget:
             return super()._compile_for_args(*args, **kws)
         return self._legvs_python
 
@@ -247,7 +267,11 @@ class TieredDispatcher(CPUDispatcher):
             _interpreting.depth -= 1
 
 
-def _dispatcher(fn: F, eager: bool, inline: str) -> F:
+def _elements(args: tuple[object, ...]) -> int:
+    return sum(a.size for a in args if isinstance(a, np.ndarray))
+
+
+def _dispatcher(fn: F, eager: bool, inline: str, loop: bool = False) -> F:
     if numba.config.DISABLE_JIT:
         return fn
     disp = TieredDispatcher(
@@ -262,21 +286,23 @@ def _dispatcher(fn: F, eager: bool, inline: str) -> F:
         },
     )
     disp._legvs_eager = eager
+    disp._legvs_loop = loop
     disp.enable_caching()
     return disp  # type: ignore[return-value]
 
 
-def kernel(fn: F | None = None, *, eager: bool = False) -> F:
+def kernel(fn: F | None = None, *, eager: bool = False, loop: bool = False) -> F:
     """Compile ``fn`` with numba (nopython mode, on-disk cache) where compiling pays.
 
     ``error_model="numpy"``: a division by zero gives ``inf``/``nan`` as in numpy instead of
     raising, so degenerate moments surface as non-finite features, reported by the caller.
-    ``eager=True`` for a loop over data (points, pixels): compiled at its first call even
-    from Python (see :class:`TieredDispatcher`).
+    ``loop=True`` for a loop over data (points, pixels): compiled at its first call on a
+    large input, after :data:`LOOP_SECONDS` as Python on small ones; ``eager=True``:
+    compiled at its first call even from Python (see :class:`TieredDispatcher`).
     """
     if fn is None:
-        return functools.partial(kernel, eager=eager)  # type: ignore[return-value]
-    return _dispatcher(fn, eager, "never")
+        return functools.partial(kernel, eager=eager, loop=loop)  # type: ignore[return-value]
+    return _dispatcher(fn, eager, "never", loop)
 
 
 def inline_kernel(fn: F) -> F:

@@ -35,7 +35,7 @@ from legvs.moments.planar import plane_homography
 CurveFunction = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
-@kernel(eager=True)
+@kernel(loop=True)
 def curve_sums(
     c: np.ndarray, dc: np.ndarray, H: np.ndarray, order: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:

@@ -90,7 +90,7 @@ def points_moments(xy: npt.ArrayLike, order: int) -> Moments:
     return Moments(power_sums(np.ascontiguousarray(xy), order), "points")
 
 
-@kernel(eager=True)
+@kernel(loop=True)
 def power_sums(xy: np.ndarray, order: int) -> np.ndarray:
     """``m[p, q] = sum_k x_k^p y_k^q`` for ``p + q <= order`` (zero elsewhere)."""
     n1 = order + 1

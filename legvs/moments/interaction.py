@@ -54,7 +54,7 @@ def interaction_row(
     out[5] = p * _entry(m, p - 1, q + 1) - q * _entry(m, p + 1, q - 1)
 
 
-@kernel(eager=True)
+@kernel(loop=True)
 def interaction_table(m: np.ndarray, dense: bool, A: float, B: float, C: float) -> np.ndarray:
     """The table above on an ``(n + 1, n + 1)`` moment table: ``(n + 1, n + 1, 6)``.
 

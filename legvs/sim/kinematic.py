@@ -27,7 +27,7 @@ from legvs.targets import Target
 from legvs.targets.poses import equivalent_goals
 
 
-@kernel(eager=True)
+@kernel(loop=True)
 def view(
     H_cw: np.ndarray, p_w: np.ndarray, intr: np.ndarray, box: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, float, float, bool]:

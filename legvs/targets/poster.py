@@ -89,7 +89,7 @@ class Poster:
         return min(level, len(self.pyramid) - 1)
 
 
-@kernel(eager=True)
+@kernel(loop=True)
 def _warp(D: np.ndarray, M: np.ndarray, H: int, W: int, k: int) -> np.ndarray:
     """``(H, W)`` mean darkness of ``k x k`` bilinear samples per pixel; ``M`` maps the
     sub-pixel grid ``(U, V, 1)`` to texel coordinates ``(c, r)`` (centres at integers).

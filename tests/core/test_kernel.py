@@ -6,6 +6,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from legvs.core.kernel import cache_dir, kernel_modules
@@ -33,7 +34,7 @@ def test_cache_folder_follows_every_kernel_module_and_no_other(tmp_path, monkeyp
 
 def _kernels(tree: ast.Module) -> list[ast.FunctionDef]:
     def compiled(d: ast.expr) -> bool:
-        d = d.func if isinstance(d, ast.Call) else d  # @kernel(eager=True)
+        d = d.func if isinstance(d, ast.Call) else d  # @kernel(loop=True)
         name = d.id if isinstance(d, ast.Name) else getattr(d, "attr", "")
         return name in ("kernel", "inline_kernel")
 
@@ -185,6 +186,27 @@ def test_a_kernel_runs_as_python_until_compiling_pays(tmp_path, monkeypatch):
         set_jit(*previous)
 
 
+def _sum_loop(x: np.ndarray) -> float:
+    s = 0.0
+    for v in x:
+        s += v
+    return s
+
+
+def _sum_loop2(x: np.ndarray) -> float:
+    s = 0.0
+    for v in x:
+        s += 2.0 * v
+    return s
+
+
+def _sum_loop3(x: np.ndarray) -> float:
+    s = 0.0
+    for v in x:
+        s += 3.0 * v
+    return s
+
+
 def test_eager_kernels_compile_at_their_first_call(tmp_path, monkeypatch):
     import numba
 
@@ -202,6 +224,43 @@ def test_eager_kernels_compile_at_their_first_call(tmp_path, monkeypatch):
         assert log.outer == ["_busy3"]
         with pytest.raises(ValueError, match="auto"):
             set_jit("sometimes")
+    finally:
+        set_jit(*previous)
+
+
+def test_a_loop_compiles_at_once_on_many_elements_and_after_its_budget_on_few(
+    tmp_path, monkeypatch
+):
+    """``loop=True``: a large input (a frame's pixels) compiles at the first call; a small
+    one (a few points) runs as Python until the loop has spent LOOP_SECONDS so, whatever
+    the formulas' budget."""
+    import numba
+
+    from legvs.core.kernel import LOOP_SECONDS, SMALL_INPUT, compiling, kernel, set_jit
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    previous = set_jit("auto", after=1e9)
+    try:
+        few, many = np.ones(8), np.ones(SMALL_INPUT + 1)
+        loop = kernel(loop=True)(_sum_loop)
+        with compiling() as log:
+            assert loop(few) == 8.0
+        assert log.kernels == [] and not loop.overloads and 0 < loop._legvs_spent < LOOP_SECONDS
+        with compiling() as log:
+            assert loop(many) == SMALL_INPUT + 1
+        assert log.outer == ["_sum_loop"] and len(loop.overloads) == 1
+        other = kernel(loop=True)(_sum_loop2)
+        while other._legvs_spent < LOOP_SECONDS:
+            assert other(few) == 16.0
+        assert not other.overloads
+        with compiling() as log:
+            assert other(few) == 16.0  # the call after the budget compiles
+        assert log.outer == ["_sum_loop2"] and len(other.overloads) == 1
+        set_jit("python")  # never from Python, even on a large input
+        third = kernel(loop=True)(_sum_loop3)
+        with compiling() as log:
+            assert third(np.ones(SMALL_INPUT + 1)) == 3.0 * (SMALL_INPUT + 1)
+        assert log.kernels == [] and not third.overloads
     finally:
         set_jit(*previous)
 
