@@ -206,8 +206,8 @@ class TieredDispatcher(CPUDispatcher):
     Python on many elements) compiles at its first call on more than :data:`SMALL_INPUT`
     array elements, and otherwise after :data:`LOOP_SECONDS` as Python; an *eager* one
     (the batched loop) compiles at its first call. Kernels called by a kernel running as
-    Python run as Python too (but for a loop on a large input). Both forms compute the same thing
-    (``tests/core/test_kernel.py`` compares them).
+    Python run as Python too (but for a loop on a large input). Both forms compute the
+    same thing (``tests/core/test_kernel.py`` compares them).
     """
 
     _legvs_eager = False
