@@ -15,10 +15,17 @@ homography maps every edge to a straight segment, so
 :func:`legvs.moments.geometric.edge_moments` on the projected edges is exact under any
 pose. Collinear neighbouring edges with the same jump are merged into one (runs), so a
 binary letter costs its number of boundary runs, not its number of texels.
+
+A photograph's every grey-level step is a jump: a 451 x 300 photo has about 263,000 edges.
+All of them lie on the ``W + 1 + H + 1`` grid lines, and :class:`~legvs.moments.lines.
+GridLines` sums them line by line, exactly too, in one compiled pass over the grid's
+vertices: :meth:`RasterTarget.view_moments` takes that path for an image of more than
+:data:`LINE_MIN_EDGES` edges (``method="auto"``), or as ``method`` says.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,7 +35,21 @@ import pinocchio as pin
 
 from legvs.errors import InputError, expect
 from legvs.moments.geometric import Moments, edge_moments, triangle_mask
-from legvs.moments.planar import project_plane
+from legvs.moments.lines import GridLines
+from legvs.moments.planar import plane_homography, project_homography
+
+#: How :meth:`RasterTarget.view_moments` sums the jump edges: ``edges`` (Green's theorem
+#: edge by edge, :func:`~legvs.moments.geometric.edge_moments`), ``lines`` (the vertices of
+#: each grid line, :class:`~legvs.moments.lines.GridLines`, compiled) or ``auto``.
+METHODS = ("auto", "edges", "lines")
+
+#: Edges above which ``auto`` sums by lines. Both paths are exact and cost in proportion to
+#: the edges; the edge path (numpy, about 1 µs an edge at order 6) needs nothing compiled,
+#: the line path (compiled, about 50 times cheaper) compiles once (seconds, then read from
+#: the disk cache). Above this count an edge-path view costs several milliseconds, so a
+#: servo run of a few hundred iterations spends more on it than the compile costs; below it
+#: the edges stay (the shipped images: 874 and 2,170 edges).
+LINE_MIN_EDGES = 8192
 
 #: Most pixels of a target image (a 4096 x 4096 print; 128 MiB as float64 grey levels).
 MAX_TARGET_PIXELS = 4096 * 4096
@@ -111,6 +132,8 @@ class RasterTarget:
         kind: ``region`` (binary mask) or ``texture`` (grey-level weights).
         start, end: ``(E, 2)`` jump edges on the plane [m].
         jump: ``(E,)`` their jumps.
+        method: How views are summed, one of :data:`METHODS` (``auto``: by lines above
+            :data:`LINE_MIN_EDGES` edges, else by edges).
     """
 
     weights: np.ndarray
@@ -119,6 +142,10 @@ class RasterTarget:
     start: np.ndarray
     end: np.ndarray
     jump: np.ndarray
+    method: str = "auto"
+
+    def __post_init__(self) -> None:
+        expect(self.method in METHODS, "method", f"one of {', '.join(METHODS)}", self.method)
 
     @classmethod
     def from_weights(
@@ -156,14 +183,40 @@ class RasterTarget:
         """Printed height [m]."""
         return self.width * self.weights.shape[0] / self.weights.shape[1]
 
+    @property
+    def summed_by(self) -> str:
+        """``edges`` or ``lines``: the path :meth:`view_moments` takes (see :data:`METHODS`)."""
+        if self.method != "auto":
+            return self.method
+        return "lines" if len(self.jump) > LINE_MIN_EDGES else "edges"
+
+    @functools.cached_property
+    def grid_lines(self) -> GridLines:
+        """The jump edges as weighted vertices on their grid lines (built once)."""
+        lines = GridLines.from_edges(self.start, self.end, self.jump)
+        expect(lines is not None, "jump edges", "vertical or horizontal edges", "others")
+        return lines  # type: ignore[return-value]
+
+    def view_moments(self, H: np.ndarray, order: int) -> np.ndarray:
+        """Exact weighted moments ``(n + 1, n + 1)`` of the image seen through the
+        plane-to-image homography ``H`` (``P = H (X, Y, 1)``, ``x = P_x / P_z``), either
+        orientation of ``H`` giving the positive table; summed as :attr:`summed_by` says.
+
+        Raises:
+            TargetLost: when an edge end is not in front of the camera.
+        """
+        if self.summed_by == "lines":
+            m = self.grid_lines.moments(H, order)
+        else:
+            m = edge_moments(
+                project_homography(H, self.start), project_homography(H, self.end), order, self.jump
+            )
+        return np.where(triangle_mask(order), m * np.sign(m[0, 0]), 0.0)
+
     def plane_moments(self, order: int) -> Moments:
         """Weighted moments on the plane itself [m]."""
-        m = edge_moments(self.start, self.end, order, self.jump)
-        return Moments(np.where(triangle_mask(order), m, 0.0), "region")
+        return Moments(self.view_moments(np.eye(3), order), "region")
 
     def moments(self, T_co: pin.SE3, order: int) -> Moments:
         """Exact weighted moments of the image seen from ``T_co`` (normalized coordinates)."""
-        m = edge_moments(
-            project_plane(T_co, self.start), project_plane(T_co, self.end), order, self.jump
-        )
-        return Moments(np.where(triangle_mask(order), m * np.sign(m[0, 0]), 0.0), "region")
+        return Moments(self.view_moments(plane_homography(T_co), order), "region")

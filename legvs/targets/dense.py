@@ -26,7 +26,7 @@ import numpy.typing as npt
 from legvs.moments.curves import ClosedCurve
 from legvs.moments.geometric import Moments, edge_moments, polygon_moments, triangle_mask
 from legvs.moments.multipolygon import MultiPolygon
-from legvs.moments.planar import fit_homography, project_homography
+from legvs.moments.planar import fit_homography
 from legvs.moments.raster import RasterTarget
 from legvs.targets.base import Target
 
@@ -97,8 +97,7 @@ class DenseTarget(Target):
             H = fit_homography(self.points, xy)
             if isinstance(s, ClosedCurve):
                 return Moments(s._moments(H, order), "region")
-            start, end = project_homography(H, s.start), project_homography(H, s.end)
-            m = edge_moments(start, end, order, s.jump)
+            return Moments(s.view_moments(H, order), "region")
         return Moments(np.where(triangle_mask(order), m * np.sign(m[0, 0]), 0.0), "region")
 
     @functools.cached_property
