@@ -34,6 +34,11 @@ printed pentagon rendered at 2x and measured by grey-level moments), 150 iterati
 its start, the target tracked in a region of interest; ``_full_frame_it_per_s`` the same
 loop rendering every frame in full, interleaved with it (target >= 100 it/s).
 
+``photo_kinematic_451x300_it_per_s``: ``scenarios/texture.yaml`` on the free-flying camera
+with a 451x300 photograph as ``target.image`` (``scripts/photo_texture.py``'s test photo,
+about 257,000 jump edges, exact moments summed by grid lines), 150 iterations from its
+start, everything included (the arm on the same scenario: ``python scripts/photo_texture.py``).
+
 ``scene_kinematic_320x240_it_per_s`` and ``scene_mujoco_640x480_it_per_s``: the textured
 scene (``scenarios/sim_scene.yaml`` and ``scene.yaml``, the 1.2 m poster, ``legendre`` on
 weighted photometric moments) from its start, everything included: the free-flying camera
@@ -277,6 +282,33 @@ def mujoco_region_rate(iterations: int, repeats: int, supersample: int = 2) -> d
     return res
 
 
+def photo_rate(iterations: int, repeats: int) -> dict[str, float]:
+    """The free-flying camera on a printed photograph (module docstring), median of runs."""
+    import tempfile
+
+    from photo_texture import write_photo  # scripts/ is on the path of python scripts/bench.py
+
+    from legvs.loop.runner import teach
+    from legvs.runs import experiment
+    from legvs.scenario import spec as scenario
+
+    sc = scenario.load(ROOT / "scenarios" / "texture.yaml")
+    control = dataclasses.replace(sc.control, max_iterations=iterations, feature_tol=1e-300)
+    with tempfile.TemporaryDirectory() as tmp:
+        target = dataclasses.replace(sc.target, image=str(write_photo(Path(tmp))))
+        sc = dataclasses.replace(sc, backend="kinematic", target=target, control=control)
+        exp = experiment.prepare(sc, "texture.yaml")
+    backend = exp.plan.build(exp.features.moment_order())
+    goal = teach(backend, exp.features, exp.plan.goal)
+    rates = []
+    for _ in range(repeats):
+        backend.reset(exp.plan.start)
+        t = time.perf_counter()
+        tr = run_loop(backend, goal, exp.law, exp.config)
+        rates.append(tr.iterations / (time.perf_counter() - t))
+    return {"photo_kinematic_451x300_it_per_s": statistics.median(rates)}
+
+
 def scene_rates(iterations: int, repeats: int) -> dict[str, float]:
     """The textured-scene loops (module docstring), medians of ``repeats`` runs each."""
     from legvs.sim.gl import use_gl
@@ -388,6 +420,7 @@ def main() -> None:
         key = "kinematic_it_per_s" if name == "legendre" else f"kinematic_{name}_it_per_s"
         res[key] = statistics.median(rates)
     res.update(kinematic_stages("legendre"))
+    res.update(photo_rate(150, args.repeats))
     for name in ("legendre", "geometric"):
         _batch_worker(name, 2, 10)  # compile or load the kernels once
         parts: list[dict[str, float]] = [{} for _ in range(args.repeats)]
