@@ -13,7 +13,8 @@ gradient, film grain, 8-bit), what ``reports/dense-targets.md`` states:
 * a free-flying run of ``scenarios/texture.yaml`` with the photo as ``target.image``
   summed both ways (final pose, iterations, per-iteration cost), and the rendered arm on
   the same scenario (per-iteration cost over ``--iterations``; ``--skip-arm`` leaves it
-  out). The edge-by-edge run takes minutes: the point of the line sums.
+  out). The edge-by-edge run takes minutes: the point of the line sums;
+* the alternative not kept, a Gauss-Legendre rule on each texel: its error.
 """
 
 from __future__ import annotations
@@ -135,6 +136,46 @@ def exact_views() -> None:
         print(f"| {k} | {ms:.2f} ms |")
 
 
+def texel_quadrature(shape, H: np.ndarray, order: int, k: int) -> np.ndarray:
+    """The alternative not kept: a ``k x k`` Gauss-Legendre rule on each texel of the plane,
+    ``m_pq = sum_t w_t ∫∫_t x^p y^q |det H| / P_z^3 dX dY`` (numpy, for its error only)."""
+    w = shape.weights
+    rows, cols = w.shape
+    s = shape.width / cols
+    t, g = np.polynomial.legendre.leggauss(k)
+    t, g = (t + 1.0) / 2.0, g / 2.0
+    X = ((np.arange(cols)[:, None] + t) - cols / 2).ravel() * s
+    Y = ((np.arange(rows)[:, None] + t) - rows / 2).ravel() * s
+    gx, gy = np.tile(g, cols) * s, np.tile(g, rows) * s
+    P = X[None, :, None] * H[:, 0] + Y[:, None, None] * H[:, 1] + H[:, 2]
+    x, y, z = P[..., 0] / P[..., 2], P[..., 1] / P[..., 2], P[..., 2]
+    a = np.kron(w, np.ones((k, k))) * np.outer(gy, gx) * abs(np.linalg.det(H)) / z**3
+    m = np.zeros((order + 1, order + 1))
+    for p in range(order + 1):
+        for q in range(order + 1 - p):
+            m[p, q] = np.sum(a * x**p * y**q)
+    return m
+
+
+def quadrature_errors() -> None:
+    """The texel quadrature against the exact moments (Markdown rows)."""
+    from legvs.moments.planar import plane_homography
+    from legvs.moments.raster import RasterTarget
+    from legvs.targets import desired_pose, offset_pose
+    from legvs.targets.texture import TextureTarget
+
+    shape = RasterTarget.texture(synthetic_photo(), 0.3)
+    Ts = desired_pose(TextureTarget.of(shape))
+    T = offset_pose(TextureTarget.of(shape), Ts, [-0.05, 0.04, 0.05], [-25, 18, -40])
+    H = plane_homography(T.inverse())
+    exact = shape.view_moments(H, 6)
+    print("| texel rule, order 6 | max error / max entry | max entrywise |")
+    print("|---|---|---|")
+    for k in (1, 2, 3):
+        r_max, r_entry = rel(texel_quadrature(shape, H, 6, k), exact)
+        print(f"| {k} x {k} nodes | {r_max:.1e} | {r_entry:.1e} |")
+
+
 def runs(iterations: int, skip_arm: bool) -> None:
     """``texture.yaml`` with the photo: free-flying both ways, and the arm."""
     import pinocchio as pin
@@ -189,6 +230,7 @@ def main() -> None:
     ap.add_argument("--skip-runs", action="store_true")
     args = ap.parse_args()
     exact_views()
+    quadrature_errors()
     if not args.skip_runs:
         runs(args.iterations, args.skip_arm)
 
