@@ -7,7 +7,8 @@ for the 451 x 300 test photo). This script measures, on that photo (``synthetic_
 deterministic, photo-like: shaded objects with soft and sharp edges, an illumination
 gradient, film grain, 8-bit), what ``reports/dense-targets.md`` states:
 
-* the cost of one exact view by edges and by grid lines (order 6, a tilted pose);
+* the cost of one exact view by edges and by grid lines (order 6, a tilted pose), on the
+  photo and on crops of it (where the automatic choice switches);
 * their agreement: moments, ``legendre`` features and their interaction matrix at tilted
   poses (max relative error against the largest entry, and entry by entry);
 * a free-flying run of ``scenarios/texture.yaml`` with the photo as ``target.image``
@@ -136,6 +137,29 @@ def exact_views() -> None:
         print(f"| {k} | {ms:.2f} ms |")
 
 
+def switch_costs() -> None:
+    """Both exact paths on crops of the photo (order 6, a tilted pose): the switch's data."""
+    from legvs.moments.planar import plane_homography
+    from legvs.moments.raster import RasterTarget
+    from legvs.targets import desired_pose, offset_pose
+    from legvs.targets.texture import TextureTarget
+
+    photo = synthetic_photo()
+    print("| crop | edges | by edges | by lines |")
+    print("|---|---|---|---|")
+    for h, w in ((16, 16), (40, 60), (64, 96), (80, 120), (150, 225)):
+        shape = RasterTarget.texture(photo[:h, :w], 0.3 * w / photo.shape[1])
+        Ts = desired_pose(TextureTarget.of(shape))
+        T = offset_pose(TextureTarget.of(shape), Ts, [0.01, -0.01, -0.05], [12, -8, 20])
+        H = plane_homography(T.inverse())
+        ms = {}
+        for k in ("edges", "lines"):
+            p = dataclasses.replace(shape, method=k)
+            p.view_moments(H, 6)  # compiled or loaded, grid lines built
+            ms[k] = median_ms(lambda p=p, H=H: p.view_moments(H, 6), 20)
+        print(f"| {w}x{h} | {len(shape.jump)} | {ms['edges']:.2f} ms | {ms['lines']:.3f} ms |")
+
+
 def texel_quadrature(shape, H: np.ndarray, order: int, k: int) -> np.ndarray:
     """The alternative not kept: a ``k x k`` Gauss-Legendre rule on each texel of the plane,
     ``m_pq = sum_t w_t ∫∫_t x^p y^q |det H| / P_z^3 dX dY`` (numpy, for its error only)."""
@@ -230,6 +254,7 @@ def main() -> None:
     ap.add_argument("--skip-runs", action="store_true")
     args = ap.parse_args()
     exact_views()
+    switch_costs()
     quadrature_errors()
     if not args.skip_runs:
         runs(args.iterations, args.skip_arm)

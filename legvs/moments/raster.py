@@ -16,7 +16,7 @@ homography maps every edge to a straight segment, so
 pose. Collinear neighbouring edges with the same jump are merged into one (runs), so a
 binary letter costs its number of boundary runs, not its number of texels.
 
-A photograph's every grey-level step is a jump: a 451 x 300 photo has about 263,000 edges.
+A photograph's every grey-level step is a jump: a 451 x 300 photo has about 260,000 edges.
 All of them lie on the ``W + 1 + H + 1`` grid lines, and :class:`~legvs.moments.lines.
 GridLines` sums them line by line, exactly too, in one compiled pass over the grid's
 vertices: :meth:`RasterTarget.view_moments` takes that path for an image of more than
@@ -44,11 +44,11 @@ from legvs.moments.planar import plane_homography, project_homography
 METHODS = ("auto", "edges", "lines")
 
 #: Edges above which ``auto`` sums by lines. Both paths are exact and cost in proportion to
-#: the edges; the edge path (numpy, about 1 µs an edge at order 6) needs nothing compiled,
-#: the line path (compiled, about 50 times cheaper) compiles once (seconds, then read from
-#: the disk cache). Above this count an edge-path view costs several milliseconds, so a
-#: servo run of a few hundred iterations spends more on it than the compile costs; below it
-#: the edges stay (the shipped images: 874 and 2,170 edges).
+#: the edges. The edge path (numpy) needs nothing compiled; the line path is compiled once
+#: (then read from the kernel cache) and far cheaper per edge. Above this count a servo run
+#: of a few hundred iterations spends more on views by edges than the line kernel's one
+#: compile costs (``reports/dense-targets.md``); below it the edges stay, and with them the
+#: shipped images' moments (874 and 2,170 edges) bit for bit.
 LINE_MIN_EDGES = 8192
 
 #: Most pixels of a target image (a 4096 x 4096 print; 128 MiB as float64 grey levels).

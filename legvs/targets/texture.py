@@ -2,7 +2,9 @@
 
 No threshold and no segmentation: a texel of grey level ``g`` in ``[0, 1]`` (white = 1)
 weighs ``1 - g``, the plate's uniform white is the zero level, and the moments are those of
-the weight density (``reports/dense-targets.md``).
+the weight density (``reports/dense-targets.md``). A photograph's exact moments are summed
+along its grid lines (:meth:`~legvs.moments.raster.RasterTarget.view_moments`): one
+compiled pass over the grid's vertices, whatever the number of grey-level steps.
 """
 
 from __future__ import annotations
