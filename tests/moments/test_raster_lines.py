@@ -13,7 +13,7 @@ from helpers import fd_jacobian, generic_pose
 from legvs.errors import InputError, TargetLost
 from legvs.moments import moment_interaction
 from legvs.moments.geometric import edge_moments
-from legvs.moments.lines import GridLines
+from legvs.moments.lines import GridLines, _binomials, line_sums
 from legvs.moments.planar import plane_homography, project_homography
 from legvs.moments.raster import LINE_MIN_EDGES, RasterTarget
 from legvs.targets.texture import TextureTarget
@@ -118,3 +118,13 @@ def test_dense_interaction_by_lines_matches_finite_differences(rng):
         err = np.abs(L - L_fd)[rows]
         bound = 1e-6 * np.abs(L_fd[rows]) + 1e-7 * np.abs(L_fd[0, 0]).max()
         assert np.all(err <= bound), f"max excess {np.max(err - bound):.3g}"
+
+
+def test_line_sums_as_python_equal_compiled(rng):
+    # A small image runs the kernel as Python until compiling pays (legvs.core.kernel).
+    g = by(random_texture(rng, (5, 7)), "lines").grid_lines
+    H = plane_homography(generic_pose(rng, np.zeros(2)).inverse())
+    args = (H, g.axis, g.value, g.offsets, g.s, g.omega, _binomials(5))
+    m_py, z_py = line_sums.py_func(*args)
+    m, z = line_sums(*args)
+    assert z_py == z and rel(m_py, m) < 1e-14
