@@ -8,12 +8,19 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
+from legvs.control.rules import (
+    INTERACTION_CODES,
+    choose_interaction,
+    gain_parameters,
+    limits_of,
+    saturation_scale,
+    scheduled_gain,
+)
 from legvs.control.visibility import VisibilityGuard
 from legvs.core.linalg import damped_solve, truncated_solve
 from legvs.errors import expect
@@ -42,8 +49,7 @@ class AdaptiveGain:
         expect(self.l0_slope > 0, "control.gain.slope", "a positive slope", self.l0_slope)
 
     def __call__(self, norm_e: float) -> float:
-        d = self.l0 - self.linf
-        return d * math.exp(-self.l0_slope * norm_e / d) + self.linf
+        return scheduled_gain(gain_parameters(self), norm_e)
 
 
 @dataclass(frozen=True)
@@ -130,16 +136,16 @@ def pseudo_inverse_solve(L: np.ndarray, e: np.ndarray, law: ServoLaw) -> np.ndar
 
 
 def interaction_estimate(L: np.ndarray, L_star: np.ndarray, which: str) -> np.ndarray:
-    """``L^`` from the current and desired interaction matrices."""
-    if which == "current":
-        return L
-    if which == "desired":
-        return L_star
-    return 0.5 * (L + L_star)
+    """``(k, 6)`` ``L^`` from the current and desired interaction matrices
+    (:func:`legvs.control.rules.choose_interaction`)."""
+    out = np.empty(np.shape(L_star))
+    A, B = np.ascontiguousarray(L, dtype=float), np.ascontiguousarray(L_star, dtype=float)
+    choose_interaction(A, B, INTERACTION_CODES[which], out)
+    return out
 
 
 def servo(error: npt.ArrayLike, L: np.ndarray, L_star: np.ndarray, law: ServoLaw) -> ControlResult:
-    """``v_c = -lambda L^+ e`` with saturation.
+    """``v_c = -lambda L^+ e`` with saturation (the rules of :mod:`legvs.control.rules`).
 
     Args:
         error: ``(k,)`` feature error ``s - s*`` (angles wrapped).
@@ -148,11 +154,7 @@ def servo(error: npt.ArrayLike, L: np.ndarray, L_star: np.ndarray, law: ServoLaw
         law: Servo-law configuration.
     """
     e = np.asarray(error, dtype=float)
-    lam = law.gain(float(np.linalg.norm(e))) if isinstance(law.gain, AdaptiveGain) else law.gain
+    lam = scheduled_gain(gain_parameters(law.gain), float(np.linalg.norm(e)))
     v = -lam * pseudo_inverse_solve(interaction_estimate(L, L_star, law.interaction), e, law)
-    scale = 1.0
-    if law.max_linear is not None:
-        scale = min(scale, law.max_linear / max(float(np.linalg.norm(v[:3])), 1e-300))
-    if law.max_angular is not None:
-        scale = min(scale, law.max_angular / max(float(np.linalg.norm(v[3:])), 1e-300))
+    scale = saturation_scale(v, limits_of(law.max_linear, law.max_angular))
     return ControlResult(v * scale if scale < 1.0 else v, lam, scale < 1.0)

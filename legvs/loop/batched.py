@@ -8,7 +8,8 @@ the target (:func:`~legvs.sim.kinematic.view`), takes the point moments
 and exact ``L_s`` on jets; numba compiles one loop per feature kernel, with that kernel
 only), solves
 the servo law with the same normal-equations kernel as :func:`~legvs.core.linalg.damped_solve`,
-applies the same stopping rules, and integrates the pose exactly (the same compiled
+applies the rules of :class:`legvs.loop.step.ServoStep` (the same compiled
+:mod:`legvs.control.rules`: gain, ``L^``, saturation, verdicts, stagnation), and integrates the pose exactly (the same compiled
 :func:`~legvs.core.geometry.exp6` and :func:`~legvs.core.geometry.compose` as
 :func:`legvs.core.geometry.integrate`). Nothing is recorded
 per iteration but the twist (for the sweep's velocity-noise column), so memory is
@@ -20,8 +21,9 @@ per iteration but the twist (for the sweep's velocity-noise column), so memory i
 :func:`legvs.loop.status.goal_errors`. Results equal :func:`legvs.loop.runner.simulate_kinematic` to
 rounding (``tests/loop/test_batched.py``).
 
-Not covered (the caller falls back to the single-run loop): image noise, region targets
-(polygon moments are not compiled), the truncated pseudo-inverse. A run whose normal
+Not covered (:func:`batchable`, the one rule; the caller falls back to the single-run
+loop): image noise, region targets (polygon moments are not compiled), pseudo-inverses but
+the damped one, the visibility guard. A run whose normal
 equations are singular (``L^`` rank deficient, no damping), or a chunk in which a feature
 kernel raises (e.g. ``alpha`` of an isotropic image), is rerun with the single-run loop.
 """
@@ -36,7 +38,8 @@ import numpy as np
 import pinocchio as pin
 
 from legvs.camera.intrinsics import Intrinsics
-from legvs.control.law import AdaptiveGain, ServoLaw
+from legvs.control import rules
+from legvs.control.law import ServoLaw
 from legvs.core.geometry import compose, exp6, inverse_pose
 from legvs.core.jet import Workspace
 from legvs.core.kernel import kernel
@@ -50,21 +53,23 @@ from legvs.loop.runner import (
     DEFAULT_INTRINSICS,
     RunConfig,
     Trajectory,
-    desired_state,
+    measured_floor,
     simulate_kinematic,
+    teach,
 )
-from legvs.loop.status import classify, goal_errors, goal_tolerance
+from legvs.loop.status import classify, goal_errors, match_tolerance
+from legvs.loop.step import stagnated_message
 from legvs.moments.geometric import power_sums
 from legvs.sim.kinematic import FreeFlyingCamera, view
-from legvs.targets import Target
+from legvs.targets import Target, desired_pose
 from legvs.targets.poses import equivalent_goals
 
 #: Runs per compiled call (bounds the twist history: chunk x max_iterations x 6 doubles).
 CHUNK = 256
 
 # end codes of the compiled loop
-_CONVERGED, _MAX_IT, _BEHIND, _EDGE_ON, _OUT_OF_VIEW, _DEGENERATE, _GREW, _FALLBACK = range(8)
-_INTERACTION = {"current": 0, "desired": 1, "mean": 2}
+(_CONVERGED, _MAX_IT, _BEHIND, _EDGE_ON, _OUT_OF_VIEW, _DEGENERATE, _GREW, _STAGNATED,
+ _FALLBACK) = range(9)  # fmt: skip
 
 
 @kernel
@@ -184,23 +189,27 @@ def run_batch(
     limits: np.ndarray,
     dt: float,
     max_iterations: int,
-    feature_tol: float,
+    stops: np.ndarray,
+    stall: int,
     pose_tol: np.ndarray,
     goals: np.ndarray,
-    divergence: float,
     dense: bool,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Servo ``B`` free-flying cameras from ``H0`` (``(B, 4, 4)``) until each stops.
 
-    The loop of :func:`legvs.loop.runner.run_loop` (same order of operations and rules).
+    The loop of :func:`legvs.loop.runner.run_loop` with the rules of
+    :class:`legvs.loop.step.ServoStep` (:mod:`legvs.control.rules`, in the same order).
 
     Args:
         packed: :func:`pack` of the bound feature set.
         select: :func:`switches` of its code (numba compiles one loop per kernel, each with
             that kernel only).
-        gain: ``(4,)``: ``[0, lambda, 0, 0]`` constant or ``[1, l0, linf, l0_slope]`` adaptive.
-        interaction: 0 current, 1 desired, 2 mean ``L^``.
-        limits: ``(2,)`` ``|v|`` [m/s] and ``|w|`` [rad/s] limits, ``<= 0`` for none.
+        gain: ``(4,)`` :func:`legvs.control.rules.gain_parameters`.
+        interaction: :data:`legvs.control.rules.INTERACTION_CODES` of ``L^``.
+        limits: ``(2,)`` :func:`legvs.control.rules.limits_of`.
+        stops: ``(4,)`` ``feature_tol``, ``settle`` iterations, ``divergence`` and
+            ``stall_change``.
+        stall: Iterations of the stagnation window (0: none).
         pose_tol: ``(2,)`` pose stopping rule [m], [deg], ``<= 0`` for none.
         goals: ``(G, 4, 4)`` equivalent goal poses.
         dense: Whether ``m`` are region moments (False: this loop projects points), passed
@@ -210,23 +219,29 @@ def run_batch(
             the legendre kernel's workspace: :meth:`LegendreFeatures._features`).
 
     Returns:
-        ``(code, iterations, error_norm, H_last, bad, v_hist)``: end code per run, recorded
-        iterations, last recorded ``|s - s*|``, last recorded pose ``(B, 4, 4)``, ``(B, k)``
-        non-finite feature rows (degenerate ends), twists ``(B, max_iterations, 6)``.
+        ``(code, iterations, error_norm, H_last, bad, v_hist, jitter)``: end code per run,
+        recorded iterations, last recorded ``|s - s*|``, last recorded pose ``(B, 4, 4)``,
+        ``(B, k)`` non-finite feature rows (degenerate ends), twists
+        ``(B, max_iterations, 6)``, the error's jitter over the last stagnation window.
     """
     B = H0.shape[0]
     k = s_star.shape[0]
+    feature_tol, settle, divergence, change = stops[0], int(stops[1]), stops[2], stops[3]
     code = np.full(B, _MAX_IT, dtype=np.int64)
     iters = np.zeros(B, dtype=np.int64)
     enorm = np.full(B, np.nan)
+    jitter = np.zeros(B)
     H_last = np.zeros((B, 4, 4))
     bad = np.zeros((B, k), dtype=np.bool_)
     v_hist = np.zeros((B, max_iterations, 6))
     plane = np.empty(3)
     Lh = np.empty((k, 6))
+    Lc = np.empty((k, 6))
     e = np.empty(k)
+    e_prev = np.empty(k)
     Hp = np.empty((1, 4, 4))
     nu = np.empty(6)
+    history = np.empty((2, stall))
     # reused by every iteration (each new array costs about 40 ns): the features kernel's
     # temporaries, the solve's, the camera pose (two, swapped), its inverse and exp6(v dt)
     ws = legendre_workspace(packed[3])
@@ -237,6 +252,7 @@ def run_batch(
         H, H_next = poses[0], poses[1]
         _copy44(H0[b], H)
         e0 = -1.0
+        below = 0
         for it in range(max_iterations):
             xy, plane, d, z_min, inside = view(inverse_pose(H, H_cw), p_w, intr, box)
             if z_min <= 1e-6:
@@ -278,54 +294,55 @@ def run_batch(
                 e[i] = out[i, 0] - s_star[i]
                 if angles[i]:
                     e[i] = -((-e[i] + math.pi) % (2.0 * math.pi) - math.pi)
-            ne = _norm(e)
-            lam = gain[1]
-            if gain[0] > 0.5:
-                dg = gain[1] - gain[2]
-                lam = dg * math.exp(-gain[3] * ne / dg) + gain[2]
-            for i in range(k):
                 for j in range(6):
-                    if interaction == 0:
-                        Lh[i, j] = out[i, 1 + j]
-                    elif interaction == 1:
-                        Lh[i, j] = L_star[i, j]
-                    else:
-                        Lh[i, j] = 0.5 * (out[i, 1 + j] + L_star[i, j])
+                    Lc[i, j] = out[i, 1 + j]
+            ne = _norm(e)
+            lam = rules.scheduled_gain(gain, ne)
+            rules.choose_interaction(Lc, L_star, interaction, Lh)
             x, ok = normal_equations_solve(Lh, e, damping, work)
             if not ok:
                 code[b] = _FALLBACK
                 break
             v = x
             v *= -lam  # in place (x is not used again)
-            scale = 1.0
-            if limits[0] > 0:
-                scale = min(scale, limits[0] / max(_norm(v[:3]), 1e-300))
-            if limits[1] > 0:
-                scale = min(scale, limits[1] / max(_norm(v[3:]), 1e-300))
+            scale = rules.saturation_scale(v, limits)
             if scale < 1.0:
                 v *= scale
             if e0 < 0:
                 e0 = ne
+            below = rules.settle_count(below, ne, feature_tol)
+            step2 = 0.0
+            if it > 0:
+                for i in range(k):
+                    step2 += (e[i] - e_prev[i]) * (e[i] - e_prev[i])
+            for i in range(k):
+                e_prev[i] = e[i]
+            stagnant, jit = rules.stagnation(history, it, ne, step2, change)
             iters[b] = it + 1
             enorm[b] = ne
+            jitter[b] = jit
             _copy44(H, H_last[b])
             for j in range(6):
                 v_hist[b, it, j] = v[j]
-            converged = ne < feature_tol
-            if pose_tol[0] > 0 and not converged:
+            at_goal = False
+            if pose_tol[0] > 0 and below < settle:
                 _copy44(H, Hp[0])
                 et, er = goal_errors(Hp, goals)
-                converged = et[0] < pose_tol[0] and er[0] < pose_tol[1]
-            if converged:
+                at_goal = et[0] < pose_tol[0] and er[0] < pose_tol[1]
+            verdict = rules.verdict(ne, e0, below, settle, at_goal, divergence, stagnant)
+            if verdict == rules.CONVERGED:
                 code[b] = _CONVERGED
                 break
-            if not math.isfinite(ne) or ne > divergence * max(e0, 1e-12):
+            if verdict == rules.DIVERGED:
                 code[b] = _GREW
+                break
+            if verdict == rules.STAGNATED:
+                code[b] = _STAGNATED
                 break
             for j in range(6):
                 nu[j] = v[j] * dt  # v dt, as legvs.core.geometry.integrate
             H, H_next = compose(H, exp6(nu, E), H_next), H
-    return code, iters, enorm, H_last, bad, v_hist
+    return code, iters, enorm, H_last, bad, v_hist, jitter
 
 
 @dataclass(frozen=True)
@@ -352,10 +369,37 @@ class BatchRun:
     T_wc: np.ndarray
     v_c: np.ndarray
 
+    def summary(self) -> dict[str, object]:
+        """The keys of :meth:`legvs.loop.trajectory.Trajectory.summary` a batched run knows."""
+        return {
+            "status": self.status,
+            "message": self.message,
+            "iterations": self.iterations,
+            "final_feature_error": self.final_feature_error,
+            "final_translation_error_m": self.final_translation_error_m,
+            "final_rotation_error_deg": self.final_rotation_error_deg,
+        }
+
+
+def batchable(
+    backend: str, kind: str, pseudo_inverse: str, noise_px: float, visibility: bool
+) -> bool:
+    """The one rule of what the batched loop runs: the free-flying camera (``kinematic``),
+    a point target, the damped pseudo-inverse, no image noise and no visibility guard."""
+    return (
+        backend == "kinematic"
+        and kind == "points"
+        and pseudo_inverse == "damped"
+        and noise_px == 0.0
+        and not visibility
+    )
+
 
 def supported(target: Target, law: ServoLaw, noise_px: float) -> bool:
-    """True when :func:`simulate_batch` runs these runs compiled (else it falls back)."""
-    return target.kind == "points" and law.pseudo_inverse == "damped" and noise_px == 0.0
+    """:func:`batchable` of a free-flying run of ``target`` with ``law``."""
+    return batchable(
+        "kinematic", target.kind, law.pseudo_inverse, noise_px, law.visibility is not None
+    )
 
 
 def simulate_batch(
@@ -387,45 +431,38 @@ def simulate_batch(
     law = law or ServoLaw()
     config = config or RunConfig()
     intr = intrinsics or DEFAULT_INTRINSICS
-    goal = desired_state(features, target, intr, depth, T_wc_star)
+    T_star = desired_pose(target, depth) if T_wc_star is None else T_wc_star
+    cam = FreeFlyingCamera(target, T_star, intr, features.moment_order())
+    goal = teach(cam, features, T_star)
+    floor = measured_floor(cam, goal, config, T_star)  # as servo_run measures it
     goals = equivalent_goals(goal.T_wc_star, target.points, k=target.symmetry_order())
-    tol = goal_tolerance(
-        FreeFlyingCamera.goal_tolerance, config.goal_translation_tol, config.goal_rotation_tol
-    )
-    if not supported(target, law, 0.0):
-        for T0 in starts:
-            yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
-        return
     fs, s_star, L_star = goal.features, goal.s_star, goal.L_star
-    packed = pack(fs)
+    packed = pack(fs) if supported(target, law, 0.0) else None
     if packed is None:
         for T0 in starts:
             yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
         return
     select = switches(packed[0])
     names, angles = fs.names(), np.array(fs.angles(), dtype=np.bool_)
-    g = law.gain
-    gain = (
-        np.array([1.0, g.l0, g.linf, g.l0_slope])
-        if isinstance(g, AdaptiveGain)
-        else np.array([0.0, float(g), 0.0, 0.0])
+    gain = rules.gain_parameters(law.gain)
+    limits = rules.limits_of(law.max_linear, law.max_angular)
+    stops = np.array(
+        [config.feature_tol, config.settle_iterations or 1, config.divergence, config.stall_change]
     )
-    limits = np.array([law.max_linear or 0.0, law.max_angular or 0.0])
-    pose_tol = np.zeros(2)
-    if config.translation_tol is not None and config.rotation_tol is not None:
-        pose_tol = np.array([config.translation_tol, config.rotation_tol])
+    pose_tol = np.zeros(2) if config.pose_stop is None else np.array(config.pose_stop)
     box = intr.view_box()
     starts = list(starts)
+    stall = config.stall_iterations(law)
     for lo in range(0, len(starts), max(chunk, 1)):
         part = starts[lo : lo + chunk]
         H0 = np.ascontiguousarray([T.homogeneous for T in part])
         try:
-            code, iters, enorm, H_last, bad, v_hist = run_batch(
+            code, iters, enorm, H_last, bad, v_hist, jitter = run_batch(
                 H0, target.points_3d, *box, fs.moment_order(), packed, select, float(fs.a_star),
                 float(fs.z_star), np.ascontiguousarray(s_star), np.ascontiguousarray(L_star),
-                angles, gain, _INTERACTION[law.interaction], float(law.damping), limits,
-                float(config.dt), int(config.max_iterations), float(config.feature_tol),
-                pose_tol, goals, float(config.divergence), bool(target.dense),
+                angles, gain, rules.INTERACTION_CODES[law.interaction], float(law.damping),
+                limits, float(config.dt), int(config.max_iterations), stops, stall, pose_tol,
+                goals, bool(target.dense),
             )  # fmt: skip
         except Exception:  # a feature kernel raised (e.g. DegenerateError): run them one by one
             for T0 in part:
@@ -437,11 +474,14 @@ def simulate_batch(
             if c == _FALLBACK:
                 yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
                 continue
-            message = _message(c, n, float(enorm[b]), config, fs.name, names, bad[b])
-            status = _STATUS[c]
+            message = _message(c, n, float(enorm[b]), config, fs.name, names, bad[b], stall)
             fe = float(enorm[b]) if n else None
             tt, rr = (float(et[b]), float(er[b])) if n else (None, None)
-            status, message = classify(status, message, fe, config.feature_tol, tt, rr, tol)
+            match = match_tolerance(config.feature_tol, config.floor_factor, floor, jitter[b])
+            status, message = classify(
+                _STATUS[c], message, fe, match, tt, rr, config.goal_tolerance,
+                config.near_goal_tolerance,
+            )  # fmt: skip
             yield BatchRun(status, message, n, fe, tt, rr, H_last[b].copy(), v_hist[b, :n].copy())
 
 
@@ -453,6 +493,7 @@ _STATUS = {
     _OUT_OF_VIEW: "target_lost",
     _DEGENERATE: "diverged",
     _GREW: "diverged",
+    _STAGNATED: "stagnated",
 }
 
 
@@ -464,6 +505,7 @@ def _message(
     set_name: str,
     names: tuple[str, ...],
     bad: np.ndarray,
+    stall: int,
 ) -> str:
     """The message :func:`legvs.loop.runner.run_loop` gives for the same end."""
     if code == _CONVERGED:
@@ -484,7 +526,9 @@ def _message(
         )
     if code == _GREW:
         return f"feature error grew to {norm_e:.3g}"
-    raise InputError(f"batched loop: expected an end code in 0..6, got {code}")
+    if code == _STAGNATED:
+        return stagnated_message(n, norm_e, stall)
+    raise InputError(f"batched loop: expected an end code in 0..7, got {code}")
 
 
 def _from_trajectory(tr: Trajectory) -> BatchRun:

@@ -5,13 +5,13 @@ The loop is backend-agnostic (:class:`legvs.sim.base.Backend`): a backend observ
 period. Each iteration is the one servo step of :class:`legvs.loop.step.ServoStep`
 (features, law, stopping rules), then the backend's step; everything is recorded. The goal
 is taught by showing (:func:`teach`); :func:`servo_run` is a whole run as every entry point
-runs it (the floor-based stopping rule, then the loop).
+runs it (the feature floor measured at the goal, then the loop). The run stops at a fixed
+point (:mod:`legvs.loop.step`: the feature tolerance, a pose test, or the error no longer
+changing) and is named by :func:`legvs.loop.status.classify`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,11 +22,20 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.camera.intrinsics import Intrinsics
+from legvs.control import rules
 from legvs.control.law import ServoLaw, interaction_estimate
 from legvs.core.linalg import condition_numbers
 from legvs.errors import DegenerateError, TargetLost, expect
 from legvs.features.base import FeatureSet
-from legvs.loop.status import classify, goal_error, goal_errors, goal_tolerance
+from legvs.loop.status import (
+    GOAL_TOLERANCE,
+    NEAR_GOAL_TOLERANCE,
+    classify,
+    goal_error,
+    goal_errors,
+    goal_tolerance,
+    match_tolerance,
+)
 from legvs.loop.step import STOPPING_ERRORS, Goal, ServoStep, bind_goal, stop_status
 from legvs.loop.trajectory import Trajectory
 from legvs.sim.base import Backend
@@ -56,18 +65,26 @@ class RunConfig:
         max_iterations: Iteration budget.
         feature_tol: Converged when ``|s - s*| <`` this.
         translation_tol: Also converged when the pose is within this [m] ...
-        rotation_tol: ... and this [deg] (both must be set to be used).
+        rotation_tol: ... and this [deg] (both must be set to be used; each at most the
+            goal tolerance: :attr:`pose_stop`).
         divergence: Diverged when ``|e|`` exceeds this multiple of the initial ``|e|``.
         goal_translation_tol, goal_rotation_tol: Goal tolerances [m], [deg] of
-            :func:`legvs.loop.status.classify` (None: the backend's default).
-        floor_factor: The stopping tolerance is ``max(feature_tol, floor_factor * floor)``,
-            ``floor`` the measured feature floor of the backend and target at the goal
-            (:func:`feature_floor`); 0 keeps ``feature_tol`` alone.
+            :func:`legvs.loop.status.classify` (None: :data:`legvs.loop.status.GOAL_TOLERANCE`).
+        floor_factor: The features are at ``s*`` when ``|s - s*|`` is below
+            ``max(feature_tol, floor_factor x max(floor, jitter))``
+            (:func:`legvs.loop.status.match_tolerance`: ``floor`` measured at the goal by
+            :func:`feature_floor`, ``jitter`` the error's own at the stop); 0: never measured.
+            It names a stop, it never stops a run.
         settle_iterations: Converged once ``|s - s*| < feature_tol`` has held for this many
-            consecutive iterations (None or 1: at the first crossing). With a tolerance set
-            by a measured floor, one crossing is not the goal: the error is still
-            decreasing, and measurement jitter can dip below the tolerance; None lets
-            :func:`legvs.runs.experiment.simulate` choose :func:`settle_iterations` then.
+            consecutive iterations (None or 1: at the first crossing).
+        stall_window: The stagnation window in time constants ``1 / lambda`` of the
+            smallest gain (:func:`legvs.control.rules.stall_iterations`; None: no
+            stagnation rule).
+        stall_change: Relative change of ``|s - s*|`` over the window below which the error
+            has stagnated (:func:`legvs.control.rules.stagnation`).
+        near_goal_translation_tol, near_goal_rotation_tol: A fixed point at ``s*`` within
+            these [m], [deg] but beyond the goal tolerance is ``near_goal``, beyond them a
+            false equilibrium.
     """
 
     dt: float = 1.0 / 30.0
@@ -76,10 +93,14 @@ class RunConfig:
     translation_tol: float | None = None
     rotation_tol: float | None = None
     divergence: float = 100.0
-    goal_translation_tol: float | None = None
-    goal_rotation_tol: float | None = None
+    goal_translation_tol: float | None = GOAL_TOLERANCE[0]
+    goal_rotation_tol: float | None = GOAL_TOLERANCE[1]
     floor_factor: float = 3.0
     settle_iterations: int | None = None
+    stall_window: float | None = 3.0
+    stall_change: float = 0.01
+    near_goal_translation_tol: float = NEAR_GOAL_TOLERANCE[0]
+    near_goal_rotation_tol: float = NEAR_GOAL_TOLERANCE[1]
 
     def __post_init__(self) -> None:
         expect(self.dt > 0, "run.dt", "a positive period in seconds", self.dt)
@@ -93,6 +114,50 @@ class RunConfig:
             "an integer >= 1 or None",
             self.settle_iterations,
         )
+        expect(
+            self.stall_window is None or self.stall_window > 0,
+            "run.stall_window",
+            "a positive number of time constants or None",
+            self.stall_window,
+        )
+        expect(self.stall_change > 0, "run.stall_change", "a positive change", self.stall_change)
+
+    @property
+    def goal_tolerance(self) -> tuple[float, float]:
+        """``(translation [m], rotation [deg])`` of :func:`legvs.loop.status.classify`."""
+        return goal_tolerance(self.goal_translation_tol, self.goal_rotation_tol)
+
+    @property
+    def pose_stop(self) -> tuple[float, float] | None:
+        """``(translation [m], rotation [deg])`` of the pose stopping rule, each at most the
+        goal tolerance (a pose test never stops a run outside the goal), or None."""
+        if self.translation_tol is None or self.rotation_tol is None:
+            return None
+        goal_t, goal_r = self.goal_tolerance
+        return min(self.translation_tol, goal_t), min(self.rotation_tol, goal_r)
+
+    @property
+    def near_goal_tolerance(self) -> tuple[float, float]:
+        """``(translation [m], rotation [deg])`` of a ``near_goal`` fixed point."""
+        return (self.near_goal_translation_tol, self.near_goal_rotation_tol)
+
+    def stall_iterations(self, law: ServoLaw) -> int:
+        """Iterations of the stagnation window for ``law`` (0: off)."""
+        gain = rules.slowest_gain(rules.gain_parameters(law.gain))
+        return rules.stall_iterations(gain, self.dt, self.stall_window)
+
+    def servo_step(self, goal: Goal, law: ServoLaw, intrinsics: Intrinsics) -> ServoStep:
+        """The :class:`~legvs.loop.step.ServoStep` of one run with these settings."""
+        return ServoStep(
+            goal,
+            law,
+            intrinsics,
+            self.feature_tol,
+            self.settle_iterations or 1,
+            self.divergence,
+            self.stall_iterations(law),
+            self.stall_change,
+        )
 
 
 def run_loop(
@@ -101,8 +166,9 @@ def run_loop(
     law: ServoLaw,
     config: RunConfig,
     on_iteration: Callable[[int, Observation], None] | None = None,
+    floor: float | None = None,
 ) -> Trajectory:
-    """Run the servo loop until convergence, loss, divergence or the iteration budget.
+    """Run the servo loop until a fixed point, loss, divergence or the iteration budget.
 
     Never raises from inside the loop: Ctrl-C gives the status ``interrupted`` and an
     exception the status ``failed`` (with its message), and the record is returned.
@@ -116,6 +182,9 @@ def run_loop(
         config: Loop settings.
         on_iteration: Called with the iteration index and observation after each record
             (progress bars, video frames).
+        floor: The feature floor measured at the goal (:func:`feature_floor`), or None: with
+            the error's jitter it sets the match tolerance that names a stop
+            (:func:`legvs.loop.status.match_tolerance`).
     """
     features, s_star, L_star, T_wc_star = goal.features, goal.s_star, goal.L_star, goal.T_wc_star
     rec: dict[str, list] = {k: [] for k in ("s", "e", "v", "T", "xy", "L")}
@@ -123,20 +192,15 @@ def run_loop(
     expect(T_wc_star is not None, "goal.T_wc_star", "the desired pose (a taught goal)", None)
     goals = backend.goal_poses(T_wc_star)  # the goal and its symmetric equivalents
     at_goal = None
-    if config.translation_tol is not None and config.rotation_tol is not None:
+    pose_stop = config.pose_stop
+    if pose_stop is not None:
 
         def at_goal() -> bool:
             et, er = goal_error(backend.T_wc, goals)
-            return et < config.translation_tol and er < config.rotation_tol  # type: ignore[operator]
+            return et < pose_stop[0] and er < pose_stop[1]
 
-    step = ServoStep(
-        goal,
-        law,
-        backend.intrinsics,
-        config.feature_tol,
-        config.settle_iterations or 1,
-        config.divergence,
-    )
+    step = config.servo_step(goal, law, backend.intrinsics)
+    jitter = 0.0
     extras: dict[str, list[np.ndarray]] = {}
     big = len(features.names()) > RECORD_L_MAX
     start = time.perf_counter()
@@ -162,6 +226,7 @@ def run_loop(
                 extras.setdefault(key, []).append(value)
             if on_iteration is not None:
                 on_iteration(k, obs)
+            jitter = it.jitter
             if it.verdict is not None:
                 status, message = it.verdict, it.message
                 break
@@ -183,25 +248,22 @@ def run_loop(
     T = arr("T", (4, 4))
     L = arr("L", (6, 6) if big else (k, 6))
     et, er = goal_errors(T, goals)
+    match_tol = match_tolerance(config.feature_tol, config.floor_factor, floor, jitter)
     status, message = classify(
         status,
         message,
         float(np.linalg.norm(rec["e"][n - 1])) if n else None,
-        config.feature_tol,
+        match_tol,
         float(et[-1]) if n else None,
         float(er[-1]) if n else None,
-        goal_tolerance(
-            backend.goal_tolerance, config.goal_translation_tol, config.goal_rotation_tol
-        ),
+        config.goal_tolerance,
+        config.near_goal_tolerance,
     )
     if big:  # L^T L was recorded: cond(L^) = sqrt(cond(L^T L))
         condition = np.sqrt(condition_numbers(L))
         L = np.zeros((0, k, 6))
-    else:  # L^ of every iteration; "desired" is the one L*, repeated
-        L_hat = np.broadcast_to(
-            interaction_estimate(L, np.asarray(L_star), law.interaction), L.shape
-        )
-        condition = condition_numbers(L_hat)
+    else:  # L^ of every iteration
+        condition = condition_numbers(estimates(L, np.asarray(L_star), law.interaction))
     return Trajectory(
         names=features.names(),
         s_star=np.asarray(s_star),
@@ -222,7 +284,20 @@ def run_loop(
         xy_star=np.asarray(goal.xy_star),
         L=L,
         T_wc_star=T_wc_star.homogeneous,
+        feature_floor=floor,
+        feature_tol=config.feature_tol,
+        settle_iterations=config.settle_iterations or 1,
+        match_tol=match_tol,
+        feature_jitter=jitter,
+        stall_iterations=step.stall_window,
+        goal_tolerance=config.goal_tolerance,
+        near_goal_tolerance=config.near_goal_tolerance,
     )
+
+
+def estimates(L: np.ndarray, L_star: np.ndarray, which: str) -> np.ndarray:
+    """``(n, k, 6)`` ``L^`` of each ``(k, 6)`` of a record's ``(n, k, 6)`` stack."""
+    return np.array([interaction_estimate(Li, L_star, which) for Li in L]).reshape(L.shape)
 
 
 def teach(backend: Backend, features: FeatureSet, placement: object) -> Goal:
@@ -280,39 +355,6 @@ def feature_floor(
     return worst
 
 
-def stopping_rule(
-    backend: Backend, goal: Goal, law: ServoLaw, config: RunConfig, placement: object
-) -> tuple[RunConfig, float | None]:
-    """The loop settings a run servoes with, and the feature floor measured for them.
-
-    With ``config.floor_factor > 0`` the floor of the backend and target at the goal is
-    measured (:func:`feature_floor`); where ``floor_factor x floor`` exceeds
-    ``feature_tol``, it becomes the stopping tolerance, and the run waits below it for
-    ``settle_iterations`` (given, else :func:`settle_iterations`). A floor that cannot be
-    measured (the target lost a pixel away from the goal) leaves the settings as they are.
-
-    Args:
-        backend: The backend, at any placement (left at ``placement``).
-        goal: The taught goal.
-        law: The servo law (its gain at the goal sets the wait).
-        config: The loop settings asked for.
-        placement: The backend's goal placement.
-    """
-    if config.floor_factor <= 0:
-        return config, None
-    try:
-        floor = feature_floor(backend, goal, placement)
-    except (TargetLost, DegenerateError):  # lost a pixel away from the goal: unknown
-        return config, None
-    if config.floor_factor * floor <= config.feature_tol:
-        return config, floor
-    settle = config.settle_iterations
-    if settle is None:
-        settle = settle_iterations(config.floor_factor, law.gain_at_goal, config.dt)
-    tol = config.floor_factor * floor
-    return dataclasses.replace(config, feature_tol=tol, settle_iterations=settle), floor
-
-
 def servo_run(
     backend: Backend,
     goal: Goal,
@@ -323,37 +365,26 @@ def servo_run(
     on_iteration: Callable[[int, Observation], None] | None = None,
 ) -> Trajectory:
     """One servo run of a taught goal, the way every entry point runs it (``legvs run``,
-    :func:`simulate_kinematic`, :func:`simulate_arm`): the stopping rule
-    (:func:`stopping_rule`), then :func:`run_loop` from the start placement; the record
-    carries the floor, the tolerance and the settling used."""
-    config, floor = stopping_rule(backend, goal, law, config, goal_placement)
+    :func:`simulate_kinematic`, :func:`simulate_arm`): the feature floor at the goal
+    (:func:`measured_floor`), then :func:`run_loop` from the start placement."""
+    floor = measured_floor(backend, goal, config, goal_placement)
     backend.reset(start_placement)
-    tr = run_loop(backend, goal, law, config, on_iteration)
-    return dataclasses.replace(
-        tr,
-        feature_floor=floor,
-        feature_tol=config.feature_tol,
-        settle_iterations=config.settle_iterations or 1,
-    )
+    return run_loop(backend, goal, law, config, on_iteration, floor)
 
 
-def settle_iterations(floor_factor: float, gain_at_goal: float, dt: float) -> int:
-    """Iterations the error must stay below ``floor_factor x floor`` before converged.
-
-    Near the goal the error decreases as ``e(t) = e(0) exp(-lambda t)`` (``lambda`` the gain
-    at ``|e| = 0``): from ``floor_factor x floor`` it reaches the floor itself after
-    ``ln(floor_factor) / lambda`` seconds. Waiting that long below the tolerance brings
-    the deterministic part of the error down to the floor, where only the measurement's
-    jitter is left; a jitter spike above the tolerance restarts the count.
-
-    Args:
-        floor_factor: Tolerance over floor (> 1 for any wait).
-        gain_at_goal: ``lambda(0)`` [1/s].
-        dt: Control period [s].
-    """
-    if floor_factor <= 1.0:
-        return 1
-    return max(1, math.ceil(math.log(floor_factor) / (gain_at_goal * dt)))
+def measured_floor(
+    backend: Backend, goal: Goal, config: RunConfig, placement: object
+) -> float | None:
+    """:func:`feature_floor` at the goal when ``config.floor_factor > 0`` (else None), or None
+    when it cannot be measured (the target lost a pixel away from the goal). The backend is
+    left at ``placement``."""
+    if config.floor_factor <= 0:
+        return None
+    try:
+        return feature_floor(backend, goal, placement)
+    except (TargetLost, DegenerateError):  # lost a pixel away from the goal: unknown
+        backend.reset(placement)
+        return None
 
 
 def desired_state(

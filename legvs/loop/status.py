@@ -1,23 +1,29 @@
 """How a run's end is named: ``converged`` means the camera reached the goal *pose*.
 
-Every simulator knows the true camera pose, so a run whose features reach ``s*``
-(``|s - s*| < feature_tol``) while the camera is still away from the goal pose is not
-called ``converged``: it stopped at a *false equilibrium* of the servo law (``L^+ e = 0``
-with ``e = 0`` reached by another pose that gives the same features), and ends with the
-status :data:`FALSE_EQUILIBRIUM` (exit status 1 in ``legvs run``).
+A servo run stops at a fixed point: its features reached ``s*`` (``|s - s*| <
+control.feature_tol``, held ``control.settle_time``), a pose test said the camera is at
+the goal (``control.translation_tol`` / ``rotation_tol``), or the error stopped changing
+(*stagnated*: :func:`legvs.control.rules.stagnation`, the fixed point its measurement
+allows). Where the true camera pose is known (both simulators) the final pose, measured to
+the nearest equivalent goal, names that fixed point (:func:`classify`, applied once when a
+loop ends: single runs and the batched free-flying loop alike):
 
-The rule (:func:`classify`), applied once when a loop ends (single runs and the batched
-free-flying loop alike):
+- within the *goal tolerance* (``control.goal_translation_tol`` [m] **and**
+  ``goal_rotation_tol`` [deg], 1 mm and 0.1 deg by default, every backend and command):
+  ``converged`` (also when the iteration budget ends there);
+- else, the features at ``s*`` as well as the measurement tells (``|s - s*|`` below the
+  *match tolerance* :func:`match_tolerance`: ``feature_tol``, or ``control.floor_factor``
+  times the larger of the measured feature floor and the error's own jitter at the stop):
+  ``near_goal`` within the *near-goal tolerance* (``control.near_goal_translation_tol``,
+  ``near_goal_rotation_tol``, 5 mm and 0.5 deg: the measurement allows no closer) and
+  :data:`FALSE_EQUILIBRIUM` beyond it (``L^+ e = 0`` at another pose that gives the same
+  features);
+- else ``stalled``: the error stopped decreasing with ``|s - s*|`` above what the
+  measurement explains (a local minimum of the law);
+- a run whose budget ends away from the goal stays ``max_iterations``.
 
-- the loop stopped on the feature tolerance, and
-- the final pose error to the goal is at or beyond the *goal tolerances* in translation
-  [m] **or** rotation [deg]
-  (``control.goal_translation_tol`` / ``control.goal_rotation_tol``; by default
-  :attr:`legvs.sim.base.Backend.goal_tolerance` of the backend)
-
-gives ``false_equilibrium``. A run stopped by the pose thresholds
-(``control.translation_tol`` / ``rotation_tol``) is at the goal by construction and stays
-``converged``.
+Where the pose is unknown (a real camera, :class:`legvs.real.servo.Servo`), a stagnated
+run is ``converged`` when ``|s - s*|`` is below the match tolerance, else ``stalled``.
 
 Pose errors are measured to the nearest *equivalent* goal
 (:func:`legvs.targets.poses.equivalent_goals`): a
@@ -39,6 +45,13 @@ import pinocchio as pin
 from legvs.core.kernel import kernel
 
 FALSE_EQUILIBRIUM = "false_equilibrium"
+NEAR_GOAL = "near_goal"
+STALLED = "stalled"
+#: The goal tolerance ``(translation [m], rotation [deg])`` of every backend and command.
+GOAL_TOLERANCE: tuple[float, float] = (1e-3, 0.1)
+#: Within this ``(translation [m], rotation [deg])`` a fixed point away from the goal is
+#: ``near_goal``, beyond it a false equilibrium.
+NEAR_GOAL_TOLERANCE: tuple[float, float] = (5e-3, 0.5)
 
 
 @kernel
@@ -88,43 +101,79 @@ def goal_error(T_wc: pin.SE3, goals: np.ndarray) -> tuple[float, float]:
 
 
 def goal_tolerance(
-    default: tuple[float, float], translation: float | None = None, rotation: float | None = None
+    translation: float | None = None, rotation: float | None = None
 ) -> tuple[float, float]:
-    """``(translation [m], rotation [deg])``: the given values, else the backend's defaults
-    (:attr:`legvs.sim.base.Backend.goal_tolerance`)."""
-    dt, dr = default
+    """``(translation [m], rotation [deg])``: the given values, else :data:`GOAL_TOLERANCE`."""
+    dt, dr = GOAL_TOLERANCE
     return (dt if translation is None else translation, dr if rotation is None else rotation)
+
+
+def match_tolerance(
+    feature_tol: float, floor_factor: float, floor: float | None, jitter: float
+) -> float:
+    """``|s - s*|`` below which the features are at ``s*`` as well as the measurement tells:
+    ``max(feature_tol, floor_factor x max(floor, jitter))``.
+
+    Args:
+        feature_tol: The loop's feature tolerance.
+        floor_factor: ``control.floor_factor`` (0: ``feature_tol`` alone).
+        floor: The feature floor measured at the goal (:func:`legvs.loop.runner.feature_floor`;
+            None: not measured).
+        jitter: The error's jitter over the stagnation window
+            (:func:`legvs.control.rules.stagnation`).
+    """
+    return max(feature_tol, floor_factor * max(floor or 0.0, jitter))
 
 
 def classify(
     status: str,
     message: str,
     feature_error: float | None,
-    feature_tol: float,
+    match_tol: float,
     translation_error: float | None,
     rotation_error: float | None,
     tolerance: Sequence[float],
+    near: Sequence[float] = NEAR_GOAL_TOLERANCE,
 ) -> tuple[str, str]:
     """The final ``(status, message)`` of a run (the rule of the module docstring).
 
     Args:
-        status, message: What the loop reported.
+        status, message: What the loop reported (``converged``, ``stagnated``,
+            ``max_iterations`` are named here; any other status is final).
         feature_error: Final ``|s - s*|``.
-        feature_tol: The loop's feature tolerance.
-        translation_error: Final distance to the nearest goal [m].
+        match_tol: :func:`match_tolerance`.
+        translation_error: Final distance to the nearest goal [m] (None: unknown).
         rotation_error: Final rotation to it [deg].
         tolerance: Goal tolerances ``(translation [m], rotation [deg])``.
+        near: Near-goal tolerances ``(translation [m], rotation [deg])``.
     """
-    if status != "converged" or feature_error is None or not feature_error < feature_tol:
-        return status, message
-    if translation_error is None or rotation_error is None:
-        return status, message
+    if status not in ("converged", "stagnated", "max_iterations") or feature_error is None:
+        return ("stalled" if status == "stagnated" else status), message
+    at_s_star = feature_error < match_tol
+    if translation_error is None or rotation_error is None:  # a real camera: features only
+        if status != "stagnated":
+            return status, message
+        if at_s_star:
+            return "converged", f"{message}: at s* within the match tolerance {match_tol:.3g}"
+        return STALLED, f"{message}, above the match tolerance {match_tol:.3g}"
     tol_t, tol_r = float(tolerance[0]), float(tolerance[1])
+    where = f"{1e3 * translation_error:.3g} mm and {rotation_error:.3g} deg from the goal pose"
+    goal = f"goal tolerance {1e3 * tol_t:g} mm, {tol_r:g} deg"
     if translation_error < tol_t and rotation_error < tol_r:
+        if status == "max_iterations":
+            return "converged", f"{message}, {where} (within the {goal})"
+        return "converged", message
+    if status == "max_iterations":
         return status, message
+    if not at_s_star:
+        return STALLED, (f"{message}, above the match tolerance {match_tol:.3g}, {where} ({goal})")
+    if translation_error < float(near[0]) and rotation_error < float(near[1]):
+        return NEAR_GOAL, (
+            f"{message}; at s* (|s - s*| = {feature_error:.3g} < {match_tol:.3g}) {where}: "
+            f"beyond the {goal}, within the near-goal tolerance {1e3 * float(near[0]):g} mm, "
+            f"{float(near[1]):g} deg"
+        )
     return FALSE_EQUILIBRIUM, (
-        f"features reached s* ({message}: |s - s*| = {feature_error:.3g} < {feature_tol:g}), "
-        f"but the camera is {1e3 * translation_error:.3g} mm and "
-        f"{rotation_error:.3g} deg from the goal pose (goal tolerance "
-        f"{1e3 * tol_t:g} mm, {tol_r:g} deg)"
+        f"features reached s* ({message}: |s - s*| = {feature_error:.3g} < {match_tol:.3g}), "
+        f"but the camera is {where} ({goal})"
     )

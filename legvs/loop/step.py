@@ -2,17 +2,22 @@
 
 Every loop that servoes uses :class:`ServoStep`: the simulated loop
 (:func:`legvs.loop.runner.run_loop`) and the real camera's :meth:`legvs.real.servo.Servo.step`
-alike, so what is simulated is what runs on a camera. An iteration, from what the camera
-sees (an :class:`~legvs.sim.observation.Observation`: image points, plane, moments):
+alike, so what is simulated is what runs on a camera; the batched free-flying loop
+(:func:`legvs.loop.batched.run_batch`) calls the same compiled rules
+(:mod:`legvs.control.rules`). An iteration, from what the camera sees (an
+:class:`~legvs.sim.observation.Observation`: image points, plane, moments):
 
 1. the bound features and their interaction matrix at the observed plane,
    ``s, L_s = features(m, (A, B, C))``;
 2. the error ``e = s - s*`` (angles wrapped), and what the law sees of it: ``e`` itself, or
    the visibility guard's shaped error (:class:`legvs.control.visibility.VisibilityGuard`);
 3. the twist ``v_c = -lambda L^+ e`` (:func:`legvs.control.law.servo`) [m/s, rad/s];
-4. the verdict: ``converged`` once ``|e| < feature_tol`` has held for ``settle`` consecutive
-   iterations (or a caller's pose test says the camera is at the goal), ``diverged`` when
-   ``|e|`` is not finite or exceeds ``divergence`` times its first value, else None.
+4. the verdict (:func:`legvs.control.rules.verdict`): ``converged`` once ``|e| <
+   feature_tol`` has held for ``settle`` consecutive iterations (or a caller's pose test
+   says the camera is at the goal), ``diverged`` when ``|e|`` is not finite or exceeds
+   ``divergence`` times its first value, ``stagnated`` when the error no longer changes
+   over the stagnation window (:func:`legvs.control.rules.stagnation`: the fixed point the
+   measurement allows; :mod:`legvs.loop.status` names it), else None.
 
 A target that is not found (:class:`~legvs.errors.TargetLost`) or features undefined where
 the camera is (:class:`~legvs.errors.DegenerateError`) end the run with the status of
@@ -30,6 +35,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.camera.intrinsics import Intrinsics
+from legvs.control import rules
 from legvs.control.law import ServoLaw, servo
 from legvs.control.visibility import FeatureIndex
 from legvs.errors import DegenerateError, InputError, TargetLost
@@ -89,8 +95,10 @@ class Step:
         error: ``(k,)`` ``s - s*`` (what the record and the stopping rules use).
         v_c: ``(6,)`` camera twist in the camera frame [m/s, rad/s].
         norm: ``|s - s*|``.
-        verdict: ``"converged"``, ``"diverged"`` or None (go on).
+        verdict: ``"converged"``, ``"diverged"``, ``"stagnated"`` or None (go on).
         message: Why the verdict (empty when None).
+        jitter: The error's jitter over the stagnation window
+            (:func:`legvs.control.rules.stagnation`; 0 before the window is full).
     """
 
     value: FeatureValue
@@ -99,6 +107,7 @@ class Step:
     norm: float
     verdict: str | None
     message: str
+    jitter: float = 0.0
 
 
 def stop_status(exc: Exception) -> tuple[str, str]:
@@ -115,6 +124,15 @@ def stop_status(exc: Exception) -> tuple[str, str]:
 STOPPING_ERRORS: tuple[type[Exception], ...] = (TargetLost, DegenerateError)
 
 
+#: Names of :func:`legvs.control.rules.verdict` (None: go on).
+VERDICTS: dict[int, str | None] = {
+    rules.RUNNING: None,
+    rules.CONVERGED: "converged",
+    rules.DIVERGED: "diverged",
+    rules.STAGNATED: "stagnated",
+}
+
+
 class ServoStep:
     """The per-iteration rules of one servo run (one instance per run: it counts).
 
@@ -125,6 +143,10 @@ class ServoStep:
         feature_tol: ``|s - s*|`` below which the features are at the goal.
         settle: Consecutive iterations below ``feature_tol`` before ``converged`` (>= 1).
         divergence: ``diverged`` beyond this multiple of the first ``|s - s*|``.
+        stall_window: Iterations of the stagnation window (0: no stagnation rule;
+            :func:`legvs.control.rules.stall_iterations`).
+        stall_change: Relative change of ``|s - s*|`` over the window below which it has
+            stagnated.
     """
 
     def __init__(
@@ -135,9 +157,12 @@ class ServoStep:
         feature_tol: float,
         settle: int = 1,
         divergence: float = 100.0,
+        stall_window: int = 0,
+        stall_change: float = 0.01,
     ) -> None:
         self.goal, self.law, self.intrinsics = goal, law, intrinsics
         self.feature_tol, self.settle, self.divergence = feature_tol, max(1, settle), divergence
+        self.stall_change = stall_change
         features = goal.features
         self._index = (
             None if law.visibility is None else FeatureIndex.of(features.names(), features.angles())
@@ -145,6 +170,13 @@ class ServoStep:
         self.iterations = 0
         self.first_norm: float | None = None
         self._below = 0  # consecutive iterations with |e| < feature_tol
+        self._history = np.zeros((2, max(0, stall_window)))  # rules.stagnation's window
+        self._last_e: np.ndarray | None = None
+
+    @property
+    def stall_window(self) -> int:
+        """Iterations of the stagnation window (0: no stagnation rule)."""
+        return int(self._history.shape[1])
 
     def __call__(self, observation: Observation, at_goal: Callable[[], bool] | None = None) -> Step:
         """One iteration on what the camera sees now.
@@ -168,14 +200,33 @@ class ServoStep:
         v_c = servo(e_law, fv.L, g.L_star, self.law).v_c
         norm = math.sqrt(float(e @ e))
         self.first_norm = norm if self.first_norm is None else self.first_norm
-        self._below = self._below + 1 if norm < self.feature_tol else 0
+        self._below = rules.settle_count(self._below, norm, self.feature_tol)
+        d = 0.0 if self._last_e is None else float((e - self._last_e) @ (e - self._last_e))
+        self._last_e = e
+        stagnant, jitter = rules.stagnation(
+            self._history, self.iterations, norm, d, self.stall_change
+        )
         self.iterations += 1
-        verdict, message = None, ""
-        if self._below >= self.settle or (at_goal is not None and at_goal()):
-            verdict, message = "converged", f"converged after {self.iterations} iterations"
-        elif not math.isfinite(norm) or norm > self.divergence * max(self.first_norm, 1e-12):
-            verdict, message = "diverged", f"feature error grew to {norm:.3g}"
-        return Step(fv, e, v_c, norm, verdict, message)
+        pose = self._below < self.settle and at_goal is not None and at_goal()
+        code = rules.verdict(
+            norm, self.first_norm, self._below, self.settle, pose, self.divergence, stagnant
+        )
+        verdict, message = VERDICTS[code], ""
+        if verdict == "converged":
+            message = f"converged after {self.iterations} iterations"
+        elif verdict == "diverged":
+            message = f"feature error grew to {norm:.3g}"
+        elif verdict == "stagnated":
+            message = stagnated_message(self.iterations, norm, self._history.shape[1])
+        return Step(fv, e, v_c, norm, verdict, message, float(jitter))
+
+
+def stagnated_message(iterations: int, norm: float, window: int) -> str:
+    """Why a run stopped on :func:`legvs.control.rules.stagnation` (before its status)."""
+    return (
+        f"|s - s*| = {norm:.3g} stopped decreasing (over the last {window} of "
+        f"{iterations} iterations)"
+    )
 
 
 def as_pose(T: pin.SE3 | npt.ArrayLike | None) -> np.ndarray:

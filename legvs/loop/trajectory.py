@@ -1,4 +1,5 @@
-"""The record of a run (:class:`Trajectory`): one row per iteration, and its statuses.
+"""The record of a run (:class:`Trajectory`): one row per iteration, and its statuses
+(named by :func:`legvs.loop.status.classify`; docs/statuses.md).
 
 ``stopped`` is a real camera's record (:class:`legvs.real.servo.Servo`) whose caller stopped
 giving frames while the servo was still running (e.g. the end of a replayed video).
@@ -12,7 +13,9 @@ import numpy as np
 
 STATUSES: tuple[str, ...] = (
     "converged",
+    "near_goal",
     "false_equilibrium",
+    "stalled",
     "max_iterations",
     "target_lost",
     "diverged",
@@ -40,8 +43,14 @@ class Trajectory:
         L: ``(n, k, 6)`` interaction matrices at the current pose (``(0, k, 6)`` for a set of
             more than :data:`legvs.loop.runner.RECORD_L_MAX` features).
         feature_floor: The measured feature floor at the goal, when measured
-            (:func:`legvs.loop.runner.feature_floor`); feature_tol: the stopping tolerance used;
-            settle_iterations: how many consecutive iterations below it made ``converged``.
+            (:func:`legvs.loop.runner.feature_floor`); feature_tol: the feature tolerance;
+            settle_iterations: how many consecutive iterations below it make ``converged``.
+        match_tol: ``|s - s*|`` below which the features counted as at ``s*`` when the run
+            stopped (:func:`legvs.loop.status.match_tolerance`); feature_jitter: the error's
+            jitter over the last stagnation window; stall_iterations: that window's length
+            (0: no stagnation rule).
+        goal_tolerance, near_goal_tolerance: ``(translation [m], rotation [deg])`` of
+            :func:`legvs.loop.status.classify` (None where unknown).
         T_wc_star: ``(4, 4)`` the desired camera pose in the same world as ``T_wc`` (NaN
             where unknown: a real camera's goal taught from an image).
     """
@@ -67,6 +76,11 @@ class Trajectory:
     feature_floor: float | None = None
     feature_tol: float | None = None
     settle_iterations: int | None = None
+    match_tol: float | None = None
+    feature_jitter: float | None = None
+    stall_iterations: int | None = None
+    goal_tolerance: tuple[float, float] | None = None
+    near_goal_tolerance: tuple[float, float] | None = None
     T_wc_star: np.ndarray = field(default_factory=lambda: np.full((4, 4), np.nan))
 
     @property
@@ -85,6 +99,8 @@ class Trajectory:
             return float(a[-1]) if len(a) and np.isfinite(a[-1]) else None
 
         cond = self.condition[np.isfinite(self.condition)]
+        goal = self.goal_tolerance or (None, None)
+        near = self.near_goal_tolerance or (None, None)
         return {
             "status": self.status,
             "converged": self.converged,
@@ -96,6 +112,13 @@ class Trajectory:
             "feature_floor": self.feature_floor,
             "feature_tol": self.feature_tol,
             "settle_iterations": self.settle_iterations,
+            "match_tol": self.match_tol,
+            "feature_jitter": self.feature_jitter,
+            "stall_iterations": self.stall_iterations,
+            "goal_translation_tol": goal[0],
+            "goal_rotation_tol": goal[1],
+            "near_goal_translation_tol": near[0],
+            "near_goal_rotation_tol": near[1],
             "final_translation_error_m": last(self.translation_error),
             "final_rotation_error_deg": last(self.rotation_error),
             "min_condition_number": float(cond.min()) if len(cond) else None,

@@ -20,7 +20,12 @@ features at the plane ``1/Z = A x + B y + C`` (default: parallel at the desired 
 ``(0, 0, 1/Z*)``; pass ``plane=`` when a depth estimate is available), the visibility
 guard, the scenario's servo law ``v_c = -lambda L^+ (s - s*)`` (gain, ``L^``,
 pseudo-inverse, the velocity limits ``control.max_linear`` / ``max_angular``) and the
-stopping rules (feature tolerance held for ``control.settle_time``, divergence).
+stopping rules of every loop: the feature tolerance (held ``control.settle_time``),
+divergence, and the error no longer changing over ``control.stall_window`` time constants
+(:func:`legvs.control.rules.stagnation`). On real frames ``|s - s*|`` levels off at the
+frames' own jitter, far above ``feature_tol``: the servo then stops ``converged`` when
+``|s - s*|`` is within ``control.floor_factor`` times that jitter (the features are at
+``s*`` as well as the frames can tell), else ``stalled`` (:mod:`legvs.loop.status`).
 
 Frames: the twist ``v_c = (vx, vy, vz, wx, wy, wz)`` is the camera's velocity expressed in
 the camera's vision frame (x right, y down, z forward along the optical axis) [m/s, rad/s].
@@ -43,13 +48,14 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.camera.calibration import Calibration, load_calibration
-from legvs.control.law import ServoLaw, interaction_estimate
+from legvs.control.law import ServoLaw
 from legvs.core.geometry import plane_parameters
 from legvs.core.linalg import condition_numbers
 from legvs.errors import InputError, TargetLost
 from legvs.features.base import FeatureSet, FeatureValue
-from legvs.loop.runner import RunConfig, desired_state
-from legvs.loop.step import STOPPING_ERRORS, Goal, ServoStep, as_pose, bind_goal, stop_status
+from legvs.loop.runner import RunConfig, desired_state, estimates
+from legvs.loop.status import classify, match_tolerance
+from legvs.loop.step import STOPPING_ERRORS, Goal, as_pose, bind_goal, stop_status
 from legvs.loop.trajectory import Trajectory
 from legvs.scenario.camera import camera_intrinsics, read_calibration
 from legvs.scenario.spec import Scenario
@@ -58,7 +64,14 @@ from legvs.targets import Target
 from legvs.vision.segment import Detection, VisionConfig, camera_frame
 
 #: Values of :attr:`Servo.status`.
-SERVO_STATUSES: tuple[str, ...] = ("ready", "running", "converged", "target_lost", "diverged")
+SERVO_STATUSES: tuple[str, ...] = (
+    "ready",
+    "running",
+    "converged",
+    "stalled",
+    "target_lost",
+    "diverged",
+)
 
 
 def _plane(plane: npt.ArrayLike | None, default: np.ndarray, what: str = "plane") -> np.ndarray:
@@ -195,15 +208,8 @@ class Servo:
         self._rows: dict[str, list[np.ndarray]] = {
             k: [] for k in ("t", "s", "e", "v", "T", "xy", "L")
         }
-        c = self.config
-        self._step = ServoStep(
-            self.goal,
-            self.law,
-            self.calibration.intrinsics(),
-            c.feature_tol,
-            c.settle_iterations or 1,
-            c.divergence,
-        )
+        self._step = self.config.servo_step(self.goal, self.law, self.calibration.intrinsics())
+        self._jitter = 0.0
         self._wall0 = time.perf_counter()
 
     # -- measuring -----------------------------------------------------------------------
@@ -283,11 +289,23 @@ class Servo:
         if it.verdict == "diverged":
             self.status, self.message = "diverged", it.message
             return np.zeros(6)
+        self._jitter = it.jitter
         if it.verdict == "converged":
             self.status, self.message = "converged", f"converged after {k + 1} frames"
+        elif it.verdict == "stagnated":
+            self.status, self.message = classify(
+                "stagnated", it.message, it.norm, self.match_tol, None, None, (0.0, 0.0)
+            )
         else:
             self.status, self.message = "running", f"|s - s*| = {it.norm:.3g}"
         return it.v_c
+
+    @property
+    def match_tol(self) -> float:
+        """``|s - s*|`` within which the features are at ``s*`` as well as the frames tell:
+        :func:`legvs.loop.status.match_tolerance` of the error's jitter so far."""
+        c = self.config
+        return match_tolerance(c.feature_tol, c.floor_factor, None, self._jitter)
 
     # -- record --------------------------------------------------------------------------
     def trajectory(self) -> Trajectory:
@@ -301,9 +319,7 @@ class Servo:
 
         T = arr("T", (4, 4))
         L = arr("L", (k, 6))
-        L_hat = np.broadcast_to(
-            interaction_estimate(L, self.goal.L_star, self.law.interaction), L.shape
-        )
+        L_hat = estimates(L, self.goal.L_star, self.law.interaction)
         et, er = np.full(n, np.nan), np.full(n, np.nan)  # the desired pose is unknown
         # the caller stopped giving frames while the servo was still running
         status = {"running": "stopped", "ready": "stopped"}.get(self.status, self.status)
@@ -326,6 +342,13 @@ class Servo:
             wall_time_s=time.perf_counter() - self._wall0,
             xy_star=self.goal.xy_star,
             L=L,
+            feature_tol=self.config.feature_tol,
+            settle_iterations=self.config.settle_iterations or 1,
+            match_tol=self.match_tol,
+            feature_jitter=self._jitter,
+            stall_iterations=self._step.stall_window,
+            goal_tolerance=self.config.goal_tolerance,
+            near_goal_tolerance=self.config.near_goal_tolerance,
         )
 
     def save(self, directory: str | Path) -> dict[str, object]:

@@ -8,7 +8,7 @@ and the run simulated on that one preparation.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -136,11 +136,18 @@ def job_row(job: Job) -> dict[str, Any]:
 
 
 def job_scenario(job: Job) -> Scenario:
-    """The scenario of one cell: its features, noise level, seed and start."""
+    """The scenario of one cell: its features, noise level, seed and start; the sweep's
+    success thresholds, where set, are its goal tolerance (``control.goal_*_tol``)."""
     name, options = parse_feature_spec(job.features)
     base = job.scenario
+    sw, control = base.sweep, base.control
+    if sw.success_translation_m is not None:
+        control = dataclasses.replace(control, goal_translation_tol=sw.success_translation_m)
+    if sw.success_rotation_deg is not None:
+        control = dataclasses.replace(control, goal_rotation_tol=sw.success_rotation_deg)
     return dataclasses.replace(
         _with_start(base, job.translation, job.rpy_deg),
+        control=control,
         features=dataclasses.replace(
             base.features, set=name, options={**base.features.options, **options}
         ),
@@ -188,26 +195,25 @@ def run_job(job: Job) -> dict[str, Any]:
         for c in COLUMNS[13:18]:
             row[c] = float("nan")
         return row
-    sc = exp.scenario
-    s = tr.summary()
-    et, er = s["final_translation_error_m"], s["final_rotation_error_deg"]
-    ok = (
-        et is not None
-        and er is not None
-        and et < sc.sweep.success_translation_m
-        and er < sc.sweep.success_rotation_deg
-    )
-    vl, va = velocity_noise(tr.v_c)
+    return result_row(job, tr.summary(), tr.v_c)
+
+
+def result_row(job: Job, summary: Mapping[str, Any], v_c: np.ndarray) -> dict[str, Any]:
+    """The table row of a cell from its run's summary (the keys of
+    :meth:`legvs.loop.trajectory.Trajectory.summary`) and twists ``(n, 6)``: single and
+    batched runs alike. ``converged`` is the status's (the one goal tolerance)."""
+    row = job_row(job)
+    vl, va = velocity_noise(v_c)
     row.update(
-        status=s["status"],
-        converged=bool(ok),
-        iterations=s["iterations"],
-        final_feature_error=s["final_feature_error"],
-        final_translation_error_m=et,
-        final_rotation_error_deg=er,
+        status=summary["status"],
+        converged=summary["status"] == "converged",
+        iterations=summary["iterations"],
+        final_feature_error=summary["final_feature_error"],
+        final_translation_error_m=summary["final_translation_error_m"],
+        final_rotation_error_deg=summary["final_rotation_error_deg"],
         velocity_noise_linear_m_s=vl,
         velocity_noise_angular_rad_s=va,
-        message=s["message"],
+        message=summary["message"],
     )
     return row
 

@@ -1,10 +1,11 @@
 """Sweep cells run by the batched free-flying loop (:mod:`legvs.loop.batched`).
 
-:func:`group_jobs` gathers the cells of a sweep that the compiled loop covers (kinematic
-backend, point target, no image noise, damped pseudo-inverse) into :class:`BatchJob` s of
+:func:`group_jobs` gathers the cells of a sweep that the compiled loop covers
+(:func:`legvs.loop.batched.batchable`, the one rule) into :class:`BatchJob` s of
 one feature set each; :func:`run_unit` runs a job or a batch on a worker and returns its
-table rows, equal to those of :func:`legvs.runs.jobs.run_job` for the same cells (the same
-statuses, messages and final errors, to rounding). Cells it does not cover, and a batch
+table rows, built by the same :func:`legvs.runs.jobs.result_row` as
+:func:`legvs.runs.jobs.run_job`'s for the same cells (the same statuses, messages and final
+errors, to rounding). Cells it does not cover, and a batch
 whose goal cannot be bound, run one by one through :func:`legvs.runs.jobs.run_job`.
 """
 
@@ -16,8 +17,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from legvs.errors import LegvsError
-from legvs.loop.batched import CHUNK, BatchRun, simulate_batch, supported
-from legvs.runs.jobs import Job, job_row, job_scenario, run_job, velocity_noise
+from legvs.loop.batched import CHUNK, batchable, simulate_batch, supported
+from legvs.runs.jobs import Job, job_scenario, result_row, run_job
 from legvs.targets import offset_pose
 
 
@@ -30,15 +31,10 @@ class BatchJob:
 
 def eligible(job: Job) -> bool:
     """True when the batched loop runs this cell."""
-    sc = job.scenario
-    return (
-        sc.backend == "kinematic"
-        and job.noise_px == 0.0
-        and sc.target.kind == "points"
-        and sc.control.pseudo_inverse == "damped"
-        and sc.control.settle_time is None  # the batched loop stops at the first crossing
-        and sc.control.visibility_margin is None  # the guard runs in the single-run loops
-    )
+    c = job.scenario.control
+    kind = job.scenario.target.kind
+    visibility = c.visibility_margin is not None
+    return batchable(job.scenario.backend, kind, c.pseudo_inverse, job.noise_px, visibility)
 
 
 def group_jobs(jobs: Sequence[Job], workers: int = 2) -> list[Job | BatchJob]:
@@ -99,26 +95,8 @@ def run_batch_job(batch: BatchJob) -> list[dict[str, Any]]:
         done = dict(zip(starts, runs, strict=True))
     except LegvsError:  # e.g. a feature undefined at the goal: each cell reports it
         return [run_job(j) for j in jobs]
-    tol = (sc.sweep.success_translation_m, sc.sweep.success_rotation_deg)
     # a start out of view is refused by prepare, as in run_job: its "undefined" row
-    return [_row(j, done[k], *tol) if k in done else run_job(j) for k, j in enumerate(jobs)]
-
-
-def _row(job: Job, run: BatchRun, tol_t: float, tol_r: float) -> dict[str, Any]:
-    """The table row of :func:`legvs.runs.jobs.run_job` from a batched run."""
-    row = job_row(job)
-    et, er = run.final_translation_error_m, run.final_rotation_error_deg
-    ok = et is not None and er is not None and et < tol_t and er < tol_r
-    vl, va = velocity_noise(run.v_c)
-    row.update(
-        status=run.status,
-        converged=bool(ok),
-        iterations=run.iterations,
-        final_feature_error=run.final_feature_error,
-        final_translation_error_m=et,
-        final_rotation_error_deg=er,
-        velocity_noise_linear_m_s=vl,
-        velocity_noise_angular_rad_s=va,
-        message=run.message,
-    )
-    return row
+    return [
+        result_row(j, done[k].summary(), done[k].v_c) if k in done else run_job(j)
+        for k, j in enumerate(jobs)
+    ]

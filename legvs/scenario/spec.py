@@ -363,20 +363,23 @@ class ControlSpec:
     )
     feature_tol: float = opt(
         _RUN.feature_tol,
-        "stop when |s - s*| is below this, or below floor_factor x the measured feature floor",
+        "converged when |s - s*| is below this (held settle_time); the run also stops when the"
+        " error no longer changes (stall_window)",
         check=positive,
         expected="a positive tolerance",
     )
     floor_factor: float = opt(
         _RUN.floor_factor,
-        "stopping tolerance in units of the feature floor measured at the goal (0: none)",
+        "at a stop, the features are at s* below floor_factor x max(the feature floor measured"
+        " at the goal, the error's jitter) (docs/statuses.md; 0: feature_tol alone); it never "
+        "stops a run",
         check=lambda v: 0 <= v <= 1000,
         expected="a factor in [0, 1000]",
     )
     settle_time: float | None = opt(
         None,
-        "converged once |s - s*| stayed below the tolerance this long [s]; null: ln(floor_factor)"
-        " / gain when the measured floor sets the tolerance, else at the first crossing",
+        "converged once |s - s*| stayed below feature_tol this long [s]; null: at the first "
+        "crossing",
         check=lambda v: 0 < v <= 60,
         expected="a time in (0, 60] s or null",
     )
@@ -412,16 +415,41 @@ class ControlSpec:
         expected="a factor > 1",
     )
     goal_translation_tol: float | None = opt(
-        None,
-        "false_equilibrium when |s - s*| < feature_tol this far [m] or more from the goal ...",
+        _RUN.goal_translation_tol,
+        "converged: a run stopped within this [m] of the goal pose ...",
         check=positive,
-        expected="a positive tolerance or null (backend default: 0.001 kinematic, 0.005 mujoco)",
+        expected="a positive tolerance",
     )
     goal_rotation_tol: float | None = opt(
-        None,
-        "... or this [deg] (docs/statuses.md)",
+        _RUN.goal_rotation_tol,
+        "... and this [deg] (every backend, docs/statuses.md)",
         check=positive,
-        expected="a positive tolerance or null (backend default: 0.1 kinematic, 0.5 mujoco)",
+        expected="a positive tolerance",
+    )
+    near_goal_translation_tol: float = opt(
+        _RUN.near_goal_translation_tol,
+        "near_goal: a stop at s* beyond the goal tolerance but within this [m] ...",
+        check=positive,
+        expected="a positive tolerance",
+    )
+    near_goal_rotation_tol: float = opt(
+        _RUN.near_goal_rotation_tol,
+        "... and this [deg]; false_equilibrium beyond",
+        check=positive,
+        expected="a positive tolerance",
+    )
+    stall_window: float | None = opt(
+        _RUN.stall_window,
+        "stop when |s - s*| no longer changes over this many time constants 1/gain (of the "
+        "smallest gain; at least 30 iterations); null: never",
+        check=lambda v: 0 < v <= 1000,
+        expected="a number of time constants in (0, 1000] or null",
+    )
+    stall_change: float = opt(
+        _RUN.stall_change,
+        "the relative change of |s - s*| over the stall window below which it no longer changes",
+        check=lambda v: 0 < v < 1,
+        expected="a relative change in (0, 1)",
     )
 
 
@@ -506,14 +534,17 @@ class SweepSpec:
         check=lambda v: min(v) >= 0,
         expected="ranges >= 0",
     )
-    success_translation_m: float = opt(
-        0.005,
-        "a run counts as converged within this final distance [m] ...",
+    success_translation_m: float | None = opt(
+        None,
+        "the goal tolerance [m] of the sweep's runs (null: control.goal_translation_tol) ...",
         check=positive,
-        expected="a positive distance",
+        expected="a positive distance or null",
     )
-    success_rotation_deg: float = opt(
-        0.5, "... and this final rotation [deg]", check=positive, expected="a positive angle"
+    success_rotation_deg: float | None = opt(
+        None,
+        "... and [deg] (null: control.goal_rotation_tol)",
+        check=positive,
+        expected="a positive angle or null",
     )
 
 

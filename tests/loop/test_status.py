@@ -10,9 +10,16 @@ import pytest
 
 from legvs.cli import main as cli
 from legvs.core.geometry import transform_points
-from legvs.loop.status import FALSE_EQUILIBRIUM, classify, goal_errors, goal_tolerance
-from legvs.sim.base import Backend
-from legvs.sim.kinematic import FreeFlyingCamera
+from legvs.loop.status import (
+    FALSE_EQUILIBRIUM,
+    GOAL_TOLERANCE,
+    NEAR_GOAL,
+    STALLED,
+    classify,
+    goal_errors,
+    goal_tolerance,
+    match_tolerance,
+)
 from legvs.targets import QUADRILATERAL, SQUARE, PointsTarget, desired_pose
 from legvs.targets.poses import equivalent_goals, symmetry_order
 
@@ -52,19 +59,39 @@ def test_square_pose_errors_are_taken_modulo_its_symmetry():
 
 
 def test_classification_rule():
-    tol = goal_tolerance(FreeFlyingCamera.goal_tolerance)
-    assert tol == (1e-3, 0.1)
-    assert goal_tolerance(Backend.goal_tolerance, 0.002) == (0.002, 0.5)  # rendered backends
+    tol = goal_tolerance()
+    assert tol == GOAL_TOLERANCE == (1e-3, 0.1) and goal_tolerance(0.002) == (0.002, 0.1)
     ok = classify("converged", "converged after 9 iterations", 5e-7, 1e-6, 1e-7, 1e-5, tol)
     assert ok[0] == "converged"
     fe = classify("converged", "converged after 9 iterations", 5e-7, 1e-6, 0.345, 40.2, tol)
     assert fe[0] == FALSE_EQUILIBRIUM and "345 mm" in fe[1] and "40.2 deg" in fe[1]
-    # rotation alone beyond the tolerance is enough
-    assert classify("converged", "", 5e-7, 1e-6, 1e-7, 0.2, tol)[0] == FALSE_EQUILIBRIUM
-    # stopped by the pose thresholds (features not at s*): at the goal by construction
-    assert classify("converged", "", 3e-3, 1e-6, 1.5e-3, 0.05, tol)[0] == "converged"
-    # other statuses are left alone
+    # rotation alone beyond the near-goal tolerance is enough
+    assert classify("converged", "", 5e-7, 1e-6, 1e-7, 0.6, tol)[0] == FALSE_EQUILIBRIUM
+    # at s*, beyond the goal tolerance, within 5 mm and 0.5 deg: near the goal, never a
+    # false equilibrium
+    near = classify("stagnated", "m", 3e-3, 1e-2, 2e-3, 0.2, tol)
+    assert near[0] == NEAR_GOAL and "within the near-goal tolerance 5 mm" in near[1]
+    assert classify("stagnated", "", 3e-3, 1e-2, 4.9e-3, 0.49, tol)[0] == NEAR_GOAL
+    assert classify("stagnated", "", 3e-3, 1e-2, 5.1e-3, 0.1, tol)[0] == FALSE_EQUILIBRIUM
+    # stopped away from s* (above the match tolerance): stalled, wherever the camera is
+    assert classify("stagnated", "", 0.5, 1e-2, 0.176, 10.0, tol)[0] == STALLED
+    assert classify("stagnated", "", 0.5, 1e-2, 2e-3, 0.2, tol)[0] == STALLED
+    # a stop within the goal tolerance is converged, whatever |s - s*|
+    assert classify("stagnated", "m", 0.5, 1e-2, 5e-4, 0.05, tol) == ("converged", "m")
+    # the budget: converged within the goal tolerance, else left alone
+    assert classify("max_iterations", "m", 5e-7, 1e-6, 5e-4, 0.05, tol)[0] == "converged"
     assert classify("max_iterations", "m", 5e-7, 1e-6, 0.3, 40.0, tol) == ("max_iterations", "m")
+    assert classify("target_lost", "m", 5e-7, 1e-6, 1e-7, 0.0, tol) == ("target_lost", "m")
+    # a real camera (pose unknown): at s* within the match tolerance, or stalled
+    assert classify("stagnated", "m", 0.004, 0.01, None, None, tol)[0] == "converged"
+    assert classify("stagnated", "m", 0.04, 0.01, None, None, tol)[0] == STALLED
+
+
+def test_match_tolerance_is_the_floor_or_the_jitter_never_below_feature_tol():
+    assert match_tolerance(1e-6, 3.0, None, 0.0) == 1e-6
+    assert match_tolerance(1e-6, 3.0, 1e-3, 2e-4) == pytest.approx(3e-3)
+    assert match_tolerance(1e-6, 3.0, 1e-4, 2e-3) == pytest.approx(6e-3)
+    assert match_tolerance(1e-6, 0.0, 1e-3, 2e-3) == 1e-6
 
 
 def test_the_reported_start_ends_as_a_false_equilibrium(tmp_path):

@@ -1,0 +1,217 @@
+"""The per-iteration rules of the servo, compiled once for every loop that servoes.
+
+Each rule is a small compiled function (:func:`legvs.core.kernel.inline_kernel`) called by
+the one servo step (:class:`legvs.loop.step.ServoStep`, through :func:`legvs.control.law.servo`)
+and by the batched free-flying loop (:func:`legvs.loop.batched.run_batch`) alike, so the
+two loops cannot drift apart:
+
+* the gain schedule :func:`scheduled_gain`: ``lambda`` constant, or adaptive
+  ``lambda(|e|) = (l0 - linf) exp(-l0' |e| / (l0 - linf)) + linf`` [1/s];
+* the choice of ``L^`` :func:`choose_interaction`: current ``L``, desired ``L*`` or
+  ``(L + L*) / 2``;
+* the velocity limits :func:`saturation_scale`: the whole twist scaled so that
+  ``|v| <= max_linear`` [m/s] and ``|w| <= max_angular`` [rad/s];
+* the verdicts :func:`settle_count` and :func:`verdict`: converged (``|s - s*| <
+  feature_tol`` held for ``settle`` iterations, or a pose test), diverged (``|s - s*|`` not
+  finite or beyond ``divergence`` times its first value), stagnated (:func:`stagnation`);
+* the stagnation rule :func:`stagnation`: the servo has reached the fixed point its
+  measurement allows when, over the last ``n`` iterations (``n`` a few time constants
+  ``1 / lambda``: :func:`stall_iterations`), the least-squares line through
+  ``log |s - s*|`` changes by less than ``stall_change`` (relative), or by less than twice
+  its own standard error (the trend is lost in the measurement's jitter). An error that
+  still falls (or grows) by more than that over the window never stops the run. It also
+  gives the error's *jitter* over the window, ``sqrt(mean |e_t - e_(t-1)|^2 / 2)``, the
+  spread of the measured features about their fixed point (:mod:`legvs.loop.status`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from legvs.core.kernel import inline_kernel, kernel
+
+#: Codes of ``L^`` for :func:`choose_interaction`.
+INTERACTION_CODES: dict[str, int] = {"current": 0, "desired": 1, "mean": 2}
+
+#: Verdicts of :func:`verdict`.
+RUNNING, CONVERGED, DIVERGED, STAGNATED = 0, 1, 2, 3
+
+#: Fewest iterations of a stagnation window (a high gain's few time constants are too few
+#: samples for a trend and its standard error).
+MIN_STALL_ITERATIONS = 30
+
+#: Standard errors within which a trend of ``log |s - s*|`` counts as none.
+STALL_SIGNIFICANCE = 2.0
+
+
+@inline_kernel
+def scheduled_gain(gain: np.ndarray, norm_e: float) -> float:
+    """The gain at ``|e| = norm_e`` [1/s].
+
+    Args:
+        gain: ``(4,)``: ``[0, lambda, 0, 0]`` (constant) or ``[1, l0, linf, l0']``
+            (adaptive: :class:`legvs.control.law.AdaptiveGain`).
+        norm_e: ``|s - s*|``.
+    """
+    if gain[0] > 0.5:
+        d = gain[1] - gain[2]
+        return d * math.exp(-gain[3] * norm_e / d) + gain[2]
+    return gain[1]
+
+
+@kernel(loop=True)
+def choose_interaction(L: np.ndarray, L_star: np.ndarray, which: int, out: np.ndarray) -> None:
+    """``L^`` into ``out`` (``(k, 6)``): ``L`` (0), ``L*`` (1) or ``(L + L*) / 2`` (2)."""
+    for i in range(L.shape[0]):
+        for j in range(6):
+            if which == 0:
+                out[i, j] = L[i, j]
+            elif which == 1:
+                out[i, j] = L_star[i, j]
+            else:
+                out[i, j] = 0.5 * (L[i, j] + L_star[i, j])
+
+
+@inline_kernel
+def saturation_scale(v: np.ndarray, limits: np.ndarray) -> float:
+    """The factor (``<= 1``) that brings the twist ``v`` within ``limits``.
+
+    Args:
+        v: ``(6,)`` twist ``(v, w)`` [m/s, rad/s].
+        limits: ``(2,)`` ``|v|`` [m/s] and ``|w|`` [rad/s] limits, ``<= 0`` for none.
+    """
+    scale = 1.0
+    if limits[0] > 0:
+        n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        scale = min(scale, limits[0] / max(n, 1e-300))
+    if limits[1] > 0:
+        n = math.sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5])
+        scale = min(scale, limits[1] / max(n, 1e-300))
+    return scale
+
+
+@inline_kernel
+def settle_count(below: int, norm_e: float, feature_tol: float) -> int:
+    """Consecutive iterations with ``|s - s*| < feature_tol``, this one included."""
+    return below + 1 if norm_e < feature_tol else 0
+
+
+@inline_kernel
+def verdict(
+    norm_e: float,
+    first_norm: float,
+    below: int,
+    settle: int,
+    at_goal: bool,
+    divergence: float,
+    stagnant: bool,
+) -> int:
+    """:data:`CONVERGED`, :data:`DIVERGED`, :data:`STAGNATED` or :data:`RUNNING`, in that
+    order of precedence.
+
+    Args:
+        norm_e: ``|s - s*|`` now; first_norm: at the first iteration.
+        below: :func:`settle_count`; settle: iterations below ``feature_tol`` to converge.
+        at_goal: A pose test said the camera is at the goal.
+        divergence: Diverged beyond this multiple of ``first_norm``.
+        stagnant: :func:`stagnation` found the error no longer changing.
+    """
+    if below >= settle or at_goal:
+        return CONVERGED
+    if not math.isfinite(norm_e) or norm_e > divergence * max(first_norm, 1e-12):
+        return DIVERGED
+    if stagnant:
+        return STAGNATED
+    return RUNNING
+
+
+@kernel
+def stagnation(
+    history: np.ndarray, it: int, norm_e: float, step2: float, change: float
+) -> tuple[bool, float]:
+    """Record iteration ``it`` and test the window of the last ``n`` for stagnation.
+
+    ``y_t = log |e_t|`` is fitted by a line ``a + b t`` over the window; the error has
+    stagnated when the line's change over the window, ``|b| (n - 1)``, is below
+    ``max(change, 2 se(b) (n - 1))`` (``se(b)`` the slope's standard error). Tested from
+    iteration ``n`` on (the window then excludes the first iteration, which has no step).
+
+    Args:
+        history: ``(2, n)`` ring buffer (``log |e|`` and ``|e_t - e_(t-1)|^2``), written here;
+            ``n = 0``: never stagnant.
+        it: Iteration index (0 first).
+        norm_e: ``|e_t|``; step2: ``|e_t - e_(t-1)|^2`` (0 at the first iteration).
+        change: Relative change of ``|e|`` over the window below which it has stagnated.
+
+    Returns:
+        ``(stagnant, jitter)``: jitter ``sqrt(mean step2 / 2)`` over the window (0 before
+        the window is full).
+    """
+    n = history.shape[1]
+    if n == 0:
+        return False, 0.0
+    slot = it % n
+    history[0, slot] = math.log(max(norm_e, 1e-300))
+    history[1, slot] = step2
+    if it < n:
+        return False, 0.0
+    mean_y = 0.0
+    mean_s = 0.0
+    for j in range(n):
+        mean_y += history[0, j]
+        mean_s += history[1, j]
+    mean_y /= n
+    mean_s /= n
+    jitter = math.sqrt(0.5 * mean_s)
+    # oldest sample at slot + 1: time index t = 0 .. n - 1, centred
+    c = 0.5 * (n - 1)
+    sxx = 0.0
+    sxy = 0.0
+    for j in range(n):
+        x = ((j - slot - 1) % n) - c
+        sxx += x * x
+        sxy += x * (history[0, j] - mean_y)
+    b = sxy / sxx
+    rss = 0.0
+    for j in range(n):
+        x = ((j - slot - 1) % n) - c
+        r = history[0, j] - mean_y - b * x
+        rss += r * r
+    se = math.sqrt(rss / max(n - 2, 1) / sxx)
+    if not math.isfinite(b):
+        return False, jitter
+    return abs(b) * (n - 1) < max(change, STALL_SIGNIFICANCE * se * (n - 1)), jitter
+
+
+def gain_parameters(gain: object) -> np.ndarray:
+    """``(4,)`` parameters of :func:`scheduled_gain` for a constant gain [1/s] or an
+    adaptive one (an object with ``l0``, ``linf`` and ``l0_slope``)."""
+    if isinstance(gain, (int, float)):
+        return np.array([0.0, float(gain), 0.0, 0.0])
+    return np.array([1.0, gain.l0, gain.linf, gain.l0_slope])  # type: ignore[attr-defined]
+
+
+def slowest_gain(gain: np.ndarray) -> float:
+    """The smallest gain of :func:`scheduled_gain`'s parameters [1/s]: ``linf`` or ``lambda``."""
+    return float(gain[2] if gain[0] > 0.5 else gain[1])
+
+
+def limits_of(max_linear: float | None, max_angular: float | None) -> np.ndarray:
+    """``(2,)`` limits of :func:`saturation_scale` (0 for none)."""
+    return np.array([max_linear or 0.0, max_angular or 0.0])
+
+
+def stall_iterations(smallest_gain: float, dt: float, window: float | None) -> int:
+    """Iterations of the stagnation window: ``window`` time constants of the slowest gain,
+    ``window / (lambda dt)``, at least :data:`MIN_STALL_ITERATIONS` (0: the rule is off).
+
+    Args:
+        smallest_gain: The smallest gain the law uses [1/s] (``linf`` of an adaptive gain).
+        dt: Control period [s].
+        window: Time constants ``1 / lambda`` (None: off).
+    """
+    if window is None:
+        return 0
+    return max(MIN_STALL_ITERATIONS, math.ceil(window / (smallest_gain * dt)))
