@@ -9,10 +9,10 @@ and exact ``L_s`` on jets; numba compiles one loop per feature kernel, with that
 only), solves
 the servo law with the same normal-equations kernel as :func:`~legvs.core.linalg.damped_solve`,
 applies the rules of :class:`legvs.loop.step.ServoStep` (the same compiled
-:mod:`legvs.control.rules`: gain, ``L^``, saturation, verdicts, stagnation), and integrates the pose exactly (the same compiled
-:func:`~legvs.core.geometry.exp6` and :func:`~legvs.core.geometry.compose` as
-:func:`legvs.core.geometry.integrate`). Nothing is recorded
-per iteration but the twist (for the sweep's velocity-noise column), so memory is
+:mod:`legvs.control.rules`: gain, ``L^``, saturation, verdicts, stagnation), and
+integrates the pose exactly (the same compiled :func:`~legvs.core.geometry.exp6` and
+:func:`~legvs.core.geometry.compose` as :func:`legvs.core.geometry.integrate`). Nothing is
+recorded per iteration but the twist (for the sweep's velocity-noise column), so memory is
 ``chunk x max_iterations x 6`` doubles per call (256 runs x 1,500 iterations: 18 MB).
 
 :func:`simulate_batch` binds the goal once, runs starts in chunks and yields one
