@@ -16,12 +16,13 @@ two loops cannot drift apart:
   finite or beyond ``divergence`` times its first value), stagnated (:func:`stagnation`);
 * the stagnation rule :func:`stagnation`: the servo has reached the fixed point its
   measurement allows when, over the last ``n`` iterations (``n`` a few time constants
-  ``1 / lambda``: :func:`stall_iterations`), the least-squares line through
-  ``log |s - s*|`` changes by less than ``stall_change`` (relative), or by less than twice
-  its own standard error (the trend is lost in the measurement's jitter). An error that
-  still falls (or grows) by more than that over the window never stops the run. It also
-  gives the error's *jitter* over the window, ``sqrt(mean |e_t - e_(t-1)|^2 / 2)``, the
-  spread of the measured features about their fixed point (:mod:`legvs.loop.status`).
+  ``1 / lambda``: :func:`stall_iterations`), the mean of ``log |s - s*|`` over the newer
+  half of the window is no lower than over the older half by more than ``stall_change``
+  (relative), and no higher by more than that or twice its standard error (an error that
+  grows is not at a fixed point either). An error that still falls by more than
+  ``stall_change`` from one half-window to the next never stops the run. It also gives
+  the error's *jitter* over the window, ``sqrt(mean |e_t - e_(t-1)|^2 / 2)``, the spread
+  of the measured features about their fixed point (:mod:`legvs.loop.status`).
 """
 
 from __future__ import annotations
@@ -133,17 +134,20 @@ def stagnation(
 ) -> tuple[bool, float]:
     """Record iteration ``it`` and test the window of the last ``n`` for stagnation.
 
-    ``y_t = log |e_t|`` is fitted by a line ``a + b t`` over the window; the error has
-    stagnated when the line's change over the window, ``|b| (n - 1)``, is below
-    ``max(change, 2 se(b) (n - 1))`` (``se(b)`` the slope's standard error). Tested from
-    iteration ``n`` on (the window then excludes the first iteration, which has no step).
+    The window's older and newer halves (``h = n // 2`` iterations each) are compared by
+    their means of ``y = log |e|``, ``d = mean_new - mean_old``: the error has stagnated
+    when it no longer decreases, ``d > -change``, nor grows beyond its own scatter,
+    ``d < max(change, 2 se(d))`` (``se(d)`` from the halves' variances). An error that
+    falls by more than ``change`` (relative) from one half to the next never stops the
+    run. Tested from iteration ``n`` on (the window then excludes the first iteration,
+    which has no step).
 
     Args:
         history: ``(2, n)`` ring buffer (``log |e|`` and ``|e_t - e_(t-1)|^2``), written here;
             ``n = 0``: never stagnant.
         it: Iteration index (0 first).
         norm_e: ``|e_t|``; step2: ``|e_t - e_(t-1)|^2`` (0 at the first iteration).
-        change: Relative change of ``|e|`` over the window below which it has stagnated.
+        change: Relative change of ``|e|`` between the halves below which it has stagnated.
 
     Returns:
         ``(stagnant, jitter)``: jitter ``sqrt(mean step2 / 2)`` over the window (0 before
@@ -157,32 +161,30 @@ def stagnation(
     history[1, slot] = step2
     if it < n:
         return False, 0.0
-    mean_y = 0.0
     mean_s = 0.0
     for j in range(n):
-        mean_y += history[0, j]
         mean_s += history[1, j]
-    mean_y /= n
-    mean_s /= n
-    jitter = math.sqrt(0.5 * mean_s)
-    # oldest sample at slot + 1: time index t = 0 .. n - 1, centred
-    c = 0.5 * (n - 1)
-    sxx = 0.0
-    sxy = 0.0
-    for j in range(n):
-        x = ((j - slot - 1) % n) - c
-        sxx += x * x
-        sxy += x * (history[0, j] - mean_y)
-    b = sxy / sxx
-    rss = 0.0
-    for j in range(n):
-        x = ((j - slot - 1) % n) - c
-        r = history[0, j] - mean_y - b * x
-        rss += r * r
-    se = math.sqrt(rss / max(n - 2, 1) / sxx)
-    if not math.isfinite(b):
+    jitter = math.sqrt(0.5 * mean_s / n)
+    h = n // 2
+    old = 0.0
+    new = 0.0
+    for t in range(h):  # t = 0: the oldest sample, at slot + 1
+        old += history[0, (slot + 1 + t) % n]
+        new += history[0, (slot + 1 + n - h + t) % n]
+    old /= h
+    new /= h
+    var_old = 0.0
+    var_new = 0.0
+    for t in range(h):
+        a = history[0, (slot + 1 + t) % n] - old
+        b = history[0, (slot + 1 + n - h + t) % n] - new
+        var_old += a * a
+        var_new += b * b
+    se = math.sqrt((var_old + var_new) / max(h - 1, 1) / h)
+    d = new - old
+    if not math.isfinite(d):
         return False, jitter
-    return abs(b) * (n - 1) < max(change, STALL_SIGNIFICANCE * se * (n - 1)), jitter
+    return -change < d < max(change, STALL_SIGNIFICANCE * se), jitter
 
 
 def gain_parameters(gain: object) -> np.ndarray:

@@ -23,7 +23,10 @@ loop ends: single runs and the batched free-flying loop alike):
 - a run whose budget ends away from the goal stays ``max_iterations``.
 
 Where the pose is unknown (a real camera, :class:`legvs.real.servo.Servo`), a stagnated
-run is ``converged`` when ``|s - s*|`` is below the match tolerance, else ``stalled``.
+run is ``converged`` when ``|s - s*|`` is below the match tolerance or the law still acts
+on the error as on measurement noise (:func:`law_reach` at least :data:`REACH`: a stop
+with ``e`` outside the range of ``L^``, ``L^+ e = 0`` with ``e != 0``, is a local minimum),
+else ``stalled``.
 
 Pose errors are measured to the nearest *equivalent* goal
 (:func:`legvs.targets.poses.equivalent_goals`): a
@@ -125,6 +128,24 @@ def match_tolerance(
     return max(feature_tol, floor_factor * max(floor or 0.0, jitter))
 
 
+#: :func:`law_reach` at or above which a stop on a real camera is at ``s*`` (noise).
+REACH = 0.5
+
+
+def law_reach(L_hat: np.ndarray, e: np.ndarray) -> float:
+    """How much of ``e`` the law acts on, against measurement noise:
+    ``|P e| / (|e| sqrt(min(1, 6 / k)))``, ``P = L^ L^+`` the projector on the range of
+    ``L^`` (``(k, 6)``). About 1 for isotropic noise (or any error of 6 features with a
+    full-rank ``L^``), near 0 for an error the law cannot reduce (a local minimum)."""
+    e = np.asarray(e, dtype=float)
+    norm = float(np.linalg.norm(e))
+    if norm == 0.0:
+        return 1.0
+    x = np.linalg.lstsq(L_hat, e, rcond=None)[0]
+    k = e.shape[0]
+    return float(np.linalg.norm(L_hat @ x)) / (norm * math.sqrt(min(1.0, 6.0 / k)))
+
+
 def classify(
     status: str,
     message: str,
@@ -134,6 +155,7 @@ def classify(
     rotation_error: float | None,
     tolerance: Sequence[float],
     near: Sequence[float] = NEAR_GOAL_TOLERANCE,
+    reach: float | None = None,
 ) -> tuple[str, str]:
     """The final ``(status, message)`` of a run (the rule of the module docstring).
 
@@ -146,6 +168,7 @@ def classify(
         rotation_error: Final rotation to it [deg].
         tolerance: Goal tolerances ``(translation [m], rotation [deg])``.
         near: Near-goal tolerances ``(translation [m], rotation [deg])``.
+        reach: :func:`law_reach` at the stop, where the pose is unknown (None: not used).
     """
     if status not in ("converged", "stagnated", "max_iterations") or feature_error is None:
         return ("stalled" if status == "stagnated" else status), message
@@ -155,7 +178,10 @@ def classify(
             return status, message
         if at_s_star:
             return "converged", f"{message}: at s* within the match tolerance {match_tol:.3g}"
-        return STALLED, f"{message}, above the match tolerance {match_tol:.3g}"
+        if reach is not None and reach >= REACH:
+            return "converged", f"{message}: at s* as far as the law acts (reach {reach:.2f})"
+        extra = "" if reach is None else f", and the law acts on {reach:.2f} of it"
+        return STALLED, f"{message}, above the match tolerance {match_tol:.3g}{extra}"
     tol_t, tol_r = float(tolerance[0]), float(tolerance[1])
     where = f"{1e3 * translation_error:.3g} mm and {rotation_error:.3g} deg from the goal pose"
     goal = f"goal tolerance {1e3 * tol_t:g} mm, {tol_r:g} deg"

@@ -24,8 +24,9 @@ stopping rules of every loop: the feature tolerance (held ``control.settle_time`
 divergence, and the error no longer changing over ``control.stall_window`` time constants
 (:func:`legvs.control.rules.stagnation`). On real frames ``|s - s*|`` levels off at the
 frames' own jitter, far above ``feature_tol``: the servo then stops ``converged`` when
-``|s - s*|`` is within ``control.floor_factor`` times that jitter (the features are at
-``s*`` as well as the frames can tell), else ``stalled`` (:mod:`legvs.loop.status`).
+``|s - s*|`` is within ``control.floor_factor`` times that jitter, or the law still acts on
+it as on noise (the features are at ``s*`` as well as the frames can tell), else
+``stalled``: a local minimum (:mod:`legvs.loop.status`).
 
 Frames: the twist ``v_c = (vx, vy, vz, wx, wy, wz)`` is the camera's velocity expressed in
 the camera's vision frame (x right, y down, z forward along the optical axis) [m/s, rad/s].
@@ -48,13 +49,13 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from legvs.camera.calibration import Calibration, load_calibration
-from legvs.control.law import ServoLaw
+from legvs.control.law import ServoLaw, interaction_estimate
 from legvs.core.geometry import plane_parameters
 from legvs.core.linalg import condition_numbers
 from legvs.errors import InputError, TargetLost
 from legvs.features.base import FeatureSet, FeatureValue
 from legvs.loop.runner import RunConfig, desired_state, estimates
-from legvs.loop.status import classify, match_tolerance
+from legvs.loop.status import classify, law_reach, match_tolerance
 from legvs.loop.step import STOPPING_ERRORS, Goal, as_pose, bind_goal, stop_status
 from legvs.loop.trajectory import Trajectory
 from legvs.scenario.camera import camera_intrinsics, read_calibration
@@ -293,9 +294,12 @@ class Servo:
         if it.verdict == "converged":
             self.status, self.message = "converged", f"converged after {k + 1} frames"
         elif it.verdict == "stagnated":
+            L_hat = interaction_estimate(it.value.L, self.goal.L_star, self.law.interaction)
+            reach = law_reach(L_hat, it.error)
             self.status, self.message = classify(
-                "stagnated", it.message, it.norm, self.match_tol, None, None, (0.0, 0.0)
-            )
+                "stagnated", it.message, it.norm, self.match_tol, None, None, (0.0, 0.0),
+                reach=reach,
+            )  # fmt: skip
         else:
             self.status, self.message = "running", f"|s - s*| = {it.norm:.3g}"
         return it.v_c

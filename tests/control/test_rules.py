@@ -74,9 +74,8 @@ def test_stagnation_stops_at_the_floor_of_a_noisy_error_and_measures_its_jitter(
     # 0.3 sqrt(6) e^(-t / 60) reaches the floor sqrt(6) sigma ~ 0.024 at t ~ 200: the rule
     # waits while the deterministic part still shows, stops once the trend is gone
     assert 250 < stop < 900
-    window = norms[stop - 119 : stop + 1]
-    fit = np.polyfit(np.arange(120), np.log(window), 1)[0] * 119
-    assert abs(fit) < 0.2  # no trend left over the window
+    y = np.log(norms[stop - 119 : stop + 1])
+    assert y[60:].mean() > y[:60].mean() - 0.01  # no lower than the half-window before
     history = np.zeros((2, 120))
     for it in range(stop + 1):
         _, jitter = rules.stagnation(history, it, norms[it], steps[it], 0.01)

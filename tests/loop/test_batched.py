@@ -126,7 +126,8 @@ def test_batched_runs_equal_single_runs(compared):
         "target_lost",
         "max_iterations",
         "diverged",
-    }
+        "stalled",
+    }, statuses
     for b, tr, exact in pairs:
         s = tr.summary()
         assert (b.status, b.message, b.iterations) == (s["status"], s["message"], s["iterations"])
@@ -158,7 +159,7 @@ def test_a_sweep_runs_batched_and_gives_run_job_rows(tmp_path):
     units = group_jobs(cells, workers=1)
     assert sum(isinstance(u, BatchJob) for u in units) == 2  # one per set, noise 0 only
     settled = from_mapping({**data, "control": {"max_iterations": 80, "settle_time": 1.0}})
-    assert not any(  # the batched loop stops at the first crossing: these run one by one
+    assert all(  # the batched loop holds the feature tolerance as the single runs do
         isinstance(u, BatchJob) for u in group_jobs(jobs.plan(settled, 2, ("legendre",), (0.0,), 3))
     )
     assert sum(len(u.jobs) if isinstance(u, BatchJob) else 1 for u in units) == len(cells)

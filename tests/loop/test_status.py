@@ -14,10 +14,12 @@ from legvs.loop.status import (
     FALSE_EQUILIBRIUM,
     GOAL_TOLERANCE,
     NEAR_GOAL,
+    REACH,
     STALLED,
     classify,
     goal_errors,
     goal_tolerance,
+    law_reach,
     match_tolerance,
 )
 from legvs.targets import QUADRILATERAL, SQUARE, PointsTarget, desired_pose
@@ -85,6 +87,17 @@ def test_classification_rule():
     # a real camera (pose unknown): at s* within the match tolerance, or stalled
     assert classify("stagnated", "m", 0.004, 0.01, None, None, tol)[0] == "converged"
     assert classify("stagnated", "m", 0.04, 0.01, None, None, tol)[0] == STALLED
+
+
+def test_the_law_reach_tells_noise_from_a_local_minimum():
+    rng = np.random.default_rng(1)
+    L = rng.normal(size=(10, 6))
+    assert law_reach(L[:6], rng.normal(size=6)) == pytest.approx(1.0)  # 6 features: any e
+    noise = np.mean([law_reach(L, rng.normal(size=10)) for _ in range(200)])
+    assert noise == pytest.approx(1.0, abs=0.1) and noise >= REACH
+    q = np.linalg.qr(L, mode="complete")[0][:, 6:]  # outside the range of L: L^+ e = 0
+    stuck = q @ rng.normal(size=4) + 0.05 * rng.normal(size=10)
+    assert law_reach(L, stuck) < 0.2
 
 
 def test_match_tolerance_is_the_floor_or_the_jitter_never_below_feature_tol():

@@ -179,6 +179,51 @@ def test_servo_status_limits_and_lost_target(tmp_path):
         Servo.from_scenario(path)
 
 
+def test_servo_on_noisy_frames_ends_converged_at_the_goal(tmp_path):
+    """Frames drawn from the camera's true pose, with 2 grey levels of noise: |s - s*|
+    levels off at the frames' own jitter, and the servo stops there, converged."""
+    from legvs.core.geometry import integrate, project, transform_points
+    from legvs.loop.status import goal_error
+    from legvs.targets import offset_pose
+
+    path = tmp_path / "quad.yaml"
+    spec = {"backend": "kinematic", "target": {"shape": "quadrilateral"},
+            "camera": {"resolution": [320, 240]}, "control": {"gain": 2.0}}  # fmt: skip
+    path.write_text(yaml.safe_dump(spec))
+    servo = Servo.from_scenario(path)
+    intr = servo.calibration.intrinsics()
+    p_w = servo.target.points_3d
+    rng = np.random.default_rng(5)
+
+    def frame_from(T_wc: pin.SE3) -> np.ndarray:
+        big = np.full((240 * 4, 320 * 4), 255, np.uint8)
+        for u, v in intr.to_pixels(project(transform_points(T_wc.inverse(), p_w))):
+            centre = (round((4 * u + 1.5) * 16), round((4 * v + 1.5) * 16))
+            cv2.circle(big, centre, 4 * 5 * 16, 0, -1, cv2.LINE_8, 4)
+        frame = cv2.resize(big, (320, 240), interpolation=cv2.INTER_AREA).astype(float)
+        return np.clip(frame + rng.normal(0.0, 2.0, frame.shape), 0, 255).astype(np.uint8)
+
+    T_star = servo.T_oc_star
+    servo.teach(frame_from(T_star))
+    T = offset_pose(servo.target, T_star, [0.01, -0.01, -0.03], [3.0, -2.0, 5.0])
+    for _ in range(600):
+        v = servo.step(frame_from(T))
+        if servo.status not in ("ready", "running"):
+            break
+        T = integrate(T, v, servo.config.dt)
+    assert servo.status == "converged", servo.message
+    assert "stopped decreasing" in servo.message
+    rec = servo.trajectory()
+    e = np.linalg.norm(rec.error, axis=1)
+    assert e[-1] > 10 * servo.config.feature_tol  # not by the feature tolerance: the jitter
+    n = rec.summary()["stall_iterations"]
+    assert n == 45 and rec.iterations > n  # 3 / (2 / s x 1/30 s)
+    h = n // 2  # the mean log |s - s*| of the last half window is no lower than before it
+    assert np.log(e[-h:]).mean() > np.log(e[-2 * h : -h]).mean() - 0.01
+    et, er = goal_error(T, T_star.homogeneous[None])
+    assert et < 2e-3 and er < 0.2, (et, er)
+
+
 def test_cartesian_wiring_of_docs_real_robot():
     """docs/real-robot.md: the tool's twist is T_tool_c.act(v_c); J_c q_dot realizes v_c."""
     from legvs.robot.arm import Arm
