@@ -1,7 +1,7 @@
 """The real-camera walkthrough, end to end, with the simulated arm standing in for your
 robot and its rendered frames for your camera.
 
-    python examples/real_camera.py [--scenario scenarios/er2.yaml] [--frames 400] [--out DIR]
+    python examples/real_camera.py [--scenario scenarios/er2.yaml] [--frames N] [--out DIR]
 
 1. The arm is placed at the goal and a goal image is rendered and written to disk, as you
    would photograph the target from the desired pose.
@@ -13,8 +13,10 @@ robot and its rendered frames for your camera.
    your camera before servoing.
 
 The servo knows nothing the real camera would not: no pose, no plane (it uses the target
-parallel at the desired depth), only frames and the calibration. Exit status 0 when the
-servo converged, 1 otherwise.
+parallel at the desired depth), only frames and the calibration. It stops where its error
+stops decreasing (``control.stall_window``: on frames, ``|s - s*|`` levels off at the
+measurement's own jitter), at most ``--frames`` frames (default: the scenario's
+``control.max_iterations``). Exit status 0 when the servo converged, 1 otherwise.
 """
 
 from __future__ import annotations
@@ -39,7 +41,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--scenario", default=str(HERE.parent / "scenarios" / "er2.yaml"))
     ap.add_argument("--calibration", default=str(HERE / "sim_camera.yaml"))
-    ap.add_argument("--frames", type=int, default=400, help="most frames to servo")
+    ap.add_argument(
+        "--frames", type=int, default=None, help="most frames (default: control.max_iterations)"
+    )
     ap.add_argument("--out", default="runs/real-camera-example", help="output folder")
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -62,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         servo.teach(read_image(goal))  # the goal, taught by showing
         robot.reset(exp.plan.start)
         written = []
-        for k in range(args.frames):
+        for k in range(args.frames or exp.config.max_iterations):
             written.append(photograph(f"frame_{k:04d}.png"))
             v_c = servo.step(read_image(written[-1]))  # (6,) twist, camera frame
             if servo.status not in ("ready", "running"):

@@ -21,8 +21,9 @@ two loops cannot drift apart:
   (relative), and no higher by more than that or twice its standard error (an error that
   grows is not at a fixed point either). An error that still falls by more than
   ``stall_change`` from one half-window to the next never stops the run. It also gives
-  the error's *jitter* over the window, ``sqrt(mean |e_t - e_(t-1)|^2 / 2)``, the spread
-  of the measured features about their fixed point (:mod:`legvs.loop.status`).
+  the error's *jitter* over the window, ``sqrt(mean |e_t - 2 e_(t-1) + e_(t-2)|^2 / 6)``:
+  the spread of white measurement noise about the fixed point (``6 sigma^2`` for noise
+  of variance ``sigma^2``), blind to a smooth drift of ``e`` (:mod:`legvs.loop.status`).
 """
 
 from __future__ import annotations
@@ -130,7 +131,7 @@ def verdict(
 
 @kernel
 def stagnation(
-    history: np.ndarray, it: int, norm_e: float, step2: float, change: float
+    history: np.ndarray, it: int, norm_e: float, bend2: float, change: float
 ) -> tuple[bool, float]:
     """Record iteration ``it`` and test the window of the last ``n`` for stagnation.
 
@@ -139,18 +140,19 @@ def stagnation(
     when it no longer decreases, ``d > -change``, nor grows beyond its own scatter,
     ``d < max(change, 2 se(d))`` (``se(d)`` from the halves' variances). An error that
     falls by more than ``change`` (relative) from one half to the next never stops the
-    run. Tested from iteration ``n`` on (the window then excludes the first iteration,
-    which has no step).
+    run. Tested from iteration ``n + 1`` on (the window then excludes the first two
+    iterations, which have no second difference).
 
     Args:
-        history: ``(2, n)`` ring buffer (``log |e|`` and ``|e_t - e_(t-1)|^2``), written here;
-            ``n = 0``: never stagnant.
+        history: ``(2, n)`` ring buffer (``log |e|`` and ``bend2``), written here; ``n = 0``:
+            never stagnant.
         it: Iteration index (0 first).
-        norm_e: ``|e_t|``; step2: ``|e_t - e_(t-1)|^2`` (0 at the first iteration).
+        norm_e: ``|e_t|``; bend2: ``|e_t - 2 e_(t-1) + e_(t-2)|^2`` (0 at the first two
+            iterations).
         change: Relative change of ``|e|`` between the halves below which it has stagnated.
 
     Returns:
-        ``(stagnant, jitter)``: jitter ``sqrt(mean step2 / 2)`` over the window (0 before
+        ``(stagnant, jitter)``: jitter ``sqrt(mean bend2 / 6)`` over the window (0 before
         the window is full).
     """
     n = history.shape[1]
@@ -158,13 +160,13 @@ def stagnation(
         return False, 0.0
     slot = it % n
     history[0, slot] = math.log(max(norm_e, 1e-300))
-    history[1, slot] = step2
-    if it < n:
+    history[1, slot] = bend2
+    if it <= n:
         return False, 0.0
-    mean_s = 0.0
+    mean_b = 0.0
     for j in range(n):
-        mean_s += history[1, j]
-    jitter = math.sqrt(0.5 * mean_s / n)
+        mean_b += history[1, j]
+    jitter = math.sqrt(mean_b / n / 6.0)
     h = n // 2
     old = 0.0
     new = 0.0

@@ -239,6 +239,7 @@ def run_batch(
     Lc = np.empty((k, 6))
     e = np.empty(k)
     e_prev = np.empty(k)
+    e_prev2 = np.empty(k)
     Hp = np.empty((1, 4, 4))
     nu = np.empty(6)
     history = np.empty((2, stall))
@@ -311,13 +312,15 @@ def run_batch(
             if e0 < 0:
                 e0 = ne
             below = rules.settle_count(below, ne, feature_tol)
-            step2 = 0.0
-            if it > 0:
+            bend2 = 0.0  # |e_t - 2 e_(t-1) + e_(t-2)|^2, as ServoStep
+            if it > 1:
                 for i in range(k):
-                    step2 += (e[i] - e_prev[i]) * (e[i] - e_prev[i])
+                    d2 = e[i] - 2.0 * e_prev[i] + e_prev2[i]
+                    bend2 += d2 * d2
             for i in range(k):
+                e_prev2[i] = e_prev[i]
                 e_prev[i] = e[i]
-            stagnant, jit = rules.stagnation(history, it, ne, step2, change)
+            stagnant, jit = rules.stagnation(history, it, ne, bend2, change)
             iters[b] = it + 1
             enorm[b] = ne
             jitter[b] = jit

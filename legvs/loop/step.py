@@ -171,7 +171,7 @@ class ServoStep:
         self.first_norm: float | None = None
         self._below = 0  # consecutive iterations with |e| < feature_tol
         self._history = np.zeros((2, max(0, stall_window)))  # rules.stagnation's window
-        self._last_e: np.ndarray | None = None
+        self._last_e: list[np.ndarray] = []  # the two errors before this one
 
     @property
     def stall_window(self) -> int:
@@ -201,10 +201,13 @@ class ServoStep:
         norm = math.sqrt(float(e @ e))
         self.first_norm = norm if self.first_norm is None else self.first_norm
         self._below = rules.settle_count(self._below, norm, self.feature_tol)
-        d = 0.0 if self._last_e is None else float((e - self._last_e) @ (e - self._last_e))
-        self._last_e = e
+        bend = 0.0
+        if len(self._last_e) == 2:  # the second difference e_t - 2 e_(t-1) + e_(t-2)
+            d = e - 2.0 * self._last_e[1] + self._last_e[0]
+            bend = float(d @ d)
+        self._last_e = [*self._last_e[-1:], e]
         stagnant, jitter = rules.stagnation(
-            self._history, self.iterations, norm, d, self.stall_change
+            self._history, self.iterations, norm, bend, self.stall_change
         )
         self.iterations += 1
         pose = self._below < self.settle and at_goal is not None and at_goal()

@@ -52,7 +52,9 @@ DEFAULT_SLICES: tuple[str, ...] = ("tx:pitch", "tz:yaw", "roll:pitch")
 #: Heat-map colour of each status (and the order of the legend).
 STATUS_COLORS: dict[str, str] = {
     "converged": "#2ca02c",
+    "near_goal": "#98df8a",
     "false_equilibrium": "#d62728",
+    "stalled": "#8c564b",
     "max_iterations": "#ff7f0e",
     "target_lost": "#7f7f7f",
     "diverged": "#9467bd",

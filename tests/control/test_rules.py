@@ -69,7 +69,7 @@ def test_stagnation_stops_at_the_floor_of_a_noisy_error_and_measures_its_jitter(
     sigma = 0.01  # per feature, 6 features
     e = np.exp(-0.5 / 30 * t)[:, None] * np.full(6, 0.3) + rng.normal(0, sigma, (3000, 6))
     norms = np.linalg.norm(e, axis=1)
-    steps = np.r_[0.0, (np.diff(e, axis=0) ** 2).sum(axis=1)]
+    steps = np.r_[0.0, 0.0, (np.diff(e, n=2, axis=0) ** 2).sum(axis=1)]
     stop = first_stop(norms, steps, 120)
     # 0.3 sqrt(6) e^(-t / 60) reaches the floor sqrt(6) sigma ~ 0.024 at t ~ 200: the rule
     # waits while the deterministic part still shows, stops once the trend is gone
@@ -86,6 +86,13 @@ def test_stagnation_stops_a_constant_error_after_one_window():
     norms = np.r_[np.linspace(1.0, 0.2, 50), np.full(500, 0.2)]
     # once the window holds (almost) only the plateau: less than 1 % change over it
     assert 50 + 55 <= first_stop(norms, np.zeros_like(norms), 60) <= 50 + 59
+    # a smooth drift of e (|e| constant, e turning) is no jitter: a noise floor would be
+    turning = 0.2 * np.c_[np.cos(0.1 * np.arange(200)), np.sin(0.1 * np.arange(200))]
+    history = np.zeros((2, 60))
+    for it in range(200):
+        bend = turning[it] - 2 * turning[it - 1] + turning[it - 2] if it > 1 else np.zeros(2)
+        stagnant, jitter = rules.stagnation(history, it, 0.2, float(bend @ bend), 0.01)
+    assert stagnant and jitter < 0.2 * 0.1**2  # |e| w^2, a first difference: |e| w
     assert rules.stall_iterations(0.5, 1 / 30, 3.0) == 180
     assert rules.stall_iterations(30.0, 0.04, 3.0) == rules.MIN_STALL_ITERATIONS
     assert rules.stall_iterations(0.5, 1 / 30, None) == 0
