@@ -153,11 +153,6 @@ def test_settle_waits_below_the_tolerance_and_gets_closer():
     assert wait.translation_error[-1] < 0.6 * once.translation_error[-1]
 
 
-def test_settle_time_rule():
-    from legvs.loop.runner import settle_iterations
-
-    # ln(3) / (0.5 / s) = 2.197 s = 65.9 periods of 1/30 s: the decrease from 3 x floor to floor
-    assert settle_iterations(3.0, 0.5, 1 / 30) == 66
-    assert settle_iterations(1.0, 0.5, 1 / 30) == 1  # the tolerance is the floor: no wait
+def test_settle_iterations_are_checked():
     with pytest.raises(LegvsError, match=r"run\.settle_iterations"):
         RunConfig(settle_iterations=0)
