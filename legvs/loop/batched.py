@@ -38,8 +38,21 @@ import numpy as np
 import pinocchio as pin
 
 from legvs.camera.intrinsics import Intrinsics
-from legvs.control import rules
 from legvs.control.law import ServoLaw
+from legvs.control.rules import (
+    CONVERGED,
+    DIVERGED,
+    INTERACTION_CODES,
+    STAGNATED,
+    choose_interaction,
+    gain_parameters,
+    limits_of,
+    saturation_scale,
+    scheduled_gain,
+    settle_count,
+    stagnation,
+    verdict,
+)
 from legvs.core.geometry import compose, exp6, inverse_pose
 from legvs.core.jet import Workspace
 from legvs.core.kernel import kernel
@@ -204,9 +217,9 @@ def run_batch(
         packed: :func:`pack` of the bound feature set.
         select: :func:`switches` of its code (numba compiles one loop per kernel, each with
             that kernel only).
-        gain: ``(4,)`` :func:`legvs.control.rules.gain_parameters`.
-        interaction: :data:`legvs.control.rules.INTERACTION_CODES` of ``L^``.
-        limits: ``(2,)`` :func:`legvs.control.rules.limits_of`.
+        gain: ``(4,)`` :func:`legvs.control.gain_parameters`.
+        interaction: :data:`legvs.control.INTERACTION_CODES` of ``L^``.
+        limits: ``(2,)`` :func:`legvs.control.limits_of`.
         stops: ``(4,)`` ``feature_tol``, ``settle`` iterations, ``divergence`` and
             ``stall_change``.
         stall: Iterations of the stagnation window (0: none).
@@ -298,20 +311,20 @@ def run_batch(
                 for j in range(6):
                     Lc[i, j] = out[i, 1 + j]
             ne = _norm(e)
-            lam = rules.scheduled_gain(gain, ne)
-            rules.choose_interaction(Lc, L_star, interaction, Lh)
+            lam = scheduled_gain(gain, ne)
+            choose_interaction(Lc, L_star, interaction, Lh)
             x, ok = normal_equations_solve(Lh, e, damping, work)
             if not ok:
                 code[b] = _FALLBACK
                 break
             v = x
             v *= -lam  # in place (x is not used again)
-            scale = rules.saturation_scale(v, limits)
+            scale = saturation_scale(v, limits)
             if scale < 1.0:
                 v *= scale
             if e0 < 0:
                 e0 = ne
-            below = rules.settle_count(below, ne, feature_tol)
+            below = settle_count(below, ne, feature_tol)
             bend2 = 0.0  # |e_t - 2 e_(t-1) + e_(t-2)|^2, as ServoStep
             if it > 1:
                 for i in range(k):
@@ -320,7 +333,7 @@ def run_batch(
             for i in range(k):
                 e_prev2[i] = e_prev[i]
                 e_prev[i] = e[i]
-            stagnant, jit = rules.stagnation(history, it, ne, bend2, change)
+            stagnant, jit = stagnation(history, it, ne, bend2, change)
             iters[b] = it + 1
             enorm[b] = ne
             jitter[b] = jit
@@ -332,14 +345,14 @@ def run_batch(
                 _copy44(H, Hp[0])
                 et, er = goal_errors(Hp, goals)
                 at_goal = et[0] < pose_tol[0] and er[0] < pose_tol[1]
-            verdict = rules.verdict(ne, e0, below, settle, at_goal, divergence, stagnant)
-            if verdict == rules.CONVERGED:
+            end = verdict(ne, e0, below, settle, at_goal, divergence, stagnant)
+            if end == CONVERGED:
                 code[b] = _CONVERGED
                 break
-            if verdict == rules.DIVERGED:
+            if end == DIVERGED:
                 code[b] = _GREW
                 break
-            if verdict == rules.STAGNATED:
+            if end == STAGNATED:
                 code[b] = _STAGNATED
                 break
             for j in range(6):
@@ -447,8 +460,8 @@ def simulate_batch(
         return
     select = switches(packed[0])
     names, angles = fs.names(), np.array(fs.angles(), dtype=np.bool_)
-    gain = rules.gain_parameters(law.gain)
-    limits = rules.limits_of(law.max_linear, law.max_angular)
+    gain = gain_parameters(law.gain)
+    limits = limits_of(law.max_linear, law.max_angular)
     stops = np.array(
         [config.feature_tol, config.settle_iterations or 1, config.divergence, config.stall_change]
     )
@@ -463,7 +476,7 @@ def simulate_batch(
             code, iters, enorm, H_last, bad, v_hist, jitter = run_batch(
                 H0, target.points_3d, *box, fs.moment_order(), packed, select, float(fs.a_star),
                 float(fs.z_star), np.ascontiguousarray(s_star), np.ascontiguousarray(L_star),
-                angles, gain, rules.INTERACTION_CODES[law.interaction], float(law.damping),
+                angles, gain, INTERACTION_CODES[law.interaction], float(law.damping),
                 limits, float(config.dt), int(config.max_iterations), stops, stall, pose_tol,
                 goals, bool(target.dense),
             )  # fmt: skip

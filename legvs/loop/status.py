@@ -14,8 +14,8 @@ loop ends: single runs and the batched free-flying loop alike):
 - else, the features at ``s*`` as well as the measurement tells (``|s - s*|`` below the
   *match tolerance* :func:`match_tolerance`: ``feature_tol``, or ``control.floor_factor``
   times the larger of the measured feature floor and the error's own jitter at the stop):
-  ``near_goal`` within the *near-goal tolerance* (``control.near_goal_translation_tol``,
-  ``near_goal_rotation_tol``, 5 mm and 0.5 deg: the measurement allows no closer) and
+  ``near_goal`` within the *near-goal tolerance* (``control.near_goal_tol``, 5 mm
+  and 0.5 deg: the measurement allows no closer) and
   :data:`FALSE_EQUILIBRIUM` beyond it (``L^+ e = 0`` at another pose that gives the same
   features);
 - else ``stalled``: the error stopped decreasing with ``|s - s*|`` above what the

@@ -196,8 +196,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         None if c.settle_time is None else max(1, math.ceil(c.settle_time * sc.camera.rate_hz)),
         c.stall_window,
         c.stall_change,
-        c.near_goal_translation_tol,
-        c.near_goal_rotation_tol,
+        *c.near_goal_tol,
     )
     try:  # the goal is placed from the target's centroid: its moments must exist
         T_star = offset_pose(

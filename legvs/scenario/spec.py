@@ -426,17 +426,12 @@ class ControlSpec:
         check=positive,
         expected="a positive tolerance",
     )
-    near_goal_translation_tol: float = opt(
-        _RUN.near_goal_translation_tol,
-        "near_goal: a stop at s* beyond the goal tolerance but within this [m] ...",
-        check=positive,
-        expected="a positive tolerance",
-    )
-    near_goal_rotation_tol: float = opt(
-        _RUN.near_goal_rotation_tol,
-        "... and this [deg]; false_equilibrium beyond",
-        check=positive,
-        expected="a positive tolerance",
+    near_goal_tol: tuple[float, float] = opt(
+        (_RUN.near_goal_translation_tol, _RUN.near_goal_rotation_tol),
+        "[m, deg]: near_goal, a stop at s* beyond the goal tolerance but within these; "
+        "false_equilibrium beyond",
+        check=lambda v: v[0] > 0 and v[1] > 0,
+        expected="[translation, rotation], both positive",
     )
     stall_window: float | None = opt(
         _RUN.stall_window,

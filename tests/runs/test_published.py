@@ -98,7 +98,9 @@ def test_diverged_and_pose_tolerance_statuses():
     assert tr.translation_error[-2] >= 1e-3 or tr.rotation_error[-2] >= 0.1  # the first such
     assert np.linalg.norm(tr.error[-1]) > 1e-12  # not by the feature tolerance
     only = experiment.simulate(experiment.prepare(from_mapping({**TINY, "control": control})))
-    assert only.status == "max_iterations"  # the feature tolerance alone: not yet
+    # the feature tolerance alone does not stop it: the budget ends, within the goal tolerance
+    assert only.iterations == 100 and "100 iterations without converging" in only.message
+    assert only.status == "converged" and "within the goal tolerance" in only.message
 
 
 def reproduce_paper():
