@@ -80,8 +80,8 @@ class RunConfig:
         stall_window: The stagnation window in time constants ``1 / lambda`` of the
             smallest gain (:func:`legvs.control.rules.stall_iterations`; None: no
             stagnation rule).
-        stall_change: Relative change of ``|s - s*|`` over the window below which the error
-            has stagnated (:func:`legvs.control.rules.stagnation`).
+        stall_change: Relative change of ``|s - s*|`` between the window's halves below
+            which the error has stagnated (:func:`legvs.control.rules.stagnation`).
         near_goal_translation_tol, near_goal_rotation_tol: A fixed point at ``s*`` within
             these [m], [deg] but beyond the goal tolerance is ``near_goal``, beyond them a
             false equilibrium.
