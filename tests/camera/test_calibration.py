@@ -147,7 +147,7 @@ BAD_ROS = [
     ("camera_matrix:\n  data: [500, 0, 320, 0, 500, 240]", "camera_matrix.data", "9 finite"),
     (
         "camera_matrix:\n  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\n"
-        "distortion_model: equidistant\ndistortion_coefficients: {data: [0, 0, 0, 0]}",
+        "distortion_model: fov\ndistortion_coefficients: {data: [0, 0, 0, 0]}",
         "distortion_model",
         "plumb_bob",
     ),
@@ -298,3 +298,200 @@ def test_a_rejected_opencv_file_says_what_the_parser_said(tmp_path):
     with pytest.raises(InputError, match="expected a valid OpenCV FileStorage file") as err:
         load_calibration(path)
     assert "returned a result with an exception set" not in str(err.value)
+
+
+# -- camera_info as ROS writes it: P, R, binning, ROI, the equidistant model --------------
+# A stereo pair's right camera, fisheye lens, published binned 2x2 from a region.
+ROS_FULL = {
+    "image_width": 1280,
+    "image_height": 960,
+    "camera_name": "right",
+    "camera_matrix": {
+        "rows": 3, "cols": 3, "data": [812.5, 0.0, 641.2, 0.0, 810.25, 478.9, 0.0, 0.0, 1.0]
+    },
+    "distortion_model": "equidistant",
+    "distortion_coefficients": {"rows": 1, "cols": 4, "data": [0.012, -0.034, 0.0051, -0.0012]},
+    "rectification_matrix": {
+        "rows": 3, "cols": 3,
+        "data": [0.9998476951563913, 0.0, 0.01745240643728351, 0.0, 1.0, 0.0,
+                 -0.01745240643728351, 0.0, 0.9998476951563913],
+    },
+    "projection_matrix": {
+        "rows": 3, "cols": 4,
+        "data": [700.0, 0.0, 630.5, -84.0, 0.0, 700.0, 470.5, 0.0, 0.0, 0.0, 1.0, 0.0],
+    },
+    "binning_x": 2,
+    "binning_y": 2,
+    "roi": {"x_offset": 64, "y_offset": 32, "height": 800, "width": 1024, "do_rectify": False},
+}  # fmt: skip
+
+
+def _write(tmp_path, data, name="cam.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_ros_camera_info_round_trips_every_field(tmp_path):
+    cal = load_calibration(_write(tmp_path, ROS_FULL))
+    assert (cal.model, cal.binning, cal.roi, cal.name) == (
+        "equidistant",
+        (2, 2),
+        (64, 32, 1024, 800),
+        "right",
+    )
+    write_ros(tmp_path / "back.yaml", cal)
+    assert yaml.safe_load((tmp_path / "back.yaml").read_text()) == ROS_FULL
+    # a plain file keeps camera_calibration's keys only
+    write_ros(
+        tmp_path / "plain.yaml", load_calibration(_write(tmp_path, yaml.safe_load(ROS_SAMPLE)))
+    )
+    assert "binning_x" not in (tmp_path / "plain.yaml").read_text()
+    assert yaml.safe_load((tmp_path / "plain.yaml").read_text()) == yaml.safe_load(ROS_SAMPLE)
+
+
+def test_binning_and_region_give_the_published_images_camera(tmp_path):
+    cal = load_calibration(_write(tmp_path, ROS_FULL))
+    img = cal.image_camera()
+    assert (img.width, img.height) == (512, 400)
+    intr = cal.intrinsics()
+    assert (intr.px, intr.py) == (812.5 / 2, 810.25 / 2)
+    assert (intr.u0, intr.v0) == ((641.2 - 64 - 0.5) / 2, (478.9 - 32 - 0.5) / 2)
+    # A point of the full sensor and the same point in the binned region: one direction.
+    full = Calibration(cal.camera_matrix, cal.distortion, 1280, 960, model="equidistant")
+    uv = np.random.default_rng(0).uniform([100, 60], [1050, 800], (50, 2))
+    uv_binned = (uv - (64, 32) - 0.5) / 2
+    assert np.abs(cal.undistort_points(uv_binned) - full.undistort_points(uv)).max() < 1e-12
+    cal.check_frame((400, 512), "binned.png")
+    with pytest.raises(InputError, match="calibrated size 512x400, got 1280x960"):
+        cal.check_frame((960, 1280), "full.png")
+    # Averaging 2x2 blocks moves the centroid of a smooth blob as the binned camera says
+    # (ROS's image_geometry, without the (b - 1)/2 term, would be 0.25 px off).
+    v, u = np.indices((960, 1280))
+    grey = np.exp(-((u - 517.3) ** 2 + (v - 311.8) ** 2) / (2 * 6.0**2))
+    region = grey[32 : 32 + 800, 64 : 64 + 1024]
+    binned = region.reshape(400, 2, 512, 2).mean(axis=(1, 3))
+
+    def centroid(a):
+        v, u = np.indices(a.shape)
+        return np.array([(u * a).sum(), (v * a).sum()]) / a.sum()
+
+    expect = (centroid(grey) - (64, 32) - 0.5) / 2
+    assert np.abs(centroid(binned) - expect).max() < 1e-9
+    assert np.abs(centroid(binned) - (centroid(grey) - (64, 32)) / 2).max() > 0.24
+
+
+def test_a_rectified_stream_is_the_pinhole_p(tmp_path):
+    cal = load_calibration(_write(tmp_path, ROS_FULL), stream="rectified")
+    assert not cal.has_distortion
+    intr = cal.intrinsics()
+    assert (intr.px, intr.u0, intr.v0) == (350.0, (630.5 - 64 - 0.5) / 2, (470.5 - 32 - 0.5) / 2)
+    assert np.array_equal(
+        cal.undistort_points([[intr.u0 + 35.0, intr.v0]]), [[0.1, 0.0]]
+    )  # no lens
+    raw = cal.with_stream("raw")
+    assert raw.has_distortion and raw.intrinsics().px == 812.5 / 2
+
+
+def test_equidistant_undistortion_inverts_opencv_fisheye():
+    import cv2
+
+    K = np.array([[380.0, 0, 321.3], [0, 381.0, 238.6], [0, 0, 1]])
+    d = np.array([0.05, -0.02, 0.004, -0.001])
+    cal = Calibration(K, d, 640, 480, model="equidistant")
+    rng = np.random.default_rng(3)
+    xy = rng.uniform([-1.2, -0.9], [1.2, 0.9], (400, 2))  # about 100 degrees across
+    uv, _ = cv2.fisheye.projectPoints(np.c_[xy, np.ones(len(xy))].reshape(-1, 1, 3),
+                                      np.zeros(3), np.zeros(3), K, d)  # fmt: skip
+    assert np.abs(cal.undistort_points(uv.reshape(-1, 2)) - xy).max() * 380 < 1e-6  # [px]
+    assert np.allclose(cal.distort_points(xy), uv.reshape(-1, 2), atol=1e-9)
+    # The radial-tangential model on the same numbers is another lens.
+    other = Calibration(K, [*d, 0.0], 640, 480)
+    assert np.abs(other.undistort_points(uv.reshape(-1, 2)) - xy).max() * 380 > 1.0
+    # A frame remapped to the pinhole: a dot drawn where the fisheye sees it lands at K xy.
+    frame = np.full((480, 640), 255, np.uint8)
+    u, v = cal.distort_points([[0.6, -0.4]])[0]
+    cv2.circle(frame, (round(u * 16), round(v * 16)), 5 * 16, 0, -1, cv2.LINE_AA, 4)
+    flat = 255.0 - cal.undistort_image(frame).astype(float)
+    vv, uu = np.indices(flat.shape)
+    c = np.array([(uu * flat).sum(), (vv * flat).sum()]) / flat.sum()
+    assert np.abs(c - cal.intrinsics().to_pixels([[0.6, -0.4]])[0]).max() < 0.5
+
+
+def test_camera_info_messages_read_like_files(tmp_path):
+    from types import SimpleNamespace
+
+    from legvs.camera.calibration import camera_info, from_camera_info
+
+    cal = load_calibration(_write(tmp_path, ROS_FULL))
+    info = camera_info(cal)
+    msg = SimpleNamespace(**{**info, "roi": SimpleNamespace(**info["roi"])})
+    back = from_camera_info(msg, "bag:/camera_info")
+    for key in ("camera_matrix", "distortion", "rectification", "projection"):
+        assert np.array_equal(getattr(back, key), getattr(cal, key))
+    assert (back.binning, back.roi, back.model) == (cal.binning, cal.roi, cal.model)
+    # a driver's uncalibrated message: K all zeros, refused naming the key
+    msg.k = [0.0] * 9
+    with pytest.raises(InputError, match=r"^bag:/camera_info: camera_matrix: expected focal"):
+        from_camera_info(msg, "bag:/camera_info")
+    # no model and no numbers: a pinhole; R and P all zero: none given
+    msg = SimpleNamespace(**{**info, "roi": None, "distortion_model": "", "d": [], "r": [0.0] * 9,
+                             "p": [0.0] * 12, "binning_x": 0, "binning_y": 0})  # fmt: skip
+    plain = from_camera_info(msg)
+    assert plain.plain and not plain.has_distortion and plain.intrinsics().px == 812.5
+    with pytest.raises(InputError, match="projection_matrix: expected the rectified camera P"):
+        from_camera_info(msg, stream="rectified")
+
+
+def _with(**changes):
+    data = yaml.safe_load(yaml.safe_dump(ROS_FULL))
+    for key, value in changes.items():
+        head, _, tail = key.partition("__")
+        if tail:
+            data[head][tail] = value
+        else:
+            data[head] = value
+    return data
+
+
+@pytest.mark.parametrize(
+    ("changes", "key", "words"),
+    [
+        ({"binning_x": -1}, "binning_x", "an integer in 0..64"),
+        ({"binning_y": 1.5}, "binning_y", "an integer in 0..64"),
+        ({"roi__x_offset": 300}, "roi", "inside the 1280x960 image"),
+        ({"roi__do_rectify": "yes"}, "roi.do_rectify", "true or false"),
+        ({"roi": [1, 2]}, "roi", "a mapping"),
+        ({"rectification_matrix__data": [1, 0, 0, 0, 1, 0, 0, 0, 2]}, "rectification_matrix",
+         "a rotation"),
+        ({"projection_matrix__data": [700, 1, 630, 0, 0, 700, 470, 0, 0, 0, 1, 0]},
+         "projection_matrix", "no skew"),
+        ({"projection_matrix__data": [700, 0, 630]}, "projection_matrix.data", "12 finite"),
+        ({"distortion_coefficients__data": [0.1, 0.2, 0.3, 0.4, 0.5]},
+         "distortion_coefficients.data", "0 or 4 finite"),
+        ({"camera_name": 3}, "camera_name", "a string"),
+    ],
+)  # fmt: skip
+def test_refused_camera_info_fields_are_named(tmp_path, changes, key, words):
+    path = _write(tmp_path, _with(**changes))
+    with pytest.raises(InputError) as info:
+        load_calibration(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: {key}:") and words in msg and "\n" not in msg
+
+
+def test_a_rectified_region_to_rectify_is_refused(tmp_path):
+    path = _write(tmp_path, _with(roi__do_rectify=True))
+    assert load_calibration(path).roi_rectify  # the raw images: accepted
+    with pytest.raises(InputError, match=r"roi.do_rectify: expected false for a rectified"):
+        load_calibration(path, stream="rectified")
+
+
+def test_opencv_files_hold_the_images_camera(tmp_path):
+    cal = load_calibration(_write(tmp_path, _with(distortion_model="plumb_bob",
+                           distortion_coefficients__data=[-0.2, 0.05, 0, 0, 0])))  # fmt: skip
+    write_opencv(tmp_path / "cv.yml", cal)
+    back = load_calibration(tmp_path / "cv.yml")
+    assert back.plain and np.array_equal(back.camera_matrix, cal.image_camera().camera_matrix)
+    with pytest.raises(InputError, match=r"distortion_model: .*'equidistant'"):
+        write_opencv(tmp_path / "cv.yml", load_calibration(_write(tmp_path, ROS_FULL)))
