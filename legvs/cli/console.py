@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TextIO
 
 #: Exit status of a run by its status: 0 converged, 1 ran and did not converge,
 #: 3 internal failure (an exception in the loop), 130 interrupted (as a shell reports
@@ -74,26 +77,124 @@ def exit_code_of_many(statuses: list[str]) -> int:
     return EXIT_CONVERGED
 
 
+#: Seconds between two plain progress lines when stderr is not a terminal (a batch log).
+PLAIN_PERIOD_S = 5.0
+#: Seconds between two redraws of the live line on a terminal.
+LIVE_PERIOD_S = 0.1
+
+
 class Progress:
-    """A one-line progress bar on a terminal (silent when stderr is not a TTY)."""
+    """Progress of a long command on stderr, for a person and for a batch log.
 
-    def __init__(self, label: str) -> None:
-        self.label = label
-        self.enabled = sys.stderr.isatty()
-        self.last = 0.0
+    On a terminal a live line (``\\r``, redrawn at most every :data:`LIVE_PERIOD_S`): a bar,
+    ``done/total``, the rate and the time left; when stderr is not a terminal, a plain line
+    every :data:`PLAIN_PERIOD_S` seconds with the same numbers, and a last one at
+    :meth:`done` (a command shorter than a period writes none); nothing when ``quiet``.
+    The time left assumes the rate holds to ``total`` (for a run: its iteration budget, so
+    it is an upper bound when the run converges early).
 
-    def __call__(self, k: int, total: int, _: float) -> None:
-        now = time.monotonic()
-        if not self.enabled or now - self.last < 0.1:
+    Args:
+        label: What is running (``er2/legendre``, ``compare 2/3 geometric``).
+        quiet: Write nothing.
+        unit: What is counted (``it``, ``runs``, ``frames``).
+        stream: Where to write (default ``sys.stderr`` at each write).
+        clock: Seconds, monotonic (for tests).
+    """
+
+    def __init__(
+        self,
+        label: str,
+        quiet: bool = False,
+        unit: str = "it",
+        stream: TextIO | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.label, self.unit, self.quiet = label, unit, quiet
+        self._stream, self._clock = stream, clock
+        out = self._out()
+        self.live = bool(getattr(out, "isatty", lambda: False)()) if out is not None else False
+        self.enabled = not quiet and out is not None
+        self._t0 = clock()
+        self._last = -math.inf if self.live else self._t0  # a batch log: after a period
+        self._wrote = False
+        self._done, self._total, self._note = 0, None, ""
+        self._width = 0
+
+    def _out(self) -> TextIO | None:
+        return self._stream if self._stream is not None else sys.stderr
+
+    def __call__(self, k: int, total: int | None, note: object = "") -> None:
+        """Item ``k`` (from 0) of ``total`` (None: unknown) is done; ``note``: a short
+        status shown after the numbers (a number is ignored)."""
+        self._done, self._total = k + 1, total
+        self._note = note if isinstance(note, str) else ""
+        if not self.enabled:
             return
-        self.last = now
-        n = int(30 * (k + 1) / total)
-        sys.stderr.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {k + 1}/{total}")
-        sys.stderr.flush()
+        now = self._clock()
+        if now - self._last < (LIVE_PERIOD_S if self.live else PLAIN_PERIOD_S):
+            return
+        self._last = now
+        self._write(self.line(now))
+        self._wrote = True
+
+    def line(self, now: float | None = None) -> str:
+        """The progress line (no line end): ``label: [bar] done/total unit, rate, time left``."""
+        elapsed = max((self._clock() if now is None else now) - self._t0, 1e-9)
+        k, n = self._done, self._total
+        rate = k / elapsed
+        parts = [f"{k}/{n} {self.unit}" if n else f"{k} {self.unit}"]
+        parts.append(f"{rate:.3g} {self.unit}/s")
+        if n and rate > 0 and k < n:
+            parts.append(f"{_duration((n - k) / rate)} left at most")
+        parts.append(f"{_duration(elapsed)} so far")
+        text = ", ".join(parts) + (f"  {self._note[:60]}" if self._note else "")
+        if self.live and n:
+            filled = min(30, int(30 * k / n))
+            text = f"[{'#' * filled}{'.' * (30 - filled)}] " + text
+        return f"{self.label}: {text}"
+
+    def _write(self, text: str) -> None:
+        out = self._out()
+        if out is None:
+            return
+        try:
+            if self.live:
+                pad = " " * max(0, self._width - len(text))
+                out.write("\r" + text + pad)
+                self._width = len(text)
+            else:
+                out.write(text + "\n")
+            out.flush()
+        except (OSError, ValueError):  # a closed or full stderr: progress is not worth failing
+            self.enabled = False
 
     def done(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\r" + " " * (len(self.label) + 50) + "\r")
+        """Clear the live line; write the last plain line (when anything was counted)."""
+        if not self.enabled:
+            return
+        if self.live:
+            self._write(" " * self._width)
+            out = self._out()
+            if out is not None and self._width:
+                try:
+                    out.write("\r")
+                    out.flush()
+                except (OSError, ValueError):
+                    pass
+            self._width = 0
+        elif self._wrote:  # a command shorter than a period writes nothing to a log
+            self._write(self.line())
+        self.enabled = False
+
+
+def _duration(seconds: float) -> str:
+    """``42 s``, ``3 min 05 s``, ``2 h 07 min``."""
+    s = round(seconds)
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s // 3600} h {s % 3600 // 60:02d} min"
 
 
 def print_summary(summary: dict[str, object], directory: Path) -> None:

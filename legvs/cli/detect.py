@@ -112,7 +112,12 @@ def cmd_detect(args: argparse.Namespace) -> int:
                 ) from None
         vision = VisionConfig(threshold=threshold)
     plane = _parse_plane(args)
-    servo = Servo.from_scenario(args.target, args.calibration, args.set, args.centroid, vision)
+    from legvs.real.rosbag import input_calibration  # a bag's CameraInfo, a --stream
+
+    calibration = input_calibration(
+        args.inputs, args.calibration, args.image_topic, args.info_topic, args.stream
+    )
+    servo = Servo.from_scenario(args.target, calibration, args.set, args.centroid, vision)
     if args.goal:
         try:
             servo.teach(read_image(args.goal), plane)
@@ -126,7 +131,8 @@ def cmd_detect(args: argparse.Namespace) -> int:
 
         make_folder(overlay, "overlay folder")
     try:
-        for index, (label, rgb) in enumerate(frames(args.inputs, args.camera, args.frames)):
+        inputs = frames(args.inputs, args.camera, args.frames, args.image_topic)
+        for index, (label, rgb) in enumerate(inputs):
             rec = frame_record(servo, index, rgb, plane)
             write_stdout(json.dumps(rec) + "\n" if args.json else _text(rec, label))
             if overlay is not None:
@@ -170,7 +176,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "Exit 0 when every frame was read (a frame without the target prints target_lost), "
         "2 on bad input. See docs/real-robot.md.",
     )
-    p.add_argument("inputs", nargs="*", metavar="IMAGE_OR_VIDEO", help="PNG/JPEG images, videos")
+    p.add_argument(
+        "inputs",
+        nargs="*",
+        metavar="IMAGE_OR_VIDEO",
+        help="PNG/JPEG images, videos, ROS 2 bags (a folder, .mcap or .db3)",
+    )
     p.add_argument("--target", required=True, metavar="SCENARIO", help="scenario YAML file")
     p.add_argument(
         "--calibration",
@@ -178,6 +189,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="OpenCV (YAML/XML) or ROS camera_info calibration (default: the scenario's "
         "camera.calibration, else its resolution and fovy_deg)",
     )
+    from legvs.real.rosbag import add_bag_arguments
+
+    add_bag_arguments(p)
     p.add_argument("--json", action="store_true", help="one JSON object per frame (JSON Lines)")
     p.add_argument("--camera", type=int, metavar="N", help="read camera N (cv2.VideoCapture)")
     p.add_argument("--frames", type=int, metavar="N", help="at most N frames per video/camera")

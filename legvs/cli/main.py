@@ -7,6 +7,7 @@
 * ``legvs validate FILE...``: check scenarios (schema, reachability) without running them.
 * ``legvs features --json``: feature sets on JSON requests (``docs/features-cli.md``).
 * ``legvs detect``: the target measured in images, videos or a camera (:mod:`legvs.cli.detect`).
+* ``legvs replay``: recorded frames (a ROS 2 bag) through the servo (:mod:`legvs.cli.replay`).
 
 Exit status: 0 converged (or valid), 1 ran but did not converge, 2 invalid input (one
 line on stderr, no traceback), 3 internal failure (status ``failed``), 130 interrupted.
@@ -70,11 +71,13 @@ def _run_one(
     directory: Path | None,
     video: bool,
     sinks: Sequence[Callable[[Backend], experiment.FrameSink]] = (),
+    quiet: bool = False,
+    label: str = "",
 ) -> experiment.RunResult:
     from legvs.runs import experiment
 
     exp = experiment.prepare(sc, source)
-    bar = Progress(f"{exp.name}/{exp.feature_spec}")
+    bar = Progress(f"{label}{exp.name}/{exp.feature_spec}", quiet)
     try:
         return experiment.execute(
             exp, directory or experiment.default_directory(exp), bar, video, sinks
@@ -94,7 +97,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         prepare_viewer(sc.backend)
         sinks.append(viewer_sink())
-    res = _run_one(sc, args.file, None, args.video, sinks)
+    from legvs.cli.recording import Recordings  # --bag, --rerun
+
+    with Recordings(args, sc) as rec:
+        res = rec.finish(
+            _run_one(sc, args.file, None, args.video, [*sinks, *rec.sinks], args.quiet)
+        )
     print_summary(res.summary, res.directory)
     return exit_code(str(res.summary["status"]))
 
@@ -114,9 +122,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     )
     runs = {}
     rows = []
-    for name in names:
+    for i, name in enumerate(names):
         sc = _load(args.file, args.set, features=name)
-        res = _run_one(sc, args.file, root / name, False)
+        label = f"compare {i + 1}/{len(names)} "  # runs done, then this run's iterations
+        res = _run_one(sc, args.file, root / name, False, (), args.quiet, label)
         if res.trajectory.iterations:  # a run stopped before its first iteration: no curve
             runs[name] = res.trajectory
         rows.append(res.summary)
@@ -284,6 +293,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--view", action="store_true", help="open MuJoCo's interactive viewer (needs a display)"
     )
+    from legvs.cli.recording import add_arguments as add_recordings
+
+    add_recordings(p)
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser(
@@ -301,6 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", help="output directory (default runs/<scenario>-compare-<time>/)")
     p.add_argument("--set", **overrides)
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser(
@@ -351,6 +365,9 @@ def build_parser() -> argparse.ArgumentParser:
     from legvs.cli import detect  # legvs detect (images, videos, cameras)
 
     detect.add_parser(sub)
+    from legvs.cli import replay  # legvs replay (a bag's frames through the servo)
+
+    replay.add_parser(sub)
     return parser
 
 
@@ -399,7 +416,7 @@ def _main(argv: list[str]) -> int:
             from legvs.sim.gl import use_gl
 
             use_gl()  # headless off-screen rendering unless MUJOCO_GL says otherwise
-        if args.command not in ("run", "compare", "sweep", "basin"):  # the servo commands
+        if args.command not in ("run", "compare", "sweep", "basin", "replay"):  # servo commands
             return int(args.func(args))
         from legvs.core.kernel import compiling
 

@@ -71,19 +71,29 @@ def _capture_frames(cap: Any, label: str, what: str, limit: int | None) -> Itera
 
 
 def frames(
-    inputs: list[str], camera: int | None = None, limit: int | None = None
+    inputs: list[str],
+    camera: int | None = None,
+    limit: int | None = None,
+    image_topic: str | None = None,
 ) -> Iterator[tuple[str, np.ndarray]]:
-    """``(label, RGB frame)`` of every input in order: images, video files, then a camera.
+    """``(label, RGB frame)`` of every input in order: images, video files, ROS 2 bags
+    (their ``image_topic``, :func:`legvs.real.rosbag.bag_frames`), then a camera.
 
-    ``limit`` caps the number of frames taken from each video and from the camera.
+    ``limit`` caps the number of frames taken from each video, bag and from the camera.
 
     Raises:
         InputError: see the module docstring.
     """
     import cv2
 
+    from legvs.real.rosbag import bag_frames, is_bag
+
     for name in inputs:
         p = Path(name)
+        if is_bag(p):
+            for f in bag_frames(p, image_topic, limit):
+                yield f.label, f.image
+            continue
         if p.suffix.lower() in IMAGE_EXTENSIONS or not p.is_file():
             yield name, read_image(p)
             continue

@@ -43,6 +43,7 @@ import dataclasses
 import time
 import warnings
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -63,6 +64,17 @@ from legvs.scenario.spec import Scenario
 from legvs.sim.observation import Observation
 from legvs.targets import Target
 from legvs.vision.segment import Detection, VisionConfig, camera_frame
+
+
+class StepSink(Protocol):
+    """Sees each :meth:`Servo.step`: the twist sent, the frame's stamp [ns], whether the
+    frame was measured (else :attr:`Servo.error` and :attr:`Servo.last` are the previous
+    frame's), and the frame."""
+
+    def on_step(
+        self, servo: Servo, v_c: np.ndarray, stamp_ns: int, measured: bool, frame: npt.ArrayLike
+    ) -> None: ...
+
 
 #: Values of :attr:`Servo.status`.
 SERVO_STATUSES: tuple[str, ...] = (
@@ -125,6 +137,8 @@ class Servo:
         self.config = config
         self.target = target
         self.T_oc_star = T_oc_star
+        self._sinks: list[StepSink] = []
+        self._steps = 0
         self.reset()
 
     # -- construction --------------------------------------------------------------------
@@ -247,7 +261,36 @@ class Servo:
         fv = self.goal.features.evaluate(m.moments, _plane(plane, self.default_plane))
         return m, fv
 
+    def attach(self, sink: StepSink) -> None:
+        """Show every later :meth:`step` to ``sink`` (a bag recorder, a Rerun recording)."""
+        self._sinks.append(sink)
+
     def step(
+        self,
+        frame: npt.ArrayLike,
+        plane: npt.ArrayLike | None = None,
+        T_wc: pin.SE3 | npt.ArrayLike | None = None,
+        t: float | None = None,
+        stamp_ns: int | None = None,
+    ) -> np.ndarray:
+        """One servo iteration (:meth:`_iterate`, see there), shown to the attached sinks.
+
+        ``stamp_ns`` is the frame's capture stamp [ns] the sinks see (a ROS header's
+        stamp; default ``t``, else the step's index times the scenario's period).
+        """
+        rows = len(self._rows["t"])
+        v_c = self._iterate(frame, plane, T_wc, t)
+        if self._sinks:
+            if stamp_ns is None:
+                stamp = self._steps * self.config.dt if t is None else _time(t)
+                stamp_ns = round(stamp * 1e9)
+            measured = len(self._rows["t"]) > rows
+            for sink in self._sinks:
+                sink.on_step(self, v_c, int(stamp_ns), measured, frame)
+        self._steps += 1
+        return v_c
+
+    def _iterate(
         self,
         frame: npt.ArrayLike,
         plane: npt.ArrayLike | None = None,

@@ -1,0 +1,60 @@
+"""The recordings a command writes besides its run folder: a ROS 2 bag (``--bag``) and a
+Rerun recording (``--rerun``), opened before the run and finished with its record."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from legvs.scenario.spec import Scenario
+
+
+class Recordings:
+    """The ``--bag`` / ``--rerun`` outputs of one ``legvs run``.
+
+    Use as a context manager: :attr:`sinks` (frame sinks for
+    :func:`legvs.runs.experiment.execute`) while the run lasts, then :meth:`finish` with its
+    result; the files are closed however the run ends.
+    """
+
+    def __init__(self, args: argparse.Namespace, sc: Scenario) -> None:
+        self.sinks: list[Callable[[Any], Any]] = []
+        self._finish: list[Callable[[Any], None]] = []
+        self._close: list[Callable[[], None]] = []
+        dt = 1.0 / sc.camera.rate_hz
+        if getattr(args, "bag", None):
+            from legvs.real.rosbag import BagRecorder, FrameBagSink, record_trajectory
+
+            bag = BagRecorder(args.bag, storage=args.bag_storage)
+            self._close.append(bag.close)
+            self.sinks.append(lambda backend: FrameBagSink(bag, backend, dt))
+            self._finish.append(lambda res: record_trajectory(bag, res.trajectory))
+
+    def __enter__(self) -> Recordings:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for close in reversed(self._close):
+            close()
+
+    def finish(self, res: Any) -> Any:
+        """Write the run's record ``res`` (a :class:`legvs.runs.experiment.RunResult`)."""
+        for finish in self._finish:
+            finish(res)
+        return res
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """``--bag`` and ``--bag-storage`` (and ``--rerun``) of ``legvs run`` and ``legvs replay``."""
+    p.add_argument(
+        "--bag",
+        metavar="DIR",
+        help="also write a ROS 2 bag (a new folder): the camera twists (TwistStamped, "
+        "optical frame), s and s - s*, the status, and a rendering backend's frames with "
+        "their CameraInfo (docs/real-robot.md)",
+    )
+    p.add_argument(
+        "--bag-storage", choices=["mcap", "sqlite3"], default="mcap", help="the bag's format"
+    )
