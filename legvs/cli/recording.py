@@ -31,6 +31,13 @@ class Recordings:
             self._close.append(bag.close)
             self.sinks.append(lambda backend: FrameBagSink(bag, backend, dt))
             self._finish.append(lambda res: record_trajectory(bag, res.trajectory))
+        if getattr(args, "rerun", None):
+            from legvs.output.rerun import RerunFrameSink, RerunLog
+
+            log = RerunLog(args.rerun, f"legvs {sc.name}")
+            self._close.append(log.close)
+            self.sinks.append(lambda backend: RerunFrameSink(log, backend, dt))
+            self._finish.append(lambda res: log.trajectory(res.trajectory))
 
     def __enter__(self) -> Recordings:
         return self
@@ -57,4 +64,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--bag-storage", choices=["mcap", "sqlite3"], default="mcap", help="the bag's format"
+    )
+    p.add_argument(
+        "--rerun",
+        metavar="FILE.rrd",
+        help="also write a Rerun recording: frames with the detections and the goal, "
+        "s - s*, the twist, the camera's and the arm's poses (pip install 'legvs[rerun]')",
     )

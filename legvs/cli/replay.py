@@ -68,6 +68,12 @@ def cmd_replay(args: argparse.Namespace) -> int:
             ) from None
     out = Path(args.out) if args.out else Path("runs") / f"replay-{time.strftime('%Y%m%d-%H%M%S')}"
     bag: BagRecorder | None = None
+    rerun = None
+    if args.rerun:
+        from legvs.output.rerun import RerunLog, RerunServoSink
+
+        rerun = RerunServoSink(RerunLog(args.rerun, "legvs replay"))
+        servo.attach(rerun)
     bar = Progress("replay", quiet=args.quiet, unit="frames")
     t0: int | None = None
     try:
@@ -89,6 +95,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         bar.done()
         if bag is not None:
             bag.close()
+        if rerun is not None:
+            rerun.close()
         summary = servo.save(out)
     print_summary(summary, out)
     if bag is not None:

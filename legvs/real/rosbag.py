@@ -474,7 +474,13 @@ class BagRecorder:
         self._put(INFO_TOPIC, stamp_ns, camera_info_message(t, calibration, header))
 
     def on_step(
-        self, servo: Any, v_c: np.ndarray, stamp_ns: int, measured: bool, frame: Any = None
+        self,
+        servo: Any,
+        v_c: np.ndarray,
+        stamp_ns: int,
+        measured: bool,
+        frame: Any = None,
+        T_wc: np.ndarray | None = None,
     ) -> None:
         """A :meth:`legvs.real.servo.Servo.step` (the servo's hook): its twist, its status,
         and its features when this frame was measured."""

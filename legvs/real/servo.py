@@ -69,10 +69,17 @@ from legvs.vision.segment import Detection, VisionConfig, camera_frame
 class StepSink(Protocol):
     """Sees each :meth:`Servo.step`: the twist sent, the frame's stamp [ns], whether the
     frame was measured (else :attr:`Servo.error` and :attr:`Servo.last` are the previous
-    frame's), and the frame."""
+    frame's), the frame, and the camera pose given (``(4, 4)``, NaN: none; None when the
+    frame was not measured)."""
 
     def on_step(
-        self, servo: Servo, v_c: np.ndarray, stamp_ns: int, measured: bool, frame: npt.ArrayLike
+        self,
+        servo: Servo,
+        v_c: np.ndarray,
+        stamp_ns: int,
+        measured: bool,
+        frame: npt.ArrayLike,
+        T_wc: np.ndarray | None,
     ) -> None: ...
 
 
@@ -285,8 +292,9 @@ class Servo:
                 stamp = self._steps * self.config.dt if t is None else _time(t)
                 stamp_ns = round(stamp * 1e9)
             measured = len(self._rows["t"]) > rows
+            pose = as_pose(T_wc) if measured else None
             for sink in self._sinks:
-                sink.on_step(self, v_c, int(stamp_ns), measured, frame)
+                sink.on_step(self, v_c, int(stamp_ns), measured, frame, pose)
         self._steps += 1
         return v_c
 

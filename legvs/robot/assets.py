@@ -68,7 +68,14 @@ class RobotDescription:
         return path
 
 
-#: Arms known by name; any other example-robot-data arm can be described the same way.
+#: Arms known by name (``robot.name``): every arm of example-robot-data with six or more
+#: joints to its tool frame that reaches the scene's workspace from its mount (the camera
+#: 0.5 m above the target, 0.6 m in front of the base) inside its joint limits. The tool
+#: frame's z axis is its approach axis, so the default hand-eye transform
+#: (:data:`legvs.sim.models.HAND_EYE_DEFAULT`: camera 5 cm off that axis, 2 cm ahead,
+#: looking along it) mounts the camera on each. ``q_home`` is the arm's configuration at
+#: ER2's desired pose (the first IK seed); ``kv`` the generic rule unless given. Any other
+#: example-robot-data arm: ``robot.urdf`` and ``robot.tool_frame`` in the scenario.
 ROBOTS: dict[str, RobotDescription] = {
     "ur5": RobotDescription(
         name="ur5",
@@ -76,6 +83,24 @@ ROBOTS: dict[str, RobotDescription] = {
         tool_frame="tool0",
         q_home=(0.0, -1.9, 1.9, -1.571, -1.571, 0.0),
         kv=(400.0, 400.0, 300.0, 60.0, 60.0, 40.0),
+    ),
+    "ur10": RobotDescription(
+        name="ur10",
+        urdf="ur_description/urdf/ur10_robot.urdf",
+        tool_frame="tool0",
+        q_home=(-0.38, -0.86, 2.22, -2.93, -1.57, -0.38),
+    ),
+    "panda": RobotDescription(
+        name="panda",
+        urdf="panda_description/urdf/panda.urdf",
+        tool_frame="panda_hand_tcp",
+        q_home=(0.02, 0.98, -0.16, -1.66, 0.26, 2.61, 2.07),
+    ),
+    "xarm7": RobotDescription(
+        name="xarm7",
+        urdf="xarm_description/urdf/xarm7.urdf",
+        tool_frame="link_eef",
+        q_home=(-0.07, 1.47, -0.11, 2.18, 0.17, 0.72, 1.37),
     ),
 }
 

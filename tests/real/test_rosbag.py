@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -182,3 +183,24 @@ def test_servo_writes_a_lost_target_as_a_zero_twist(tmp_path, images):
     assert diag.level == 1 and diag.message.startswith("target_lost")
     with pytest.raises(InputError, match="expected a new bag folder"):
         rosbag.BagRecorder(tmp_path / "out")
+
+
+def test_a_runs_bag_holds_its_twists_at_the_frames_times(tmp_path, capsys):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out = tmp_path / "bag"
+    sc = str(Path(__file__).parents[2] / "scenarios" / "sim_quad.yaml")
+    argv = ["run", sc, "--out", str(tmp_path / "run"), "--bag", str(out)]
+    rc = cli.main([*argv, "--set", "control.max_iterations=40", "--quiet"])
+    assert rc in (0, 1), capsys.readouterr().err
+    record = np.load(tmp_path / "run" / "trajectory.npz")
+    with next(out.glob("*.mcap")).open("rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        got = [(c.topic, m) for _, c, _, m in reader.iter_decoded_messages()]
+    twists = [m for topic, m in got if topic == rosbag.TWIST_TOPIC]
+    v = np.array([[*_xyz(m.twist.linear), *_xyz(m.twist.angular)] for m in twists])
+    assert np.array_equal(v, record["v_c"])
+    stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in twists])
+    assert np.abs(stamps - record["t"]).max() < 1e-9
+    assert not [topic for topic, _ in got if topic == rosbag.IMAGE_TOPIC]  # nothing rendered
