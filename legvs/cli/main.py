@@ -8,6 +8,7 @@
 * ``legvs features --json``: feature sets on JSON requests (``docs/features-cli.md``).
 * ``legvs detect``: the target measured in images, videos or a camera (:mod:`legvs.cli.detect`).
 * ``legvs replay``: recorded frames (a ROS 2 bag) through the servo (:mod:`legvs.cli.replay`).
+* ``legvs bridge``: a live ROS 2 robot over Zenoh (:mod:`legvs.cli.bridge`).
 
 Exit status: 0 converged (or valid), 1 ran but did not converge, 2 invalid input (one
 line on stderr, no traceback), 3 internal failure (status ``failed``), 130 interrupted.
@@ -368,6 +369,9 @@ def build_parser() -> argparse.ArgumentParser:
     from legvs.cli import replay  # legvs replay (a bag's frames through the servo)
 
     replay.add_parser(sub)
+    from legvs.cli import bridge  # legvs bridge (a live ROS 2 robot over Zenoh)
+
+    bridge.add_parser(sub)
     return parser
 
 
@@ -416,7 +420,14 @@ def _main(argv: list[str]) -> int:
             from legvs.sim.gl import use_gl
 
             use_gl()  # headless off-screen rendering unless MUJOCO_GL says otherwise
-        if args.command not in ("run", "compare", "sweep", "basin", "replay"):  # servo commands
+        if args.command not in (
+            "run",
+            "compare",
+            "sweep",
+            "basin",
+            "replay",
+            "bridge",
+        ):  # servo commands
             return int(args.func(args))
         from legvs.core.kernel import compiling
 

@@ -101,6 +101,9 @@ ROBOTS: dict[str, RobotDescription] = {
         urdf="xarm_description/urdf/xarm7.urdf",
         tool_frame="link_eef",
         q_home=(-0.07, 1.47, -0.11, 2.18, 0.17, 0.72, 1.37),
+        # the generic rule's gains (2 x effort) leave ER2 1.9 mm off after 1,500 iterations;
+        # 5x (10 x effort) converge
+        kv=(500.0, 500.0, 300.0, 300.0, 300.0, 200.0, 200.0),
     ),
 }
 

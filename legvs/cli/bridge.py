@@ -1,0 +1,118 @@
+"""``legvs bridge``: servo a ROS 2 robot live over Zenoh (:mod:`legvs.real.bridge`).
+
+::
+
+    legvs bridge --target SCENARIO --connect tcp/ROBOT:7447 [--image-topic T] [--twist-topic T]
+
+Subscribes to the camera's Image (or ``.../compressed``) and CameraInfo topics, steps the
+scenario's servo on each newest frame and publishes ``geometry_msgs/msg/TwistStamped`` on
+``--twist-topic``; a zero twist when the target is lost, when frames stop, and when the
+command ends (Ctrl-C). ``--bag`` and ``--rerun`` record what it did. See docs/real-robot.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from legvs.errors import InputError
+
+
+def cmd_bridge(args: argparse.Namespace) -> int:
+    """``legvs bridge``: see the module docstring."""
+    from legvs.camera.calibration import from_camera_info, load_calibration
+    from legvs.cli.console import Progress, exit_code
+    from legvs.real.bridge import BridgeConfig, ZenohBridge, serve
+    from legvs.real.rosbag import BagRecorder
+    from legvs.real.servo import Servo
+
+    config = BridgeConfig(
+        tuple(args.connect or ("tcp/127.0.0.1:7447",)),
+        (),
+        args.domain,
+        args.image_topic,
+        "" if args.calibration else args.info_topic,
+        args.twist_topic,
+        args.frame_timeout,
+    )
+    until = None if args.duration is None else time.monotonic() + args.duration
+    with ZenohBridge(config) as bridge:
+        if args.calibration:
+            cal = load_calibration(args.calibration, args.stream or "raw")
+        else:
+            msg = bridge.wait_calibration(args.info_timeout)
+            if msg is None:
+                raise InputError(
+                    f"--info-topic {args.info_topic}: expected a CameraInfo within "
+                    f"{args.info_timeout:g} s, got none (or give --calibration FILE)"
+                )
+            cal = from_camera_info(msg, args.info_topic, args.stream or "raw")
+        servo = Servo.from_scenario(args.target, cal, args.set)
+        bag = BagRecorder(args.bag, storage=args.bag_storage) if args.bag else None
+        if bag is not None:
+            servo.attach(bag)
+        rerun = None
+        if args.rerun:
+            from legvs.output.rerun import RerunLog, RerunServoSink
+
+            rerun = RerunServoSink(RerunLog(args.rerun, "legvs bridge"))
+            servo.attach(rerun)
+        bar = Progress("bridge", quiet=args.quiet, unit="frames")
+        try:
+            for k, _, status in serve(bridge, servo, args.frames, until):
+                if k >= 0:
+                    bar(k, args.frames, status)
+                for reason in bridge.errors()[:1]:
+                    print(f"legvs bridge: skipped a frame: {reason}")
+        finally:
+            bar.done()
+            if bag is not None:
+                bag.close()
+            if rerun is not None:
+                rerun.close()
+    if args.out:
+        servo.save(args.out)
+    print(f"bridge     {servo.status}: {servo.message} ({bridge.sent} twists sent)")
+    return exit_code(servo.status)
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register ``legvs bridge`` on the ``legvs`` command line."""
+    from legvs.cli.recording import add_arguments as add_recordings
+
+    p = subparsers.add_parser(
+        "bridge",
+        help="servo a ROS 2 robot live over Zenoh (rmw_zenoh): Image in, TwistStamped out",
+        description="Subscribe to a camera's Image and CameraInfo through the robot's Zenoh "
+        "router, step the scenario's servo on each frame and publish TwistStamped; zero twist "
+        "when the target is lost, frames stop, or on Ctrl-C. See docs/real-robot.md.",
+    )
+    p.add_argument("--target", required=True, metavar="SCENARIO", help="scenario YAML file")
+    p.add_argument(
+        "--connect",
+        action="append",
+        metavar="ENDPOINT",
+        help="the robot's Zenoh router, e.g. tcp/192.168.1.2:7447 (default tcp/127.0.0.1:7447)",
+    )
+    p.add_argument("--domain", type=int, default=0, help="ROS_DOMAIN_ID")
+    p.add_argument("--image-topic", default="/camera/image_raw", help="Image (or .../compressed)")
+    p.add_argument("--info-topic", default="/camera/camera_info", help="CameraInfo topic")
+    p.add_argument("--twist-topic", default="/legvs/twist", help="where the twists go")
+    p.add_argument("--calibration", metavar="FILE", help="calibration file instead of CameraInfo")
+    p.add_argument("--stream", choices=["raw", "rectified"], help="raw (K, D) or rectified (P)")
+    p.add_argument("--frame-timeout", type=float, default=0.5, help="[s] without frames: stop")
+    p.add_argument("--info-timeout", type=float, default=10.0, help="[s] to wait for CameraInfo")
+    p.add_argument("--frames", type=int, metavar="N", help="stop after N frames")
+    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    p.add_argument("--out", help="write the servo's record here at the end")
+    add_recordings(p)
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a scenario value (YAML syntax)",
+    )
+    p.set_defaults(func=cmd_bridge)
+    return p
