@@ -22,7 +22,7 @@ from legvs.errors import DegenerateError, InputError, LegvsError, TargetLost
 __version__ = "0.1.0"
 
 if TYPE_CHECKING:  # the same names, for type checkers and IDEs (imported lazily below)
-    from legvs.camera.calibration import Calibration, load_calibration
+    from legvs.camera.calibration import Calibration, from_camera_info, load_calibration
     from legvs.camera.intrinsics import Intrinsics
     from legvs.control.law import AdaptiveGain, ServoLaw
     from legvs.control.visibility import VisibilityGuard
@@ -39,6 +39,9 @@ if TYPE_CHECKING:  # the same names, for type checkers and IDEs (imported lazily
         polygon_moments,
     )
     from legvs.moments.photometric import BorderWeight, weighted_moments
+    from legvs.output.rerun import RerunLog, RerunServoSink
+    from legvs.real.bridge import BridgeConfig, ZenohBridge
+    from legvs.real.rosbag import BagRecorder, bag_calibration, bag_frames
     from legvs.real.servo import Servo
     from legvs.robot.assets import robot_description
     from legvs.runs.experiment import execute, prepare
@@ -72,7 +75,9 @@ __all__ = [
     "T_WO_DEFAULT",
     "AdaptiveGain",
     "Backend",
+    "BagRecorder",
     "BorderWeight",
+    "BridgeConfig",
     "Calibration",
     "CameraModel",
     "DegenerateError",
@@ -86,6 +91,8 @@ __all__ = [
     "Moments",
     "PointsTarget",
     "RegionTarget",
+    "RerunLog",
+    "RerunServoSink",
     "RunConfig",
     "Scenario",
     "SceneTarget",
@@ -97,9 +104,13 @@ __all__ = [
     "TargetModel",
     "Trajectory",
     "VisibilityGuard",
+    "ZenohBridge",
     "__version__",
+    "bag_calibration",
+    "bag_frames",
     "desired_pose",
     "execute",
+    "from_camera_info",
     "image_moments",
     "legendre_from_geometric",
     "load_calibration",
@@ -178,6 +189,15 @@ _EXPORTS: dict[str, str] = {
     "Servo": "legvs.real.servo",
     "Calibration": "legvs.camera.calibration",
     "load_calibration": "legvs.camera.calibration",
+    # ROS 2 and Rerun
+    "from_camera_info": "legvs.camera.calibration",
+    "BagRecorder": "legvs.real.rosbag",
+    "bag_frames": "legvs.real.rosbag",
+    "bag_calibration": "legvs.real.rosbag",
+    "BridgeConfig": "legvs.real.bridge",
+    "ZenohBridge": "legvs.real.bridge",
+    "RerunLog": "legvs.output.rerun",
+    "RerunServoSink": "legvs.output.rerun",
 }
 
 

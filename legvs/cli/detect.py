@@ -189,7 +189,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="OpenCV (YAML/XML) or ROS camera_info calibration (default: the scenario's "
         "camera.calibration, else its resolution and fovy_deg)",
     )
-    from legvs.real.rosbag import add_bag_arguments
+    from legvs.cli.recording import add_bag_arguments
 
     add_bag_arguments(p)
     p.add_argument("--json", action="store_true", help="one JSON object per frame (JSON Lines)")

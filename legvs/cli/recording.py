@@ -71,3 +71,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="also write a Rerun recording: frames with the detections and the goal, "
         "s - s*, the twist, the camera's and the arm's poses (pip install 'legvs[rerun]')",
     )
+
+
+def add_bag_arguments(p: Any) -> None:
+    """The input bag options of ``legvs detect`` and ``legvs replay``
+    (:func:`legvs.real.rosbag.input_calibration`)."""
+    p.add_argument(
+        "--image-topic",
+        metavar="TOPIC",
+        help="a bag's Image or CompressedImage topic (default: its only one)",
+    )
+    p.add_argument(
+        "--info-topic",
+        metavar="TOPIC",
+        help="a bag's CameraInfo topic (default: the one beside the image topic); used "
+        "unless --calibration is given",
+    )
+    p.add_argument(
+        "--stream",
+        choices=["raw", "rectified"],
+        help="the frames are the raw images (K and distortion) or rectified ones (P, no "
+        "distortion) (default: rectified for an image_rect* topic, else raw)",
+    )

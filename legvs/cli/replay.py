@@ -107,7 +107,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register ``legvs replay`` on the ``legvs`` command line."""
     from legvs.cli.recording import add_arguments as add_recordings
-    from legvs.real.rosbag import add_bag_arguments
+    from legvs.cli.recording import add_bag_arguments
 
     p = subparsers.add_parser(
         "replay",

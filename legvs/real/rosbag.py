@@ -577,24 +577,3 @@ def input_calibration(
             "bag's CameraInfo), got none"
         )
     return None
-
-
-def add_bag_arguments(p: Any) -> None:
-    """The bag options of ``legvs detect`` and ``legvs replay``."""
-    p.add_argument(
-        "--image-topic",
-        metavar="TOPIC",
-        help="a bag's Image or CompressedImage topic (default: its only one)",
-    )
-    p.add_argument(
-        "--info-topic",
-        metavar="TOPIC",
-        help="a bag's CameraInfo topic (default: the one beside the image topic); used "
-        "unless --calibration is given",
-    )
-    p.add_argument(
-        "--stream",
-        choices=["raw", "rectified"],
-        help="the frames are the raw images (K and distortion) or rectified ones (P, no "
-        "distortion) (default: rectified for an image_rect* topic, else raw)",
-    )
