@@ -126,7 +126,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for i, name in enumerate(names):
         sc = _load(args.file, args.set, features=name)
         label = f"compare {i + 1}/{len(names)} "  # runs done, then this run's iterations
-        res = _run_one(sc, args.file, root / name, False, (), args.quiet, label)
+        from legvs.cli.recording import Recordings  # --bag, --rerun: one per feature set
+
+        with Recordings(args, sc, name) as rec:
+            res = rec.finish(
+                _run_one(sc, args.file, root / name, False, rec.sinks, args.quiet, label)
+            )
         if res.trajectory.iterations:  # a run stopped before its first iteration: no curve
             runs[name] = res.trajectory
         rows.append(res.summary)
@@ -315,6 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", help="output directory (default runs/<scenario>-compare-<time>/)")
     p.add_argument("--set", **overrides)
+    add_recordings(p)  # FILE-<set>.rrd, DIR-<set>: one per feature set
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_compare)
 

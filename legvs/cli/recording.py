@@ -4,7 +4,9 @@ Rerun recording (``--rerun``), opened before the run and finished with its recor
 from __future__ import annotations
 
 import argparse
+import re
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -19,7 +21,7 @@ class Recordings:
     result; the files are closed however the run ends.
     """
 
-    def __init__(self, args: argparse.Namespace, sc: Scenario) -> None:
+    def __init__(self, args: argparse.Namespace, sc: Scenario, suffix: str = "") -> None:
         self.sinks: list[Callable[[Any], Any]] = []
         self._finish: list[Callable[[Any], None]] = []
         self._close: list[Callable[[], None]] = []
@@ -27,14 +29,14 @@ class Recordings:
         if getattr(args, "bag", None):
             from legvs.real.rosbag import BagRecorder, FrameBagSink, record_trajectory
 
-            bag = BagRecorder(args.bag, storage=args.bag_storage)
+            bag = BagRecorder(_with_suffix(args.bag, suffix, ""), storage=args.bag_storage)
             self._close.append(bag.close)
             self.sinks.append(lambda backend: FrameBagSink(bag, backend, dt))
             self._finish.append(lambda res: record_trajectory(bag, res.trajectory))
         if getattr(args, "rerun", None):
             from legvs.output.rerun import RerunFrameSink, RerunLog
 
-            log = RerunLog(args.rerun, f"legvs {sc.name}")
+            log = RerunLog(_with_suffix(args.rerun, suffix, ".rrd"), f"legvs {sc.name}")
             self._close.append(log.close)
             self.sinks.append(lambda backend: RerunFrameSink(log, backend, dt))
             self._finish.append(lambda res: log.trajectory(res.trajectory))
@@ -51,6 +53,18 @@ class Recordings:
         for finish in self._finish:
             finish(res)
         return res
+
+
+def _with_suffix(path: str, suffix: str, ext: str) -> Path:
+    """``path`` with ``-<suffix>`` before its extension ``ext`` (one file per feature set of
+    ``legvs compare``); ``path`` itself without a suffix."""
+    if not suffix:
+        return Path(path)
+    safe = re.sub(r"[^A-Za-z0-9_.-]", "_", suffix)
+    p = Path(path)
+    if ext and p.suffix == ext:
+        return p.with_name(f"{p.stem}-{safe}{ext}")
+    return p.with_name(f"{p.name}-{safe}")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

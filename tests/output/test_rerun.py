@@ -88,3 +88,15 @@ def test_the_arm_is_drawn_from_its_urdf(tmp_path):
         link = arm.data.oMf[arm.model.getFrameId("wrist_3_link")].translation
         assert np.linalg.norm(t[k] - link) < 0.2  # the mesh's origin near its link
     assert not np.allclose(t[0], t[1])
+
+
+def test_compare_writes_one_recording_per_feature_set(tmp_path, capsys):
+    sc = str(Path(__file__).parents[2] / "scenarios" / "sim_quad.yaml")
+    argv = ["compare", sc, "--features", "legendre,geometric:invariants=pxpy", "--quiet"]
+    rrd = tmp_path / "cmp.rrd"
+    argv += ["--out", str(tmp_path / "cmp"), "--rerun", str(rrd)]
+    rc = cli.main([*argv, "--set", "control.max_iterations=10"])
+    assert rc in (0, 1), capsys.readouterr().err
+    for name in ("legendre", "geometric_invariants_pxpy"):
+        rec = read(tmp_path / f"cmp-{name}.rrd")
+        assert len(column(rec, "/error/norm", "Scalars:scalars")) == 10

@@ -101,3 +101,26 @@ def test_another_arm_moves_only_its_tool_chain():
     assert scene.model.njnt == 7 and scene.model.nu == 7
     q = arm.inverse_kinematics(tm.T_wo * desired_pose(tm.target, 0.5))  # generic seeds
     assert arm.within_limits(q)
+
+
+@pytest.mark.parametrize("name", sorted(__import__("legvs.robot.assets").robot.assets.ROBOTS))
+def test_every_named_arm_reaches_er2_from_its_home(name):
+    """Each arm by name: its home within the limits, ER2's goal and start reachable inside
+    them with the default hand-eye transform, the camera then facing the target."""
+    from pathlib import Path
+
+    from legvs.runs import experiment
+    from legvs.scenario import spec
+
+    er2 = str(Path(__file__).parents[2] / "scenarios" / "er2.yaml")
+    prep = experiment.prepare(spec.load(er2, [f"robot.name={name}"]), er2)
+    from legvs.robot.arm import Arm
+    from legvs.sim.models import HAND_EYE_DEFAULT
+    from legvs.sim.scene import mount_pose
+
+    arm = Arm(robot_description(name), HAND_EYE_DEFAULT, mount_pose())
+    assert arm.within_limits(arm.q_home)
+    assert arm.within_limits(prep.plan.goal) and arm.within_limits(prep.plan.start)
+    T_goal = arm.camera_pose(prep.plan.goal)  # the camera at ER2's goal looks at the plate
+    z_c = T_goal.rotation[:, 2]
+    assert z_c @ T_WO_DEFAULT.rotation[:, 2] > 0.99
