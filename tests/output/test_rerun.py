@@ -95,7 +95,7 @@ def test_compare_writes_one_recording_per_feature_set(tmp_path, capsys):
     argv = ["compare", sc, "--features", "legendre,geometric:invariants=pxpy", "--quiet"]
     rrd = tmp_path / "cmp.rrd"
     argv += ["--out", str(tmp_path / "cmp"), "--rerun", str(rrd)]
-    rc = cli.main([*argv, "--set", "control.max_iterations=10"])
+    rc = cli.main([*argv, "--set", "control.max_iterations=10", "--set", "output.plots=false"])
     assert rc in (0, 1), capsys.readouterr().err
     for name in ("legendre", "geometric_invariants_pxpy"):
         rec = read(tmp_path / f"cmp-{name}.rrd")
