@@ -437,11 +437,13 @@ def _main(argv: list[str]) -> int:
             return int(args.func(args))
         from legvs.core.kernel import compiling
 
-        with compiling(_compiling_note) as log:
+        quiet = getattr(args, "quiet", False)  # --quiet: no progress and no compile notes
+        with compiling((lambda name: None) if quiet else _compiling_note) as log:
             try:
                 return int(args.func(args))
             finally:
-                _compiled_note(log)
+                if not quiet:
+                    _compiled_note(log)
     except LegvsError as exc:
         print(f"legvs: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_INVALID

@@ -96,3 +96,24 @@ def test_progress_of_an_unknown_total_counts_and_rates():
     clock.t = 106.0
     bar(299, None)
     assert log.getvalue() == "replay: 300 frames, 50 frames/s, 6 s so far\n"
+
+
+def test_a_run_logs_plain_progress_unless_quiet(monkeypatch, capsys, tmp_path):
+    from pathlib import Path
+
+    from legvs.cli import console
+    from legvs.cli import main as cli
+
+    monkeypatch.setattr(console, "PLAIN_PERIOD_S", 0.0)  # a line per iteration
+    sc = str(Path(__file__).parents[2] / "scenarios" / "sim_quad.yaml")
+    argv = ["run", sc, "--set", "control.max_iterations=5", "--set", "output.plots=false"]
+    for quiet in (False, True):
+        flags = ["--out", str(tmp_path / f"run-{quiet}"), *(["--quiet"] if quiet else [])]
+        cli.main([*argv, *flags])
+        err = capsys.readouterr().err
+        lines = [ln for ln in err.splitlines() if ln.startswith("sim_quad/legendre: ")]
+        if quiet:
+            assert err == ""
+        else:
+            assert "\r" not in err and lines[0].startswith("sim_quad/legendre: 1/5 it, ")
+            assert len(lines) == 6 and "it/s" in lines[-1]  # each iteration, and the last
