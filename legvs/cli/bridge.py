@@ -23,7 +23,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
     from legvs.camera.calibration import from_camera_info, load_calibration
     from legvs.cli.console import Progress, exit_code
     from legvs.real.bridge import BridgeConfig, ZenohBridge, serve
-    from legvs.real.rosbag import BagRecorder
+    from legvs.real.rosbag import BagRecorder, stream_of
     from legvs.real.servo import Servo
 
     config = BridgeConfig(
@@ -38,7 +38,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
     until = None if args.duration is None else time.monotonic() + args.duration
     with ZenohBridge(config) as bridge:
         if args.calibration:
-            cal = load_calibration(args.calibration, args.stream or "raw")
+            cal = load_calibration(args.calibration, args.stream or stream_of(args.image_topic))
         else:
             msg = bridge.wait_calibration(args.info_timeout)
             if msg is None:
@@ -46,7 +46,8 @@ def cmd_bridge(args: argparse.Namespace) -> int:
                     f"--info-topic {args.info_topic}: expected a CameraInfo within "
                     f"{args.info_timeout:g} s, got none (or give --calibration FILE)"
                 )
-            cal = from_camera_info(msg, args.info_topic, args.stream or "raw")
+            stream = args.stream or stream_of(args.image_topic)  # image_rect*: P
+            cal = from_camera_info(msg, args.info_topic, stream)
         servo = Servo.from_scenario(args.target, cal, args.set)
         bag = BagRecorder(args.bag, storage=args.bag_storage) if args.bag else None
         if bag is not None:
