@@ -172,7 +172,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if runs is None:
         raise LegvsError("--runs: expected the number of random starts (or --starts FILE)")
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-sweep-{args.seed}"
-    bar = Progress(f"sweep {sc.name}")
+    bar = Progress(f"sweep {sc.name}", unit="runs")
     try:
         rows = sweep.run_sweep(
             sc,
