@@ -4,10 +4,19 @@
 (Malis 2004). The gain is constant or adaptive (Kermorgant & Chaumette 2014):
 ``lambda(|e|) = (l0 - linf) exp(-l0' |e| / (l0 - linf)) + linf``, large near the goal
 (``l0``) and small far from it (``linf``), with slope ``-l0'`` at ``|e| = 0``.
+
+The Levenberg-Marquardt inverse ``(H + mu diag(H))^-1 L^T``, ``H = L^T L``, is Collewet &
+Marchand's law for photometric servoing ("Photometric visual servoing", IEEE T-RO 27(4),
+2011). Its damping may follow a schedule over the iterations of a run, as the reference C++
+library's example ``photometricVisualServoing`` runs it: ``mu = 0.01`` first, ``1e-4`` from
+the 90th iteration on (``damping_schedule = ((90, 1e-4),)``): a large ``mu`` while the
+linear model is poor, a Gauss-Newton step near the goal.
 """
 
 from __future__ import annotations
 
+import itertools
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,6 +74,9 @@ class ServoLaw:
             photometric servoing).
         damping: ``mu`` of the damped or Levenberg-Marquardt inverse (0: plain least
             squares).
+        damping_schedule: ``((k, mu), ...)``, ``k`` increasing from 1: from the ``k``-th
+            iteration of a run on, the damping is ``mu`` (before the first ``k``:
+            ``damping``). Empty: ``damping`` throughout.
         rcond: Relative threshold of the truncated inverse.
         max_linear: Saturation of ``|v|`` [m/s] (None: none). The whole twist is scaled.
         max_angular: Saturation of ``|w|`` [rad/s] (None: none).
@@ -80,6 +92,7 @@ class ServoLaw:
     max_linear: float | None = None
     max_angular: float | None = None
     visibility: VisibilityGuard | None = None
+    damping_schedule: tuple[tuple[int, float], ...] = ()
 
     @property
     def gain_at_goal(self) -> float:
@@ -102,9 +115,27 @@ class ServoLaw:
             self.pseudo_inverse,
         )
         expect(self.damping >= 0, "control.damping", "a damping >= 0", self.damping)
+        steps = tuple((k, mu) for k, mu in self.damping_schedule)
+        expect(
+            all(isinstance(k, int) and k >= 1 and mu >= 0 for k, mu in steps)
+            and all(a[0] < b[0] for a, b in itertools.pairwise(steps)),
+            "control.damping_schedule",
+            "[[iteration, damping], ...] with iterations increasing from 1 and dampings >= 0",
+            [list(x) for x in steps],
+        )
+        object.__setattr__(self, "damping_schedule", steps)
         for key in ("max_linear", "max_angular"):
             lim = getattr(self, key)
             expect(lim is None or lim > 0, f"control.{key}", "a positive limit or null", lim)
+
+    def damping_at(self, iteration: int) -> float:
+        """``mu`` at the ``iteration``-th iteration of a run (1-based; ``damping_schedule``)."""
+        mu = self.damping
+        for k, value in self.damping_schedule:
+            if iteration < k:
+                break
+            mu = value
+        return mu
 
 
 @dataclass(frozen=True)
@@ -122,17 +153,36 @@ class ControlResult:
     saturated: bool
 
 
-def pseudo_inverse_solve(L: np.ndarray, e: np.ndarray, law: ServoLaw) -> np.ndarray:
-    """``L^+ e`` by the configured pseudo-inverse."""
+def pseudo_inverse_solve(
+    L: np.ndarray, e: np.ndarray, law: ServoLaw, damping: float | None = None
+) -> np.ndarray:
+    """``L^+ e`` by the configured pseudo-inverse, with ``damping`` (default
+    ``law.damping``)."""
+    mu = law.damping if damping is None else damping
     if law.pseudo_inverse == "truncated":
         return truncated_solve(L, e, law.rcond)
     if law.pseudo_inverse == "levenberg-marquardt":
         H = L.T @ L
         try:
-            return np.linalg.solve(H + law.damping * np.diag(np.diag(H)), L.T @ e)
+            return np.linalg.solve(H + mu * np.diag(np.diag(H)), L.T @ e)
         except np.linalg.LinAlgError:
             return truncated_solve(L, e, law.rcond)
-    return damped_solve(L, e, law.damping, law.rcond)
+    return damped_solve(L, e, mu, law.rcond)
+
+
+#: Evaluations of a scheduled law per goal: ``id(L_star) -> count``, an entry dropped with
+#: its ``L_star`` (a run teaches one goal, so its ``L_star`` counts the run's iterations).
+_EVALUATIONS: dict[int, int] = {}
+
+
+def _next_iteration(L_star: np.ndarray) -> int:
+    """The 1-based count of the law's evaluations against this ``L_star`` array."""
+    key = id(L_star)
+    if key not in _EVALUATIONS:
+        weakref.finalize(L_star, _EVALUATIONS.pop, key, None)
+        _EVALUATIONS[key] = 0
+    _EVALUATIONS[key] += 1
+    return _EVALUATIONS[key]
 
 
 def interaction_estimate(L: np.ndarray, L_star: np.ndarray, which: str) -> np.ndarray:
@@ -144,17 +194,30 @@ def interaction_estimate(L: np.ndarray, L_star: np.ndarray, which: str) -> np.nd
     return out
 
 
-def servo(error: npt.ArrayLike, L: np.ndarray, L_star: np.ndarray, law: ServoLaw) -> ControlResult:
+def servo(
+    error: npt.ArrayLike,
+    L: np.ndarray,
+    L_star: np.ndarray,
+    law: ServoLaw,
+    iteration: int | None = None,
+) -> ControlResult:
     """``v_c = -lambda L^+ e`` with saturation (the rules of :mod:`legvs.control.rules`).
 
     Args:
         error: ``(k,)`` feature error ``s - s*`` (angles wrapped).
         L: ``(k, 6)`` interaction matrix at the current pose.
-        L_star: ``(k, 6)`` interaction matrix at the desired pose.
+        L_star: ``(k, 6)`` interaction matrix at the desired pose (the goal's own array,
+            the same object at every iteration of a run).
         law: Servo-law configuration.
+        iteration: The 1-based iteration of the run, for ``law.damping_schedule``; None:
+            the count of this law's evaluations against ``L_star`` (one goal per run).
     """
     e = np.asarray(error, dtype=float)
     lam = scheduled_gain(gain_parameters(law.gain), float(np.linalg.norm(e)))
-    v = -lam * pseudo_inverse_solve(interaction_estimate(L, L_star, law.interaction), e, law)
+    mu = law.damping
+    if law.damping_schedule:
+        mu = law.damping_at(_next_iteration(L_star) if iteration is None else iteration)
+    L_hat = interaction_estimate(L, L_star, law.interaction)
+    v = -lam * pseudo_inverse_solve(L_hat, e, law, mu)
     scale = saturation_scale(v, limits_of(law.max_linear, law.max_angular))
     return ControlResult(v * scale if scale < 1.0 else v, lam, scale < 1.0)

@@ -59,6 +59,16 @@ def image_gradient(D: np.ndarray, how: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
+class PixelValue(FeatureValue):
+    """The features of :class:`PhotometricFeatures`: intensities, none of them an angle, so
+    ``s - s*`` needs no wrapping (one array operation over the thousands of pixels)."""
+
+    def error(self, s_star: npt.ArrayLike) -> np.ndarray:
+        """``s - s*``."""
+        return self.s - np.asarray(s_star, dtype=float)
+
+
+@dataclass(frozen=True)
 class PhotometricFeatures(FeatureSet):
     """Pixel intensities on a grid (Collewet & Marchand 2011).
 
@@ -149,4 +159,4 @@ class PhotometricFeatures(FeatureSet):
         L[:, 5] = -Ix * y + Iy * x
         s = np.asarray(D, dtype=float)[np.ix_(rows, cols)].ravel()
         names, angles = self._layout
-        return FeatureValue(names, s, L, angles)
+        return PixelValue(names, s, L, angles)

@@ -177,6 +177,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         c.damping,
         max_linear=c.max_linear,
         max_angular=c.max_angular,
+        damping_schedule=c.damping_schedule,
         visibility=(
             None
             if c.visibility_margin is None

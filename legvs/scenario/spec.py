@@ -13,6 +13,7 @@ Errors name the file, the key path, what was expected and what was received::
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -347,6 +348,17 @@ class ControlSpec:
     )
     damping: float = opt(
         _LAW.damping, "mu of the damped inverse", check=non_negative, expected="a value >= 0"
+    )
+    damping_schedule: tuple[tuple[int, float], ...] = opt(
+        (),
+        "[[k, mu], ...]: from the k-th iteration on the damping is mu (k increasing from 1); "
+        "the reference library's photometric example: damping 0.01, [[90, 1.0e-4]] "
+        "(Collewet & Marchand 2011, docs/scenes.md)",
+        check=lambda v: (
+            all(k >= 1 and mu >= 0 for k, mu in v)
+            and all(a[0] < b[0] for a, b in itertools.pairwise(v))
+        ),
+        expected="[[iteration, damping], ...] with iterations increasing from 1, dampings >= 0",
     )
     max_linear: float | None = opt(
         None, "|v| limit [m/s]", check=positive, expected="a positive limit or null"

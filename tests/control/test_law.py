@@ -79,3 +79,42 @@ def test_levenberg_marquardt_scales_the_diagonal_of_the_hessian(rng):
     np.testing.assert_allclose(v, -0.7 * np.linalg.solve(H + 0.3 * np.diag(np.diag(H)), L.T @ e))
     ls = ServoLaw(gain=0.7, interaction="current", pseudo_inverse=lm)
     np.testing.assert_allclose(servo(e, L, L, ls).v_c, -0.7 * np.linalg.lstsq(L, e, rcond=None)[0])
+
+
+def test_damping_schedule_sets_mu_from_its_iterations_on():
+    """The reference library's photometric example: ``mu = 0.01``, then ``1e-4`` from the
+    90th iteration on."""
+    law = ServoLaw(damping=0.01, damping_schedule=((90, 1e-4), (200, 0.0)))
+    assert [law.damping_at(k) for k in (1, 89, 90, 199, 200, 10**6)] == [
+        0.01, 0.01, 1e-4, 1e-4, 0.0, 0.0
+    ]  # fmt: skip
+    assert ServoLaw(damping=0.3).damping_at(1000) == 0.3
+
+
+def test_scheduled_law_counts_the_iterations_of_each_goal(rng):
+    """Without an explicit iteration, the law counts its evaluations against a goal's
+    ``L_star`` (one goal per run); another goal starts again at 1."""
+    L = rng.normal(size=(30, 6))
+    e = rng.normal(size=30)
+    lm = "levenberg-marquardt"
+    law = ServoLaw(gain=1.0, interaction="desired", pseudo_inverse=lm, damping=10.0,
+                   damping_schedule=((3, 0.0),))  # fmt: skip
+    damped = servo(e, L, L, ServoLaw(gain=1.0, interaction="desired", pseudo_inverse=lm,
+                                      damping=10.0)).v_c  # fmt: skip
+    plain = -np.linalg.lstsq(L, e, rcond=None)[0]
+    L_star = L.copy()
+    got = [servo(e, L, L_star, law).v_c for _ in range(4)]
+    for v, want in zip(got, (damped, damped, plain, plain), strict=True):
+        np.testing.assert_allclose(v, want, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(servo(e, L, L_star.copy(), law).v_c, damped, rtol=1e-9)
+    np.testing.assert_allclose(servo(e, L, L_star, law, iteration=1).v_c, damped, rtol=1e-9)
+    np.testing.assert_allclose(servo(e, L, L_star.copy(), law, iteration=7).v_c, plain,
+                               rtol=1e-9, atol=1e-12)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "schedule", [((0, 1e-4),), ((90, -1.0),), ((90, 1e-4), (90, 0.0)), ((90, 1e-4), (10, 0.0))]
+)
+def test_bad_damping_schedules_are_refused(schedule):
+    with pytest.raises(InputError, match=r"control\.damping_schedule"):
+        ServoLaw(damping_schedule=schedule)
