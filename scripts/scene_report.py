@@ -25,6 +25,17 @@ A run reaches the goal pose when it ends within 5 mm / 0.5 deg of it (the sweep'
 whatever its status); rates carry their 95 % Wilson interval. Median and
 p95 final errors are over the converged runs. Every number of the section is printed by
 this script in the same run; rerunning it resumes the sweeps (their CSV tables).
+
+``--operating`` adds (and ``--skip ff,arm,noise,basin --operating`` runs alone, rewriting only
+its own subsection) every set at its operating point on the free-flying camera, box narrow:
+``photometric`` as its authors run it (the reference library's example: Levenberg-Marquardt,
+``L^`` desired, gain 30 at 25 Hz, ``mu`` 0.01 then 1e-4 from the 90th iteration, 7-tap
+gradient, 10-pixel border, every pixel), each moment set with the classic law (``L^`` mean)
+at the gain of :data:`TUNE_GAINS` that reaches 1 mm / 0.1 deg most often (then fastest) over
+``--tune-runs`` starts of a separate seed; then ``--op-runs`` starts on each of ``--op-seeds``
+seeds. Every run stops once within 1 mm / 0.1 deg of the goal (``control.translation_tol``,
+``rotation_tol``; no feature-floor stop) or after its budget, so its iterations are the
+iterations to converge.
 """
 
 from __future__ import annotations
@@ -58,6 +69,21 @@ SETS = (
 LM = ["control.pseudo_inverse=levenberg-marquardt", "control.damping=0.01",
       "control.interaction=current"]  # fmt: skip
 START, END = "<!-- scenes:start -->", "<!-- scenes:end -->"
+OP_START, OP_END = "<!-- scenes-operating:start -->", "<!-- scenes-operating:end -->"
+#: ``photometric`` as the reference library's example runs it (docs/scenes.md).
+PHOTOMETRIC_AUTHORS = (
+    "photometric:gradient=7tap:border=10:stride=1",
+    ["control.pseudo_inverse=levenberg-marquardt", "control.interaction=desired",
+     "control.gain=30.0", "camera.rate_hz=25", "control.damping=0.01",
+     "control.damping_schedule=[[90, 1.0e-4]]", "control.max_iterations=600"],
+)  # fmt: skip
+#: The moment sets tuned, and the gains [1/s] tried (30 Hz, ``L^`` mean).
+TUNE_SETS = ("legendre", "legendre-redundant", "tchebichef")
+TUNE_GAINS = (0.5, 1.0, 2.0, 4.0)
+#: Every operating-point run stops at the goal pose, or after this budget (moment sets).
+OP_STOP = ["control.floor_factor=0", "control.feature_tol=1.0e-12",
+           "control.translation_tol=0.001", "control.rotation_tol=0.1",
+           "control.max_iterations=1500"]  # fmt: skip
 #: Iterations of every run (33 s simulated at 30 Hz; runs that reach the goal take 400-700).
 MAX_ITERATIONS = 1000
 
@@ -144,6 +170,103 @@ def _thin(n: int, what: str) -> list[str]:
             "held to in these reports; read the intervals, not the percentages.*", ""]  # fmt: skip
 
 
+def within(r: dict) -> bool:
+    """The run ended within 1 mm / 0.1 deg of the goal."""
+    t, a = float(r["final_translation_error_m"]), float(r["final_rotation_error_deg"])
+    return t <= 1e-3 + 1e-12 and a <= 0.1 + 1e-9
+
+
+def _median_p95(x: list[float], fmt: str = "{:.3g}") -> str:
+    if not x:
+        return "-"
+    return f"{fmt.format(np.median(x))} / {fmt.format(np.percentile(x, 95))}"
+
+
+def operating_row(label: str, law: str, rows: list[dict], rate_hz: float) -> str:
+    """``| set | law | runs | within 1 mm / 0.1 deg | within 5 mm / 0.5 deg | iterations |
+    simulated s | final mm | statuses |`` (iterations, seconds and errors over the runs
+    within 1 mm / 0.1 deg)."""
+    n = len(rows)
+    good = [r for r in rows if within(r)]
+    its = [float(r["iterations"]) for r in good]
+
+    def rate(k: int) -> str:
+        lo, hi = wilson_interval(k, n)
+        return f"{k}/{n}, {100 * k / n:.0f} % [{100 * lo:.0f}-{100 * hi:.0f}]"
+
+    mm = [1e3 * float(r["final_translation_error_m"]) for r in good]
+    return (f"| {label} | {law} | {n} | {rate(len(good))} | {rate(sum(ok(r) for r in rows))} | "
+            f"{_median_p95(its, '{:.0f}')} | {_median_p95([i / rate_hz for i in its])} | "
+            f"{_median_p95(mm)} | {_statuses(rows)} |")  # fmt: skip
+
+
+def operating(args: argparse.Namespace, out: Path) -> list[str]:
+    """The subsection "every set at its operating point" (module docstring)."""
+    base = [*OP_STOP]
+    tune_lines = ["| set | " + " | ".join(f"gain {g:g}" for g in TUNE_GAINS) + " | chosen |",
+                  "|---|" + "---|" * (len(TUNE_GAINS) + 1)]  # fmt: skip
+    chosen: dict[str, float] = {}
+    tune_seed = args.seed + 1000
+    for f in TUNE_SETS:
+        scores = []
+        cells = []
+        for g in TUNE_GAINS:
+            rows = run(scenario("sim_scene.yaml", "narrow", [*base, f"control.gain={g}"]),
+                       out / f"op-tune-{f}-{g:g}", args.tune_runs, [f], tune_seed,
+                       args.workers)  # fmt: skip
+            good = [r for r in rows if within(r)]
+            med = float(np.median([float(r["iterations"]) for r in good])) if good else np.inf
+            scores.append((-len(good), med))
+            cells.append(f"{len(good)}/{len(rows)}, {med:.0f} it" if good else f"0/{len(rows)}")
+        chosen[f] = TUNE_GAINS[min(range(len(TUNE_GAINS)), key=lambda i: scores[i])]
+        tune_lines.append(f"| {f} | " + " | ".join(cells) + f" | {chosen[f]:g} |")
+    seeds = [args.seed + k for k in range(args.op_seeds)]
+    lines = ["| set | law | runs | within 1 mm / 0.1 deg | within 5 mm / 0.5 deg | "
+             "iterations to 1 mm / 0.1 deg (median / p95) | simulated s (median / p95) | "
+             "final mm (median / p95) | statuses |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for f in TUNE_SETS:
+        rows = []
+        for sd in seeds:
+            rows += run(scenario("sim_scene.yaml", "narrow", [*base, f"control.gain={chosen[f]}"]),
+                        out / f"op-{f}-{sd}", args.op_runs, [f], sd, args.workers)  # fmt: skip
+        lines.append(operating_row(f, f"L^ mean, gain {chosen[f]:g} at 30 Hz (tuned)", rows, 30.0))
+    name, extra = PHOTOMETRIC_AUTHORS
+    rows = []
+    for sd in seeds:
+        rows += run(scenario("sim_scene.yaml", "narrow", [*base, *extra]), out / f"op-dvs-{sd}",
+                    args.op_runs, [name], sd, args.workers)  # fmt: skip
+    lines.append(operating_row("photometric (every pixel, 7-tap, border 10)",
+                               "the reference's: LM, L^ desired, gain 30 at 25 Hz, mu 0.01 then "
+                               "1e-4 from iteration 90", rows, 25.0))  # fmt: skip
+    n = args.op_runs * args.op_seeds
+    md = [
+        OP_START,
+        "### Every set at its operating point (free-flying, box narrow)",
+        "",
+        f"Generated by `python scripts/scene_report.py --skip ff,arm,noise,basin --operating "
+        f"--op-runs {args.op_runs} --op-seeds {args.op_seeds} --tune-runs {args.tune_runs} "
+        f"--seed {args.seed}` ({{op_elapsed}} min on the shared 2-core CPU). `photometric` runs "
+        "as its authors run it (the reference library's example, docs/scenes.md); each moment "
+        f"set with `L^` mean at the gain tuned on seed {tune_seed} ({args.tune_runs} starts a "
+        "gain: the most runs within 1 mm / 0.1 deg, then the fewest iterations). Every run "
+        "stops within 1 mm / 0.1 deg of the goal (pose tolerance; no feature-floor stop) or "
+        "after 1,500 iterations (moments, 50 s) / 600 (photometric, 24 s). "
+        f"{n} starts a set: {args.op_seeds} seeds x {args.op_runs}; iterations, simulated "
+        "seconds and final errors over the runs within 1 mm / 0.1 deg.",
+        "",
+        "Tuning (runs within 1 mm / 0.1 deg, median iterations):",
+        "",
+        *tune_lines,
+        "",
+        *lines,
+        "",
+        OP_END,
+    ]
+    print("\n".join([*tune_lines, "", *lines]))
+    return md
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=100)
@@ -157,6 +280,10 @@ def main() -> int:
     ap.add_argument("--out", default=str(ROOT / "runs" / "scene-report"))
     ap.add_argument("--no-docs", action="store_true", help="do not touch reports/")
     ap.add_argument("--skip", default="", help="comma-separated parts to skip: ff,arm,noise,basin")
+    ap.add_argument("--operating", action="store_true", help="every set at its operating point")
+    ap.add_argument("--op-runs", type=int, default=10, help="operating-point starts per seed")
+    ap.add_argument("--op-seeds", type=int, default=3)
+    ap.add_argument("--tune-runs", type=int, default=6, help="tuning starts per gain")
     args = ap.parse_args()
     if args.quick:
         args.runs, args.arm_runs, args.noise_runs, args.grid = 10, 4, 4, 3
@@ -180,7 +307,10 @@ def main() -> int:
         "moments: `target.weight` band 0.75, inset 2 px. *Reach the goal pose*: the run "
         "ends within 5 mm / 0.5 deg of it (the sweep's rule), with its 95 % Wilson "
         "interval; final errors over those runs. Method and derivations: docs/scenes.md, "
-        "docs/derivations.md section 7.",
+        "docs/derivations.md section 7. The tables below the operating-point subsection run "
+        "every set with the same law (gain 0.5 at 30 Hz, 1,000 iterations): for `photometric` "
+        "that is 1/72 of the step its authors take (gain 30 at 25 Hz), so its rates there "
+        "measure the budget, not the method; compare sets by the operating-point subsection.",
         "",
     ]
     if "ff" not in skip:
@@ -305,6 +435,28 @@ def main() -> int:
             for name in ("summary.md", "summary.json"):
                 if (d / name).exists():
                     shutil.copy(d / name, dd / name)
+    op_md: list[str] = []
+    if args.operating:
+        t_op = time.perf_counter()
+        op_md = operating(args, out)
+        op_text = "\n".join(op_md).replace(
+            "{op_elapsed}", f"{(time.perf_counter() - t_op) / 60:.0f}"
+        )
+        (out / "operating.md").parent.mkdir(parents=True, exist_ok=True)
+        (out / "operating.md").write_text(op_text + "\n")
+        if skip >= {"ff", "arm", "noise", "basin"}:  # this subsection alone
+            if not args.no_docs:
+                doc = ROOT / "reports" / "RESULTS.md"
+                old = doc.read_text()
+                if OP_START in old:
+                    head, rest = old.split(OP_START, 1)
+                    doc.write_text(head + op_text + rest.split(OP_END, 1)[1])
+                else:  # after the section's opening paragraph
+                    head, rest = old.split(START, 1)
+                    title, intro, body = rest.split("\n\n", 2)
+                    doc.write_text(f"{head}{START}{title}\n\n{intro}\n\n{op_text}\n\n{body}")
+            return 0
+        md[len(md) : len(md)] = [*op_text.split("\n"), ""]
     elapsed = time.perf_counter() - t0
     # what a rerun from nothing costs: every invocation into ``out`` so far (one that resumes
     # runs the sweeps an earlier one left; reading the CSV tables back adds seconds)

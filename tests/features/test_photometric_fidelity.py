@@ -20,6 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+#: Whole runs of 66,000 features (about 110 iterations): run by .ci/run, not by a bare pytest.
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"
 
