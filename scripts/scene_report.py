@@ -79,7 +79,7 @@ PHOTOMETRIC_AUTHORS = (
 )  # fmt: skip
 #: The moment sets tuned, and the gains [1/s] tried (30 Hz, ``L^`` mean).
 TUNE_SETS = ("legendre", "legendre-redundant", "tchebichef")
-TUNE_GAINS = (0.5, 1.0, 2.0, 4.0)
+TUNE_GAINS = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 #: Every operating-point run stops at the goal pose, or after this budget (moment sets).
 OP_STOP = ["control.floor_factor=0", "control.feature_tol=1.0e-12",
            "control.translation_tol=0.001", "control.rotation_tol=0.1",
@@ -227,9 +227,10 @@ def operating(args: argparse.Namespace, out: Path) -> list[str]:
              "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for f in TUNE_SETS:
         rows = []
+        sc = scenario("sim_scene.yaml", "narrow", [*base, f"control.gain={chosen[f]}"])
         for sd in seeds:
-            rows += run(scenario("sim_scene.yaml", "narrow", [*base, f"control.gain={chosen[f]}"]),
-                        out / f"op-{f}-{sd}", args.op_runs, [f], sd, args.workers)  # fmt: skip
+            folder = out / f"op-{f}-gain{chosen[f]:g}-{sd}"
+            rows += run(sc, folder, args.op_runs, [f], sd, args.workers)
         lines.append(operating_row(f, f"L^ mean, gain {chosen[f]:g} at 30 Hz (tuned)", rows, 30.0))
     name, extra = PHOTOMETRIC_AUTHORS
     rows = []
