@@ -81,7 +81,7 @@ PHOTOMETRIC_AUTHORS = (
 TUNE_SETS = ("legendre", "legendre-redundant", "tchebichef")
 TUNE_GAINS = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 #: Every operating-point run stops at the goal pose, or after this budget (moment sets).
-OP_STOP = ["control.floor_factor=0", "control.feature_tol=1.0e-12",
+OP_STOP = ["control.floor_factor=0", "control.feature_tol=1.0e-12", "control.stall_window=null",
            "control.translation_tol=0.001", "control.rotation_tol=0.1",
            "control.max_iterations=1500"]  # fmt: skip
 #: Iterations of every run (33 s simulated at 30 Hz; runs that reach the goal take 400-700).

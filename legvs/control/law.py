@@ -75,8 +75,8 @@ class ServoLaw:
         damping: ``mu`` of the damped or Levenberg-Marquardt inverse (0: plain least
             squares).
         damping_schedule: ``((k, mu), ...)``, ``k`` increasing from 1: from the ``k``-th
-            iteration of a run on, the damping is ``mu`` (before the first ``k``:
-            ``damping``). Empty: ``damping`` throughout.
+            iteration of a run on, the Levenberg-Marquardt damping is ``mu`` (before the
+            first ``k``: ``damping``). Empty: ``damping`` throughout.
         rcond: Relative threshold of the truncated inverse.
         max_linear: Saturation of ``|v|`` [m/s] (None: none). The whole twist is scaled.
         max_angular: Saturation of ``|w|`` [rad/s] (None: none).
@@ -124,6 +124,12 @@ class ServoLaw:
             [list(x) for x in steps],
         )
         object.__setattr__(self, "damping_schedule", steps)
+        expect(
+            not steps or self.pseudo_inverse == "levenberg-marquardt",
+            "control.damping_schedule",
+            "a schedule with control.pseudo_inverse: levenberg-marquardt only (or [])",
+            [list(x) for x in steps],
+        )
         for key in ("max_linear", "max_angular"):
             lim = getattr(self, key)
             expect(lim is None or lim > 0, f"control.{key}", "a positive limit or null", lim)

@@ -71,8 +71,8 @@ def write_scene(directory: Path, grey: np.ndarray, max_iterations: int = 400) ->
     """Write the legvs scenario of the example on ``grey`` (square texels over the
     rectangle, texel centres on its edges) into ``directory``; returns its path.
 
-    The run goes on to ``max_iterations`` (no feature floor, a tolerance of 1e-12): the
-    caller reads where it reached the goal from the trajectory.
+    The run goes on to ``max_iterations`` (no feature floor, a tolerance of 1e-12, no
+    stagnation stop): the caller reads where it reached the goal from the trajectory.
     """
     import cv2
 
@@ -102,7 +102,7 @@ def write_scene(directory: Path, grey: np.ndarray, max_iterations: int = 400) ->
         "features: {set: photometric, options: {gradient: 7tap, border: 10, stride: 1}}\n"
         f"control: {{gain: {GAIN}, interaction: desired, pseudo_inverse: levenberg-marquardt, "
         f"damping: {DAMPING}, damping_schedule: {schedule}, max_iterations: {max_iterations}, "
-        "floor_factor: 0, feature_tol: 1.0e-12}\n"
+        "floor_factor: 0, feature_tol: 1.0e-12, stall_window: null}\n"
         "output: {plots: false}\n"
     )
     return directory / "scene.yaml"

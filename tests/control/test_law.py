@@ -84,7 +84,8 @@ def test_levenberg_marquardt_scales_the_diagonal_of_the_hessian(rng):
 def test_damping_schedule_sets_mu_from_its_iterations_on():
     """The reference library's photometric example: ``mu = 0.01``, then ``1e-4`` from the
     90th iteration on."""
-    law = ServoLaw(damping=0.01, damping_schedule=((90, 1e-4), (200, 0.0)))
+    lm = "levenberg-marquardt"
+    law = ServoLaw(pseudo_inverse=lm, damping=0.01, damping_schedule=((90, 1e-4), (200, 0.0)))
     assert [law.damping_at(k) for k in (1, 89, 90, 199, 200, 10**6)] == [
         0.01, 0.01, 1e-4, 1e-4, 0.0, 0.0
     ]  # fmt: skip
@@ -117,4 +118,9 @@ def test_scheduled_law_counts_the_iterations_of_each_goal(rng):
 )
 def test_bad_damping_schedules_are_refused(schedule):
     with pytest.raises(InputError, match=r"control\.damping_schedule"):
-        ServoLaw(damping_schedule=schedule)
+        ServoLaw(pseudo_inverse="levenberg-marquardt", damping_schedule=schedule)
+
+
+def test_a_damping_schedule_needs_the_levenberg_marquardt_inverse():
+    with pytest.raises(InputError, match="levenberg-marquardt only"):
+        ServoLaw(pseudo_inverse="damped", damping=0.1, damping_schedule=((10, 0.0),))
