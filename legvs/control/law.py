@@ -16,7 +16,6 @@ linear model is poor, a Gauss-Newton step near the goal.
 from __future__ import annotations
 
 import itertools
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -176,21 +175,6 @@ def pseudo_inverse_solve(
     return damped_solve(L, e, mu, law.rcond)
 
 
-#: Evaluations of a scheduled law per goal: ``id(L_star) -> count``, an entry dropped with
-#: its ``L_star`` (a run teaches one goal, so its ``L_star`` counts the run's iterations).
-_EVALUATIONS: dict[int, int] = {}
-
-
-def _next_iteration(L_star: np.ndarray) -> int:
-    """The 1-based count of the law's evaluations against this ``L_star`` array."""
-    key = id(L_star)
-    if key not in _EVALUATIONS:
-        weakref.finalize(L_star, _EVALUATIONS.pop, key, None)
-        _EVALUATIONS[key] = 0
-    _EVALUATIONS[key] += 1
-    return _EVALUATIONS[key]
-
-
 def interaction_estimate(L: np.ndarray, L_star: np.ndarray, which: str) -> np.ndarray:
     """``(k, 6)`` ``L^`` from the current and desired interaction matrices
     (:func:`legvs.control.rules.choose_interaction`)."""
@@ -212,17 +196,14 @@ def servo(
     Args:
         error: ``(k,)`` feature error ``s - s*`` (angles wrapped).
         L: ``(k, 6)`` interaction matrix at the current pose.
-        L_star: ``(k, 6)`` interaction matrix at the desired pose (the goal's own array,
-            the same object at every iteration of a run).
+        L_star: ``(k, 6)`` interaction matrix at the desired pose.
         law: Servo-law configuration.
-        iteration: The 1-based iteration of the run, for ``law.damping_schedule``; None:
-            the count of this law's evaluations against ``L_star`` (one goal per run).
+        iteration: The 1-based iteration of the run, for ``law.damping_schedule`` (the
+            servo step passes its count); None: ``law.damping``, unscheduled.
     """
     e = np.asarray(error, dtype=float)
     lam = scheduled_gain(gain_parameters(law.gain), float(np.linalg.norm(e)))
-    mu = law.damping
-    if law.damping_schedule:
-        mu = law.damping_at(_next_iteration(L_star) if iteration is None else iteration)
+    mu = law.damping if iteration is None else law.damping_at(iteration)
     L_hat = interaction_estimate(L, L_star, law.interaction)
     v = -lam * pseudo_inverse_solve(L_hat, e, law, mu)
     scale = saturation_scale(v, limits_of(law.max_linear, law.max_angular))

@@ -197,7 +197,7 @@ class ServoStep:
             e_law = self.law.visibility.error(
                 fv.s, g.s_star, e, observation.xy, self._index, self.intrinsics
             )
-        v_c = servo(e_law, fv.L, g.L_star, self.law).v_c
+        v_c = servo(e_law, fv.L, g.L_star, self.law, self.iterations + 1).v_c
         norm = math.sqrt(float(e @ e))
         self.first_norm = norm if self.first_norm is None else self.first_norm
         self._below = rules.settle_count(self._below, norm, self.feature_tol)

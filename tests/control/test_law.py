@@ -92,9 +92,9 @@ def test_damping_schedule_sets_mu_from_its_iterations_on():
     assert ServoLaw(damping=0.3).damping_at(1000) == 0.3
 
 
-def test_scheduled_law_counts_the_iterations_of_each_goal(rng):
-    """Without an explicit iteration, the law counts its evaluations against a goal's
-    ``L_star`` (one goal per run); another goal starts again at 1."""
+def test_a_scheduled_law_damps_by_the_iteration_it_is_given(rng):
+    """``servo(..., iteration=k)`` uses the schedule's damping at ``k``; without an
+    iteration, the law's base damping."""
     L = rng.normal(size=(30, 6))
     e = rng.normal(size=30)
     lm = "levenberg-marquardt"
@@ -103,14 +103,10 @@ def test_scheduled_law_counts_the_iterations_of_each_goal(rng):
     damped = servo(e, L, L, ServoLaw(gain=1.0, interaction="desired", pseudo_inverse=lm,
                                       damping=10.0)).v_c  # fmt: skip
     plain = -np.linalg.lstsq(L, e, rcond=None)[0]
-    L_star = L.copy()
-    got = [servo(e, L, L_star, law).v_c for _ in range(4)]
+    got = [servo(e, L, L, law, iteration=k).v_c for k in (1, 2, 3, 4)]
     for v, want in zip(got, (damped, damped, plain, plain), strict=True):
         np.testing.assert_allclose(v, want, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(servo(e, L, L_star.copy(), law).v_c, damped, rtol=1e-9)
-    np.testing.assert_allclose(servo(e, L, L_star, law, iteration=1).v_c, damped, rtol=1e-9)
-    np.testing.assert_allclose(servo(e, L, L_star.copy(), law, iteration=7).v_c, plain,
-                               rtol=1e-9, atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(servo(e, L, L, law).v_c, damped, rtol=1e-9)
 
 
 @pytest.mark.parametrize(
