@@ -206,5 +206,7 @@ def servo(
     mu = law.damping if iteration is None else law.damping_at(iteration)
     L_hat = interaction_estimate(L, L_star, law.interaction)
     v = -lam * pseudo_inverse_solve(L_hat, e, law, mu)
-    scale = saturation_scale(v, limits_of(law.max_linear, law.max_angular))
+    scale = 1.0
+    if law.max_linear is not None or law.max_angular is not None:
+        scale = saturation_scale(v, limits_of(law.max_linear, law.max_angular))
     return ControlResult(v * scale if scale < 1.0 else v, lam, scale < 1.0)

@@ -28,6 +28,7 @@ two loops cannot drift apart:
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -189,12 +190,17 @@ def stagnation(
     return -change < d < max(change, STALL_SIGNIFICANCE * se), jitter
 
 
+@functools.lru_cache(maxsize=256)
 def gain_parameters(gain: object) -> np.ndarray:
     """``(4,)`` parameters of :func:`scheduled_gain` for a constant gain [1/s] or an
-    adaptive one (an object with ``l0``, ``linf`` and ``l0_slope``)."""
+    adaptive one (a hashable object with ``l0``, ``linf`` and ``l0_slope``), read-only
+    (one array per gain: a servo step asks for it at every iteration)."""
     if isinstance(gain, (int, float)):
-        return np.array([0.0, float(gain), 0.0, 0.0])
-    return np.array([1.0, gain.l0, gain.linf, gain.l0_slope])  # type: ignore[attr-defined]
+        p = np.array([0.0, float(gain), 0.0, 0.0])
+    else:
+        p = np.array([1.0, gain.l0, gain.linf, gain.l0_slope])  # type: ignore[attr-defined]
+    p.flags.writeable = False
+    return p
 
 
 def slowest_gain(gain: np.ndarray) -> float:
@@ -202,9 +208,12 @@ def slowest_gain(gain: np.ndarray) -> float:
     return float(gain[2] if gain[0] > 0.5 else gain[1])
 
 
+@functools.lru_cache(maxsize=256)
 def limits_of(max_linear: float | None, max_angular: float | None) -> np.ndarray:
-    """``(2,)`` limits of :func:`saturation_scale` (0 for none)."""
-    return np.array([max_linear or 0.0, max_angular or 0.0])
+    """``(2,)`` limits of :func:`saturation_scale` (0 for none), read-only."""
+    p = np.array([max_linear or 0.0, max_angular or 0.0])
+    p.flags.writeable = False
+    return p
 
 
 def stall_iterations(smallest_gain: float, dt: float, window: float | None) -> int:
