@@ -12,7 +12,10 @@ start:
   translation: [0.05, -0.05, -0.2]
   rpy_deg: [10.0, -8.0, 25.0]
 features:
-  set: legendre
+  # legendre-redundant: on a grey texture legendre's L* is weakly conditioned and its fixed
+  # point lies 1.1 mm from the goal (near_goal); the redundant set settles 0.018 mm away
+  # (docs/statuses.md)
+  set: legendre-redundant
 control:
   gain: 0.5
   max_iterations: 1500
