@@ -5,12 +5,17 @@ row is one write, so a crash, a ``kill -9`` or a full disk can only tear the *la
 record; the whole file is only ever rewritten atomically (:mod:`legvs.records.files`). Reading
 back (:func:`read_table`) therefore:
 
-* drops a torn last record (no final line break, or one that does not parse): its cell
-  is simply run again;
-* refuses any other damaged record with a one-line :class:`~legvs.errors.InputError`
-  naming the file and the line, since silently skipping it would lose data;
+* drops a torn last line (the text after the file's last line break): its cell is simply
+  run again;
+* refuses any other damaged record (a broken quote, a wrong number of fields, a value that
+  does not parse, a field over the CSV limit), even the last complete one, with a one-line
+  :class:`~legvs.errors.InputError` naming the file and the line, since silently skipping
+  it, or the rows after it, would lose data;
 * keeps the first of several records with the same key (two writers, a replayed append),
   so that no cell is ever counted twice.
+
+Every record is written on one line (a line break inside a text field is written as a
+space), so "the last line" and "the last record" are the same.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ class TableRead:
 
     Attributes:
         rows: The parsed rows, in file order, each key once.
-        torn: The line of a dropped torn last record, or None.
+        torn: The line of a dropped torn last line (no line break after it), or None.
         duplicates: How many records repeated an earlier key (dropped).
     """
 
@@ -60,12 +65,12 @@ def read_table(
         path: The CSV file (missing: no rows).
         columns: The expected header.
         parse: Converts one record (column -> text) into a row; raises ``ValueError``
-            (or ``KeyError``/``TypeError``) for a value it cannot read.
+            (or ``KeyError``, ``TypeError``, ``OverflowError``) for a value it cannot read.
         key: A row's identity (duplicates keep the first).
 
     Raises:
-        InputError: ``<path>: line <n>: expected ..., got ...`` for a damaged header or a
-            damaged record that is not the last one.
+        InputError: ``<path>: line <n>: expected ..., got ...`` for a damaged header or
+            any damaged record before the torn last line.
     """
     if not path.exists():
         return TableRead([], None, 0)
@@ -77,18 +82,9 @@ def read_table(
         raise InputError(f"{path}: expected a readable CSV table, got {exc.strerror}") from None
     if not text:
         return TableRead([], None, 0)
-    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
-    records_: list[tuple[int, list[str] | None, str]] = []  # (first line, fields, error)
-    while True:
-        line = reader.line_num + 1
-        try:
-            fields = next(reader)
-        except StopIteration:
-            break
-        except csv.Error as exc:
-            records_.append((line, None, str(exc)))
-            break  # the reader cannot go on past a broken quote
-        records_.append((line, fields, ""))
+    end = text.rfind("\n") + 1  # what follows the last line break is a torn append
+    whole, tail = (text[:end], text[end:]) if end else (text, "")
+    records_ = _records(path, whole)
     if not records_ or records_[0][1] != list(columns):
         got = records_[0][1] if records_ else None
         raise InputError(
@@ -97,39 +93,64 @@ def read_table(
         )
     rows: list[Row] = []
     seen: set[Hashable] = set()
-    torn: int | None = None
     duplicates = 0
-    body = records_[1:]
-    for i, (line, fields, error) in enumerate(body):
-        last = i == len(body) - 1
+    for line, fields in records_[1:]:
+        error = f"{len(columns)} fields, got {len(fields)}"
         row: Row | None = None
-        if fields is not None and len(fields) == len(columns):
+        if len(fields) == len(columns):
             try:
                 row = parse(dict(zip(columns, fields, strict=True)))
-            except (ValueError, KeyError, TypeError) as exc:
+            except (ValueError, KeyError, TypeError, OverflowError) as exc:
                 error = str(exc)
-        elif fields is not None:
-            error = f"{len(columns)} fields, got {len(fields)}"
-        if last and (row is None or not text.endswith("\n")):
-            torn = line  # cut while being appended: dropped, its cell runs again
-            break
         if row is None:
-            raise InputError(
-                f"{path}: line {line}: expected a complete row of {len(columns)} fields, got a "
-                f"damaged record ({quote(error)}); repair or delete that line to resume"
-            )
+            raise _damaged(path, line, len(columns), error)
         k = key(row)
         if k in seen:
             duplicates += 1
             continue
         seen.add(k)
         rows.append(row)
+    torn = whole.count("\n") + 1 if tail and end else None
     return TableRead(rows, torn, duplicates)
 
 
+def _records(path: Path, text: str) -> list[tuple[int, list[str]]]:
+    """``(first line, fields)`` of each CSV record of ``text`` (complete lines only).
+
+    Raises:
+        InputError: a record the CSV reader refuses (an unmatched quote, a field over
+            ``csv.field_size_limit``, a NUL byte), naming its line.
+    """
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
+    out: list[tuple[int, list[str]]] = []
+    while True:
+        line = reader.line_num + 1
+        try:
+            fields = next(reader)
+        except StopIteration:
+            return out
+        except csv.Error as exc:  # the reader cannot go on past a broken quote
+            raise _damaged(path, line, None, str(exc)) from None
+        out.append((line, fields))
+
+
+def _damaged(path: Path, line: int, n: int | None, error: str) -> InputError:
+    """The error for the damaged record at ``line`` (``n``: the fields a row has)."""
+    what = f"a complete row of {n} fields" if n else "a complete CSV record"
+    return InputError(
+        f"{path}: line {line}: expected {what}, got a damaged record ({quote(error)}); "
+        "repair or delete that line to resume"
+    )
+
+
 def _text(value: Any) -> Any:
-    """Floats with ``repr`` (round-trips exactly), so equal rows give identical files."""
-    return repr(value) if isinstance(value, float) else value
+    """Floats with ``repr`` (round-trips exactly), so equal rows give identical files; text
+    on one line (a line break becomes a space), so that a record is one line."""
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str) and ("\n" in value or "\r" in value):
+        return " ".join(value.splitlines())
+    return value
 
 
 def write_table(path: Path, columns: Sequence[str], rows: Iterable[Row]) -> None:

@@ -8,7 +8,8 @@ and the run simulated on that one preparation.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+import threading
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -112,6 +113,20 @@ class Job:
     @property
     def key(self) -> tuple[int, str, float]:
         return (self.run, self.features, self.noise_px)
+
+
+def _csv_step(path: str | Path, reader: Any, what: str) -> Any:
+    """The header (``what="fieldnames"``) or the next record (``"row"``, None at the end) of
+    a ``csv.DictReader``; a record the CSV reader refuses (a field over
+    ``csv.field_size_limit``, an unmatched quote at the end) is one line naming its first."""
+    import csv
+
+    first = reader.line_num + 1
+    try:
+        return reader.fieldnames if what == "fieldnames" else next(reader, None)
+    except csv.Error as exc:
+        raise InputError(f"{path}: line {first}: expected a CSV record of starts, got a "
+                         f"damaged one ({quote(str(exc))})") from None  # fmt: skip
 
 
 def velocity_noise(v_c: np.ndarray) -> tuple[float, float]:
@@ -266,8 +281,8 @@ def read_starts(path: str | Path) -> list[Start]:
         text = read_bytes(path, "starts file (CSV)").decode("utf-8-sig")
     except UnicodeDecodeError:
         raise InputError(f"{path}: expected a UTF-8 CSV file of starts, got binary data") from None
-    reader = csv.DictReader(io.StringIO(text), skipinitialspace=True)
-    missing = [c for c in START_COLUMNS if c not in (reader.fieldnames or [])]
+    reader = csv.DictReader(io.StringIO(text, newline=""), skipinitialspace=True)
+    missing = [c for c in START_COLUMNS if c not in (_csv_step(path, reader, "fieldnames") or [])]
     if missing:
         raise InputError(
             f"{path}: expected the columns {', '.join(START_COLUMNS)}, got "
@@ -275,8 +290,10 @@ def read_starts(path: str | Path) -> list[Start]:
         )
     by_run: dict[int, Start] = {}
     ordered: list[Start] = []
-    for row in reader:
-        line = reader.line_num
+    while True:
+        line = reader.line_num + 1  # the record's first line
+        if (row := _csv_step(path, reader, "row")) is None:
+            break
         values = []
         for c in START_COLUMNS:
             raw = row.get(c)
@@ -311,3 +328,196 @@ def read_starts(path: str | Path) -> list[Start]:
     if not starts:
         raise InputError(f"{path}: expected at least one start, got none")
     return starts
+
+
+# -- tasks that carry what they need, and failures of the machine a cell ran on ----------
+class SweepFault(LegvsError):
+    """A sweep stopped for a reason of the machines, not of its input: a cell that could not
+    run there (a missing module, out of memory, a disk error), a worker killed too often, a
+    lost scheduler. No row is recorded for the cell; the folder resumes (exit 3)."""
+
+
+#: Scenario keys holding files, sent with a sweep's tasks (``target.image``,
+#: ``camera.calibration``).
+FILE_KEYS: tuple[tuple[str, str], ...] = (("target", "image"), ("camera", "calibration"))
+#: The exception types that say a cell failed for a reason of the machine it ran on.
+MACHINE_FAULTS: tuple[type[BaseException], ...] = (MemoryError, ImportError, OSError)
+
+
+@dataclass(frozen=True)
+class FileCopy:
+    """One file a scenario reads, as bytes: ``key`` (``target.image``), the path the client
+    read it from, its SHA-256 and its content."""
+
+    key: str
+    path: str
+    sha256: str
+    data: bytes
+
+
+@dataclass(frozen=True)
+class TaskContext:
+    """What every worker of a sweep gets once, before its first cell: the client's legvs and
+    numpy versions (a worker of other versions is refused) and the scenario's files.
+
+    ``name`` identifies the context (a digest of the rest): a task names the context it
+    needs, so a worker that lacks it, or failed to set it up, refuses the task."""
+
+    versions: tuple[str, str]
+    files: tuple[FileCopy, ...]
+    name: str
+
+
+def versions() -> tuple[str, str]:
+    """This process's ``(legvs version, numpy version)``."""
+    import legvs
+
+    return str(legvs.__version__), str(np.__version__)
+
+
+def task_files(sc: Scenario) -> tuple[FileCopy, ...]:
+    """The files ``sc`` reads (:data:`FILE_KEYS`), read once.
+
+    Raises:
+        InputError: a file that cannot be read, naming its key.
+    """
+    import hashlib
+
+    from legvs.core.files import read_bytes
+
+    out = []
+    for section, key in FILE_KEYS:
+        path = getattr(getattr(sc, section), key)
+        if path is not None:
+            try:
+                data = read_bytes(path, "file", limit=1 << 28)
+            except InputError as exc:
+                raise InputError(f"{section}.{key}: {exc}") from None
+            digest = hashlib.sha256(data).hexdigest()
+            out.append(FileCopy(f"{section}.{key}", str(path), digest, data))
+    return tuple(out)
+
+
+def task_context(scenarios: Iterable[Scenario]) -> TaskContext:
+    """The :class:`TaskContext` of a sweep of ``scenarios`` started from this process."""
+    import hashlib
+
+    files = tuple({(f.key, f.path): f for sc in scenarios for f in task_files(sc)}.values())
+    here = versions()
+    name = hashlib.sha256(repr((here, [(f.key, f.path, f.sha256) for f in files])).encode())
+    return TaskContext(here, files, name.hexdigest()[:16])
+
+
+#: Contexts set up in this process, by name: the local paths of their files, or the
+#: one-line reason the setup failed.
+_INSTALLED: dict[str, dict[str, str] | LegvsError] = {}
+
+
+def install(context: TaskContext, where: str = "this process") -> None:
+    """Set ``context`` up in this worker process (once per context): check the versions and
+    write the files, by content, under the temporary folder (``legvs-files-<uid>/<sha256>/``,
+    shared by the workers of one machine, written atomically). A failure is kept and
+    reported by each task that needs the context (:func:`installed`)."""
+    one_thread()
+    if context.name in _INSTALLED:
+        return
+    try:
+        check_versions(context, where, versions())
+    except InputError as exc:
+        _INSTALLED[context.name] = exc
+        return
+    import os
+    import tempfile
+
+    root = Path(tempfile.gettempdir()) / f"legvs-files-{os.getuid()}"
+    paths = {}
+    try:
+        for f in context.files:
+            local = root / f.sha256 / Path(f.path).name
+            if not local.is_file() or local.stat().st_size != len(f.data):
+                local.parent.mkdir(parents=True, exist_ok=True)
+                part = local.with_name(f".{local.name}.{os.getpid()}.part")
+                part.write_bytes(f.data)
+                os.replace(part, local)
+            paths[f.path] = str(local)
+    except OSError as exc:
+        _INSTALLED[context.name] = SweepFault(
+            f"{where}: expected a writable temporary folder for the scenario's files, got "
+            f"{exc.strerror or exc} ({root})"
+        )
+        return
+    _INSTALLED[context.name] = paths
+
+
+def check_versions(context: TaskContext, where: str, got: tuple[str, ...]) -> None:
+    """Refuse a worker whose ``(legvs, numpy)`` versions ``got`` are not the client's.
+
+    Raises:
+        InputError: ``<where>: expected legvs A and numpy B (the client's), got ...``.
+    """
+    if tuple(got) != context.versions:
+        (lv, nv), (wl, wn) = context.versions, got
+        raise InputError(
+            f"{where}: expected legvs {lv} and numpy {nv} (the client's), got legvs {wl} and "
+            f"numpy {wn}; install the same versions on every worker"
+        )
+
+
+def installed(name: str, where: str = "this process") -> dict[str, str]:
+    """The local paths of the files of the context ``name`` (original path -> local path).
+
+    Raises:
+        InputError: a worker of other legvs or numpy versions (naming both).
+        SweepFault: the context is not set up here, or its files could not be written.
+    """
+    got = _INSTALLED.get(name)
+    if got is None:
+        raise SweepFault(f"{where}: expected the sweep's worker setup, got a worker without it")
+    if isinstance(got, LegvsError):
+        raise got
+    return got
+
+
+def localized(job: Job, paths: dict[str, str]) -> Job:
+    """``job`` reading its scenario's files from ``paths`` (original -> local)."""
+    sc = job.scenario
+    for section, key in FILE_KEYS:
+        part = getattr(sc, section)
+        path = getattr(part, key)
+        if path is not None and paths.get(path, path) != path:
+            sc = dataclasses.replace(
+                sc, **{section: dataclasses.replace(part, **{key: paths[path]})}
+            )
+    return job if sc is job.scenario else dataclasses.replace(job, scenario=sc)
+
+
+def cell_name(job: Job) -> str:
+    """``run 3 (legendre, 0.5 px)``: a cell as a one-line message names it."""
+    return f"run {job.run} ({job.features}, {job.noise_px:g} px)"
+
+
+def machine_fault(row: dict[str, Any]) -> str | None:
+    """The cause, when a cell's row failed for a reason of the machine (status ``failed``
+    from a :data:`MACHINE_FAULTS` exception inside the loop), else None."""
+    import builtins
+
+    if row.get("status") != "failed":
+        return None
+    name = str(row.get("message", "")).partition(":")[0]
+    kind = getattr(builtins, name, None)
+    is_fault = isinstance(kind, type) and issubclass(kind, MACHINE_FAULTS)
+    return str(row["message"]) if is_fault else None
+
+
+_ONE_THREAD = threading.local()
+
+
+def one_thread() -> None:
+    """BLAS and OpenMP on one thread in this thread (once per thread): a sweep's workers
+    already fill the cores, and a thread count per process that follows the machine would
+    oversubscribe them and change the last digits of a row with the machine."""
+    if not getattr(_ONE_THREAD, "done", False):
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+        _ONE_THREAD.done = True

@@ -14,11 +14,12 @@ scheduler at ``scheduler``, or a ``LocalCluster``); the rows do not depend on th
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,8 +31,28 @@ from legvs.records import files as records
 from legvs.records.files import FolderLock
 from legvs.records.signals import ignore_stop_signals
 from legvs.records.table import Appender, TableRead, read_table, write_table
-from legvs.runs.jobs import COLUMNS, START_COLUMNS, Job, Start, plan
+from legvs.runs.jobs import (
+    COLUMNS,
+    FILE_KEYS,
+    START_COLUMNS,
+    Job,
+    Start,
+    SweepFault,
+    TaskContext,
+    cell_name,
+    install,
+    installed,
+    localized,
+    machine_fault,
+    one_thread,
+    plan,
+    task_context,
+    task_files,
+)
 from legvs.scenario.spec import Scenario, from_mapping, to_mapping
+
+if TYPE_CHECKING:
+    from legvs.runs.cluster import DaskOptions
 
 EXECUTORS: tuple[str, ...] = ("processes", "dask")
 
@@ -73,23 +94,6 @@ def _write_rows(path: Path, rows: Iterable[dict[str, Any]]) -> None:
     write_table(path, COLUMNS, rows)  # atomic: a kill leaves the old table or the new one
 
 
-#: Scenario keys holding files: a sweep compares their content, not their resolved paths,
-#: so that a folder copied to another checkout or machine still resumes.
-FILE_KEYS = (("target", "image"), ("camera", "calibration"))
-
-
-def _file_digests(sc: Scenario) -> dict[str, str]:
-    """SHA-256 of each file the scenario reads, by key path."""
-    import hashlib
-
-    out = {}
-    for section, key in FILE_KEYS:
-        path = getattr(getattr(sc, section), key)
-        if path is not None:
-            out[f"{section}.{key}"] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    return out
-
-
 def _here(old: dict[str, Any], sc: Scenario, files: dict[str, str]) -> Any:
     """``old``'s scenario mapping with the paths of files whose content matches this
     scenario's files replaced by this scenario's paths."""
@@ -121,42 +125,30 @@ def _read_meta(path: Path) -> dict[str, Any] | None:
 
 
 def _results(
-    jobs: list[Job], executor: str, workers: int, scheduler: str | None
+    jobs: list[Job], executor: str, workers: int, dask: DaskOptions | None, context: TaskContext
 ) -> Iterable[dict[str, Any]]:
+    """Rows of ``jobs`` as their units end, on ``executor``; each worker process gets
+    ``context`` once (:func:`legvs.runs.jobs.install`) and runs BLAS on one thread."""
+    if executor == "dask":
+        from legvs.runs.cluster import DaskOptions, dask_rows
+
+        yield from dask_rows(jobs, workers, dask or DaskOptions(), context, run_task)
+        return
     # free-flying noise-free cells run in batches of the compiled loop (legvs.runs.sweep_batch)
-    from legvs.runs.sweep_batch import group_jobs, run_unit
+    from legvs.runs.sweep_batch import group_jobs
 
     units = group_jobs(jobs, workers)
-    if executor == "dask":
-        try:
-            from dask.distributed import Client, LocalCluster
-            from dask.distributed import as_completed as dask_completed
-        except ImportError:
-            raise InputError(
-                "--executor dask: expected the dask extra (pip install -e "
-                "'.[dask]'), got no dask.distributed"
-            ) from None
-        cluster = (
-            None
-            if scheduler
-            else LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-            )
-        )
-        with Client(scheduler or cluster) as client:
-            futures = client.map(run_unit, units, pure=False)
-            for fut in dask_completed(futures):
-                yield from fut.result()
-        if cluster is not None:
-            cluster.close()
-        return
     if workers <= 1:
-        for unit in units:
-            yield from run_unit(unit)
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(1):  # as in every worker; the caller's limits come back after
+            install(context)
+            for unit in units:
+                yield from run_task(unit, context.name)
         return
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker)
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(context,))
     try:
-        futs = [pool.submit(run_unit, unit) for unit in units]
+        futs = [pool.submit(run_task, unit, context.name) for unit in units]
         for fut in as_completed(futs):
             yield from fut.result()
     except BaseException:  # Ctrl-C, SIGTERM, a closed generator: stop the workers now
@@ -165,14 +157,60 @@ def _results(
     pool.shutdown()
 
 
-def _init_worker() -> None:
-    """A pool worker: Ctrl-C is its parent's (:func:`ignore_stop_signals`), and BLAS runs
-    on one thread, since the workers already fill the cores (a BLAS thread per core in
-    each worker oversubscribes them: ``reports/speed.md``)."""
-    ignore_stop_signals()
-    from threadpoolctl import threadpool_limits
+def run_task(unit: Any, context: str) -> list[dict[str, Any]]:
+    """The rows of one unit (a cell or a batch of cells) on a worker where the context
+    ``context`` is installed, its files read from their local copies.
 
-    threadpool_limits(1)
+    Raises:
+        SweepFault: a cell failed for a reason of this machine (an exception other than
+            legvs's own, or a ``failed`` run from :data:`~legvs.runs.jobs.MACHINE_FAULTS`):
+            no row of the unit is returned, so none is recorded.
+        InputError: a worker of other legvs or numpy versions than the client's.
+    """
+    from legvs.runs.sweep_batch import BatchJob, run_unit
+
+    where = _where()
+    paths = installed(context, where)
+    one_thread()
+    cells = unit.jobs if isinstance(unit, BatchJob) else (unit,)
+    cells = tuple(localized(j, paths) for j in cells)
+    unit = BatchJob(cells) if isinstance(unit, BatchJob) else cells[0]
+    try:
+        rows = run_unit(unit)
+    except (KeyboardInterrupt, SweepFault):
+        raise
+    except Exception as exc:  # the cells' own failures are rows; this is the machine's
+        named = cell_name(cells[0]) + (f" and {len(cells) - 1} more" if len(cells) > 1 else "")
+        raise SweepFault(f"{named} on {where}: {type(exc).__name__}: {exc}") from None
+    for job, row in zip(cells, rows, strict=True):
+        cause = machine_fault(row)
+        if cause is not None:
+            raise SweepFault(f"{cell_name(job)} on {where}: {cause}")
+    return rows
+
+
+def _where() -> str:
+    """This worker, as a message names it: its Dask address, or host and process id."""
+    import os
+    import socket
+    import sys
+
+    if "distributed" in sys.modules:
+        from distributed import get_worker
+
+        try:
+            return f"dask worker {get_worker().address}"
+        except ValueError:  # not in a Dask worker
+            pass
+    return f"worker {socket.gethostname()} (pid {os.getpid()})"
+
+
+def _init_worker(context: TaskContext) -> None:
+    """A pool worker: Ctrl-C is its parent's (:func:`ignore_stop_signals`), BLAS runs on one
+    thread (the workers already fill the cores: ``reports/speed.md``), and the sweep's
+    context is set up (:func:`legvs.runs.jobs.install`)."""
+    ignore_stop_signals()
+    install(context, _where())
 
 
 def _stop_pool(pool: ProcessPoolExecutor) -> None:
@@ -197,6 +235,9 @@ def run_sweep(
     scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
     starts: Sequence[Start] | None = None,
+    *,
+    dask: DaskOptions | None = None,
+    client: Any = None,
 ) -> list[dict[str, Any]]:
     """Run (or resume) a sweep into ``out``; returns every row, sorted.
 
@@ -207,7 +248,25 @@ def run_sweep(
     ``starts``: run ``i`` from ``starts[i]`` (:func:`legvs.runs.jobs.read_starts`, e.g. the
     starts of another sweep) instead of a drawn start, as given: a start hidden from a
     rendered first frame is not redrawn, its run reports it. ``runs`` at most their number.
+
+    Where the cells run: ``workers`` local processes, or Dask (``executor="dask"``): the
+    scheduler at ``scheduler``, the options ``dask`` (:class:`legvs.runs.cluster.DaskOptions`:
+    a scheduler file, retries, the dashboard), or ``client``, a ``dask.distributed.Client``
+    or a cluster object (``LocalCluster``, dask-jobqueue's ``SLURMCluster``,
+    dask-kubernetes' ``KubeCluster``), which the sweep uses and leaves open
+    (``docs/cluster.md``). Rows do not depend on where they ran.
+
+    Raises:
+        InputError: bad arguments, a damaged folder, a worker of other versions (exit 2).
+        SweepFault: a cell failed for a reason of its machine, or the cluster failed; the
+            rows finished are kept and the same call resumes (exit 3).
     """
+    if client is not None or scheduler is not None or dask is not None:
+        from legvs.runs.cluster import DaskOptions
+
+        executor, base = "dask", dask or DaskOptions()
+        dask = dataclasses.replace(base, client=base.client if client is None else client,
+                                   scheduler=scheduler or base.scheduler)  # fmt: skip
     if executor not in EXECUTORS:
         raise InputError(f"--executor: expected one of {list(EXECUTORS)}, got {executor!r}")
     if runs < 1:
@@ -220,7 +279,7 @@ def run_sweep(
     for spec in features:
         parse_feature_spec(spec)  # reject a bad set or option before any run
     with FolderLock(out, "sweep folder"):  # one writer: a second sweep here is refused
-        return _run_locked(sc, out, runs, features, noises, seed, workers, executor, scheduler,
+        return _run_locked(sc, out, runs, features, noises, seed, workers, executor, dask,
                            progress, starts)  # fmt: skip
 
 
@@ -233,14 +292,14 @@ def _run_locked(
     seed: int,
     workers: int,
     executor: str,
-    scheduler: str | None,
+    dask: DaskOptions | None,
     progress: Callable[[int, int], None] | None,
     starts: Sequence[Start] | None,
 ) -> list[dict[str, Any]]:
     # A row depends only on the scenario, the seed and its (run, features, noise) key, so a
     # folder can be resumed, or extended with more runs, sets or noise levels, as long as
     # the scenario and the seed are the same.
-    files = _file_digests(sc)
+    files = {f.key: f.sha256 for f in task_files(sc)}
     given = None if starts is None else [[*t, *r] for t, r in starts[:runs]]
     meta = {"scenario": to_mapping(sc), "seed": seed, "files": files, "starts": given}
     meta_path, table = out / "sweep.json", out / "sweep.csv"
@@ -277,7 +336,7 @@ def _run_locked(
     records.write_json(meta_path, meta)
     done = {_key(r) for r in found}
     jobs = [j for j in plan(sc, runs, features, noises, seed, starts) if j.key not in done]
-    rows = run_table(table, jobs, executor, workers, scheduler, progress)
+    rows = run_table(table, jobs, executor, workers, None, progress, dask=dask)
     wanted = {(i, f, float(x)) for i in range(runs) for f in features for x in noises}
     rows = [r for r in rows if _key(r) in wanted]  # this request's cells only
     summary = summarize(rows)
@@ -293,20 +352,31 @@ def run_table(
     workers: int = 2,
     scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    *,
+    dask: DaskOptions | None = None,
 ) -> list[dict[str, Any]]:
     """Run the cells of ``jobs`` missing from the CSV ``table``; returns all its rows, sorted.
 
     A torn last row and duplicates are dropped first; each row is appended as soon as its
     run ends (resumable); a cell requested twice runs once; the table is rewritten sorted,
-    atomically. The caller holds the folder's lock.
+    atomically. The caller holds the folder's lock. ``scheduler``, ``dask``: as in
+    :func:`run_sweep`.
+
+    Raises:
+        SweepFault: as :func:`run_sweep`; the rows appended so far stay.
     """
+    if scheduler is not None:
+        from legvs.runs.cluster import DaskOptions
+
+        dask = dataclasses.replace(dask or DaskOptions(), scheduler=scheduler)
     found = _read(table)
     if not found.clean or not table.exists():  # drop a torn last row and duplicates first
         _write_rows(table, sorted(found.rows, key=_key))
     done = {_key(r) for r in found.rows}
     todo = list({j.key: j for j in jobs if j.key not in done}.values())
+    context = task_context({id(j.scenario): j.scenario for j in todo}.values())
     with Appender(table, COLUMNS) as rows_out:
-        for k, row in enumerate(_results(todo, executor, workers, scheduler)):
+        for k, row in enumerate(_results(todo, executor, workers, dask, context)):
             if row["status"] == "interrupted":  # a run in this process saw the Ctrl-C:
                 raise KeyboardInterrupt  # stop; that cell runs again on resume
             rows_out.add(row)  # a row on disk as soon as its run ends: resumable
