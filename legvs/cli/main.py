@@ -172,21 +172,29 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if runs is None:
         raise LegvsError("--runs: expected the number of random starts (or --starts FILE)")
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-sweep-{args.seed}"
-    bar = Progress(f"sweep {sc.name}", unit="runs")
+    bar = Progress(f"sweep {sc.name}", args.quiet, unit="runs")
+    dask = None
+    if args.executor == "dask" or args.scheduler or args.scheduler_file:
+        import logging
+
+        from legvs.runs.cluster import DaskOptions
+
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)  # failures: one line below
+        dask = DaskOptions(args.scheduler, args.scheduler_file, retries=args.retries,
+                           dashboard=args.dashboard)  # fmt: skip
     try:
         rows = sweep.run_sweep(
-            sc,
-            out,
-            runs,
-            names,
-            noises,
-            args.seed,
-            args.workers,
-            args.executor,
-            args.scheduler,
-            lambda k, n: bar(k - 1, max(n, 1), 0.0),
-            starts,
+            sc, out, runs, names, noises, args.seed, args.workers, args.executor, None,
+            lambda k, n: bar(k - 1, max(n, 1)), starts, dask=dask,
+        )  # fmt: skip
+    except sweep.SweepFault as exc:  # the machines, not the input: resumable
+        bar.done()
+        print(
+            f"legvs sweep: {one_line(str(exc))}; the finished rows are in {out}/sweep.csv; run "
+            "the same command again to resume",
+            file=sys.stderr,
         )
+        return EXIT_FAILED
     except KeyboardInterrupt:
         bar.done()
         print(
@@ -345,11 +353,41 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--noise", default="0", help="comma-separated pixel sigmas, e.g. 0,0.5,1")
     p.add_argument("--seed", type=int, default=0, help="base seed (run i: SeedSequence([S, i]))")
-    p.add_argument("--workers", type=int, default=2, help="parallel workers")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=2,
+        help="parallel workers (local processes or a LocalCluster; a Dask scheduler's batches "
+        "follow its threads)",
+    )
     p.add_argument(
         "--executor", default="processes", choices=["processes", "dask"], help="where runs execute"
     )
     p.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
+    p.add_argument(
+        "--scheduler-file",
+        metavar="JSON",
+        help="connect to the Dask scheduler named in this file (dask scheduler --scheduler-file)",
+    )
+    p.add_argument(
+        "--retries",
+        type=int,
+        default=0,
+        help="Dask: submit a cell again this many times after it killed its worker or failed "
+        "for a reason of its machine",
+    )
+    p.add_argument(
+        "--dashboard",
+        nargs="?",
+        const=":8787",
+        metavar="ADDRESS",
+        help="Dask: serve the LocalCluster's dashboard (default :8787), or print the "
+        "scheduler's link",
+    )
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress (a bar on a terminal, else a line "
+        "every few seconds)"
+    )  # fmt: skip
     p.add_argument("--out", help="output directory (default runs/<scenario>-sweep-<seed>)")
     p.add_argument("--set", **overrides)
     p.set_defaults(func=cmd_sweep)
@@ -446,7 +484,7 @@ def _main(argv: list[str]) -> int:
                     _compiled_note(log)
     except LegvsError as exc:
         print(f"legvs: {one_line(str(exc))}", file=sys.stderr)
-        return EXIT_INVALID
+        return int(getattr(exc, "exit_status", EXIT_INVALID))  # a sweep's machine fault: 3
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM (legvs.records.signals)
         detail = f" {exc}" if str(exc) else ""
         print(f"legvs: interrupted{detail}", file=sys.stderr)

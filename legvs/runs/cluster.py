@@ -136,14 +136,18 @@ def _client(opts: DaskOptions, workers: int) -> Iterator[tuple[Any, str]]:
     if opts.dashboard is not None:
         _need_bokeh()
     import logging
+    import warnings
 
-    with distributed.LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=opts.dashboard,
-        silence_logs=logging.ERROR,
-    ) as cluster, distributed.Client(cluster) as client:  # fmt: skip
+    with warnings.catch_warnings():  # "port 8787 is in use": its HTTP routes move, no matter
+        warnings.simplefilter("ignore", UserWarning)
+        cluster = distributed.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=opts.dashboard,
+            silence_logs=logging.ERROR,
+        )
+    with cluster, distributed.Client(cluster) as client:
         yield client, "dask LocalCluster"
 
 
@@ -214,25 +218,69 @@ def dask_rows(
 
             for unit in units:
                 submit(unit, 0)
-            for fut in queue:
-                _, unit, tries = futures.pop(fut.key)
-                try:
-                    rows = fut.result()
-                except (distributed.KilledWorker, SweepFault) as exc:
-                    if tries < opts.retries:
-                        submit(unit, tries + 1)
-                        continue
-                    raise SweepFault(_failed(unit, exc, tries)) from None
-                yield from rows
+            alone = _Workerless(client, where, opts.worker_timeout)
+            while futures:
+                batch = queue.next_batch(block=False)
+                if not batch:
+                    alone.check()  # every worker gone: the futures would wait forever
+                    time.sleep(0.02)
+                    continue
+                for fut in batch:
+                    _, unit, tries = futures.pop(fut.key)
+                    try:
+                        rows = alone.result(fut)
+                    except (distributed.KilledWorker, SweepFault) as exc:
+                        if tries < opts.retries:
+                            submit(unit, tries + 1)
+                            continue
+                        raise SweepFault(_failed(unit, exc, tries)) from None
+                    yield from rows
         except (LegvsError, KeyboardInterrupt, GeneratorExit):
             _cancel(client, futures)
             raise
         except Exception as exc:  # the connection: CommClosedError, cancelled futures, ...
             _cancel(client, futures)
+            import concurrent.futures
+
+            why = (
+                "" if isinstance(exc, concurrent.futures.CancelledError) else f": {quote(str(exc))}"
+            )
             raise SweepFault(
-                f"{where}: lost the connection to the scheduler ({type(exc).__name__}: "
-                f"{quote(str(exc))})"
+                f"{where}: lost the connection to the scheduler ({type(exc).__name__}{why})"
             ) from None
+
+
+class _Workerless:
+    """Watches a cluster for having no worker (all left or died): a unit's result then never
+    comes, and after ``timeout`` seconds without any worker the sweep stops."""
+
+    def __init__(self, client: Any, where: str, timeout: float) -> None:
+        self.client, self.where, self.timeout = client, where, timeout
+        self.since: float | None = None
+        self.checked = 0.0
+
+    def check(self) -> None:
+        """Raises SweepFault after ``timeout`` seconds without a worker."""
+        now = time.monotonic()
+        if now - self.checked < 0.5:
+            return
+        self.checked = now
+        if self.client.nthreads():
+            self.since = None
+            return
+        self.since = self.since or now
+        if now - self.since > self.timeout:
+            raise SweepFault(f"{self.where}: expected a worker, got none for "
+                             f"{self.timeout:g} s (every worker left or died)")  # fmt: skip
+
+    def result(self, fut: Any) -> Any:
+        """``fut.result()``, checking meanwhile that a worker is left (a finished unit's
+        rows lost with its worker are computed again)."""
+        while True:
+            try:
+                return fut.result(timeout=1.0)
+            except TimeoutError:
+                self.check()
 
 
 def _failed(unit: Any, exc: BaseException, tries: int) -> str:

@@ -336,6 +336,9 @@ class SweepFault(LegvsError):
     run there (a missing module, out of memory, a disk error), a worker killed too often, a
     lost scheduler. No row is recorded for the cell; the folder resumes (exit 3)."""
 
+    #: The command line's exit status for it (an internal failure, not bad input).
+    exit_status = 3
+
 
 #: Scenario keys holding files, sent with a sweep's tasks (``target.image``,
 #: ``camera.calibration``).

@@ -62,3 +62,35 @@ def test_a_foreign_header_is_refused(tmp_path):
     path.write_text("a,b\n1,2\n")
     with pytest.raises(InputError, match=r"t\.csv"):
         read(path)
+
+
+def test_only_a_last_line_without_its_line_break_is_torn(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("key,value\n1,0.5\n2,1.5\n", newline="")
+    # a middle record with an unmatched quote: the reader would take the rest for one field
+    path.write_text('key,value\n1,0.5\n2,"1.5\n3,2.5\n4,3.5\n', newline="")
+    with pytest.raises(InputError, match=r"t\.csv: line 3: expected a complete CSV record"):
+        read(path)
+    # the last complete line damaged is not torn either: it was written whole
+    path.write_text("key,value\n1,0.5\n2,x\n", newline="")
+    with pytest.raises(InputError, match=r"t\.csv: line 3: expected a complete row"):
+        read(path)
+    path.write_text('key,value\n1,0.5\n2,"1.', newline="")  # cut inside a quoted field
+    got = read(path)
+    assert [r["key"] for r in got.rows] == [1] and got.torn == 3
+
+
+def test_a_field_over_the_csv_limit_is_refused_with_its_line(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("key,value\n1,0.5\n2," + "9" * 200_000 + "\n3,1.0\n", newline="")
+    with pytest.raises(InputError, match=r"t\.csv: line 3: .*field larger than field limit"):
+        read(path)
+
+
+def test_text_with_line_breaks_is_written_on_one_line(tmp_path):
+    path = tmp_path / "t.csv"
+    columns = ("key", "note")
+    write_table(path, columns, [{"key": 1, "note": "a\nb"}])
+    with Appender(path, columns) as out:
+        out.add({"key": 2, "note": "c\r\nd"})
+    assert path.read_text().splitlines()[1:] == ["1,a b", "2,c d"]

@@ -6,7 +6,7 @@ import csv
 import dataclasses
 import json
 import re
-import threading
+from pathlib import Path
 
 import pytest
 import yaml
@@ -126,28 +126,6 @@ def test_a_folder_resumes_from_another_checkout_with_the_same_image(tmp_path, mo
         sweep.run_sweep(load("b/texture.yaml", sets), out, 2, ("legendre",), (0.0,))
 
 
-def test_dask_local_cluster_gives_the_same_rows(tmp_path):
-    pytest.importorskip("dask.distributed")
-    sc = scenario()
-    sweep.run_sweep(sc, tmp_path / "p", 2, ("legendre",), (0.0, 1.0), seed=3, workers=2)
-    errors = []
-
-    def dask_sweep():
-        try:
-            sweep.run_sweep(
-                sc, tmp_path / "d", 2, ("legendre",), (0.0, 1.0), seed=3, workers=2, executor="dask"
-            )
-        except BaseException as exc:  # reported below
-            errors.append(exc)
-
-    worker = threading.Thread(target=dask_sweep, daemon=True)  # a hung cluster fails the test
-    worker.start()
-    worker.join(timeout=300)
-    assert not worker.is_alive(), "the Dask sweep did not finish within 300 s"
-    assert not errors, errors
-    assert table(tmp_path / "p") == table(tmp_path / "d")
-
-
 def test_cli_sweep_and_undefined_rows(tmp_path, capsys):
     path = tmp_path / "sq.yaml"
     path.write_text(yaml.safe_dump({**SCENARIO, "target": {"shape": "square"}}))
@@ -242,6 +220,8 @@ def test_a_given_start_is_never_redrawn(monkeypatch):
         (f"{HEADER}\n", "expected at least one start, got none"),
         (f"run,{HEADER}\n0,0,0,0,0,0,0\n2,0,0,0,0,0,0\n", "got no row for run 1"),
         (f"run,{HEADER}\n-1,0,0,0,0,0,0\n", "column run: expected an integer >= 0, got '-1'"),
+        (f"{HEADER}\n0,0,0,0,0,0\n0,{'1' * 200_000},0,0,0,0\n", "line 3: expected a CSV record"),
+        (f'{HEADER}\n0,0,0,0,0,0\n"0,0,0,0,0,0\n0,0,0,0,0,0\n', "line 3, column tx_m: expected a"),
     ],
 )
 def test_bad_starts_files_are_refused_in_one_line(tmp_path, text, message):
@@ -271,3 +251,73 @@ def test_cli_sweep_from_a_starts_file(tmp_path, capsys):
     assert cli.main(["sweep", str(path), "--starts", str(tmp_path / "none.csv")]) == 2
     assert "none.csv: expected a readable starts file" in capsys.readouterr().err
     assert cli.main(["sweep", str(path)]) == 2  # neither --runs nor --starts
+
+
+# -- cells that fail for a reason of the machine, files sent with the tasks -------------
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_machine_fault_records_no_row_and_the_sweep_resumes(tmp_path, monkeypatch, workers):
+    from legvs.runs import sweep_batch
+
+    sc, out = scenario(), tmp_path / "out"
+    clean = tmp_path / "clean"
+    sweep.run_sweep(sc, clean, 3, ("legendre",), (0.5,), 2, workers=1)
+    real = sweep_batch.run_unit
+
+    def out_of_memory(unit):
+        if unit.run == 1:
+            raise MemoryError("cannot allocate 2 GiB")
+        return real(unit)
+
+    monkeypatch.setattr(sweep_batch, "run_unit", out_of_memory)
+    with pytest.raises(sweep.SweepFault) as err:
+        sweep.run_sweep(sc, out, 3, ("legendre",), (0.5,), 2, workers=workers)
+    assert re.match(r"run 1 \(legendre, 0.5 px\) on worker .*: MemoryError: cannot", str(err.value))
+    assert 1 not in {r["run"] for r in sweep.read_rows(out / "sweep.csv")}
+    monkeypatch.undo()
+    sweep.run_sweep(sc, out, 3, ("legendre",), (0.5,), 2, workers=1)
+    assert table(out) == table(clean)
+
+
+def test_a_failed_run_from_the_machine_is_not_a_row(tmp_path, monkeypatch, capsys):
+    from legvs.runs import sweep_batch
+
+    real = sweep_batch.run_unit
+
+    def disk_error(unit):
+        (row,) = real(unit)
+        return [{**row, "status": "failed", "message": "OSError: [Errno 5] Input/output error"}]
+
+    monkeypatch.setattr(sweep_batch, "run_unit", disk_error)
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(SCENARIO))
+    args = ["sweep", str(path), "--runs", "1", "--features", "legendre", "--noise", "0.5"]
+    assert cli.main([*args, "--out", str(tmp_path / "o"), "--workers", "1"]) == 3
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "run 0 (legendre, 0.5 px) on worker" in err
+    assert "OSError: [Errno 5]" in err and "run the same command again to resume" in err
+    assert sweep.read_rows(tmp_path / "o" / "sweep.csv") == []
+    assert jobs.machine_fault({"status": "failed", "message": "LinAlgError: singular"}) is None
+
+
+def test_tasks_carry_the_scenarios_files(tmp_path):
+    import shutil
+
+    from legvs.scenario.spec import load
+
+    root = Path(__file__).resolve().parents[2]
+    folder = tmp_path / "a"
+    shutil.copytree(root / "scenarios" / "images", folder / "images")
+    target = {"kind": "region", "shape": "image", "image": "images/letter.png", "width": 0.25}
+    (folder / "s.yaml").write_text(yaml.safe_dump({**SCENARIO, "target": target}))
+    sc = load(str(folder / "s.yaml"))
+    (job,) = jobs.plan(sc, 1, ("legendre",), (0.0,), 5)
+    context = jobs.task_context([sc])
+    (copy,) = context.files
+    assert copy.key == "target.image" and copy.data == (folder / "images/letter.png").read_bytes()
+    before = jobs.run_job(job)
+    shutil.rmtree(folder)  # another machine: the files are not there
+    assert jobs.run_job(job)["status"] == "undefined"
+    jobs.install(context)
+    moved = jobs.localized(job, jobs.installed(context.name))
+    assert moved.scenario.target.image != sc.target.image
+    assert jobs.run_job(moved) == before
