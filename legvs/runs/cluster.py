@@ -19,6 +19,7 @@ is what ``legvs sweep --executor dask --scheduler ADDRESS`` takes.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import json
 import os
 import shutil
@@ -50,6 +51,11 @@ except ImportError:  # without the dask extra: DaskProcesses and dask_rows say s
     WorkerPlugin = object  # type: ignore[assignment,misc]
 
 
+#: Units submitted ahead of the results (at least; 4 per thread of the cluster): the
+#: scheduler's memory and the client's futures stay bounded however long the sweep.
+IN_FLIGHT = 256
+
+
 @dataclass(frozen=True)
 class DaskOptions:
     """Where and how a sweep runs on Dask.
@@ -77,6 +83,22 @@ class DaskOptions:
     dashboard: str | None = None
     connect_timeout: float = 30.0
     worker_timeout: float = 600.0
+
+    def check(self) -> None:
+        """Refuse options no sweep can use, before anything is written.
+
+        Raises:
+            InputError: ``--retries`` below 0, a dashboard without bokeh, no dask.
+        """
+        _import_dask()
+        if self.retries < 0:
+            raise InputError(f"--retries: expected an integer >= 0, got {self.retries}")
+        local = self.client is None and self.scheduler is None and self.scheduler_file is None
+        if local and self.dashboard is not None:
+            import importlib.util
+
+            if importlib.util.find_spec("bokeh") is None:
+                raise InputError("--dashboard: expected bokeh (pip install 'bokeh>=3.1'), got none")
 
 
 class LegvsWorker(WorkerPlugin):  # type: ignore[misc,valid-type]
@@ -133,8 +155,6 @@ def _client(opts: DaskOptions, workers: int) -> Iterator[tuple[Any, str]]:
         with client:
             yield client, f"dask scheduler {address}"
         return
-    if opts.dashboard is not None:
-        _need_bokeh()
     import logging
     import warnings
 
@@ -165,13 +185,6 @@ def _address_in(path: str) -> str:
     return address
 
 
-def _need_bokeh() -> None:
-    import importlib.util
-
-    if importlib.util.find_spec("bokeh") is None:
-        raise InputError("--dashboard: expected bokeh (pip install 'bokeh>=3.1'), got none")
-
-
 def dask_rows(
     jobs: Sequence[Job],
     workers: int,
@@ -183,7 +196,7 @@ def dask_rows(
 
     Batches of free-flying cells (:func:`legvs.runs.sweep_batch.group_jobs`) are sized by
     the cluster's threads once a first worker has joined (``workers`` sizes a LocalCluster
-    only).
+    only); at most ``max(IN_FLIGHT, 4 x threads)`` units are submitted ahead of the results.
 
     Raises:
         InputError: no scheduler at the address, a worker of other versions (both named).
@@ -193,8 +206,7 @@ def dask_rows(
     distributed = _import_dask()
     from legvs.runs.sweep_batch import group_jobs
 
-    if opts.retries < 0:
-        raise InputError(f"--retries: expected an integer >= 0, got {opts.retries}")
+    opts.check()
     with _client(opts, workers) as (client, where):
         futures: dict[str, tuple[Any, Any, int]] = {}  # key: future, unit, retries so far
         try:
@@ -208,7 +220,8 @@ def dask_rows(
             if opts.dashboard is not None:
                 link = client.dashboard_link or "none (the scheduler runs no dashboard)"
                 print(f"legvs sweep: Dask dashboard: {link}", file=sys.stderr)
-            units = group_jobs(jobs, sum(client.nthreads().values()))
+            threads = sum(client.nthreads().values())
+            units = iter(group_jobs(jobs, threads))
             queue = distributed.as_completed()
 
             def submit(unit: Any, tries: int) -> None:
@@ -216,7 +229,7 @@ def dask_rows(
                 futures[fut.key] = (fut, unit, tries)
                 queue.add(fut)
 
-            for unit in units:
+            for unit in itertools.islice(units, max(IN_FLIGHT, 4 * threads)):
                 submit(unit, 0)
             alone = _Workerless(client, where, opts.worker_timeout)
             while futures:
@@ -226,6 +239,8 @@ def dask_rows(
                     time.sleep(0.02)
                     continue
                 for fut in batch:
+                    for later in itertools.islice(units, 1):  # the next unit in its place
+                        submit(later, 0)
                     _, unit, tries = futures.pop(fut.key)
                     try:
                         rows = alone.result(fut)
@@ -306,7 +321,15 @@ def _refuse_other_versions(client: Any, context: TaskContext) -> None:
         InputError: ``dask worker ADDR: expected legvs A and numpy B (the client's), got
             legvs C and numpy D``.
     """
-    for address, got in sorted(client.run(worker_versions).items()):
+    try:
+        found = client.run(worker_versions)
+    except (ImportError, AttributeError) as exc:  # a worker whose legvs has no such function
+        lv, nv = context.versions
+        raise InputError(
+            f"dask workers: expected legvs {lv} and numpy {nv} (the client's), got a worker "
+            f"that cannot run this legvs ({type(exc).__name__}: {quote(str(exc))})"
+        ) from None
+    for address, got in sorted(found.items()):
         check_versions(context, f"dask worker {address}", tuple(got))
 
 

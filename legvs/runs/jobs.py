@@ -422,8 +422,11 @@ def install(context: TaskContext, where: str = "this process") -> None:
     shared by the workers of one machine, written atomically). A failure is kept and
     reported by each task that needs the context (:func:`installed`)."""
     one_thread()
-    if context.name in _INSTALLED:
-        return
+    done = _INSTALLED.get(context.name)
+    if isinstance(done, LegvsError) or (
+        done is not None and all(Path(p).is_file() for p in done.values())
+    ):
+        return  # set up (its copies still there), or refused
     try:
         check_versions(context, where, versions())
     except InputError as exc:

@@ -8,8 +8,12 @@ level sees the same starts (paired comparisons) and any row can be replayed alon
 
 Rows are appended to ``sweep.csv`` as soon as each run ends, so an interrupted sweep keeps
 them, and running the same command again only runs the missing ``(run, features, noise)``
-cells. Runs execute on local processes, or on a Dask cluster (``executor="dask"``: the
-scheduler at ``scheduler``, or a ``LocalCluster``); the rows do not depend on the executor.
+cells. Runs execute on local processes, or on a Dask cluster (``executor="dask"``:
+:mod:`legvs.runs.cluster`); the rows do not depend on the executor. Every worker process is
+set up once (:func:`legvs.runs.jobs.install`: the client's versions, the scenario's files as
+bytes, BLAS on one thread), and a cell that fails for a reason of its machine stops the
+sweep with a :class:`~legvs.runs.jobs.SweepFault` instead of becoming a row
+(:func:`run_task`).
 """
 
 from __future__ import annotations
@@ -77,11 +81,12 @@ def _read(path: Path) -> TableRead:
 def read_rows(path: Path) -> list[dict[str, Any]]:
     """Rows of a ``sweep.csv`` (numbers parsed), each cell once (see :mod:`legvs.records.table`).
 
-    A torn last record (a run killed while appending) is dropped; duplicated cells keep
-    their first row; empty numbers (a run that stopped before its first iteration) are NaN.
+    A torn last line (a run killed while appending: no line break after it) is dropped;
+    duplicated cells keep their first row; empty numbers (a run that stopped before its
+    first iteration) are NaN.
 
     Raises:
-        InputError: a damaged header or record before the last, naming the file and line.
+        InputError: a damaged header or any other damaged record, naming the file and line.
     """
     return _read(path).rows
 
@@ -278,6 +283,8 @@ def run_sweep(
                          f"(--starts), got {runs}")  # fmt: skip
     for spec in features:
         parse_feature_spec(spec)  # reject a bad set or option before any run
+    if dask is not None:
+        dask.check()
     with FolderLock(out, "sweep folder"):  # one writer: a second sweep here is refused
         return _run_locked(sc, out, runs, features, noises, seed, workers, executor, dask,
                            progress, starts)  # fmt: skip

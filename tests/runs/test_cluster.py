@@ -4,6 +4,7 @@ folder that resumes. Every process a test starts is stopped by its id (``DaskPro
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import threading
 import time
@@ -67,11 +68,14 @@ def long_local(tmp_path_factory):
     return text(out)
 
 
-def test_rows_are_identical_on_every_executor(tmp_path, cluster):
+def test_rows_are_identical_on_every_executor(tmp_path, cluster, monkeypatch):
+    from legvs.runs import cluster as dask_cluster
+
     sc = from_mapping(SCENARIO, "tiny")
     sweep.run_sweep(sc, tmp_path / "one", *CELLS, workers=1)
     sweep.run_sweep(sc, tmp_path / "two", *CELLS, workers=2)
     sweep.run_sweep(sc, tmp_path / "local", *CELLS, workers=2, executor="dask")
+    monkeypatch.setattr(dask_cluster, "IN_FLIGHT", 1)  # 8 units ahead: the rest refill
     sweep.run_sweep(sc, tmp_path / "remote", *CELLS, scheduler=cluster.address)
     one = text(tmp_path / "one")
     assert one.count("\n") == 81
@@ -107,6 +111,9 @@ def test_a_scheduler_file_a_client_or_a_cluster_object(tmp_path, cluster, capsys
         cli.main([*args, "--out", str(out), "--scheduler-file", str(cluster.scheduler_file)]) == 0
     )
     capsys.readouterr()
+    if importlib.util.find_spec("bokeh") is None:  # a dashboard needs it: one line, exit 2
+        assert cli.main([*args, "--executor", "dask", "--dashboard", "--out", str(out)]) == 2
+        assert "--dashboard: expected bokeh" in capsys.readouterr().err
     assert cli.main([*args, "--out", str(tmp_path / "q"), "--workers", "1", "--quiet"]) == 0
     assert capsys.readouterr().err == "" and text(tmp_path / "q") == text(out)
     sc = from_mapping(tiny, "tiny")

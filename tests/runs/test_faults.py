@@ -294,7 +294,7 @@ def test_a_killed_worker_is_one_line_and_exit_3(tmp_path, warm):
     path = write_scenario(tmp_path / "s.yaml", merged(LONG, {"control": {"max_iterations": 1500}}))
     out = tmp_path / "out"
     proc = legvs("sweep", str(path), "--runs", "40", "--features", "legendre",
-                 "--workers", "2", "--out", str(out))  # fmt: skip
+                 "--workers", "2", "--out", str(out), "--quiet")  # fmt: skip
     try:
         table = out / "sweep.csv"
         wait_for(lambda: table.exists() and table.read_text().count("\n") >= 2)
