@@ -88,11 +88,14 @@ class DaskOptions:
         """Refuse options no sweep can use, before anything is written.
 
         Raises:
-            InputError: ``--retries`` below 0, a dashboard without bokeh, no dask.
+            InputError: ``--retries`` below 0, an unreadable scheduler file, a dashboard
+                without bokeh, no dask.
         """
         _import_dask()
         if self.retries < 0:
             raise InputError(f"--retries: expected an integer >= 0, got {self.retries}")
+        if self.scheduler_file is not None:
+            _address_in(self.scheduler_file)
         local = self.client is None and self.scheduler is None and self.scheduler_file is None
         if local and self.dashboard is not None:
             import importlib.util
@@ -113,11 +116,6 @@ class LegvsWorker(WorkerPlugin):  # type: ignore[misc,valid-type]
 
     def setup(self, worker: Any) -> None:
         install(self.context, f"dask worker {worker.address}")
-
-
-def worker_versions() -> tuple[str, str]:
-    """A worker's ``(legvs, numpy)`` versions (run on every worker by :func:`dask_rows`)."""
-    return versions()
 
 
 def _import_dask() -> Any:
@@ -322,7 +320,7 @@ def _refuse_other_versions(client: Any, context: TaskContext) -> None:
             legvs C and numpy D``.
     """
     try:
-        found = client.run(worker_versions)
+        found = client.run(versions)  # on every worker
     except (ImportError, AttributeError) as exc:  # a worker whose legvs has no such function
         lv, nv = context.versions
         raise InputError(
@@ -470,9 +468,10 @@ class DaskProcesses:
         for p in reversed(self._procs):
             if p.poll() is None:
                 p.terminate()
+        deadline = time.monotonic() + 5.0  # for all of them: then SIGKILL
         for p in reversed(self._procs):
             try:
-                p.wait(timeout=10)
+                p.wait(timeout=max(deadline - time.monotonic(), 0.01))
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait(timeout=10)

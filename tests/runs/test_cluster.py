@@ -36,7 +36,7 @@ SCENARIO = {
 CELLS = (20, ("legendre", "geometric"), (0.0, 0.5), 11)
 #: Cells long enough to kill a process in the middle of the sweep.
 LONG = {**SCENARIO, "control": {"max_iterations": 300}}
-LONG_CELLS = (40, ("legendre",), (0.5,), 3)
+LONG_CELLS = (24, ("legendre",), (0.5,), 3)
 #: A worker that dies on the cells of run 1 (imported by the workers from its folder).
 FAULTY = """
 import os
@@ -111,6 +111,9 @@ def test_a_scheduler_file_a_client_or_a_cluster_object(tmp_path, cluster, capsys
         cli.main([*args, "--out", str(out), "--scheduler-file", str(cluster.scheduler_file)]) == 0
     )
     capsys.readouterr()
+    none = ["--out", str(tmp_path / "none"), "--scheduler-file", str(tmp_path / "none.json")]
+    assert cli.main([*args, *none]) == 2 and not (tmp_path / "none").exists()
+    assert "none.json: expected a Dask scheduler file" in capsys.readouterr().err
     if importlib.util.find_spec("bokeh") is None:  # a dashboard needs it: one line, exit 2
         assert cli.main([*args, "--executor", "dask", "--dashboard", "--out", str(out)]) == 2
         assert "--dashboard: expected bokeh" in capsys.readouterr().err

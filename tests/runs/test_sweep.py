@@ -299,8 +299,12 @@ def test_a_failed_run_from_the_machine_is_not_a_row(tmp_path, monkeypatch, capsy
     assert jobs.machine_fault({"status": "failed", "message": "LinAlgError: singular"}) is None
 
 
-def test_tasks_carry_the_scenarios_files(tmp_path):
+def test_tasks_carry_the_scenarios_files(tmp_path, monkeypatch):
     import shutil
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))  # where workers copy files
+    (tmp_path / "tmp").mkdir()
 
     from legvs.scenario.spec import load
 
@@ -319,5 +323,5 @@ def test_tasks_carry_the_scenarios_files(tmp_path):
     assert jobs.run_job(job)["status"] == "undefined"
     jobs.install(context)
     moved = jobs.localized(job, jobs.installed(context.name))
-    assert moved.scenario.target.image != sc.target.image
+    assert moved.scenario.target.image.startswith(str(tmp_path / "tmp" / "legvs-files-"))
     assert jobs.run_job(moved) == before
