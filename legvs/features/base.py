@@ -6,6 +6,16 @@ resolved automatically from the desired moments) and returns a bound copy;
 :meth:`FeatureSet.evaluate` then maps a moment table and the plane ``(A, B, C)`` to a
 :class:`FeatureValue`. Every ``L_s`` is obtained by the chain rule through
 :mod:`legvs.core.jet`, never from a hand-copied closed form.
+
+A moment set is declarative: its names (:meth:`FeatureSet.names`), which are angles
+(:meth:`FeatureSet.angles`), the moment order it reads, one compiled kernel
+(:attr:`FeatureSet.kernel`) and that kernel's parameters (:meth:`FeatureSet.params`). Every
+kernel has the one signature ``kernel(m, dense, plane, a_star, z_star, *params, ws) ->
+(rows, finite)``; the base class casts the parameters to the kernel's annotated types (an
+``int`` where a ``float`` is annotated would compile another overload), evaluates it, and
+gives it to the batched free-flying loop by name (:meth:`FeatureSet.batch_args`,
+:mod:`legvs.features.dispatch`). A set on a scene's frame and camera rather than on a moment
+table is a :class:`FrameFeatureSet`.
 """
 
 from __future__ import annotations
@@ -16,7 +26,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -27,6 +37,13 @@ from legvs.errors import DegenerateError, InputError
 from legvs.features.moment_jet import moment_jet, seed, seed_plane
 from legvs.moments.geometric import Moments
 from legvs.moments.transforms import about
+
+if TYPE_CHECKING:
+    from legvs.features.dispatch import KernelRef
+    from legvs.moments.photometric import PhotometricMoments
+
+#: A feature kernel: ``kernel(m, dense, plane, a_star, z_star, *params, ws) -> (rows, finite)``.
+Kernel = Callable[..., tuple[np.ndarray, bool]]
 
 
 @dataclass(frozen=True)
@@ -75,6 +92,9 @@ def is_option(f: dataclasses.Field) -> bool:
 class FeatureSet(ABC):
     """Base class of feature sets. Subclasses are frozen dataclasses of their options.
 
+    A moment set declares :attr:`kernel` and :meth:`params` (module docstring); the base
+    class provides its evaluation, its binding and its batched form.
+
     Attributes:
         z_star: Desired depth ``Z*`` [m] used by ``a_n`` (set by :meth:`bind`).
         a_star: Desired "area" ``a*`` (set by :meth:`bind`); ``m00`` for regions and
@@ -85,8 +105,25 @@ class FeatureSet(ABC):
     #: True for a set that reads a scene's frame or weighted moments (target kind ``scene``)
     #: rather than any moment table.
     scene_only: ClassVar[bool] = False
+    #: The set's compiled kernel (:mod:`legvs.core.kernel`): ``kernel(m, dense, plane, a_star,
+    #: z_star, *params, ws) -> (rows, finite)`` with ``m`` the ``(n + 1, n + 1)`` raw moment
+    #: table of order :meth:`moment_order`, ``dense`` True for region moments, ``plane``
+    #: ``(A, B, C)`` [1/m] (:func:`~legvs.features.moment_jet.seed_plane`), the bound ``a*``,
+    #: ``Z*``, the values of :meth:`params` and the :meth:`workspace` (or None); it returns
+    #: the feature jets ``(k, 7)`` and whether all are finite (:func:`finite_rows`), in one
+    #: compiled call.
+    kernel: ClassVar[Kernel | None] = None
+    #: False for a set the batched free-flying loop cannot run: it then says so, and its
+    #: runs go through the single-run loop (:func:`legvs.loop.batched.pack`).
+    batched: ClassVar[bool] = True
     z_star: float | None = bound_state()
     a_star: float | None = bound_state()
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        fn = cls.__dict__.get("kernel")
+        if fn is not None and not isinstance(fn, staticmethod):
+            cls.kernel = staticmethod(fn)  # a kernel, not a method (numba's are descriptors)
 
     @abstractmethod
     def names(self) -> tuple[str, ...]:
@@ -96,27 +133,50 @@ class FeatureSet(ABC):
     def moment_order(self) -> int:
         """Order of the raw moment table :meth:`evaluate` needs (one more than the features)."""
 
-    @abstractmethod
+    def params(self) -> tuple[object, ...]:
+        """The trailing parameters of :attr:`kernel` (default: none), cast by :meth:`compiled`."""
+        return ()
+
+    def workspace(self) -> Workspace | None:
+        """The :func:`~legvs.core.jet.workspace` :attr:`kernel` takes its temporaries and its
+        rows from (default None: new arrays). One per thread: a kernel running as Python can
+        be interrupted by another thread's evaluation."""
+        return None
+
+    def compiled(self) -> tuple[Kernel, tuple[object, ...]]:
+        """:attr:`kernel` and :meth:`params` cast to the types the kernel annotates
+        (``float``, ``int``, ``bool``, ``str``): ``kernel(m, dense, plane, a_star, z_star,
+        *args, ws)``."""
+        fn = self.kernel
+        if fn is None:
+            raise InputError(f"feature set {self.name!r}: expected a set with a compiled kernel")
+        casts = _casts(fn)
+        params = self.params()
+        if len(params) != len(casts):
+            raise InputError(
+                f"feature set {self.name!r}: expected {len(casts)} kernel parameters, "
+                f"got {len(params)}"
+            )
+        return fn, tuple(c(v) for c, v in zip(casts, params, strict=True))
+
+    def batch_args(self) -> tuple[KernelRef, tuple[object, ...], Workspace | None]:
+        """What a compiled loop evaluates this bound set with
+        (:func:`legvs.features.dispatch.set_features`): the kernel's reference, its
+        parameters and the workspace."""
+        from legvs.features.dispatch import KernelRef
+
+        fn, args = self.compiled()
+        return KernelRef.of(fn), args, self.workspace()
+
     def _features(
         self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
     ) -> tuple[np.ndarray, bool]:
-        """Feature jets ``(k, 7)`` and whether all are finite (a call to the set's kernel).
-
-        The kernel seeds the moment jet (:func:`~legvs.features.moment_jet.seed`), applies
-        the value formulas and ends with :func:`finite_rows`, all in one compiled call.
-
-        Args:
-            m: ``(n + 1, n + 1)`` raw moment table of order :meth:`moment_order`.
-            dense: True for region moments, False for point sets.
-            plane: ``(A, B, C)`` [1/m].
-            a_star, z_star: The bound ``a*`` and ``Z*``.
-        """
-
-    def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
-        """The set's kernel and its trailing arguments: ``kernel(m, dense, plane, a_star,
-        z_star, *args)`` is :meth:`_features` (callable from other compiled code, e.g. the
-        batched free-flying loop :mod:`legvs.loop.batched`)."""
-        raise InputError(f"feature set {self.name!r}: expected a set with a compiled kernel")
+        """Feature jets ``(k, 7)`` and whether all are finite: one call of :attr:`kernel`
+        (the rows copied out of the workspace, which the next call reuses)."""
+        fn, args = self.compiled()
+        ws = self.workspace()
+        out, finite = fn(m, dense, plane, a_star, z_star, *args, ws)
+        return (out if ws is None else out.copy()), finite
 
     def _resolve(self, mj: np.ndarray, dense: bool) -> FeatureSet:
         """Resolve automatic options from the desired moment jet (default: nothing to do).
@@ -185,6 +245,60 @@ class FeatureSet(ABC):
     def _layout(self) -> tuple[tuple[str, ...], tuple[bool, ...]]:
         """``(names(), angles())``, computed once per (immutable) instance."""
         return self.names(), self.angles()
+
+
+_CASTS: dict[str, Callable[[Any], object]] = {"float": float, "int": int, "bool": bool, "str": str}
+
+
+@functools.cache
+def _casts(fn: Kernel) -> tuple[Callable[[Any], object], ...]:
+    """How to cast each trailing parameter of the kernel ``fn`` (those between ``z_star``
+    and ``ws``), from its annotations."""
+    py = getattr(fn, "py_func", fn)
+    code = py.__code__
+    names = code.co_varnames[5 : code.co_argcount - 1]
+    notes = py.__annotations__
+    kinds = (getattr(notes.get(n), "__name__", str(notes.get(n))) for n in names)
+    return tuple(_CASTS.get(kind, _same) for kind in kinds)
+
+
+def _same(v: object) -> object:
+    return v
+
+
+@dataclass(frozen=True)
+class FrameFeatureSet(FeatureSet):
+    """A set computed from a scene's view, the frame and its camera (with the weighted
+    moments the scene measured from it), rather than from a moment table.
+
+    Subclasses implement :meth:`bind_view` and :meth:`evaluate_view`; the base class hands
+    them the view of a scene's measurement (:class:`~legvs.moments.photometric
+    .PhotometricMoments`: ``frame``, ``intrinsics``, ``weight`` and the moments) and refuses
+    other moments. The batched loop projects points, not frames: such a set does not batch.
+    """
+
+    scene_only: ClassVar[bool] = True
+    batched: ClassVar[bool] = False
+
+    @abstractmethod
+    def bind_view(self, view: PhotometricMoments, z_star: float) -> FeatureSet:
+        """The set bound at the desired view (``z_star``: its depth [m])."""
+
+    @abstractmethod
+    def evaluate_view(self, view: PhotometricMoments, plane: npt.ArrayLike) -> FeatureValue:
+        """Features and interaction matrix of a view, the target plane ``(A, B, C)`` [1/m]."""
+
+    def bind(self, desired: Moments, z_star: float) -> FeatureSet:
+        """:meth:`bind_view` of a scene's measurement (else ``InputError``)."""
+        from legvs.moments.photometric import scene_moments
+
+        return self.bind_view(scene_moments(desired, self.name), z_star)
+
+    def evaluate(self, moments: Moments, plane: npt.ArrayLike) -> FeatureValue:
+        """:meth:`evaluate_view` of a scene's measurement (else ``InputError``)."""
+        from legvs.moments.photometric import scene_moments
+
+        return self.evaluate_view(scene_moments(moments, self.name), plane)
 
 
 # -- building blocks shared by all sets (compiled kernels on jets) ---------------------------

@@ -31,13 +31,12 @@ is undefined when ``c50 = 0`` (the square). These show as a rank-deficient ``L*`
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar, Literal
 
 import numpy as np
 
-from legvs.core.jet import div, mul, power
+from legvs.core.jet import Workspace, div, mul, power
 from legvs.core.kernel import kernel
 from legvs.errors import DegenerateError, expect
 from legvs.features.base import (
@@ -132,8 +131,10 @@ def geometric_features(
     z_star: float,
     which: str,
     alpha_ref: float,
+    ws: Workspace | None = None,
 ) -> tuple[np.ndarray, bool]:
-    """``[xn, yn, an, i1, i2, alpha]`` of :class:`GeometricFeatures`."""
+    """``[xn, yn, an, i1, i2, alpha]`` of :class:`GeometricFeatures` (``ws`` unused: the
+    temporaries are new arrays)."""
     mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star)
     i1, i2 = invariant_pair(mu, mj[0, 0], which)
     return six_rows(None, xn, yn, an, i1, i2, disambiguated_alpha(mu, alpha_ref))
@@ -151,6 +152,7 @@ class GeometricFeatures(FeatureSet):
     """
 
     name: ClassVar[str] = "geometric"
+    kernel = geometric_features
     invariants: str = "auto"
     alpha_ref: float | None = bound_state()
 
@@ -178,12 +180,5 @@ class GeometricFeatures(FeatureSet):
         alpha = float(disambiguated_alpha(centred(mj), 0.0)[0])
         return dataclasses.replace(self, invariants=inv, alpha_ref=alpha)
 
-    def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
-        ref = np.nan if self.alpha_ref is None else float(self.alpha_ref)
-        return geometric_features, (self.invariants, ref)
-
-    def _features(
-        self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
-    ) -> tuple[np.ndarray, bool]:
-        fn, args = self.compiled()
-        return fn(m, dense, plane, a_star, z_star, *args)
+    def params(self) -> tuple[object, ...]:
+        return self.invariants, np.nan if self.alpha_ref is None else self.alpha_ref

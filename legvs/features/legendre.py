@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -165,8 +164,10 @@ def paper_features(
     rho: float,
     sigma: float,
     ref: float,
+    ws: Workspace | None = None,
 ) -> tuple[np.ndarray, bool]:
-    """``[xn, yn, an, r1, r2, beta]`` of :class:`LegendrePaperFeatures` (eqs. 23, 28, 29)."""
+    """``[xn, yn, an, r1, r2, beta]`` of :class:`LegendrePaperFeatures` (eqs. 23, 28, 29;
+    ``ws`` unused: the temporaries are new arrays)."""
     mj, mu, xn, yn, an = position_features(m, dense, plane, a_star, z_star, 3)
     phi = paper_phi(mj, mu, rho, sigma)
     r1, r2 = ratio_invariants(phi, area(mj, mu, dense), 1.0)
@@ -255,6 +256,7 @@ class LegendrePaperFeatures(FeatureSet):
     """
 
     name: ClassVar[str] = "legendre-paper"
+    kernel = paper_features
     rho: float = 1.0
     sigma: float = 1.0
     beta_ref: float = bound_state(0.0)
@@ -280,15 +282,8 @@ class LegendrePaperFeatures(FeatureSet):
         num, den = beta_terms(paper_phi(mj, centred(mj), self.rho, self.sigma))
         return dataclasses.replace(self, beta_ref=float(np.arctan2(num[0], den[0])))
 
-    def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
-        # floats, whatever the YAML gave: an int would compile another overload of the kernel
-        return paper_features, (float(self.rho), float(self.sigma), float(self.beta_ref))
-
-    def _features(
-        self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
-    ) -> tuple[np.ndarray, bool]:
-        fn, args = self.compiled()
-        return fn(m, dense, plane, a_star, z_star, *args)
+    def params(self) -> tuple[object, ...]:
+        return self.rho, self.sigma, self.beta_ref
 
 
 @dataclass(frozen=True)
@@ -322,6 +317,7 @@ class LegendreFeatures(FeatureSet):
     """
 
     name: ClassVar[str] = "legendre"
+    kernel = legendre_features
     rho: float = 0.1
     sigma: float = 0.1
     orientation: str = "auto"
@@ -374,25 +370,13 @@ class LegendreFeatures(FeatureSet):
         ref = float(orientation(mu, choice == "theta4", 0.0)[0])
         return dataclasses.replace(self, orientation=choice, angle_ref=ref)
 
-    def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
-        # floats, whatever the YAML gave: an int would compile another overload of the kernel
-        return legendre_features, (
-            float(self.rho),
-            float(self.sigma),
-            self.orientation == "theta4",
-            float(self.angle_ref),
-        )
+    def params(self) -> tuple[object, ...]:
+        return self.rho, self.sigma, self.orientation == "theta4", self.angle_ref
 
-    def _features(
-        self, m: np.ndarray, dense: bool, plane: np.ndarray, a_star: float, z_star: float
-    ) -> tuple[np.ndarray, bool]:
-        # With a workspace, as the batched loop calls it: one compiled overload serves both
-        # (numba compiles one per argument types; the legendre kernel is the costliest).
-        fn, args = self.compiled()
-        if fn is not legendre_features:  # a subclass's kernel (legendre-redundant)
-            return fn(m, dense, plane, a_star, z_star, *args)
-        out, ok = fn(m, dense, plane, a_star, z_star, *args, _workspace(bool(args[2])))
-        return out.copy(), ok  # the rows live in the workspace until its next use
+    def workspace(self) -> Workspace | None:
+        # single evaluations take one too, as the batched loop does: one compiled overload
+        # serves both (numba compiles one per argument types; this kernel is the costliest)
+        return _workspace(self.orientation == "theta4")
 
 
 _THREAD = threading.local()

@@ -10,8 +10,9 @@ with ``L_x``, ``L_y`` the two rows of a point's interaction matrix at the pixel 
 normalized coordinates. The accurate, narrow-basin baseline of dense servoing; with the law's
 ``levenberg-marquardt`` inverse it is the paper's scheme (``docs/scenes.md``).
 
-It reads the frame a scene's measurement keeps (:class:`legvs.moments.photometric
-.PhotometricMoments`), so it runs on the kind ``scene`` only.
+A :class:`~legvs.features.base.FrameFeatureSet`: it reads the frame and camera of a scene's
+view (:class:`legvs.moments.photometric.PhotometricMoments`), so it runs on the kind
+``scene`` only.
 """
 
 from __future__ import annotations
@@ -24,9 +25,8 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.errors import InputError, expect
-from legvs.features.base import FeatureSet, FeatureValue, bound_state
-from legvs.moments.geometric import Moments
-from legvs.moments.photometric import scene_moments
+from legvs.features.base import FeatureSet, FeatureValue, FrameFeatureSet, bound_state
+from legvs.moments.photometric import PhotometricMoments
 
 GRADIENTS: tuple[str, ...] = ("sobel", "central", "7tap")
 #: Taps of the 7-tap derivative filter (the reference C++ library's ``derivativeFilterX``):
@@ -69,7 +69,7 @@ class PixelValue(FeatureValue):
 
 
 @dataclass(frozen=True)
-class PhotometricFeatures(FeatureSet):
+class PhotometricFeatures(FrameFeatureSet):
     """Pixel intensities on a grid (Collewet & Marchand 2011).
 
     Attributes:
@@ -84,7 +84,6 @@ class PhotometricFeatures(FeatureSet):
     """
 
     name: ClassVar[str] = "photometric"
-    scene_only: ClassVar[bool] = True
     gradient: str = "sobel"
     stride: int = 0
     border: int = 8
@@ -118,13 +117,9 @@ class PhotometricFeatures(FeatureSet):
     def options(self) -> dict[str, object]:
         return {"gradient": self.gradient, "stride": self.stride, "border": self.border}
 
-    def _features(self, m, dense, plane, a_star, z_star):  # type: ignore[no-untyped-def]
-        raise InputError("feature set 'photometric': expected a frame, not a moment table")
-
-    def bind(self, desired: Moments, z_star: float) -> FeatureSet:
+    def bind_view(self, view: PhotometricMoments, z_star: float) -> FeatureSet:
         """Fix the pixel grid from the desired frame's size."""
-        pm = scene_moments(desired, self.name)
-        H, W = pm.frame.shape  # type: ignore[union-attr]
+        H, W = view.frame.shape  # type: ignore[union-attr]
         b = self.border
         expect(2 * b < min(H, W) - 1, "options.border", f"a border below {min(H, W) // 2} px", b)
         stride = self.stride
@@ -135,13 +130,12 @@ class PhotometricFeatures(FeatureSet):
         grid = (tuple(range(b, H - b, stride)), tuple(range(b, W - b, stride)))
         return dataclasses.replace(self, z_star=float(z_star), a_star=1.0, grid=grid)
 
-    def evaluate(self, moments: Moments, plane: npt.ArrayLike) -> FeatureValue:
+    def evaluate_view(self, view: PhotometricMoments, plane: npt.ArrayLike) -> FeatureValue:
         """``s = I`` on the grid and ``L_I`` at the plane ``(A, B, C)`` [1/m] (module
         docstring)."""
         if not self.grid[0]:
             raise InputError("feature set 'photometric': call bind(desired, z_star) first")
-        pm = scene_moments(moments, self.name)
-        D, intr = pm.frame, pm.intrinsics
+        D, intr = view.frame, view.intrinsics
         rows, cols = np.array(self.grid[0]), np.array(self.grid[1])
         gu, gv = image_gradient(np.asarray(D, dtype=float), self.gradient)
         Ix = (gu[np.ix_(rows, cols)] * intr.px).ravel()  # type: ignore[union-attr]

@@ -19,12 +19,12 @@ so their ``vx, vy, vz, wz`` entries vanish at fronto-parallel poses too.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
+from legvs.core.jet import Workspace, reset
 from legvs.core.kernel import kernel
 from legvs.errors import expect
 from legvs.features.base import finite_rows
@@ -48,13 +48,38 @@ def redundant_features(
     order4: bool,
     ref: float,
     extra: int,
+    ws: Workspace | None = None,
 ) -> tuple[np.ndarray, bool]:
     """``[xn, yn, an, r1, r2, theta, r3, r4(, r5)]`` of :class:`LegendreRedundantFeatures`.
 
     The legendre set's own :func:`~legvs.features.legendre.legendre_core` (one compiled
-    kernel for both sets) in a workspace of its own, the extra rows computed from it.
+    kernel for both sets) in its :func:`~legvs.features.legendre.legendre_workspace` ``ws``
+    (a new one when None), the extra rows computed from it.
     """
-    ws = legendre_workspace(order4)
+    if ws is None:
+        return _redundant_rows(
+            m, dense, plane, a_star, z_star, rho, sigma, order4, ref, extra,
+            legendre_workspace(order4),
+        )  # fmt: skip
+    return _redundant_rows(m, dense, plane, a_star, z_star, rho, sigma, order4, ref, extra, ws)
+
+
+@kernel
+def _redundant_rows(
+    m: np.ndarray,
+    dense: bool,
+    plane: np.ndarray,
+    a_star: float,
+    z_star: float,
+    rho: float,
+    sigma: float,
+    order4: bool,
+    ref: float,
+    extra: int,
+    ws: Workspace,
+) -> tuple[np.ndarray, bool]:
+    """:func:`redundant_features` in the workspace ``ws`` (new rows: they outlive it)."""
+    reset(ws)
     xn, yn, an, theta, lam = legendre_core(
         m, dense, plane, a_star, z_star, rho, sigma, order4, ref, ws
     )
@@ -77,6 +102,7 @@ class LegendreRedundantFeatures(LegendreFeatures):
     """
 
     name: ClassVar[str] = "legendre-redundant"
+    kernel = redundant_features
     extra: int = 2
 
     def __post_init__(self) -> None:
@@ -92,11 +118,5 @@ class LegendreRedundantFeatures(LegendreFeatures):
     def options(self) -> dict[str, object]:
         return {**super().options(), "extra": self.extra}
 
-    def compiled(self) -> tuple[Callable[..., tuple[np.ndarray, bool]], tuple[object, ...]]:
-        return redundant_features, (
-            float(self.rho),
-            float(self.sigma),
-            self.orientation == "theta4",
-            float(self.angle_ref),
-            int(self.extra),
-        )
+    def params(self) -> tuple[object, ...]:
+        return (*super().params(), self.extra)

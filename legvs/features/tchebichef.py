@@ -33,10 +33,10 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.errors import DegenerateError, InputError, expect
-from legvs.features.base import FeatureSet, FeatureValue, bound_state
+from legvs.features.base import FeatureSet, FeatureValue, FrameFeatureSet, bound_state
 from legvs.features.moment_jet import moment_jet
 from legvs.moments.geometric import Moments
-from legvs.moments.photometric import scene_moments, weighted_moments
+from legvs.moments.photometric import PhotometricMoments, weighted_moments
 
 
 def tchebichef_basis(N: int, n: int) -> np.ndarray:
@@ -65,7 +65,7 @@ def normalized_basis(N: int, n: int, f: float, c: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class TchebichefFeatures(FeatureSet):
+class TchebichefFeatures(FrameFeatureSet):
     """Tchebichef moments ``T_pq / T_00*`` of the weighted frame, ``p + q <= order``.
 
     Attributes:
@@ -78,7 +78,6 @@ class TchebichefFeatures(FeatureSet):
     """
 
     name: ClassVar[str] = "tchebichef"
-    scene_only: ClassVar[bool] = True
     order: int = 3
     normalize: bool = False
     scale: float = bound_state(1.0)
@@ -111,9 +110,6 @@ class TchebichefFeatures(FeatureSet):
     def options(self) -> dict[str, object]:
         return {"order": self.order, "normalize": self.normalize}
 
-    def _features(self, m, dense, plane, a_star, z_star):  # type: ignore[no-untyped-def]
-        raise InputError("feature set 'tchebichef': evaluated from a scene's moments")
-
     def _moments(self, moments: Moments, plane: npt.ArrayLike, basis: tuple) -> np.ndarray:
         """``(k, 7)`` jets of ``T_pq`` (unscaled), in :meth:`names` order."""
         n1 = self.order + 1
@@ -123,35 +119,34 @@ class TchebichefFeatures(FeatureSet):
         n = self.order
         return np.array([T[p, k - p] for k in range(n + 1) for p in range(k, -1, -1)])
 
-    def bind(self, desired: Moments, z_star: float) -> FeatureSet:
+    def bind_view(self, view: PhotometricMoments, z_star: float) -> FeatureSet:
         """Fix the polynomial basis (the desired frame's camera) and ``T_00*``."""
-        pm = scene_moments(desired, self.name)
-        intr, n = pm.intrinsics, self.order
+        intr, n = view.intrinsics, self.order
         basis = (
             normalized_basis(intr.width, n, intr.px, intr.u0),  # type: ignore[union-attr]
             normalized_basis(intr.height, n, intr.py, intr.v0),  # type: ignore[union-attr]
         )
-        T00 = float(self._moments(desired, (0.0, 0.0, 1.0), basis)[0, 0])
+        T00 = float(self._moments(view, (0.0, 0.0, 1.0), basis)[0, 0])
         if not (math.isfinite(T00) and T00 > 0):
             raise InputError(f"feature set 'tchebichef': expected a textured goal, got T00 = {T00}")
-        flat = weighted_moments(np.ones(pm.frame.shape), intr, n + 1, pm.weight)  # type: ignore[arg-type, union-attr]
+        flat = weighted_moments(np.ones(view.frame.shape), intr, n + 1, view.weight)  # type: ignore[arg-type, union-attr]
         ones = self._moments(flat, (0.0, 0.0, 1.0), basis)[:, 0]
         bound = dataclasses.replace(
             self, z_star=float(z_star), a_star=1.0, scale=T00, basis=basis, ones=ones
         )
         if self.normalize:
-            v = self._moments(desired, (0.0, 0.0, 1.0), basis)[:, 0]
+            v = self._moments(view, (0.0, 0.0, 1.0), basis)[:, 0]
             dev = v[1:] - ones[1:] * v[0] / ones[0]
             if not np.linalg.norm(dev) > 1e-12 * abs(v[0]):
                 raise InputError("feature set 'tchebichef': expected a textured goal, got a "
                                  "uniform one (no deviation from its mean)")  # fmt: skip
         return bound
 
-    def evaluate(self, moments: Moments, plane: npt.ArrayLike) -> FeatureValue:
+    def evaluate_view(self, view: PhotometricMoments, plane: npt.ArrayLike) -> FeatureValue:
         """``s = T / T_00*`` and ``L_s = C_x L_m C_y^T / T_00*`` (module docstring)."""
         if self.basis is None:
             raise InputError("feature set 'tchebichef': call bind(desired, z_star) first")
-        jets = self._moments(scene_moments(moments, self.name), plane, self.basis)
+        jets = self._moments(view, plane, self.basis)
         names, angles = self._layout
         if not self.normalize:
             jets = jets / self.scale

@@ -59,9 +59,7 @@ from legvs.core.kernel import kernel
 from legvs.core.linalg import normal_equations_solve
 from legvs.errors import InputError
 from legvs.features.base import FeatureSet
-from legvs.features.geometric import geometric_features
-from legvs.features.legendre import legendre_features, legendre_workspace, paper_features
-from legvs.features.redundant import redundant_features
+from legvs.features.dispatch import KernelRef, set_features
 from legvs.loop.runner import (
     DEFAULT_INTRINSICS,
     RunConfig,
@@ -85,84 +83,19 @@ CHUNK = 256
  _FALLBACK) = range(9)  # fmt: skip
 
 
-@kernel
-def set_features(
-    m: np.ndarray,
-    dense: bool,
-    plane: np.ndarray,
-    a_star: float,
-    z_star: float,
-    f0: float,
-    f1: float,
-    flag: bool,
-    ref: float,
-    which: str,
-    extra: int,
-    ws: Workspace,
-    legendre: bool | None,
-    geometric: bool | None,
-    paper: bool | None,
-    redundant: bool | None,
-) -> tuple[np.ndarray, bool]:
-    """The kernel of :meth:`~legvs.features.base.FeatureSet.compiled` for point moments,
-    the one of the four switches that is not None (:func:`switches`), with its arguments
-    packed by :func:`pack`.
+def pack(fs: FeatureSet) -> tuple[KernelRef, tuple[object, ...], Workspace | None] | None:
+    """``(kernel, params, ws)`` of a bound set for :func:`~legvs.features.dispatch.set_features`
+    (:meth:`~legvs.features.base.FeatureSet.batch_args`: every set with a kernel, registered
+    or not), or None for a set that says it cannot batch (``batched = False``, e.g. a
+    :class:`~legvs.features.base.FrameFeatureSet`): the caller then runs it unbatched.
 
-    ``ws``: the :func:`~legvs.features.legendre.legendre_workspace` the ``legendre`` kernel
-    takes its temporaries and result from (the other kernels allocate theirs).
-
-    Switches typed ``None`` rather than an integer code: numba removes a branch on
-    ``x is not None`` when ``x`` is typed ``None`` before it compiles anything, so a loop
-    compiles only the feature kernel it runs (each costs tens of seconds to compile), and
-    rather than the kernel passed as an argument: numba keys a kernel taking another kernel
-    on that kernel's address, so its disk cache would miss in every new process.
+    numba compiles :func:`run_batch` once per kernel, with that kernel only, and caches it on
+    disk under the kernel's name (:mod:`legvs.features.dispatch`: a kernel passed as an
+    argument would be typed by its address, and the cache would miss in every new process).
     """
-    if legendre is not None:
-        return legendre_features(m, dense, plane, a_star, z_star, f0, f1, flag, ref, ws)
-    if geometric is not None:
-        return geometric_features(m, dense, plane, a_star, z_star, which, ref)
-    if paper is not None:
-        return paper_features(m, dense, plane, a_star, z_star, f0, f1, ref)
-    if redundant is not None:
-        return redundant_features(m, dense, plane, a_star, z_star, f0, f1, flag, ref, extra)
-    raise InputError("set_features: expected one feature kernel switched on, got none")
-
-
-#: The compiled feature kernels :func:`set_features` can call, by code.
-KERNELS = {
-    legendre_features: 0,
-    geometric_features: 1,
-    paper_features: 2,
-    redundant_features: 3,
-}
-
-
-def pack(fs: FeatureSet) -> tuple[int, float, float, bool, float, str, int] | None:
-    """``(code, f0, f1, flag, ref, which, extra)`` of a bound set for :func:`set_features`, or None
-    when its kernel is not one of :data:`KERNELS` (the caller then runs it unbatched)."""
-    try:
-        fn, args = fs.compiled()
-    except InputError:
+    if not fs.batched:
         return None
-    code = KERNELS.get(fn)
-    if code == 0:
-        rho, sigma, theta4, ref = args
-        return 0, float(rho), float(sigma), bool(theta4), float(ref), "", 0
-    if code == 1:
-        which, ref = args
-        return 1, 0.0, 0.0, False, float(ref), str(which), 0
-    if code == 2:
-        rho, sigma, ref = args
-        return 2, float(rho), float(sigma), False, float(ref), "", 0
-    if code == 3:
-        rho, sigma, theta4, ref, extra = args
-        return 3, float(rho), float(sigma), bool(theta4), float(ref), "", int(extra)
-    return None
-
-
-def switches(code: int) -> tuple[bool | None, bool | None, bool | None, bool | None]:
-    """The switches of :func:`set_features` for the kernel of :data:`KERNELS` code ``code``."""
-    return tuple(True if i == code else None for i in range(len(KERNELS)))  # type: ignore[return-value]
+    return fs.batch_args()
 
 
 @kernel
@@ -190,7 +123,6 @@ def run_batch(
     box: np.ndarray,
     order: int,
     packed: tuple,
-    select: tuple,
     a_star: float,
     z_star: float,
     s_star: np.ndarray,
@@ -214,9 +146,8 @@ def run_batch(
     :class:`legvs.loop.step.ServoStep` (:mod:`legvs.control.rules`, in the same order).
 
     Args:
-        packed: :func:`pack` of the bound feature set.
-        select: :func:`switches` of its code (numba compiles one loop per kernel, each with
-            that kernel only).
+        packed: :func:`pack` of the bound feature set (numba compiles one loop per kernel,
+            each with that kernel only).
         gain: ``(4,)`` :func:`legvs.control.gain_parameters`.
         interaction: :data:`legvs.control.INTERACTION_CODES` of ``L^``.
         limits: ``(2,)`` :func:`legvs.control.limits_of`.
@@ -229,7 +160,7 @@ def run_batch(
             by the caller rather than written here: a constant would type as
             ``Literal[bool]`` and make numba compile every feature kernel a second time for
             this loop, instead of reusing the overloads single runs compile (``bool``, and
-            the legendre kernel's workspace: :meth:`LegendreFeatures._features`).
+            the set's workspace: :meth:`~legvs.features.base.FeatureSet.workspace`).
 
     Returns:
         ``(code, iterations, error_norm, H_last, bad, v_hist, jitter)``: end code per run,
@@ -256,9 +187,9 @@ def run_batch(
     Hp = np.empty((1, 4, 4))
     nu = np.empty(6)
     history = np.empty((2, stall))
-    # reused by every iteration (each new array costs about 40 ns): the features kernel's
-    # temporaries, the solve's, the camera pose (two, swapped), its inverse and exp6(v dt)
-    ws = legendre_workspace(packed[3])
+    # reused by every iteration (each new array costs about 40 ns): the solve's temporaries
+    # (the features kernel's are in its workspace, packed[2]), the camera pose (two,
+    # swapped), its inverse and exp6(v dt)
     work = np.empty((2 * 6 + 3, 6))
     poses = np.empty((4, 4, 4))
     H_cw, E = poses[2], poses[3]
@@ -280,22 +211,7 @@ def run_batch(
                 break
             m = power_sums(xy, order)
             out, finite = set_features(
-                m,
-                dense,
-                plane,
-                a_star,
-                z_star,
-                packed[1],
-                packed[2],
-                packed[3],
-                packed[4],
-                packed[5],
-                packed[6],
-                ws,
-                select[0],
-                select[1],
-                select[2],
-                select[3],
+                m, dense, plane, a_star, z_star, packed[0], packed[1], packed[2]
             )
             if not finite:
                 for i in range(k):
@@ -458,7 +374,6 @@ def simulate_batch(
         for T0 in starts:
             yield _single(features, target, T0, law, config, intr, depth, goal.T_wc_star)
         return
-    select = switches(packed[0])
     names, angles = fs.names(), np.array(fs.angles(), dtype=np.bool_)
     gain = gain_parameters(law.gain)
     limits = limits_of(law.max_linear, law.max_angular)
@@ -474,7 +389,7 @@ def simulate_batch(
         H0 = np.ascontiguousarray([T.homogeneous for T in part])
         try:
             code, iters, enorm, H_last, bad, v_hist, jitter = run_batch(
-                H0, target.points_3d, *box, fs.moment_order(), packed, select, float(fs.a_star),
+                H0, target.points_3d, *box, fs.moment_order(), packed, float(fs.a_star),
                 float(fs.z_star), np.ascontiguousarray(s_star), np.ascontiguousarray(L_star),
                 angles, gain, INTERACTION_CODES[law.interaction], float(law.damping),
                 limits, float(config.dt), int(config.max_iterations), stops, stall, pose_tol,

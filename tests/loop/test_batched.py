@@ -10,7 +10,7 @@ from legvs.control.law import AdaptiveGain, ServoLaw
 from legvs.core.geometry import exp6, integrate
 from legvs.core.kernel import set_jit
 from legvs.features import make_feature_set
-from legvs.loop.batched import KERNELS, set_features, simulate_batch, switches
+from legvs.loop.batched import pack, simulate_batch
 from legvs.loop.runner import RunConfig, simulate_kinematic
 from legvs.runs import jobs, sweep
 from legvs.runs.sweep_batch import BatchJob, group_jobs, run_unit
@@ -72,13 +72,18 @@ CASES = {
 }  # fmt: skip
 
 
-def test_each_kernel_code_switches_on_one_kernel_of_set_features():
-    import inspect
+def test_every_registered_moment_set_batches_and_frame_sets_say_they_do_not():
+    from legvs.features import FEATURE_SETS
+    from legvs.features.base import FrameFeatureSet
 
-    params = list(inspect.signature(set_features.py_func).parameters)[-len(KERNELS) :]
-    for fn, code in KERNELS.items():
-        on = [name for name, s in zip(params, switches(code), strict=True) if s is not None]
-        assert on == [params[code]] and fn.__name__.startswith(params[code])
+    for name in FEATURE_SETS:
+        fs = make_feature_set(name)
+        packed = pack(fs)
+        if isinstance(fs, FrameFeatureSet):
+            assert not fs.batched and packed is None, name
+            continue
+        ref, params, _ = packed
+        assert ref.resolve() is type(fs).kernel and params == fs.compiled()[1], name
 
 
 @pytest.fixture(scope="module", autouse=True)
