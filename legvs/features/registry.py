@@ -25,6 +25,7 @@ FEATURE_SETS: dict[str, str] = {
     "legendre-redundant": "legvs.features.redundant:LegendreRedundantFeatures",
     "photometric": "legvs.features.photometric:PhotometricFeatures",
     "tchebichef": "legvs.features.tchebichef:TchebichefFeatures",
+    "zernike": "legvs.features.zernike:ZernikeFeatures",
 }
 
 

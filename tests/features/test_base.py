@@ -125,7 +125,7 @@ def test_options_are_validated():
     with pytest.raises(InputError, match="expected float"):
         make_feature_set("legendre", {"rho": "big"})
     with pytest.raises(InputError, match="features: expected one of"):
-        make_feature_set("zernike")
+        make_feature_set("hu")
 
 
 def test_sxsy_as_transcribed_rotate_with_the_target():

@@ -28,6 +28,8 @@ CASES = [
     ("geometric", {"invariants": "points5"}),
     ("legendre-redundant", {}),
     ("legendre-redundant", {"extra": 3, "orientation": "theta4"}),
+    ("zernike", {}),
+    ("zernike", {"orientation": "theta4"}),
 ]
 
 
