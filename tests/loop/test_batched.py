@@ -69,6 +69,11 @@ CASES = {
         "legendre-redundant", QUADRILATERAL, 20, (0.2, 0.2, 0.3), (30, 30, 90),
         ServoLaw(gain=1.0), RunConfig(dt=0.1, max_iterations=150),
     ),
+    # Zernike moments, through the same registry dispatch
+    "zernike": (
+        "zernike", QUADRILATERAL, 20, (0.12, 0.12, 0.2), (20, 20, 40),
+        ServoLaw(gain=1.0), RunConfig(dt=0.1, max_iterations=150),
+    ),
 }  # fmt: skip
 
 
@@ -124,7 +129,7 @@ def compared():
 
 def test_batched_runs_equal_single_runs(compared):
     pairs, statuses = compared
-    assert len(pairs) == 310
+    assert len(pairs) == 330
     assert statuses >= {
         "converged",
         "false_equilibrium",
