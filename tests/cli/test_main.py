@@ -78,7 +78,7 @@ def test_array_of_requests_in_order_with_warnings():
 @pytest.mark.parametrize(
     "bad,field",
     [
-        (request(set="zernike"), "set"),
+        (request(set="hu"), "set"),
         (request(kind="blob"), "kind"),
         (request(points=[[0, 0, 1]]), "points"),
         (request(plane=[0, 2]), "plane"),

@@ -60,7 +60,7 @@ def test_resolved_scenario_round_trips():
         ({"camera": {"resolution": [0, 480]}}, "camera.resolution", "between 16 and 4096"),
         ({"camera": {"resolution": [640]}}, "camera.resolution", "list of 2"),
         ({"backend": "gazebo"}, "backend", "one of ['kinematic', 'mujoco']"),
-        ({"features": {"set": "zernike"}}, "features.set", "one of"),
+        ({"features": {"set": "hu"}}, "features.set", "one of"),
         ({"features": {"options": {"rho": "a"}}}, "features.options.rho", "float"),
         ({"target": {"shape": "custom"}}, "target.points", "custom"),
         ({"start": {"translation": [0, 0, 5.0]}}, "start", "in view"),
