@@ -150,14 +150,19 @@ class FeatureSet(ABC):
         fn = self.kernel
         if fn is None:
             raise InputError(f"feature set {self.name!r}: expected a set with a compiled kernel")
-        casts = _casts(fn)
+        return fn, self._kernel_args
+
+    @functools.cached_property
+    def _kernel_args(self) -> tuple[object, ...]:
+        """:meth:`params` cast as :meth:`compiled` says, once per (immutable) instance."""
+        casts = _casts(self.kernel)  # type: ignore[arg-type]
         params = self.params()
         if len(params) != len(casts):
             raise InputError(
                 f"feature set {self.name!r}: expected {len(casts)} kernel parameters, "
                 f"got {len(params)}"
             )
-        return fn, tuple(c(v) for c, v in zip(casts, params, strict=True))
+        return tuple(c(v) for c, v in zip(casts, params, strict=True))
 
     def batch_args(self) -> tuple[KernelRef, tuple[object, ...], Workspace | None]:
         """What a compiled loop evaluates this bound set with

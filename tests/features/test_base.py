@@ -173,3 +173,31 @@ def test_the_documented_custom_feature_set(tmp_path, monkeypatch, rng):
     spec.loader.exec_module(module)
     for kind in ("points", "region"):
         check_feature_set(module.SecondMomentFeatures(), kind, rng, "second-moments")
+
+
+def test_kernel_parameters_take_the_types_the_kernel_annotates():
+    from legvs.features.legendre import LegendreFeatures, legendre_features
+
+    fn, args = LegendreFeatures(rho=1, sigma=2).compiled()  # ints, as a script may give
+    assert fn is legendre_features
+    assert [type(a) for a in args] == [float, float, bool, float] and args[:2] == (1.0, 2.0)
+
+
+def test_a_kernel_is_named_by_its_module_and_a_foreign_one_by_its_file_too(tmp_path):
+    import importlib.util
+
+    from legvs.features.dispatch import KernelRef
+    from legvs.features.geometric import geometric_features
+
+    ref = KernelRef.of(geometric_features)
+    assert ref.path == "legvs.features.geometric:geometric_features"
+    assert KernelRef(ref.path).resolve() is geometric_features
+    path = tmp_path / "mine.py"
+    path.write_text("def k(m, dense, plane, a_star, z_star, ws=None):\n    return m, True\n")
+    spec = importlib.util.spec_from_file_location("mine", path)
+    mine = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mine)
+    foreign = KernelRef.of(mine.k)
+    assert foreign.path.startswith("mine:k@") and foreign.resolve() is mine.k
+    with pytest.raises(InputError, match="importable kernel"):
+        KernelRef("legvs.features.geometric:nothing").resolve()
