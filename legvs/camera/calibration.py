@@ -56,7 +56,7 @@ import numpy.typing as npt
 
 from legvs.camera.intrinsics import Intrinsics
 from legvs.core.files import load_yaml, read_bytes
-from legvs.errors import InputError, quote
+from legvs.errors import InputError, quote, representable
 
 #: Iteration budget and convergence threshold (normalized units) of the undistortion.
 UNDISTORT_ITERATIONS = 50
@@ -415,8 +415,9 @@ def _size(path: Path, key: str, value: object) -> int:
 def _numbers(path: Path, key: str, value: object, n: int | tuple[int, ...]) -> np.ndarray:
     sizes = (n,) if isinstance(n, int) else n
     try:
+        representable(value, key)  # an integer beyond a float's range, a LongInteger token
         a = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError, InputError):
         raise _fail(path, key, f"a list of {' or '.join(map(str, sizes))} numbers", value) from None
     if a.size > 64:  # not a calibration's (and not worth formatting)
         raise _fail(path, key, f"{' or '.join(map(str, sizes))} numbers", f"{a.size} numbers")

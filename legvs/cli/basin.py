@@ -6,8 +6,10 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from legvs.cli import options as opts
 from legvs.cli.console import Progress
 from legvs.runs import basin
+from legvs.runs.basin import MAX_GRID, MAX_RING_RUNS, MAX_RINGS, MAX_SCALE
 
 
 def cmd_basin(args: argparse.Namespace) -> int:
@@ -20,7 +22,9 @@ def cmd_basin(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.features.split(",") if n.strip()]
     slices = tuple(s.strip() for s in args.slices.split(",") if s.strip())
     plan = basin.BasinPlan(slices, args.grid, args.rings, args.ring_runs, args.scale, args.seed)
-    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-basin"
+    from legvs.records.files import resumable_folder
+
+    out = Path(args.out) if args.out else resumable_folder(Path("runs"), f"{sc.name}-basin")
     bar = Progress(f"basin {sc.name}")
     try:
         basin.run_basin(
@@ -52,12 +56,28 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("file", help="scenario YAML file (kinematic backend)")
     p.add_argument("--features", default="legendre,geometric", help="comma-separated sets")
     p.add_argument("--slices", default=",".join(basin.DEFAULT_SLICES), help="e.g. tx:pitch,tz:yaw")
-    p.add_argument("--grid", type=int, default=21, help="cells per slice axis")
-    p.add_argument("--rings", type=int, default=10, help="radii (0: none)")
-    p.add_argument("--ring-runs", type=int, default=50, help="random starts per radius")
-    p.add_argument("--scale", type=float, default=1.0, help="half-width in sweep ranges")
-    p.add_argument("--seed", type=int, default=0, help="seed of the ring starts")
-    p.add_argument("--workers", type=int, default=2, help="parallel workers")
+    p.add_argument(
+        "--grid", type=opts.integer(2, MAX_GRID), default=21, help="cells per slice axis"
+    )
+    p.add_argument("--rings", type=opts.integer(0, MAX_RINGS), default=10, help="radii (0: none)")
+    p.add_argument(
+        "--ring-runs",
+        type=opts.integer(1, MAX_RING_RUNS),
+        default=50,
+        help="random starts per radius",
+    )
+    p.add_argument(
+        "--scale",
+        type=opts.number(0.0, MAX_SCALE, lo_open=True),
+        default=1.0,
+        help="half-width in sweep ranges",
+    )
+    p.add_argument(
+        "--seed", type=opts.integer(*opts.SEED_RANGE), default=0, help="seed of the ring starts"
+    )
+    p.add_argument(
+        "--workers", type=opts.integer(1, opts.MAX_WORKERS), default=2, help="parallel workers"
+    )
     p.add_argument(
         "--executor", default="processes", choices=list(basin.EXECUTORS), help="where runs execute"
     )

@@ -73,6 +73,27 @@ def draw_overlay(servo: Any, rgb: np.ndarray, record: dict, label: str) -> np.nd
     return img
 
 
+def write_overlay(png: Path, bgr: np.ndarray) -> None:
+    """Write one overlay frame as PNG: encoded in memory, then written atomically and never
+    through a link (:func:`legvs.records.files.write_bytes`; a link planted at its name is
+    replaced, its target untouched).
+
+    Raises:
+        InputError: the frame cannot be encoded or the folder written.
+    """
+    import cv2
+
+    from legvs.records.files import write_bytes
+
+    try:
+        ok, data = cv2.imencode(".png", bgr)
+    except cv2.error:
+        ok = False
+    if not ok:
+        raise InputError(f"{png}: expected an overlay frame that PNG can encode, got none")
+    write_bytes(png, data.tobytes())  # InputError naming the file and the reason
+
+
 def _parse_plane(args: argparse.Namespace) -> np.ndarray | None:
     if args.plane is not None and args.depth is not None:
         raise InputError("--plane/--depth: expected at most one of them, got both")
@@ -136,18 +157,9 @@ def cmd_detect(args: argparse.Namespace) -> int:
             rec = frame_record(servo, index, rgb, plane)
             write_stdout(json.dumps(rec) + "\n" if args.json else _text(rec, label))
             if overlay is not None:
-                import cv2
-
-                png = overlay / f"frame_{index:06d}.png"
-                try:
-                    ok = cv2.imwrite(str(png), draw_overlay(servo, rgb, rec, label))
-                except cv2.error:
-                    ok = False
-                if not ok:
-                    raise InputError(
-                        f"{png}: expected a writable overlay folder, got a write that failed "
-                        "(a full or read-only disk?)"
-                    )
+                write_overlay(
+                    overlay / f"frame_{index:06d}.png", draw_overlay(servo, rgb, rec, label)
+                )
     except KeyboardInterrupt:
         return 130
     return 0

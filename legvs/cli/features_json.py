@@ -10,14 +10,20 @@ image points and plane ``(A, B, C)``, and the desired ones; the response holds
 from __future__ import annotations
 
 import json
-import math
 import sys
 import warnings
 
 import numpy as np
 
 from legvs.cli.console import write_stdout
-from legvs.errors import LegvsError, quote
+from legvs.errors import (
+    InputError,
+    LegvsError,
+    finite_float,
+    long_integer_or_int,
+    quote,
+    representable,
+)
 from legvs.features.evaluate import SingularInteractionWarning, evaluate_pair
 from legvs.features.registry import FEATURE_SETS, make_feature_set
 from legvs.scenario.schema import MAX_ITEMS
@@ -46,11 +52,12 @@ def _numbers(obj: object) -> np.ndarray | None:
     try:
         if not ok(obj):
             return None
-    except RecursionError:
+        representable(obj, "numbers")  # no integer beyond a float's range (10**400)
+    except (RecursionError, InputError):
         return None
     try:
         return np.asarray(obj, dtype=float)
-    except (TypeError, ValueError):  # ragged
+    except (TypeError, ValueError, OverflowError):  # ragged
         return None
 
 
@@ -124,7 +131,11 @@ def evaluate_request(req: object) -> dict[str, object]:
     plane_star = _plane(desired.get("plane"), "desired.plane")
     _check_plane(plane_star, xy_star, "desired.plane")
     z = desired.get("z")
-    if not (isinstance(z, int | float) and not isinstance(z, bool) and z > 0 and math.isfinite(z)):
+    try:
+        depth = finite_float(z, "desired.z", "a positive depth [m]")
+    except InputError as exc:
+        raise RequestError(str(exc)) from None
+    if not depth > 0:
         raise RequestError(f"desired.z: expected a positive depth [m], got {quote(z)}")
     options = req.get("options", {})
     if not isinstance(options, dict):
@@ -136,7 +147,7 @@ def evaluate_request(req: object) -> dict[str, object]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SingularInteractionWarning)
         try:
-            ev = evaluate_pair(fs, cls(xy_star), xy, plane, xy_star, plane_star, float(z))
+            ev = evaluate_pair(fs, cls(xy_star), xy, plane, xy_star, plane_star, depth)
         except LegvsError as exc:
             raise RequestError(f"points: {exc}") from None
     return {
@@ -174,7 +185,9 @@ def serve(stdin=None, stdout=None) -> int:
         )
         return 2
     try:
-        data = json.loads(text)
+        # an integer literal past Python's integer-string limit is a token that the
+        # request's checks refuse, naming its field (not a ValueError of the parser)
+        data = json.loads(text, parse_int=long_integer_or_int)
     except json.JSONDecodeError as exc:
         print(f"legvs features: stdin: invalid JSON ({exc})", file=sys.stderr)
         return 2

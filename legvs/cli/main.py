@@ -116,31 +116,35 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     names = [n.strip() for n in args.features.split(",") if n.strip()]
     base = _load(args.file, args.set)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
     root = (
         Path(args.out)
         if args.out
-        else Path("runs") / f"{base.name}-compare-{time.strftime('%Y%m%d-%H%M%S')}"
+        else Path("runs") / records.folder_name(f"{base.name}-compare-{stamp}")
     )
     runs = {}
     rows = []
-    for i, name in enumerate(names):
-        sc = _load(args.file, args.set, features=name)
-        label = f"compare {i + 1}/{len(names)} "  # runs done, then this run's iterations
-        from legvs.cli.recording import Recordings  # --bag, --rerun: one per feature set
+    # one writer, and a folder of no other kind of record (a run's, a sweep's)
+    with records.FolderLock(root, "comparison folder", kind="compare"):
+        for i, name in enumerate(names):
+            sc = _load(args.file, args.set, features=name)
+            label = f"compare {i + 1}/{len(names)} "  # runs done, then this run's iterations
+            from legvs.cli.recording import Recordings  # --bag, --rerun: one per feature set
 
-        with Recordings(args, sc, name) as rec:
-            res = rec.finish(
-                _run_one(sc, args.file, root / name, False, rec.sinks, args.quiet, label)
-            )
-        if res.trajectory.iterations:  # a run stopped before its first iteration: no curve
-            runs[name] = res.trajectory
-        rows.append(res.summary)
-        if res.summary["status"] == "interrupted":  # Ctrl-C / SIGTERM stops the comparison
-            break
-    if runs:
-        plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
-    records.write_json(root / "comparison.json", rows)  # atomic (legvs.records.files)
-    records.write_text(root / "comparison.md", comparison_table(rows))
+            folder = root / records.folder_name(name)
+            with Recordings(args, sc, name) as rec:
+                res = rec.finish(
+                    _run_one(sc, args.file, folder, False, rec.sinks, args.quiet, label)
+                )
+            if res.trajectory.iterations:  # a run stopped before its first iteration
+                runs[name] = res.trajectory
+            rows.append(res.summary)
+            if res.summary["status"] == "interrupted":  # Ctrl-C / SIGTERM stops it
+                break
+        if runs:
+            plot_comparison(runs, root / "comparison", f"{base.name}: " + " vs ".join(names))
+        records.write_json(root / "comparison.json", rows)  # atomic (legvs.records.files)
+        records.write_text(root / "comparison.md", comparison_table(rows))
     print(comparison_table(rows))
     print(f"written    {root}/")
     return exit_code_of_many([str(r["status"]) for r in rows])
@@ -159,10 +163,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.features.split(",") if n.strip()]
     for n in names:
         parse_feature_spec(n)
-    try:
-        noises = [float(x) for x in args.noise.split(",")]
-    except ValueError:
-        raise LegvsError(f"--noise: expected comma-separated numbers, got {args.noise!r}") from None
+    noises = list(args.noise)  # finite, bounded (legvs.cli.options)
     starts = None
     if args.starts is not None:
         from legvs.runs.jobs import read_starts
@@ -171,7 +172,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     runs = args.runs if args.runs is not None else (len(starts) if starts else None)
     if runs is None:
         raise LegvsError("--runs: expected the number of random starts (or --starts FILE)")
-    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-sweep-{args.seed}"
+    from legvs.records.files import resumable_folder
+
+    out = (
+        Path(args.out)
+        if args.out
+        else resumable_folder(Path("runs"), f"{sc.name}-sweep-{args.seed}")
+    )
     bar = Progress(f"sweep {sc.name}", args.quiet, unit="runs")
     dask = None
     if args.executor == "dask" or args.scheduler or args.scheduler_file:
@@ -245,9 +252,10 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescription
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``legvs`` argument parser (every argument documented, defaults shown)."""
+    from legvs.cli import options as opts
     from legvs.sim.base import BACKENDS
 
-    parser = argparse.ArgumentParser(
+    parser = opts.Parser(
         prog="legvs",
         description="Image-moment visual servoing with Legendre and geometric moments.",
         epilog="Exit status: 0 converged (or valid), 1 ran but did not converge, 2 invalid "
@@ -341,7 +349,11 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_Formatter,
     )
     p.add_argument("file", help="scenario YAML file")
-    p.add_argument("--runs", type=int, help="random starts (with --starts: the first RUNS)")
+    p.add_argument(
+        "--runs",
+        type=opts.integer(1, opts.MAX_RUNS),
+        help="random starts (with --starts: the first RUNS)",
+    )
     p.add_argument(
         "--starts",
         metavar="CSV",
@@ -351,11 +363,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--features", default="legendre,geometric", help=f"comma-separated specs (sets: {sets})"
     )
-    p.add_argument("--noise", default="0", help="comma-separated pixel sigmas, e.g. 0,0.5,1")
-    p.add_argument("--seed", type=int, default=0, help="base seed (run i: SeedSequence([S, i]))")
+    p.add_argument(
+        "--noise",
+        type=opts.numbers(0.0, opts.MAX_NOISE_PX),
+        default="0",
+        help="comma-separated pixel sigmas, e.g. 0,0.5,1",
+    )
+    p.add_argument(
+        "--seed",
+        type=opts.integer(*opts.SEED_RANGE),
+        default=0,
+        help="base seed (run i: SeedSequence([S, i]))",
+    )
     p.add_argument(
         "--workers",
-        type=int,
+        type=opts.integer(1, opts.MAX_WORKERS),
         default=2,
         help="parallel workers (local processes or a LocalCluster; a Dask scheduler's batches "
         "follow its threads)",

@@ -28,7 +28,7 @@ from typing import Any
 
 import yaml
 
-from legvs.errors import InputError, quote
+from legvs.errors import MAX_INT_DIGITS, InputError, LongInteger, long_integer_or_int, quote
 
 #: Largest user file read whole (scenario, calibration, request) [bytes].
 MAX_FILE_BYTES = 16 * 1024 * 1024
@@ -229,6 +229,9 @@ def check_image_size(data: bytes, source: str, limit: int = MAX_IMAGE_PIXELS) ->
     return w, h
 
 
+_INT_TAG, _FLOAT_TAG = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+
+
 class _StrictLoader(yaml.SafeLoader):
     """PyYAML's safe loader refusing duplicated keys (instead of keeping the last) and
     documents whose aliases expand beyond :data:`MAX_NODES` nodes (a "billion laughs")."""
@@ -250,15 +253,38 @@ class _StrictLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-# YAML 1.1 (PyYAML) reads ``1e-6`` as a string; YAML 1.2 and every user read it as a number.
+# Numbers as YAML 1.2 reads them, not YAML 1.1 (PyYAML's): ``1e-6`` is a number (1.1: a
+# string), ``1:2`` a string (1.1: the sexagesimal 62), ``010`` ten (1.1: octal 8); an integer
+# literal longer than Python's integer-string limit is a LongInteger token, refused by the
+# key that holds it (never a ValueError while parsing).
 _StrictLoader.yaml_implicit_resolvers = {
-    k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    k: [(tag, rx) for tag, rx in v if tag not in (_INT_TAG, _FLOAT_TAG)]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
 _StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    _INT_TAG,
+    re.compile(r"^(?:[-+]?[0-9][0-9_]*|0x[0-9a-fA-F_]+|0o[0-7_]+)$"),
     list("-+0123456789"),
 )
+_StrictLoader.add_implicit_resolver(
+    _FLOAT_TAG,
+    re.compile(
+        r"^(?:[-+]?(?:[0-9][0-9_]*\.[0-9_]*|\.[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)?"
+        r"|[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+    ),
+    list("-+0123456789."),
+)
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int | LongInteger:
+    text = str(loader.construct_scalar(node)).replace("_", "")
+    if text.startswith(("0x", "0o")):
+        digits = len(text) - 2
+        return LongInteger(digits) if digits > MAX_INT_DIGITS else int(text, 0)
+    return long_integer_or_int(text)
+
+
+_StrictLoader.add_constructor(_INT_TAG, _construct_int)
 
 
 def _check_expansion(root: yaml.Node) -> None:

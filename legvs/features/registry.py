@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import math
 from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
-from legvs.errors import InputError, quote
+from legvs.errors import InputError, finite_float, quote
 
 if TYPE_CHECKING:
     from legvs.features.base import FeatureSet
@@ -66,13 +65,15 @@ def make_feature_set(name: str, options: Mapping[str, object] | None = None) -> 
             )
         default = fields[key].default
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
+            value = finite_float(value, f"options.{key}")  # 10**400: no float holds it
         if type(value) is not type(default):
             raise InputError(
                 f"options.{key}: expected {type(default).__name__}, got {quote(value)}"
             )
-        if isinstance(value, float) and not math.isfinite(value):
-            raise InputError(f"options.{key}: expected a finite number, got {quote(value)}")
+        if isinstance(value, float):
+            finite_float(value, f"options.{key}")
+        if isinstance(value, int) and not -(2**63) <= value < 2**63:
+            raise InputError(f"options.{key}: expected a 64-bit integer, got {quote(value)}")
         kwargs[key] = value
     return cls(**kwargs)  # type: ignore[arg-type]
 
@@ -86,7 +87,7 @@ def parse_feature_spec(spec: str) -> tuple[str, dict[str, object]]:
     Raises:
         InputError: on a malformed spec or an unknown set or option.
     """
-    import yaml
+    from legvs.core.files import yaml_value
 
     name, *parts = spec.strip().split(":")
     options: dict[str, object] = {}
@@ -94,7 +95,7 @@ def parse_feature_spec(spec: str) -> tuple[str, dict[str, object]]:
         key, sep, value = part.partition("=")
         if not sep or not key:
             raise InputError(f"features: expected NAME[:key=value...], got {quote(spec)}")
-        options[key.strip()] = yaml.safe_load(value)
+        options[key.strip()] = yaml_value(value, f"features: {key.strip()[:80]}")
     make_feature_set(name, options)  # validates the name and the options
     return name, options
 

@@ -17,7 +17,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from legvs.loop.trajectory import Trajectory
-from legvs.records.files import replacing
+from legvs.records.files import atomic_binary
 
 AXES = ("x", "y", "z")
 
@@ -43,11 +43,17 @@ def _figure(cols: int = 3) -> tuple[Figure, np.ndarray]:
     return fig, fig.subplots(2, cols)
 
 
+def save_figure(fig: Figure, path: Path, dpi: int = 150) -> None:
+    """Write ``fig`` to ``path`` (format from its suffix) atomically and never through a
+    link (:func:`legvs.records.files.atomic_binary`): a torn or redirected figure cannot be."""
+    with atomic_binary(path) as fh:
+        fig.savefig(fh, format=path.suffix.lstrip("."), dpi=dpi)
+
+
 def _save(fig: Figure, stem: Path, formats: tuple[str, ...], bottom: float = 0.0) -> None:
     fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0))  # ``bottom``: room for a figure legend
     for ext in formats:
-        with replacing(stem.with_name(f"{stem.name}.{ext}")) as tmp:  # atomic: never a torn file
-            fig.savefig(tmp, dpi=150)
+        save_figure(fig, stem.with_name(f"{stem.name}.{ext}"))
 
 
 def _image_trajectory(

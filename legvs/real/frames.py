@@ -30,6 +30,8 @@ def read_image(path: str | Path) -> np.ndarray:
     import cv2
 
     p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{p}: expected an image or video file, got a directory (name its files)")
     if not p.is_file():
         raise InputError(f"{p}: expected an image or video file, got no such file")
     return cv2.cvtColor(decode_image(p, str(p)), cv2.COLOR_BGR2RGB)

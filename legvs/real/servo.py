@@ -53,7 +53,7 @@ from legvs.camera.calibration import Calibration, load_calibration
 from legvs.control.law import ServoLaw, interaction_estimate
 from legvs.core.geometry import plane_parameters
 from legvs.core.linalg import condition_numbers
-from legvs.errors import InputError, TargetLost
+from legvs.errors import InputError, TargetLost, check_numbers
 from legvs.features.base import FeatureSet, FeatureValue
 from legvs.loop.runner import RunConfig, desired_state, estimates
 from legvs.loop.status import classify, law_reach, match_tolerance
@@ -99,7 +99,7 @@ def _plane(plane: npt.ArrayLike | None, default: np.ndarray, what: str = "plane"
         return default
     try:
         p = np.asarray(plane, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"{what}: expected (A, B, C) [1/m], got {type(plane).__name__}") from None
     if p.shape != (3,) or not np.all(np.isfinite(p)) or p[2] <= 0:
         raise InputError(f"{what}: expected (A, B, C) with C = 1/Z > 0 [1/m], got {p.tolist()}")
@@ -323,6 +323,7 @@ class Servo:
             InputError: a frame that is not an image or of another size, a bad plane, pose
                 or time stamp (nothing is recorded for it).
         """
+        check_numbers(frame=frame, plane=plane, T_wc=T_wc, t=t)  # no 10**400: no float holds it
         pose = as_pose(T_wc)
         stamp = None if t is None else _time(t)
         p = _plane(plane, self.default_plane)

@@ -1,19 +1,29 @@
-"""Output folders that are never corrupted: atomic files and a single writer.
+"""Output folders that are never corrupted: atomic files, no write through a link, one
+writer and one kind of record per folder.
 
-Two guarantees, one helper each:
+Three guarantees, one helper each:
 
-* **Atomic files.** Every file legvs writes goes to a temporary file in the same folder
-  (``.<stem>.tmp<pid>-<n><suffix>``, same suffix so that libraries choosing a format by
-  extension still do), is flushed to disk, then renamed over the final name with
-  :func:`os.replace` (and the folder flushed), which POSIX makes atomic: a reader, a
-  crash or a full disk leaves either the previous file or the new one, never a torn one.
-  :func:`replacing` gives the temporary path (for NumPy, Matplotlib, OpenCV),
-  :func:`atomic_open` a text handle and :func:`write_text` / :func:`write_json` one call.
+* **Atomic files, never through a link.** Every file legvs writes goes to a temporary
+  file in the same folder (``.<stem>.tmp<pid>-<random><suffix>``, same suffix so that
+  libraries choosing a format by extension still do), created exclusively and without
+  following a link (``O_CREAT | O_EXCL | O_NOFOLLOW``: a name planted in advance, link or
+  not, is never opened), flushed to disk, then renamed over the final name with
+  :func:`os.replace` (and the folder flushed). POSIX makes the rename atomic, and it
+  replaces a link at the final name by the file instead of writing where the link points:
+  a reader, a crash or a full disk leaves either the previous file or the new one, and no
+  file outside the folder is ever touched. :func:`replacing` gives the temporary path (for
+  NumPy, OpenCV, FFmpeg), :func:`atomic_open` / :func:`atomic_binary` a handle on the
+  exclusively created file, :func:`write_text`, :func:`write_bytes` and :func:`write_json`
+  one call; :func:`open_append` opens a table to append to without following a link.
 * **One writer per folder.** :class:`FolderLock` holds an exclusive ``flock`` on
-  ``<folder>/.legvs.lock`` for as long as a run or a sweep writes there. A second writer is
-  refused at once with a one-line :class:`~legvs.errors.InputError` naming the folder and
-  the holder's process id. The kernel drops the lock when its process ends, however it
-  ends (``kill -9`` included), so a crash never leaves a folder stuck.
+  ``<folder>/.legvs.lock`` for as long as a command (or ``Servo.save``) writes there. A
+  second writer is refused at once with a one-line :class:`~legvs.errors.InputError` naming
+  the folder and the holder's process id. The kernel drops the lock when its process ends,
+  however it ends (``kill -9`` included), so a crash never leaves a folder stuck.
+* **One kind of record per folder.** A folder holds the record of one kind of command
+  (:data:`RECORD_KINDS`: a run, a sweep, a basin map or a comparison, each recognized by
+  its marker files); :class:`FolderLock` refuses, once it holds the folder, a folder that
+  holds another kind's record, before anything is written.
 """
 
 from __future__ import annotations
@@ -21,10 +31,12 @@ from __future__ import annotations
 import contextlib
 import errno
 import fcntl
+import io
 import itertools
 import json
 import math
 import os
+import secrets
 import stat
 from collections.abc import Iterator
 from pathlib import Path
@@ -37,10 +49,41 @@ LOCK_NAME = ".legvs.lock"
 
 _counter = itertools.count()
 
+#: What each kind of record is recognized by: a folder holding one of these files holds
+#: that kind's record (``summary.json`` and ``summary.md`` are shared, so they mark none).
+RECORD_KINDS: dict[str, tuple[str, ...]] = {
+    "run": ("trajectory.npz", "trajectory.csv", "scenario.yaml"),
+    "sweep": ("sweep.csv", "sweep.json"),
+    "basin": ("basin.csv", "basin.json"),
+    "compare": ("comparison.json", "comparison.md"),
+}
+
+#: Flags of a file created for writing: a new regular file, never an existing name, never
+#: through a link.
+_CREATE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
+
 
 def temporary_path(path: Path) -> Path:
-    """A fresh temporary name beside ``path``, with its suffix (for :func:`os.replace`)."""
-    return path.with_name(f".{path.stem}.tmp{os.getpid()}-{next(_counter)}{path.suffix}")
+    """A fresh temporary name beside ``path``, with its suffix (for :func:`os.replace`);
+    its random part makes it unguessable, so that no link can be planted there in advance."""
+    tag = f"{os.getpid()}-{next(_counter)}{secrets.token_hex(4)}"
+    return path.with_name(f".{path.stem}.tmp{tag}{path.suffix}")
+
+
+def create_temporary(path: Path) -> tuple[Path, int]:
+    """A temporary file beside ``path`` created exclusively (:data:`_CREATE`), and its
+    open descriptor (write-only).
+
+    Raises:
+        OSError: the folder cannot take it.
+    """
+    for _ in range(100):
+        tmp = temporary_path(path)
+        try:
+            return tmp, os.open(tmp, _CREATE, 0o644)
+        except FileExistsError:  # taken (or planted): another name
+            continue
+    raise FileExistsError(errno.EEXIST, "no free temporary name", str(path))
 
 
 def _fsync(path: Path) -> None:
@@ -65,6 +108,8 @@ def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
     final = Path(path)
     tmp = temporary_path(final)
     try:
+        tmp, fd = create_temporary(final)  # ours: a regular file, not a planted link
+        os.close(fd)
         yield tmp
         _fsync(tmp)
         os.replace(tmp, final)
@@ -77,16 +122,70 @@ def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
 
 
 @contextlib.contextmanager
+def atomic_binary(path: str | os.PathLike[str]) -> Iterator[IO[bytes]]:
+    """A binary handle on the exclusively created temporary file whose content replaces
+    ``path`` atomically when the block ends without error (nothing reopens it by name).
+
+    Raises:
+        InputError: the folder cannot be written (full disk, read-only, permissions).
+    """
+    final = Path(path)
+    tmp: Path | None = None
+    try:
+        tmp, fd = create_temporary(final)
+        with os.fdopen(fd, "wb") as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, final)
+        _fsync(final.parent)
+    except OSError as exc:
+        raise InputError(f"{final}: expected a writable file, got {_reason(exc)}") from None
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+
+@contextlib.contextmanager
 def atomic_open(path: str | os.PathLike[str], newline: str | None = None) -> Iterator[IO[str]]:
-    """A text handle (UTF-8) whose content replaces ``path`` atomically (see :func:`replacing`)."""
-    with replacing(path) as tmp, tmp.open("w", encoding="utf-8", newline=newline) as fh:
-        yield fh
+    """A text handle (UTF-8) whose content replaces ``path`` atomically
+    (see :func:`atomic_binary`)."""
+    with atomic_binary(path) as raw:
+        fh = io.TextIOWrapper(raw, "utf-8", newline=newline)
+        try:
+            yield fh
+        finally:
+            fh.detach()  # flushed; the binary handle is synced and closed by atomic_binary
 
 
 def write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
     with atomic_open(path) as fh:
         fh.write(text)
+
+
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (an encoded image, for example)."""
+    with atomic_binary(path) as fh:
+        fh.write(data)
+
+
+def open_append(path: str | os.PathLike[str]) -> IO[str]:
+    """A UTF-8 text handle appending to ``path`` (created if missing), opened without
+    following a link and only if it is a regular file.
+
+    Raises:
+        OSError: a link (``ELOOP``) or something else than a regular file at ``path``, or
+            a folder that cannot be written.
+    """
+    flags = os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
+    fd = os.open(path, flags | os.O_NONBLOCK, 0o644)
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise OSError(errno.EINVAL, "not a regular file", str(path))
+    os.set_blocking(fd, True)
+    return os.fdopen(fd, "a", encoding="utf-8", newline="")
 
 
 def write_json(path: str | os.PathLike[str], data: Any) -> None:
@@ -116,6 +215,28 @@ def remove(path: str | os.PathLike[str]) -> None:
     _fsync(Path(path).parent)
 
 
+#: Characters besides letters and digits that a folder name made from user text keeps.
+_PORTABLE = frozenset("._-+=,@")
+
+
+def folder_name(text: str) -> str:
+    """``text`` as a portable folder name: letters, digits and ``._-+=,@`` kept, ``:`` (of
+    ``geometric:invariants=pxpy``) written ``+``, anything else (spaces, ``\\``, ``*?<>|"``,
+    control characters such as a newline) written ``_``. scp, rsync, Windows and shells
+    take it as it is."""
+    return "".join(c if c.isalnum() or c in _PORTABLE else "+" if c == ":" else "_" for c in text)
+
+
+def resumable_folder(parent: Path, text: str) -> Path:
+    """``parent / folder_name(text)``, or ``parent / text`` when a folder of that older
+    spelling exists and the portable one does not (an earlier sweep or basin map that a
+    rerun resumes)."""
+    new, old = parent / folder_name(text), parent / text
+    if old != new and "/" not in text and old.is_dir() and not new.exists():
+        return old
+    return new
+
+
 def _reason(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
 
@@ -143,6 +264,10 @@ def _read_holder(fd: int) -> str:
         return "?"
 
 
+#: The folders this process holds a lock on, ``(st_dev, st_ino)`` -> entries.
+_HELD: dict[tuple[int, int], int] = {}
+
+
 class FolderLock:
     """An exclusive, crash-safe claim on an output folder (a context manager).
 
@@ -153,21 +278,65 @@ class FolderLock:
     killed process leaves the file, which the next writer reuses). The lock file is opened
     without following a symbolic link and must be a regular file.
 
+    Once held, the folder's record must be of the lock's ``kind`` (:data:`RECORD_KINDS`):
+    a folder holding the marker files of another kind is refused (and released). A process
+    that already holds a folder may enter its lock again (a run's record written by
+    :func:`legvs.runs.experiment.execute`, then by ``write_record``): only the outermost
+    entry takes and releases the ``flock``.
+
     Args:
         directory: The folder.
         what: What the folder holds, for messages (``"run folder"``, ``"sweep folder"``).
+        kind: The kind of record written there (a key of :data:`RECORD_KINDS`); default:
+            the first word of ``what`` when it names one, else none (no kind is checked).
 
     Raises:
-        InputError: the folder cannot be created or written, or another process holds it.
+        InputError: the folder cannot be created or written, another process holds it, or
+            it holds another kind of record.
     """
 
-    def __init__(self, directory: Path, what: str = "output folder") -> None:
+    def __init__(
+        self, directory: Path, what: str = "output folder", kind: str | None = None
+    ) -> None:
         self.directory = Path(directory)
         self.what = what
+        first = what.split()[0] if what.split() else ""
+        self.kind = kind if kind is not None else (first if first in RECORD_KINDS else None)
         self._fd: int | None = None
+        self._key: tuple[int, int] | None = None
+
+    def _check_kind(self) -> None:
+        """Refuse a folder that holds the record of another kind than :attr:`kind`."""
+        if self.kind is None:
+            return
+        for kind, names in RECORD_KINDS.items():
+            held = [n for n in names if kind != self.kind and os.path.lexists(self.directory / n)]
+            if held:
+                raise InputError(
+                    f"{self.directory}: expected a {self.what} (or a new folder), got the folder "
+                    f"of a {kind} record ({held[0]}); use another --out"
+                )
 
     def __enter__(self) -> FolderLock:
         make_folder(self.directory, self.what)
+        st = os.stat(self.directory)
+        key = (st.st_dev, st.st_ino)
+        if key in _HELD:  # this process writes here already: the same claim, nested
+            self._check_kind()
+            _HELD[key] += 1
+            self._key = key
+            return self
+        self._lock()
+        try:
+            self._check_kind()
+        except InputError:
+            self._release()
+            raise
+        _HELD[key] = 1
+        self._key = key
+        return self
+
+    def _lock(self) -> None:
         path = self.directory / LOCK_NAME
         for _ in range(100):  # a lock file removed by its owner between our open and flock
             fd = self._open(path)
@@ -204,7 +373,6 @@ class FolderLock:
                 f"{self.directory}: expected a writable {self.what}, got {_reason(exc)}"
             ) from None
         self._fd = fd
-        return self
 
     def _open(self, path: Path) -> int:
         """Open the lock file itself: never through a symbolic link, never anything but a
@@ -229,6 +397,14 @@ class FolderLock:
         return fd
 
     def __exit__(self, *exc: object) -> None:
+        if self._key is not None:
+            _HELD[self._key] -= 1
+            if _HELD[self._key] == 0:
+                del _HELD[self._key]
+            self._key = None
+        self._release()
+
+    def _release(self) -> None:
         if self._fd is not None:
             # removed while still held: a later writer opens a new file (the inode check of
             # __enter__ catches one that opened this one in between)

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from legvs.core.stats import wilson_interval
-from legvs.errors import InputError
+from legvs.errors import InputError, is_number, quote
 from legvs.features.registry import parse_feature_spec
 from legvs.runs import jobs
 
@@ -61,6 +61,12 @@ STATUS_COLORS: dict[str, str] = {
     "undefined": "#f0f0f0",
     "other": "#000000",
 }
+
+
+#: Bounds of a plan: cells per slice axis, radii, starts per radius, and the half-width in
+#: sweep ranges (the scenario's ranges are bounded too, so that every axis of a figure spans
+#: at most +-100 x 100 m or +-100 x 180 deg: finite numbers that a figure can draw).
+MAX_GRID, MAX_RINGS, MAX_RING_RUNS, MAX_SCALE = 201, 100, 10_000, 100.0
 
 
 @dataclass(frozen=True)
@@ -90,12 +96,16 @@ class BasinPlan:
                     f"--slices: expected pairs AXIS:AXIS of two different axes in "
                     f"{list(AXES)}, got {s!r}"
                 )
-        for key, v in (("--grid", self.grid), ("--rings", self.rings)):
-            if v < (2 if key == "--grid" else 0):
-                raise InputError(f"{key}: expected an integer >= 2 (grid) or >= 0, got {v}")
-        if self.ring_runs < 1 or not self.scale > 0:
+        for key, v, lo, hi in (
+            ("--grid", self.grid, 2, MAX_GRID),
+            ("--rings", self.rings, 0, MAX_RINGS),
+            ("--ring-runs", self.ring_runs, 1, MAX_RING_RUNS),
+        ):
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise InputError(f"{key}: expected an integer in [{lo}, {hi}], got {quote(v)}")
+        if not (is_number(self.scale) and 0 < self.scale <= MAX_SCALE):
             raise InputError(
-                f"--ring-runs/--scale: expected >= 1 and > 0, got {self.ring_runs}, {self.scale}"
+                f"--scale: expected a number in (0, {MAX_SCALE:g}], got {quote(self.scale)}"
             )
 
 
@@ -198,12 +208,12 @@ def run_basin(
         all_cells = cells(sc, plan)
         jobs = [_job(sc, c, f) for c in all_cells for f in features]
         rows = sweep.run_table(table, jobs, executor, workers, scheduler, progress)
-    wanted = {(c.run, f, 0.0) for c in all_cells for f in features}
-    rows = [r for r in rows if sweep._key(r) in wanted]
-    summary = summarize(rows, all_cells, features, plan)
-    records.write_json(out / "summary.json", summary)
-    records.write_text(out / "summary.md", summary_markdown(summary))
-    draw(rows, all_cells, features, plan, half_widths(sc, plan.scale), out, sc.name)
+        wanted = {(c.run, f, 0.0) for c in all_cells for f in features}
+        rows = [r for r in rows if sweep._key(r) in wanted]
+        summary = summarize(rows, all_cells, features, plan)
+        records.write_json(out / "summary.json", summary)
+        records.write_text(out / "summary.md", summary_markdown(summary))
+        draw(rows, all_cells, features, plan, half_widths(sc, plan.scale), out, sc.name)
     return rows
 
 
@@ -295,6 +305,8 @@ def draw(
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch
 
+    from legvs.output.plots import save_figure
+
     names = list(STATUS_COLORS)
     cmap = ListedColormap([STATUS_COLORS[n] for n in names])
     by = {(r["run"], r["features"]): r for r in rows}
@@ -334,7 +346,7 @@ def draw(
         fig.suptitle(f"{title}: basin, slice {sl} (others 0)", fontsize=9)
         fig.subplots_adjust(left=0.07, right=0.82, bottom=0.17, top=0.82, wspace=0.35)
         path = out / f"basin-{a}-{b}.png"
-        fig.savefig(path, dpi=130)
+        save_figure(fig, path, dpi=130)
         written.append(path)
     if plan.rings:
         summary = summarize(rows, all_cells, features, plan)
@@ -361,6 +373,6 @@ def draw(
         ax.tick_params(labelsize=7)
         fig.tight_layout()
         path = out / "rings.png"
-        fig.savefig(path, dpi=130)
+        save_figure(fig, path, dpi=130)
         written.append(path)
     return written

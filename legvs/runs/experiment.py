@@ -308,8 +308,10 @@ def default_directory(exp: Experiment) -> Path:
     """``runs/<scenario>-<features>-<timestamp>/`` (or the scenario's output.directory)."""
     if exp.outputs.directory is not None:
         return exp.outputs.directory
+    from legvs.records.files import folder_name
+
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    return Path("runs") / f"{exp.name}-{exp.feature_spec}-{stamp}"
+    return Path("runs") / folder_name(f"{exp.name}-{exp.feature_spec}-{stamp}")
 
 
 def simulate(
@@ -390,8 +392,7 @@ def execute(
         if progress is not None:
             progress(k, exp.config.max_iterations, 0.0)
 
-    with FolderLock(directory, "run folder"):
-        _check_not_a_table_folder(directory)
+    with FolderLock(directory, "run folder"):  # and of no other kind of record
         factories = list(sinks)
         if (video or exp.outputs.video) and exp.plan.renders:
             from legvs.output.video import Recorder
@@ -413,19 +414,6 @@ def execute(
         limits = exp.plan.joint_limits
         summary = write_outputs(exp, tr, directory)
     return RunResult(tr, directory, summary, limits)
-
-
-#: Files that mark a folder as a sweep's or a basin map's (a run must not write there).
-TABLE_FILES: tuple[str, ...] = ("sweep.csv", "sweep.json", "basin.csv", "basin.json")
-
-
-def _check_not_a_table_folder(directory: Path) -> None:
-    held = [name for name in TABLE_FILES if (directory / name).exists()]
-    if held:
-        raise InputError(
-            f"{directory}: expected a run folder, got the folder of a sweep or basin map "
-            f"({held[0]}); use another --out"
-        )
 
 
 def empty_trajectory(status: str, message: str) -> Trajectory:
@@ -469,7 +457,9 @@ def write_record(
         joint_limits: An arm's ``(lower, upper)`` [rad] (plots, npz), or None.
         plots: Write ``run.png`` and ``run.pdf``.
 
-    Every file is written atomically (:mod:`legvs.records.files`), the record (all but the
+    The folder is held (:class:`~legvs.records.files.FolderLock`: one writer, and no other
+    kind of record there) while it is written, so ``Servo.save`` is refused as ``legvs run``
+    is. Every file is written atomically (:mod:`legvs.records.files`), the record (all but the
     plots) with interrupts held (:func:`legvs.records.signals.deferred`); an earlier
     ``summary.json`` is removed first and the new one written last: a folder without it is
     a run that was cut short while writing (killed, or a full disk: then ``InputError``).
@@ -478,9 +468,9 @@ def write_record(
     """
     from legvs.records import files as records
 
-    records.make_folder(directory, "run folder")
     try:
-        return _write_record(directory, tr, sc, feature_spec, backend, joint_limits, plots)
+        with records.FolderLock(directory, "run folder"):
+            return _write_record(directory, tr, sc, feature_spec, backend, joint_limits, plots)
     except OSError as exc:  # a full disk, a folder made read-only meanwhile
         raise InputError(
             f"{directory}: expected a writable run folder, got {exc.strerror or exc}; the "

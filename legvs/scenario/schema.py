@@ -10,7 +10,6 @@ every key. Nothing here knows legvs: the scenario schema is :mod:`legvs.scenario
 from __future__ import annotations
 
 import dataclasses
-import math
 import types
 import typing
 from collections.abc import Callable, Mapping
@@ -19,10 +18,12 @@ from typing import Any
 
 import yaml
 
-from legvs.errors import InputError, quote
+from legvs.errors import InputError, finite_float, quote
 
 #: Longest string a schema accepts [characters] and most items in one of its lists.
 MAX_STRING, MAX_ITEMS = 10_000, 10_000
+#: Integers a schema accepts: 64-bit, ``[-2^63, 2^63)`` (NumPy and every file format hold them).
+INT_RANGE = (-(2**63), 2**63)
 
 
 def opt(
@@ -107,16 +108,14 @@ def _convert(value: Any, tp: Any, path: str) -> Any:
             for i, (v, t) in enumerate(zip(value, item_types, strict=True))
         )
     if tp is float:
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | float)
-            or not math.isfinite(value)
-        ):
+        if not isinstance(value, int | float):  # numbers only: not "1" nor a LongInteger
             raise fail(path, "a finite number", value)
-        return float(value)
+        return finite_float(value, path)  # refuses 10**400, which no float holds
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise fail(path, "an integer", value)
+        if not INT_RANGE[0] <= value < INT_RANGE[1]:
+            raise fail(path, "an integer in [-2^63, 2^63)", value)
         return value
     if tp is bool:
         if not isinstance(value, bool):

@@ -62,12 +62,16 @@ MAX_ITERATIONS = 1_000_000
 RECORD_BYTES: tuple[int, int] = (2500, 32)
 #: Memory a run's record may take [bytes] (``control.max_iterations`` is checked against it).
 RECORD_BUDGET = 2 * 1024**3
+#: Largest ``gain x period`` (``control.gain`` or its ``l0`` over ``camera.rate_hz``): the
+#: sampled law ``e_{k+1} = (1 - gain dt) e_k`` diverges from 2 on.
+MAX_GAIN_PERIOD = 2.0
 
 
 def _plain_name(v: str) -> bool:
     """A name usable as one folder-name component (``runs/<name>-...``)."""
     bad = ("/", "\\", "\0")
-    return len(v) <= 100 and not any(c in v for c in bad) and not v.startswith(".")
+    printable = all(c.isprintable() for c in v)  # no newline, tab or other control character
+    return len(v) <= 100 and printable and not any(c in v for c in bad) and not v.startswith(".")
 
 
 @dataclass(frozen=True)
@@ -532,14 +536,14 @@ class SweepSpec:
     translation_range: tuple[float, float, float] = opt(
         (0.1, 0.1, 0.3),
         "+- offset of start.translation per axis [m]",
-        check=lambda v: min(v) >= 0,
-        expected="ranges >= 0",
+        check=lambda v: min(v) >= 0 and max(v) <= 100,
+        expected="ranges in [0, 100] m",
     )
     rotation_range_deg: tuple[float, float, float] = opt(
         (15.0, 15.0, 30.0),
         "+- offset of start.rpy_deg per axis [deg]",
-        check=lambda v: min(v) >= 0,
-        expected="ranges >= 0",
+        check=lambda v: min(v) >= 0 and max(v) <= 180,
+        expected="ranges in [0, 180] deg",
     )
     success_translation_m: float | None = opt(
         None,
@@ -563,7 +567,7 @@ class Scenario:
         "",
         "name in outputs (default: the file name)",
         check=_plain_name,
-        expected="a name of at most 100 characters, no '/' or '\\', no leading '.'",
+        expected="a name of at most 100 printable characters, no '/' or '\\', no leading '.'",
     )
     description: str = opt("", "free text")
     backend: str = opt("mujoco", "simulator", choices=tuple(BACKENDS))
@@ -618,6 +622,18 @@ def _check_consistency(sc: Scenario) -> None:
     g = sc.control.gain
     if isinstance(g, GainSpec) and not g.linf < g.l0:
         raise fail("control.gain.linf", f"a gain below l0 = {g.l0:g}", g.linf)
+    # The sampled law e_{k+1} = (1 - gain dt) e_k diverges from gain dt >= 2 on (whatever the
+    # features), and a gain near a float's range overflows the twist: bounded here, so that a
+    # scenario that validates runs.
+    top, key = (g.l0, "control.gain.l0") if isinstance(g, GainSpec) else (g, "control.gain")
+    if not top < MAX_GAIN_PERIOD * sc.camera.rate_hz:
+        raise fail(
+            key,
+            f"a gain below {MAX_GAIN_PERIOD:g} x camera.rate_hz = "
+            f"{MAX_GAIN_PERIOD * sc.camera.rate_hz:g} 1/s (the sampled loop diverges from "
+            "gain x period >= 2 on)",
+            top,
+        )
     if (sc.control.translation_tol is None) != (sc.control.rotation_tol is None):
         raise fail(
             "control.translation_tol/rotation_tol",
