@@ -21,6 +21,9 @@ millisecond:
 * machine code already in the disk cache is always used, and a compiled caller (the batched
   loop) compiles what it calls.
 
+The seconds are CPU seconds of the calling thread, so a machine busy with other work does
+not spend a kernel's budget; ``LEGVS_JIT_METER=calls`` counts :data:`CALL_SECONDS` a call
+instead, so that what compiles follows from the calls alone (the tests of this policy).
 ``LEGVS_JIT=eager`` compiles every kernel at its first call instead (the test suite and the
 benchmarks do), ``LEGVS_JIT=python`` never from Python; :func:`set_jit` does the same from
 code. ``legvs run``, ``compare``, ``sweep`` and ``basin`` say what they compiled and how
@@ -48,6 +51,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import hashlib
+import math
 import os
 import threading
 import time
@@ -155,33 +159,58 @@ LOOP_SECONDS = 0.25
 #: its first call: as Python such a call alone would cost more than compiling it.
 SMALL_INPUT = 1024
 
+#: How the seconds a kernel spends as Python are counted (``LEGVS_JIT_METER``, or
+#: :func:`set_jit`): ``cpu`` (the default: the calling thread's CPU time, so that a busy
+#: machine, whose other processes take the cores, does not spend the budget) or ``calls``
+#: (each call as Python counts :data:`CALL_SECONDS`: what compiles then follows from the
+#: calls alone, the same on every machine under any load; the tests of the policy use it).
+JIT_METERS: tuple[str, ...] = ("cpu", "calls")
 
-def _env_jit() -> tuple[str, float]:
+#: Seconds one call as Python counts under the ``calls`` meter: about what a loop over four
+#: points costs as Python (0.05-0.1 ms measured), so that :data:`LOOP_SECONDS` is 2,500
+#: calls and :data:`HOT_SECONDS` 100,000.
+CALL_SECONDS = 1e-4
+
+
+def _env_jit() -> tuple[str, float, str]:
     mode = os.environ.get("LEGVS_JIT") or "auto"
     try:
         after = float(os.environ.get("LEGVS_JIT_AFTER") or HOT_SECONDS)
     except ValueError:
         after = HOT_SECONDS
-    return (mode if mode in JIT_MODES else "auto"), max(0.0, after)
+    meter = os.environ.get("LEGVS_JIT_METER") or "cpu"
+    return (
+        (mode if mode in JIT_MODES else "auto"),
+        max(0.0, after) if math.isfinite(after) else HOT_SECONDS,
+        meter if meter in JIT_METERS else "cpu",
+    )
 
 
-_JIT = list(_env_jit())
+_JIT: list = list(_env_jit())
 
 
-def set_jit(mode: str, after: float | None = None) -> tuple[str, float]:
+def set_jit(
+    mode: str, after: float | None = None, meter: str | None = None
+) -> tuple[str, float, str]:
     """Set how Python calls reach the kernels (see :data:`JIT_MODES`); returns the previous
-    ``(mode, after)``.
+    ``(mode, after, meter)``.
 
     Args:
         mode: ``auto`` | ``eager`` | ``python``.
         after: :data:`HOT_SECONDS` for ``auto`` (default: unchanged).
+        meter: How the time as Python is counted, one of :data:`JIT_METERS` (default:
+            unchanged).
     """
     if mode not in JIT_MODES:
         raise ValueError(f"jit mode: expected one of {JIT_MODES}, got {mode!r}")
-    previous = (str(_JIT[0]), float(_JIT[1]))
+    if meter is not None and meter not in JIT_METERS:
+        raise ValueError(f"jit meter: expected one of {JIT_METERS}, got {meter!r}")
+    previous = (str(_JIT[0]), float(_JIT[1]), str(_JIT[2]))
     _JIT[0] = mode
     if after is not None:
         _JIT[1] = max(0.0, float(after))
+    if meter is not None:
+        _JIT[2] = meter
     return previous
 
 
@@ -200,8 +229,9 @@ class TieredDispatcher(CPUDispatcher):
     hundred iterations is over before compiling would have paid. So a call from Python
     runs the kernel's machine code when it is at hand (compiled in this process, or in the
     disk cache for these argument types) and otherwise runs the kernel as the Python
-    function it is, until it has spent ``after`` seconds so (:data:`HOT_SECONDS`); the next
-    call compiles it. A call from compiled code always compiles the callee (numba's rule).
+    function it is, until it has spent ``after`` seconds so (:data:`HOT_SECONDS`, counted
+    by the meter of :data:`JIT_METERS`: CPU time, or calls); the next call compiles it. A
+    call from compiled code always compiles the callee (numba's rule).
     A *loop* kernel (over points or pixels: compiled in a fraction of a second, slow as
     Python on many elements) compiles at its first call on more than :data:`SMALL_INPUT`
     array elements, and otherwise after :data:`LOOP_SECONDS` as Python; an *eager* one
@@ -213,9 +243,10 @@ class TieredDispatcher(CPUDispatcher):
     _legvs_eager = False
     _legvs_loop = False
     _legvs_spent = 0.0
+    _legvs_calls = 0
 
     def _compile_for_args(self, *args: object, **kws: object) -> object:
-        mode, after = _JIT
+        mode, after = _JIT[0], _JIT[1]
         if self._legvs_eager or mode == "eager":
             return super()._compile_for_args(*args, **kws)
         if self._legvs_loop and mode == "auto" and _elements(args) > SMALL_INPUT:
@@ -233,7 +264,7 @@ class TieredDispatcher(CPUDispatcher):
                 return entry
             missing.add(argtypes)
         budget = min(after, LOOP_SECONDS) if self._legvs_loop else after
-        if mode == "auto" and self._legvs_spent >= budget:
+        if mode == "auto" and self._legvs_spent >= budget * (1 - 1e-9):  # sums of CALL_SECONDS
             return super()._compile_for_args(*args, **kws)
         return self._legvs_python
 
@@ -253,11 +284,17 @@ class TieredDispatcher(CPUDispatcher):
             return cres.entry_point
 
     def _legvs_python(self, *args: object) -> object:
-        t0 = time.perf_counter()
+        if _JIT[2] == "calls":
+            try:
+                return self._legvs_nested(*args)
+            finally:
+                self._legvs_calls += 1
+                self._legvs_spent = self._legvs_calls * CALL_SECONDS
+        t0 = time.thread_time()  # CPU time: the other processes of a busy machine do not count
         try:
             return self._legvs_nested(*args)
         finally:
-            self._legvs_spent += time.perf_counter() - t0
+            self._legvs_spent += time.thread_time() - t0
 
     def _legvs_nested(self, *args: object) -> object:
         _interpreting.depth += 1

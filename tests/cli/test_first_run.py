@@ -15,7 +15,14 @@ COMPILED = re.compile(r"legvs: compiled (\d+) numeric kernels in ([\d.]+) s \(([
 
 
 def _run(tmp_path: Path, scenario: str, out: str, *sets: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path / "cache"), LEGVS_JIT="auto")
+    # the calls meter: what compiles follows from the calls made, not from how busy the
+    # machine is (the policy's CPU-time meter is tested in tests/core/test_kernel_meter.py)
+    env = dict(
+        os.environ,
+        XDG_CACHE_HOME=str(tmp_path / "cache"),
+        LEGVS_JIT="auto",
+        LEGVS_JIT_METER="calls",
+    )
     env.pop("NUMBA_CACHE_DIR", None)
     env.pop("LEGVS_JIT_AFTER", None)
     cmd = [sys.executable, "-m", "legvs", "run", str(ROOT / "scenarios" / scenario)]
