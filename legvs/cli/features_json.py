@@ -39,6 +39,9 @@ class RequestError(LegvsError):
 
 #: Most points in one request (the schema's list bound).
 MAX_POINTS = MAX_ITEMS
+#: Largest normalized image coordinate in a request (``|x|``, ``|y|``): 89.99994 deg off
+#: the optical axis; moments of order 6 of such points (1e36) stay far within a float.
+MAX_COORDINATE = 1e6
 
 
 def _numbers(obj: object) -> np.ndarray | None:
@@ -70,6 +73,11 @@ def _points(obj: object, field: str, n_min: int) -> np.ndarray:
         )
     if not np.all(np.isfinite(a)):
         raise RequestError(f"{field}: expected finite coordinates, got {quote(obj)}")
+    if np.abs(a).max() > MAX_COORDINATE:
+        raise RequestError(
+            f"{field}: expected normalized coordinates within +-{MAX_COORDINATE:g} (a point "
+            f"{MAX_COORDINATE:g} focal lengths off the axis), got {quote(obj)}"
+        )
     return a
 
 
@@ -78,6 +86,22 @@ def _plane(obj: object, field: str) -> np.ndarray:
     if a is None or a.shape != (3,) or not np.all(np.isfinite(a)):
         raise RequestError(f"{field}: expected [A, B, C] (3 finite numbers), got {quote(obj)}")
     return a
+
+
+def _target(cls: type, xy: np.ndarray, field: str) -> object:
+    """The target of kind ``cls`` whose points are ``xy``: the one validity check of the
+    kind (a region's polygon simple, of non-zero area, ...), for the current and the desired
+    points alike.
+
+    Raises:
+        RequestError: ``<field>: expected ..., got ...``.
+    """
+    try:
+        with np.errstate(all="ignore"):
+            return cls(xy)
+    except LegvsError as exc:
+        detail = str(exc).split(": ", 1)[-1] if str(exc).startswith("target.points") else exc
+        raise RequestError(f"{field}: {detail}") from None
 
 
 def _check_plane(plane: np.ndarray, xy: np.ndarray, field: str) -> None:
@@ -144,21 +168,33 @@ def evaluate_request(req: object) -> dict[str, object]:
         fs = make_feature_set(name, options)
     except LegvsError as exc:
         raise RequestError(str(exc)) from None
-    with warnings.catch_warnings():
+    # the same validity rules on both sides: the current points make a target of the kind
+    # as the desired ones do (a region's polygon simple, ...), each named by its field
+    target = _target(cls, xy_star, "desired.points")
+    _target(cls, xy, "points")
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        # numbers out of a float's reach (coordinates of 1e20) end in the one error below,
+        # not in RuntimeWarnings printed before it
         warnings.simplefilter("ignore", SingularInteractionWarning)
         try:
-            ev = evaluate_pair(fs, cls(xy_star), xy, plane, xy_star, plane_star, depth)
+            ev = evaluate_pair(fs, target, xy, plane, xy_star, plane_star, depth)
         except LegvsError as exc:
             raise RequestError(f"points: {exc}") from None
-    return {
+    response = {
         "names": list(ev.current.names),
         "s": ev.current.s.tolist(),
         "s_star": ev.desired.s.tolist(),
         "error": ev.error.tolist(),
         "L": ev.current.L.tolist(),
         "L_star": ev.desired.L.tolist(),
-        "warnings": list(ev.warnings),
     }
+    for key, value in response.items():
+        if key != "names" and not np.all(np.isfinite(value)):
+            raise RequestError(
+                f"points: expected coordinates whose features are finite numbers, got {key} "
+                "not finite (coordinates too large, or a degenerate configuration)"
+            )
+    return {**response, "warnings": list(ev.warnings)}
 
 
 #: Largest request document read from stdin [characters], and most requests in one array.

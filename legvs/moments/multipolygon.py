@@ -18,13 +18,16 @@ inside another hole, and overlapping components.
 
 from __future__ import annotations
 
+import bisect
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from legvs.errors import InputError
+from legvs.errors import InputError, float_array, quote
 from legvs.moments.geometric import Moments, edge_moments, triangle_mask
 from legvs.moments.planar import project_plane
 
@@ -35,47 +38,131 @@ def signed_area(ring: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
-def _orient(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Sign of the cross product ``(b - a) x (c - a)``, broadcast over leading axes."""
-    d = (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (
-        c[..., 0] - a[..., 0]
-    )
-    return np.sign(d)
+#: Most vertices of a region, all rings together: its validation takes
+#: ``O(n log n)`` time for the crossings (a sweep line) and ``O(rings x n)`` for the nesting,
+#: in ``O(n)`` memory.
+MAX_VERTICES = 100_000
 
 
-def crossing_pairs(a0: np.ndarray, a1: np.ndarray, b0: np.ndarray, b1: np.ndarray) -> np.ndarray:
-    """``(Ea, Eb)`` booleans: segment ``a0[i] a1[i]`` meets segment ``b0[j] b1[j]``.
+def _orient(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> int:
+    """Sign of the cross product ``(b - a) x (c - a)``."""
+    d = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    return (d > 0) - (d < 0)
 
-    Proper crossings and touching (an endpoint on the other segment, collinear overlap) both
-    count; the caller masks the pairs of adjacent edges of one ring, which share a vertex.
+
+def segments_meet(
+    p0: Sequence[float], p1: Sequence[float], q0: Sequence[float], q1: Sequence[float]
+) -> bool:
+    """Closed segments ``p0 p1`` and ``q0 q1`` meet: a proper crossing, or touching (an
+    endpoint on the other segment, a collinear overlap)."""
+    o1 = _orient(*p0, *p1, *q0)
+    o2 = _orient(*p0, *p1, *q1)
+    o3 = _orient(*q0, *q1, *p0)
+    o4 = _orient(*q0, *q1, *p1)
+    if o1 * o2 < 0 and o3 * o4 < 0:
+        return True
+
+    def on(a: Sequence[float], b: Sequence[float], c: Sequence[float], o: int) -> bool:
+        return (
+            o == 0
+            and min(a[0], b[0]) <= c[0] <= max(a[0], b[0])
+            and min(a[1], b[1]) <= c[1] <= max(a[1], b[1])
+        )
+
+    return on(p0, p1, q0, o1) or on(p0, p1, q1, o2) or on(q0, q1, p0, o3) or on(q0, q1, p1, o4)
+
+
+def folds_back(
+    p0: Sequence[float], p1: Sequence[float], q0: Sequence[float], q1: Sequence[float]
+) -> bool:
+    """Two segments that share an endpoint overlap beyond it (collinear, the same way from
+    it: a ring's spike of zero width)."""
+    for v, u in ((p0, p1), (p1, p0)):
+        for w_, w in ((q0, q1), (q1, q0)):
+            if tuple(v) == tuple(w_):
+                same_way = (u[0] - v[0]) * (w[0] - v[0]) + (u[1] - v[1]) * (w[1] - v[1]) > 0
+                return _orient(*v, *u, *w) == 0 and same_way
+    return segments_meet(p0, p1, q0, q1)  # no shared endpoint: any meeting counts
+
+
+def first_meeting(
+    start: np.ndarray, end: np.ndarray, adjacent: Callable[[int, int], bool]
+) -> tuple[int, int] | None:
+    """A pair ``(i, j)``, ``i < j``, of segments ``start[k] end[k]`` that meet
+    (:func:`segments_meet`), or None when no two meet. Two ``adjacent(i, j)`` segments (the
+    consecutive edges of a ring, which share a vertex) meet only where they overlap beyond
+    it (:func:`folds_back`).
+
+    Shamos and Hoey's sweep line (1976): the segments crossed by a vertical line sweeping
+    left to right are kept sorted by height; two segments that meet are neighbours in that
+    order just before the leftmost meeting point, so only neighbours are tested, when a
+    segment enters (with its two neighbours) and when it leaves (its two neighbours
+    together). ``O(n log n)`` comparisons for ``n`` segments (the order is a list: inserting
+    moves at most the segments crossed by one vertical line), ``O(n)`` memory.
     """
-    A0, A1 = a0[:, None, :], a1[:, None, :]
-    B0, B1 = b0[None, :, :], b1[None, :, :]
-    o1, o2 = _orient(A0, A1, B0), _orient(A0, A1, B1)
-    o3, o4 = _orient(B0, B1, A0), _orient(B0, B1, A1)
-    proper = (o1 * o2 < 0) & (o3 * o4 < 0)
+    a = np.asarray(start, dtype=float)
+    b = np.asarray(end, dtype=float)
+    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
+    left = np.where(swap[:, None], b, a).tolist()
+    right = np.where(swap[:, None], a, b).tolist()
+    n = len(left)
+    events = sorted(
+        [(left[k][0], left[k][1], 0, k) for k in range(n)]
+        + [(right[k][0], right[k][1], 1, k) for k in range(n)]
+    )  # by x, then y; at one point the segments starting there enter before others leave
+    at = [0.0, 0.0]  # the sweep point
 
-    def on_segment(p0: np.ndarray, p1: np.ndarray, q: np.ndarray, o: np.ndarray) -> np.ndarray:
-        lo, hi = np.minimum(p0, p1), np.maximum(p0, p1)
-        return (o == 0) & np.all((q >= lo) & (q <= hi), axis=-1)
+    def height(k: int) -> tuple[float, float]:
+        (x0, y0), (x1, y1) = left[k], right[k]
+        if x1 == x0:  # vertical: where the sweep point is on it, steepest of all
+            return min(max(at[1], y0), y1), math.inf
+        slope = (y1 - y0) / (x1 - x0)
+        return y0 + (at[0] - x0) * slope, slope
 
-    touch = (
-        on_segment(A0, A1, B0, o1)
-        | on_segment(A0, A1, B1, o2)
-        | on_segment(B0, B1, A0, o3)
-        | on_segment(B0, B1, A1, o4)
-    )
-    return proper | touch
+    def meet(i: int, j: int) -> tuple[int, int] | None:
+        i, j = min(i, j), max(i, j)
+        test = folds_back if adjacent(i, j) else segments_meet
+        return (i, j) if test(left[i], right[i], left[j], right[j]) else None
+
+    order: list[int] = []
+    for x, y, leaving, k in events:
+        at[0], at[1] = x, y
+        if not leaving:
+            pos = bisect.bisect_left(order, height(k), key=height)
+            order.insert(pos, k)
+            for other in order[max(pos - 1, 0) : pos] + order[pos + 1 : pos + 2]:
+                found = meet(k, other)
+                if found:
+                    return found
+        else:
+            pos = order.index(k)
+            del order[pos]
+            if 0 < pos < len(order):
+                found = meet(order[pos - 1], order[pos])
+                if found:
+                    return found
+    return None
+
+
+def points_in_ring(points: np.ndarray, ring: np.ndarray, chunk: int = 256) -> np.ndarray:
+    """Even-odd test of ``(P, 2)`` points against a closed ring (the points not on it):
+    ``(P,)`` booleans, in chunks of ``chunk`` points (memory ``O(chunk x N)``)."""
+    x, y = ring[:, 0], ring[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    out = np.zeros(len(points), dtype=bool)
+    for c in range(0, len(points), chunk):
+        p = points[c : c + chunk]
+        px, py = p[:, 0:1], p[:, 1:2]
+        up = (y <= py) != (yn <= py)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            xc = x + (py - y) * (xn - x) / (yn - y)
+        out[c : c + chunk] = np.count_nonzero(up & (xc > px), axis=1) % 2 == 1
+    return out
 
 
 def point_in_ring(p: np.ndarray, ring: np.ndarray) -> bool:
     """Even-odd test of one point against a closed ring (the point not on the ring)."""
-    x, y = ring[:, 0], ring[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    up = (y <= p[1]) != (yn <= p[1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xc = x + (p[1] - y) * (xn - x) / (yn - y)
-    return bool(np.count_nonzero(up & (xc > p[0])) % 2)
+    return bool(points_in_ring(np.asarray(p, dtype=float).reshape(1, 2), ring)[0])
 
 
 @dataclass(frozen=True)
@@ -126,6 +213,11 @@ class MultiPolygon:
                 the offending edges or vertex.
         """
         comps = _parse(components, what)
+        total = sum(len(o) + sum(len(h) for h in hs) for o, hs in comps)
+        if total > MAX_VERTICES:
+            raise InputError(
+                f"{what}: expected a region of at most {MAX_VERTICES} vertices, got {total}"
+            )
         rings: list[tuple[str, np.ndarray]] = []
         for i, (outer, holes) in enumerate(comps):
             rings.append((f"{what}.components[{i}].outer", outer))
@@ -168,11 +260,16 @@ def _table(m: np.ndarray, order: int, sign: float) -> np.ndarray:
 
 
 def _ring(r: npt.ArrayLike, what: str) -> np.ndarray:
-    a = np.asarray(r, dtype=float)
-    if a.ndim != 2 or a.shape[1] != 2 or len(a) < 3 or not np.all(np.isfinite(a)):
-        raise InputError(f"{what}: expected an (N, 2) array of finite vertices, N >= 3, got {r!r}")
+    expected = "an (N, 2) array of finite vertices, N >= 3"
+    a = float_array(r, what, expected)
+    if a.ndim != 2 or a.shape[1] != 2 or len(a) < 3:
+        raise InputError(f"{what}: expected {expected}, got {quote(r)}")
     if np.allclose(a[0], a[-1]):
         a = a[:-1]  # a closed ring: drop the repeated vertex
+    repeated = np.all(a == np.roll(a, -1, 0), axis=1)
+    if repeated.any():
+        k = int(np.argmax(repeated))
+        raise InputError(f"{what}: expected distinct consecutive vertices, got vertex {k} repeated")
     if len(a) < 3 or abs(signed_area(a)) < 1e-300:
         raise InputError(f"{what}: expected a ring of non-zero area, got a degenerate one")
     return a
@@ -182,13 +279,13 @@ def _parse(components: object, what: str) -> list[tuple[np.ndarray, list[np.ndar
     """Normalize the three accepted input forms to ``[(outer, [holes])]``."""
     try:
         single = np.asarray(components, dtype=float)
-    except (ValueError, TypeError):
+    except (ValueError, TypeError, OverflowError):
         single = None  # ragged: a list of rings or of (outer, holes) pairs
     if single is not None and single.ndim == 2:
         return [(_ring(single, f"{what}.components[0].outer"), [])]
     if not isinstance(components, list | tuple) or not components:
         raise InputError(
-            f"{what}: expected a ring or a non-empty list of rings, got {components!r}"
+            f"{what}: expected a ring or a non-empty list of rings, got {quote(components)}"
         )
     out = []
     for i, c in enumerate(components):
@@ -204,48 +301,73 @@ def _parse(components: object, what: str) -> list[tuple[np.ndarray, list[np.ndar
 
 
 def _check_rings(rings: list[tuple[str, np.ndarray]]) -> None:
-    """No ring meets itself (except adjacent edges at their vertex) or another ring."""
-    for a, (name_a, ra) in enumerate(rings):
-        for name_b, rb in rings[a:]:
-            hit = crossing_pairs(ra, np.roll(ra, -1, 0), rb, np.roll(rb, -1, 0))
-            if rb is ra:
-                n = len(ra)
-                i, j = np.indices((n, n))
-                hit &= (j > i + 1) & ~((i == 0) & (j == n - 1))  # skip adjacent edges
-            if hit.any():
-                i, j = (int(k) for k in np.argwhere(hit)[0])
-                if rb is ra:
-                    raise InputError(
-                        f"{name_a}: expected a simple ring, got edges {i} and {j} intersecting "
-                        f"(edge k joins vertices k and k+1)"
-                    )
-                raise InputError(
-                    f"{name_a}: expected rings that do not touch, got its edge {i} meeting "
-                    f"edge {j} of {name_b}"
-                )
+    """No ring meets itself (except adjacent edges at their vertex) or another ring:
+    one sweep over every edge of every ring (:func:`first_meeting`)."""
+    sizes = np.array([len(r) for _, r in rings])
+    first = np.concatenate([[0], np.cumsum(sizes)])
+    owner = np.repeat(np.arange(len(rings)), sizes)
+    start = np.vstack([r for _, r in rings])
+    end = np.vstack([np.roll(r, -1, 0) for _, r in rings])
+
+    def adjacent(i: int, j: int) -> bool:  # i < j
+        r = owner[i]
+        if owner[j] != r:
+            return False
+        a, b, n = i - first[r], j - first[r], sizes[r]
+        return bool(b == a + 1 or (a == 0 and b == n - 1))
+
+    found = first_meeting(start, end, adjacent)
+    if found is None:
+        return
+    i, j = found
+    ra, rb = int(owner[i]), int(owner[j])
+    ei, ej = int(i - first[ra]), int(j - first[rb])
+    if ra == rb:
+        raise InputError(
+            f"{rings[ra][0]}: expected a simple ring, got edges {ei} and {ej} intersecting "
+            f"(edge k joins vertices k and k+1)"
+        )
+    raise InputError(
+        f"{rings[ra][0]}: expected rings that do not touch, got its edge {ei} meeting "
+        f"edge {ej} of {rings[rb][0]}"
+    )
 
 
 def _check_nesting(comps: list[tuple[np.ndarray, list[np.ndarray]]], what: str) -> None:
-    """Holes inside their outer ring and not inside each other; components disjoint."""
+    """Holes inside their outer ring and not inside each other; components disjoint.
+
+    The rings do not meet (:func:`_check_rings`), so one vertex of a ring tells on which
+    side of another ring the whole ring lies: each ring is tested once against the first
+    vertices of all the others (``O(rings x vertices)``)."""
     for i, (outer, holes) in enumerate(comps):
-        for j, h in enumerate(holes):
-            if not point_in_ring(h[0], outer):
+        if not holes:
+            continue
+        firsts = np.array([h[0] for h in holes])
+        outside = ~points_in_ring(firsts, outer)
+        if outside.any():
+            j = int(np.argmax(outside))
+            raise InputError(
+                f"{what}.components[{i}].holes[{j}]: expected a hole inside its outer "
+                "ring, got one outside"
+            )
+        for k, h2 in enumerate(holes):
+            inside = points_in_ring(firsts, h2)
+            inside[k] = False
+            if inside.any():
+                j = int(np.argmax(inside))
                 raise InputError(
-                    f"{what}.components[{i}].holes[{j}]: expected a hole inside its outer "
-                    "ring, got one outside"
+                    f"{what}.components[{i}].holes[{j}]: expected disjoint holes, got one "
+                    f"inside holes[{k}]"
                 )
-            for k, h2 in enumerate(holes):
-                if k != j and point_in_ring(h[0], h2):
-                    raise InputError(
-                        f"{what}.components[{i}].holes[{j}]: expected disjoint holes, got one "
-                        f"inside holes[{k}]"
-                    )
-    for i, (outer, _) in enumerate(comps):
-        for k, (outer2, holes2) in enumerate(comps):
-            if k == i or not point_in_ring(outer[0], outer2):
-                continue
-            if not any(point_in_ring(outer[0], h) for h in holes2):
-                raise InputError(
-                    f"{what}.components[{i}]: expected disjoint components, got one inside "
-                    f"components[{k}]"
-                )
+    firsts = np.array([outer[0] for outer, _ in comps])
+    for k, (outer2, holes2) in enumerate(comps):
+        inside = points_in_ring(firsts, outer2)
+        inside[k] = False
+        for h in holes2:  # inside a hole of components[k] is outside it
+            inside[inside] &= ~points_in_ring(firsts[inside], h)
+        if inside.any():
+            i = int(np.argmax(inside))
+            raise InputError(
+                f"{what}.components[{i}]: expected disjoint components, got one inside "
+                f"components[{k}]"
+            )
