@@ -482,6 +482,12 @@ def _main(argv: list[str]) -> int:
         if args.command is None:  # bare `legvs`: what it can do, not a usage error
             parser.print_help()
             return 0
+        import numpy as np
+
+        # NumPy's floating-point RuntimeWarnings (an overflow on coordinates of 1e20) would
+        # print before the one line that says what is wrong: every result is checked for
+        # finite numbers where it matters (features refused, statuses diverged or failed)
+        np.seterr(all="ignore")
         if not getattr(args, "view", False):
             from legvs.sim.gl import use_gl
 

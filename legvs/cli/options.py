@@ -38,7 +38,7 @@ class Parser(argparse.ArgumentParser):
     every other invalid input of legvs."""
 
     def error(self, message: str) -> NoReturn:
-        raise OptionError(f"{self.prog}: {message} (see {self.prog} --help)")
+        raise OptionError(f"{message} (see {self.prog} --help)")
 
 
 def _bounds(lo: float, hi: float, lo_open: bool) -> str:

@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from legvs.errors import LegvsError
+from legvs.records.files import create_temporary
 from legvs.sim.base import Backend
 from legvs.sim.observation import Observation
 from legvs.vision.segment import area_resize
@@ -27,8 +28,10 @@ class H264Writer:
     """An H.264 MP4 file written frame by frame from ``(H, W, 3)`` uint8 RGB images.
 
     Odd widths or heights (``yuv420p`` needs even sizes) are padded by one white pixel
-    on the right or bottom. ffmpeg writes ``.<name>.part.mp4`` beside ``path``, renamed to
-    ``path`` once :meth:`close` has finished it: a killed run leaves no torn ``path``.
+    on the right or bottom. ffmpeg writes a temporary ``.<stem>.tmp<...>.mp4`` beside
+    ``path`` (created exclusively, never through a link:
+    :func:`legvs.records.files.create_temporary`), renamed to ``path`` once :meth:`close`
+    has finished it: a killed run leaves no torn ``path``.
 
     Args:
         path: Output ``.mp4`` file.
@@ -47,19 +50,26 @@ class H264Writer:
         self.size = (int(size[0]), int(size[1]))
         self.padded = (self.size[0] + self.size[0] % 2, self.size[1] + self.size[1] % 2)
         self.path = Path(path)
-        self._part = self.path.with_name(f".{self.path.stem}.part{self.path.suffix}")
-        self._gen = imageio_ffmpeg.write_frames(
-            str(self._part),
-            self.padded,
-            fps=float(fps),
-            codec="libx264",
-            quality=None,
-            pix_fmt_out="yuv420p",
-            macro_block_size=1,
-            ffmpeg_log_level="error",
-            output_params=list(X264_PARAMS),
-        )
-        self._gen.send(None)  # start ffmpeg
+        # created here, exclusively and without following a link, under an unguessable
+        # name: ffmpeg then writes into this regular file, never through a planted link
+        self._part, fd = create_temporary(self.path)
+        os.close(fd)
+        try:
+            self._gen = imageio_ffmpeg.write_frames(
+                str(self._part),
+                self.padded,
+                fps=float(fps),
+                codec="libx264",
+                quality=None,
+                pix_fmt_out="yuv420p",
+                macro_block_size=1,
+                ffmpeg_log_level="error",
+                output_params=list(X264_PARAMS),
+            )
+            self._gen.send(None)  # start ffmpeg
+        except BaseException:
+            self._part.unlink(missing_ok=True)
+            raise
 
     def write(self, rgb: np.ndarray) -> None:
         """Append one frame."""

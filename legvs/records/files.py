@@ -264,10 +264,6 @@ def _read_holder(fd: int) -> str:
         return "?"
 
 
-#: The folders this process holds a lock on, ``(st_dev, st_ino)`` -> entries.
-_HELD: dict[tuple[int, int], int] = {}
-
-
 class FolderLock:
     """An exclusive, crash-safe claim on an output folder (a context manager).
 
@@ -279,10 +275,7 @@ class FolderLock:
     without following a symbolic link and must be a regular file.
 
     Once held, the folder's record must be of the lock's ``kind`` (:data:`RECORD_KINDS`):
-    a folder holding the marker files of another kind is refused (and released). A process
-    that already holds a folder may enter its lock again (a run's record written by
-    :func:`legvs.runs.experiment.execute`, then by ``write_record``): only the outermost
-    entry takes and releases the ``flock``.
+    a folder holding the marker files of another kind is refused (and released).
 
     Args:
         directory: The folder.
@@ -303,7 +296,6 @@ class FolderLock:
         first = what.split()[0] if what.split() else ""
         self.kind = kind if kind is not None else (first if first in RECORD_KINDS else None)
         self._fd: int | None = None
-        self._key: tuple[int, int] | None = None
 
     def _check_kind(self) -> None:
         """Refuse a folder that holds the record of another kind than :attr:`kind`."""
@@ -319,21 +311,12 @@ class FolderLock:
 
     def __enter__(self) -> FolderLock:
         make_folder(self.directory, self.what)
-        st = os.stat(self.directory)
-        key = (st.st_dev, st.st_ino)
-        if key in _HELD:  # this process writes here already: the same claim, nested
-            self._check_kind()
-            _HELD[key] += 1
-            self._key = key
-            return self
         self._lock()
         try:
             self._check_kind()
         except InputError:
             self._release()
             raise
-        _HELD[key] = 1
-        self._key = key
         return self
 
     def _lock(self) -> None:
@@ -397,11 +380,6 @@ class FolderLock:
         return fd
 
     def __exit__(self, *exc: object) -> None:
-        if self._key is not None:
-            _HELD[self._key] -= 1
-            if _HELD[self._key] == 0:
-                del _HELD[self._key]
-            self._key = None
         self._release()
 
     def _release(self) -> None:

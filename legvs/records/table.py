@@ -175,7 +175,7 @@ class Appender:
 
     def __enter__(self) -> Appender:
         try:
-            self._fh = self.path.open("a", newline="", encoding="utf-8")
+            self._fh = records.open_append(self.path)  # never through a link
         except OSError as exc:
             raise self._failed(exc) from None
         return self

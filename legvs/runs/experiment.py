@@ -426,8 +426,9 @@ def empty_trajectory(status: str, message: str) -> Trajectory:
 
 
 def write_outputs(exp: Experiment, tr: Trajectory, directory: Path) -> dict[str, object]:
-    """The record of an experiment's run (:func:`write_record`)."""
-    return write_record(
+    """The record of an experiment's run (:func:`write_record`), by :func:`execute`, which
+    holds the folder's lock already."""
+    return _write_held(
         directory,
         tr,
         exp.scenario,
@@ -468,9 +469,22 @@ def write_record(
     """
     from legvs.records import files as records
 
+    with records.FolderLock(directory, "run folder"):
+        return _write_held(directory, tr, sc, feature_spec, backend, joint_limits, plots)
+
+
+def _write_held(
+    directory: Path,
+    tr: Trajectory,
+    sc: Scenario,
+    feature_spec: str,
+    backend: str,
+    joint_limits: tuple[np.ndarray, np.ndarray] | None,
+    plots: bool,
+) -> dict[str, object]:
+    """:func:`write_record` in a folder whose lock the caller holds."""
     try:
-        with records.FolderLock(directory, "run folder"):
-            return _write_record(directory, tr, sc, feature_spec, backend, joint_limits, plots)
+        return _write_record(directory, tr, sc, feature_spec, backend, joint_limits, plots)
     except OSError as exc:  # a full disk, a folder made read-only meanwhile
         raise InputError(
             f"{directory}: expected a writable run folder, got {exc.strerror or exc}; the "
