@@ -178,6 +178,13 @@ def run_basin(
     plan = plan or BasinPlan()
     if executor not in EXECUTORS:
         raise InputError(f"--executor: expected one of {list(EXECUTORS)}, got {executor!r}")
+    hw = half_widths(sc, plan.scale)
+    for axis in dict.fromkeys(x for sl in plan.slices for x in sl.split(":")):
+        if not hw[AXES.index(axis)] > 0:  # a slice of no width: one start, no figure
+            key = "translation_range" if UNITS[axis] == "mm" else "rotation_range_deg"
+            raise InputError(
+                f"sweep.{key}: expected a range > 0 along {axis} (a slice of --slices), got 0"
+            )
     for spec in features:
         parse_feature_spec(spec)
     if sc.backend != "kinematic":

@@ -115,3 +115,13 @@ def test_numpy_warnings_never_precede_the_error_line(tmp_path, capfd):
     err = capfd.readouterr().err
     assert rc == 2 and err.count("\n") == 1 and "Warning" not in err, err
     assert np.isfinite(1e20)
+
+
+def test_a_basin_slice_of_no_width_is_refused_before_any_run(tmp_path, capsys):
+    data = dict(TINY, sweep={"translation_range": [0, 0.05, 0.1]})
+    path = tmp_path / "flat.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    assert cli.main(["basin", str(path), "--grid", "2", "--rings", "0", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "sweep.translation_range: expected a range > 0 along tx" in err and not out.exists()
