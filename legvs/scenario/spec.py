@@ -62,6 +62,20 @@ MAX_ITERATIONS = 1_000_000
 RECORD_BYTES: tuple[int, int] = (2500, 32)
 #: Memory a run's record may take [bytes] (``control.max_iterations`` is checked against it).
 RECORD_BUDGET = 2 * 1024**3
+#: Largest length of a target, and of its coordinates on its plane [m] (as ``desired.depth``):
+#: a target of any size in view of the goal and its moments stay far within a float.
+MAX_LENGTH = 100.0
+
+
+def _length(v: float) -> bool:
+    return 0 < v <= MAX_LENGTH
+
+
+def _coordinates(v: tuple) -> bool:
+    """Every ``[x, y]`` (or ``(n, a, phi)``: its amplitude) within :data:`MAX_LENGTH`."""
+    return all(abs(x) <= MAX_LENGTH for p in v for x in p)
+
+
 #: Largest ``gain x period`` (``control.gain`` or its ``l0`` over ``camera.rate_hz``): the
 #: sampled law ``e_{k+1} = (1 - gain dt) e_k`` diverges from 2 on.
 MAX_GAIN_PERIOD = 2.0
@@ -175,8 +189,18 @@ class CameraSpec:
 class ComponentSpec:
     """One component of a region: an outer ring and its holes (vertices [m], any order)."""
 
-    outer: tuple[tuple[float, float], ...] = opt((), "[[x, y], ...] outer boundary [m]")
-    holes: tuple[tuple[tuple[float, float], ...], ...] = opt((), "[[[x, y], ...], ...] holes [m]")
+    outer: tuple[tuple[float, float], ...] = opt(
+        (),
+        "[[x, y], ...] outer boundary [m]",
+        check=_coordinates,
+        expected="coordinates within +-100 m",
+    )
+    holes: tuple[tuple[tuple[float, float], ...], ...] = opt(
+        (),
+        "[[[x, y], ...], ...] holes [m]",
+        check=lambda v: all(_coordinates(h) for h in v),
+        expected="coordinates within +-100 m",
+    )
 
 
 @dataclass(frozen=True)
@@ -216,7 +240,10 @@ class TargetSpec:
         choices=tuple(TARGET_KINDS),
     )
     points: tuple[tuple[float, float], ...] | None = opt(
-        None, "[[x, y], ...] [m] when shape is custom (dot centres or polygon vertices)"
+        None,
+        "[[x, y], ...] [m] when shape is custom (dot centres or polygon vertices)",
+        check=_coordinates,
+        expected="coordinates within +-100 m",
     )
     components: tuple[ComponentSpec, ...] | None = opt(
         None,
@@ -231,28 +258,35 @@ class TargetSpec:
         choices=("printed", "geometry"),
     )
     dot_radius: float = opt(
-        0.02, "dot radius [m] (mujoco)", check=positive, expected="a positive radius"
+        0.02, "dot radius [m] (mujoco)", check=_length, expected="a radius in (0, 100] m"
     )
     semi_axes: tuple[float, float] = opt(
         (0.12, 0.08),
         "semi-axes [m] (shape ellipse, superellipse)",
-        check=lambda v: min(v) > 0,
-        expected="positive semi-axes",
+        check=lambda v: all(_length(x) for x in v),
+        expected="semi-axes in (0, 100] m",
     )
     exponent: int = opt(
         4,
         "|x/a|^n + |y/b|^n = 1 (shape superellipse)",
-        check=lambda v: v >= 2 and v % 2 == 0,
-        expected="an even integer >= 2",
+        check=lambda v: 2 <= v <= 1000 and v % 2 == 0,
+        expected="an even integer in [2, 1000]",
     )
-    radius: float = opt(0.1, "mean radius [m] (shape star)", check=positive, expected="> 0 m")
+    radius: float = opt(
+        0.1, "mean radius [m] (shape star)", check=_length, expected="a radius in (0, 100] m"
+    )
     harmonics: tuple[tuple[float, float, float], ...] = opt(
         ((3.0, 0.22, 0.0), (2.0, 0.12, 0.5)),
         "[[n, a, phase], ...]: r(t) = radius (1 + sum a cos(n t - phase)) (shape star)",
+        check=lambda v: all(1 <= n <= 1000 and abs(a) <= 10 and abs(p) <= 1e6 for n, a, p in v),
+        expected="orders n in [1, 1000], amplitudes |a| <= 10, phases |phase| <= 1e6 rad",
     )
     image: str | None = opt(None, "PNG or JPEG file, relative to the scenario file (shape image)")
     width: float = opt(
-        0.3, "printed width of the image [m] (shape image)", check=positive, expected="> 0 m"
+        0.3,
+        "printed width of the image [m] (shape image)",
+        check=_length,
+        expected="a width in (0, 100] m",
     )
     weight: WeightSpec = opt(WeightSpec(), "border weight of the photometric moments (kind scene)")
     texel_pixels: float = opt(

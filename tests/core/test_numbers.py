@@ -69,6 +69,9 @@ def test_yaml_reads_numbers_as_yaml_1_2_and_long_literals_as_tokens():
         (f"start.translation=[0, 0, {HUGE}]", "start.translation[2]: expected a finite number"),
         (f"features.options={{rho: {HUGE}}}", "features.options.rho: expected a finite number"),
         (f"control.gain={{l0: {HUGE}, linf: 1}}", "control.gain.l0: expected a finite number"),
+        ("target.radius=1e300", "target.radius: expected a radius in (0, 100] m"),  # SVD failed
+        ("target.points=[[1e20, 0], [0, 1], [1, 1]]", "target.points: expected coordinates"),
+        ("target.harmonics=[[3, 1e300, 0]]", "target.harmonics: expected orders n in"),
     ],
 )
 def test_scenario_numbers_no_float_holds_are_one_line(tmp_path, capsys, assignment, words):
