@@ -474,6 +474,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _main(argv)
 
 
+def _dispatch(args: argparse.Namespace) -> int:
+    """Run the parsed command (the servo commands say what they compiled)."""
+    if not getattr(args, "view", False):
+        from legvs.sim.gl import use_gl
+
+        use_gl()  # headless off-screen rendering unless MUJOCO_GL says otherwise
+    if args.command not in (
+        "run",
+        "compare",
+        "sweep",
+        "basin",
+        "replay",
+        "bridge",
+    ):  # servo commands
+        return int(args.func(args))
+    from legvs.core.kernel import compiling
+
+    quiet = getattr(args, "quiet", False)  # --quiet: no progress and no compile notes
+    with compiling((lambda name: None) if quiet else _compiling_note) as log:
+        try:
+            return int(args.func(args))
+        finally:
+            if not quiet:
+                _compiled_note(log)
+
+
 def _main(argv: list[str]) -> int:
     before = signals.received()
     try:
@@ -487,29 +513,8 @@ def _main(argv: list[str]) -> int:
         # NumPy's floating-point RuntimeWarnings (an overflow on coordinates of 1e20) would
         # print before the one line that says what is wrong: every result is checked for
         # finite numbers where it matters (features refused, statuses diverged or failed)
-        np.seterr(all="ignore")
-        if not getattr(args, "view", False):
-            from legvs.sim.gl import use_gl
-
-            use_gl()  # headless off-screen rendering unless MUJOCO_GL says otherwise
-        if args.command not in (
-            "run",
-            "compare",
-            "sweep",
-            "basin",
-            "replay",
-            "bridge",
-        ):  # servo commands
-            return int(args.func(args))
-        from legvs.core.kernel import compiling
-
-        quiet = getattr(args, "quiet", False)  # --quiet: no progress and no compile notes
-        with compiling((lambda name: None) if quiet else _compiling_note) as log:
-            try:
-                return int(args.func(args))
-            finally:
-                if not quiet:
-                    _compiled_note(log)
+        with np.errstate(all="ignore"):
+            return _dispatch(args)
     except LegvsError as exc:
         print(f"legvs: {one_line(str(exc))}", file=sys.stderr)
         return int(getattr(exc, "exit_status", EXIT_INVALID))  # a sweep's machine fault: 3
