@@ -32,9 +32,13 @@ from typing import Any
 
 import numpy as np
 
+from legvs.cli import options as opts
 from legvs.cli.console import write_stdout
 from legvs.errors import DegenerateError, InputError, TargetLost
-from legvs.real.frames import frames, read_image
+from legvs.real.frames import MAX_CAMERA_INDEX, frames, read_image
+
+#: Most frames ``--frames`` asks for per video or camera.
+MAX_FRAMES = 10**9
 
 #: The keys of a ``--json`` line, in order.
 JSON_KEYS = ("frame", "points_px", "xy", "names", "s", "L", "status")
@@ -205,8 +209,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
     add_bag_arguments(p)
     p.add_argument("--json", action="store_true", help="one JSON object per frame (JSON Lines)")
-    p.add_argument("--camera", type=int, metavar="N", help="read camera N (cv2.VideoCapture)")
-    p.add_argument("--frames", type=int, metavar="N", help="at most N frames per video/camera")
+    p.add_argument(
+        "--camera",
+        type=opts.integer(0, MAX_CAMERA_INDEX, f"a camera index in 0..{MAX_CAMERA_INDEX}"),
+        metavar="N",
+        help="read camera N (cv2.VideoCapture)",
+    )
+    p.add_argument(
+        "--frames",
+        type=opts.integer(1, MAX_FRAMES),
+        metavar="N",
+        help="at most N frames per video/camera",
+    )
     p.add_argument("--depth", type=float, metavar="Z", help="L at a parallel plane at Z [m]")
     p.add_argument("--plane", metavar="A,B,C", help="L at the plane 1/Z = A x + B y + C")
     p.add_argument(

@@ -45,14 +45,16 @@ def _bounds(lo: float, hi: float, lo_open: bool) -> str:
     return f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
 
 
-def integer(lo: int, hi: int) -> Callable[[str], int]:
-    """The ``type=`` of an integer option in ``[lo, hi]``."""
+def integer(lo: int, hi: int, expected: str = "") -> Callable[[str], int]:
+    """The ``type=`` of an integer option in ``[lo, hi]`` (``expected``: how an error words
+    it, default ``an integer in [lo, hi]``)."""
+    expected = expected or f"an integer in [{lo}, {hi}]"
 
     def parse(text: str) -> int:
         t = text.strip()
         if len(t) <= MAX_LITERAL and _INTEGER.fullmatch(t) and lo <= int(t) <= hi:
             return int(t)
-        raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {quote(text)}")
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {quote(text)}")
 
     parse.__name__ = "integer"
     return parse
