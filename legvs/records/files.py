@@ -98,15 +98,17 @@ def _fsync(path: Path) -> None:
 def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
     """A temporary path that replaces ``path`` atomically when the block ends without error.
 
-    Write the whole file to the yielded path; on success it is synced to disk and renamed
-    to ``path`` (:func:`os.replace`); on any exception (``KeyboardInterrupt`` included) it
-    is removed and ``path`` is left as it was.
+    The yielded path names an empty regular file this call created (exclusively, without
+    following a link: :func:`create_temporary`), for a library that writes by name. Write
+    the whole file there; on success it is synced to disk and renamed to ``path``
+    (:func:`os.replace`, which replaces a link at ``path`` instead of following it); on any
+    exception (``KeyboardInterrupt`` included) it is removed and ``path`` is left as it was.
 
     Raises:
         InputError: the folder cannot be written (full disk, read-only, permissions).
     """
     final = Path(path)
-    tmp = temporary_path(final)
+    tmp: Path | None = None
     try:
         tmp, fd = create_temporary(final)  # ours: a regular file, not a planted link
         os.close(fd)
@@ -117,8 +119,9 @@ def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
     except OSError as exc:
         raise InputError(f"{final}: expected a writable file, got {_reason(exc)}") from None
     finally:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
 
 
 @contextlib.contextmanager
