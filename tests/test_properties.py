@@ -334,3 +334,40 @@ def test_long_literals_are_tokens_at_the_limit(digits):
 
     value = load_yaml("9" * digits, "x")
     assert isinstance(value, LongInteger) == (digits > 4300)
+
+
+#: Values at the edges of what the schema accepts, per key (a scenario that validates runs).
+EDGES = {
+    "control.gain": [1e-300, 1e-6, 0.5, 59.0, {"l0": 59.0, "linf": 1e-300, "slope": 1e300}],
+    "control.damping": [0.0, 1e-300, 1e300],
+    "control.max_linear": [None, 1e-300, 1e300],
+    "control.max_angular": [None, 1e-300, 1e300],
+    "control.feature_tol": [1e-300, 1e300],
+    "control.divergence": [1.0000001, 1e300],
+    "control.floor_factor": [0.0, 1000.0],
+    "control.settle_time": [None, 1e-300, 60.0],
+    "control.visibility_margin": [None, 0.0, 1000.0],
+    "control.interaction": ["current", "desired", "mean"],
+    "control.pseudo_inverse": ["damped", "truncated", "levenberg-marquardt"],
+    "noise.pixel_sigma": [0.0, 1e-300, 1e300],
+    "camera.rate_hz": [30.0, 1000.0],
+    "start.rpy_deg": [[0.0, 0.0, 0.0], [0.0, 0.0, 179.0], [1e-300, 0.0, 0.0]],
+}
+
+
+@settings(BOUNDED, max_examples=25)
+@given(st.lists(st.sampled_from(sorted(EDGES)), min_size=1, max_size=4, unique=True), st.data())
+def test_a_scenario_that_validates_also_runs(keys, data):
+    from legvs.runs import experiment
+    from legvs.scenario.spec import from_mapping
+
+    sc_data = dict(_base(), control={"max_iterations": 4}, output={"plots": False})
+    for key in keys:
+        _assign(sc_data, key, data.draw(st.sampled_from(EDGES[key]), label=key))
+    try:
+        exp = experiment.prepare(from_mapping(sc_data, "prop.yaml"), "prop.yaml")
+    except LegvsError as exc:
+        _one_line(exc)
+        return
+    tr = experiment.simulate(exp)
+    assert tr.status != "failed", (sc_data, tr.message)
