@@ -351,6 +351,9 @@ EDGES = {
     "control.pseudo_inverse": ["damped", "truncated", "levenberg-marquardt"],
     "noise.pixel_sigma": [0.0, 1e-300, 1e300],
     "camera.rate_hz": [30.0, 1000.0],
+    "control.stall_window": [None, 1e-300, 1000.0],
+    "control.stall_change": [1e-300, 0.999999],
+    "control.near_goal_tol": [[1e-300, 1e-300], [1e300, 1e300]],
     "start.rpy_deg": [[0.0, 0.0, 0.0], [0.0, 0.0, 179.0], [1e-300, 0.0, 0.0]],
 }
 
