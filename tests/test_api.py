@@ -174,8 +174,12 @@ def test_a_leaf_out_of_its_range_is_named_by_its_path(path):
     check = _field(path).metadata["check"]
     value = dict(_leaves(resolved()))[path]
     candidates = ("a/b", "." * 3) if isinstance(value, str) else (-1, 0, 10**9)
-    if isinstance(value, list):
-        bad = next(v for v in ([c] * len(value) for c in candidates) if not check(tuple(v)))
+    if isinstance(value, list):  # every number of the (nested) list replaced by a candidate
+
+        def fill(v: object, c: object) -> object:
+            return [fill(x, c) for x in v] if isinstance(v, list) else c
+
+        bad = next(v for v in (fill(value, c) for c in candidates) if not check(tuple(v)))
     else:
         bad = next(c for c in candidates if not check(c))
     data = copy.deepcopy(resolved())

@@ -72,8 +72,21 @@ def _length(v: float) -> bool:
 
 
 def _coordinates(v: tuple) -> bool:
-    """Every ``[x, y]`` (or ``(n, a, phi)``: its amplitude) within :data:`MAX_LENGTH`."""
-    return all(abs(x) <= MAX_LENGTH for p in v for x in p)
+    """Every coordinate of the ``[[x, y], ...]`` ``v`` within :data:`MAX_LENGTH` (False for
+    a value of another shape)."""
+    try:
+        return all(abs(x) <= MAX_LENGTH for p in v for x in p)
+    except TypeError:
+        return False
+
+
+def _harmonics(v: tuple) -> bool:
+    """Orders in [1, 1000], amplitudes within 10, phases within 1e6 rad (False for a value of
+    another shape)."""
+    try:
+        return all(1 <= n <= 1000 and abs(a) <= 10 and abs(p) <= 1e6 for n, a, p in v)
+    except (TypeError, ValueError):
+        return False
 
 
 #: Largest ``gain x period`` (``control.gain`` or its ``l0`` over ``camera.rate_hz``): the
@@ -278,7 +291,7 @@ class TargetSpec:
     harmonics: tuple[tuple[float, float, float], ...] = opt(
         ((3.0, 0.22, 0.0), (2.0, 0.12, 0.5)),
         "[[n, a, phase], ...]: r(t) = radius (1 + sum a cos(n t - phase)) (shape star)",
-        check=lambda v: all(1 <= n <= 1000 and abs(a) <= 10 and abs(p) <= 1e6 for n, a, p in v),
+        check=_harmonics,
         expected="orders n in [1, 1000], amplitudes |a| <= 10, phases |phase| <= 1e6 rad",
     )
     image: str | None = opt(None, "PNG or JPEG file, relative to the scenario file (shape image)")
