@@ -144,6 +144,13 @@ class RunConfig:
     def stall_iterations(self, law: ServoLaw) -> int:
         """Iterations of the stagnation window for ``law`` (0: off)."""
         gain = rules.slowest_gain(rules.gain_parameters(law.gain))
+        if (
+            self.stall_window is not None
+            and self.stall_window > self.max_iterations * gain * self.dt
+        ):
+            # longer than the budget (a gain of 1e-300): it never completes, so it is capped
+            # there, the same verdicts in memory bounded by the budget
+            return self.max_iterations + 1
         return rules.stall_iterations(gain, self.dt, self.stall_window)
 
     def servo_step(self, goal: Goal, law: ServoLaw, intrinsics: Intrinsics) -> ServoStep:

@@ -90,8 +90,10 @@ def _harmonics(v: tuple) -> bool:
 
 
 #: Largest ``gain x period`` (``control.gain`` or its ``l0`` over ``camera.rate_hz``): the
-#: sampled law ``e_{k+1} = (1 - gain dt) e_k`` diverges from 2 on.
-MAX_GAIN_PERIOD = 2.0
+#: sampled law ``e_{k+1} = (1 - gain dt) e_k`` diverges from 2 on, which a study of the
+#: ``diverged`` status may want; from 100 on the first step alone overshoots 99-fold, and a
+#: gain near a float's range overflowed the twist ("math domain error").
+MAX_GAIN_PERIOD = 100.0
 
 
 def _plain_name(v: str) -> bool:
@@ -669,16 +671,15 @@ def _check_consistency(sc: Scenario) -> None:
     g = sc.control.gain
     if isinstance(g, GainSpec) and not g.linf < g.l0:
         raise fail("control.gain.linf", f"a gain below l0 = {g.l0:g}", g.linf)
-    # The sampled law e_{k+1} = (1 - gain dt) e_k diverges from gain dt >= 2 on (whatever the
-    # features), and a gain near a float's range overflows the twist: bounded here, so that a
-    # scenario that validates runs.
+    # A gain near a float's range overflowed the twist: bounded here (MAX_GAIN_PERIOD), so
+    # that a scenario that validates runs.
     top, key = (g.l0, "control.gain.l0") if isinstance(g, GainSpec) else (g, "control.gain")
     if not top < MAX_GAIN_PERIOD * sc.camera.rate_hz:
         raise fail(
             key,
             f"a gain below {MAX_GAIN_PERIOD:g} x camera.rate_hz = "
             f"{MAX_GAIN_PERIOD * sc.camera.rate_hz:g} 1/s (the sampled loop diverges from "
-            "gain x period >= 2 on)",
+            "gain x period >= 2 on; from 100 on its first step overshoots 99-fold)",
             top,
         )
     if (sc.control.translation_tol is None) != (sc.control.rotation_tol is None):

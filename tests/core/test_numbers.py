@@ -85,16 +85,24 @@ def test_scenario_numbers_no_float_holds_are_one_line(tmp_path, capsys, assignme
 
 
 def test_a_gain_that_validates_also_runs(tmp_path, capsys):
-    """The sampled law diverges from gain x period >= 2 on, and a gain of 1e200 overflowed
-    the twist ("math domain error", exit 3): refused where it is read."""
+    """A gain of 1e200 overflowed the twist ("math domain error", exit 3): refused where it is
+    read; a gain of 1e-300 allocated a stagnation window of 1e302 iterations: capped by the
+    budget. Both ends of what validates run (never status failed)."""
     from legvs.cli import main as cli
+    from legvs.runs import experiment
+    from legvs.scenario.spec import load
 
     path = tmp_path / "s.yaml"
-    path.write_text("backend: kinematic\ncamera: {rate_hz: 30}\n")
-    for gain in ("1e200", "60", "{l0: 60, linf: 1}"):
+    path.write_text(
+        "backend: kinematic\ncamera: {rate_hz: 30}\ncontrol: {max_iterations: 5}\n"
+        "start: {translation: [0.01, 0, 0]}\n"
+    )
+    for gain in ("1e200", "3000", "{l0: 3000, linf: 1}"):
         assert cli.main(["validate", str(path), "--set", f"control.gain={gain}"]) == 2
-        assert "a gain below 2 x camera.rate_hz = 60 1/s" in capsys.readouterr().err
-    assert cli.main(["validate", str(path), "--set", "control.gain=59"]) == 0
+        assert "a gain below 100 x camera.rate_hz = 3000 1/s" in capsys.readouterr().err
+    for gain in ("2999", "1e-300", "5e-324", "{linf: 1e-300}", "{l0: 2999, linf: 1e-300}"):
+        exp = experiment.prepare(load(path, [f"control.gain={gain}"]), str(path))
+        assert experiment.simulate(exp).status != "failed", gain
 
 
 def _request(**change: object) -> dict:
