@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import time
 
+from legvs.cli import options as opts
 from legvs.errors import InputError
 
 
@@ -95,16 +96,17 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         metavar="ENDPOINT",
         help="the robot's Zenoh router, e.g. tcp/192.168.1.2:7447 (default tcp/127.0.0.1:7447)",
     )
-    p.add_argument("--domain", type=int, default=0, help="ROS_DOMAIN_ID")
+    p.add_argument("--domain", type=opts.integer(0, 232), default=0, help="ROS_DOMAIN_ID")
     p.add_argument("--image-topic", default="/camera/image_raw", help="Image (or .../compressed)")
     p.add_argument("--info-topic", default="/camera/camera_info", help="CameraInfo topic")
     p.add_argument("--twist-topic", default="/legvs/twist", help="where the twists go")
     p.add_argument("--calibration", metavar="FILE", help="calibration file instead of CameraInfo")
     p.add_argument("--stream", choices=["raw", "rectified"], help="raw (K, D) or rectified (P)")
-    p.add_argument("--frame-timeout", type=float, default=0.5, help="[s] without frames: stop")
-    p.add_argument("--info-timeout", type=float, default=10.0, help="[s] to wait for CameraInfo")
-    p.add_argument("--frames", type=int, metavar="N", help="stop after N frames")
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    seconds = opts.number(0.0, 1e7, lo_open=True)  # finite, positive, bounded [s]
+    p.add_argument("--frame-timeout", type=seconds, default=0.5, help="[s] without frames: stop")
+    p.add_argument("--info-timeout", type=seconds, default=10.0, help="[s] to wait for CameraInfo")
+    p.add_argument("--frames", type=opts.integer(1, 10**9), metavar="N", help="stop after N frames")
+    p.add_argument("--duration", type=seconds, metavar="S", help="stop after S seconds")
     p.add_argument("--out", help="write the servo's record here at the end")
     add_recordings(p)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")

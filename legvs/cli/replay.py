@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from legvs.cli import options as opts
 from legvs.cli.console import exit_code, print_summary
 from legvs.errors import InputError, TargetLost
 
@@ -135,7 +136,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         choices=["weighted", "binary"],
         help="dot centroids (default: the scenario's vision.centroid)",
     )
-    p.add_argument("--frames", type=int, metavar="N", help="at most N frames per input")
+    p.add_argument(
+        "--frames", type=opts.integer(1, 10**9), metavar="N", help="at most N frames per input"
+    )
     p.add_argument("--out", help="output directory (default runs/replay-<time>/)")
     add_recordings(p)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
