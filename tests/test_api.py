@@ -179,7 +179,16 @@ def test_a_leaf_out_of_its_range_is_named_by_its_path(path):
         def fill(v: object, c: object) -> object:
             return [fill(x, c) for x in v] if isinstance(v, list) else c
 
-        bad = next(v for v in (fill(value, c) for c in candidates) if not check(tuple(v)))
+        def refused(v: list) -> bool:
+            try:
+                return not check(tuple(v))
+            except (TypeError, ValueError):  # not of the leaf's shape
+                return False
+
+        # an empty default (a schedule): one entry of a pair or triple of candidates
+        shaped = [[[c, c]] for c in candidates] + [[[c, c, c]] for c in candidates]
+        tries = [fill(value, c) for c in candidates] if value else shaped
+        bad = next(v for v in tries if refused(v))
     else:
         bad = next(c for c in candidates if not check(c))
     data = copy.deepcopy(resolved())
