@@ -67,6 +67,14 @@ def matrix_block(L: np.ndarray) -> list[str]:
     return ["```", *("  ".join(f"{v:8.3f}" for v in row) for row in L), "```"]
 
 
+def _shown(path: Path) -> str:
+    """``path`` relative to the repository where it lies inside it (report text)."""
+    try:
+        return str(Path(path).resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
 def run_pair(
     scenario: Path, sets: tuple[str, ...], figures: Path, stem: str, overrides: tuple[str, ...] = ()
 ) -> tuple[list[str], dict[str, float]]:
@@ -82,10 +90,13 @@ def run_pair(
             [*overrides, f"features.set={set_name}", f"features.options={json.dumps(options)}"],
         )
         try:
-            exp = prepare(sc, str(scenario))
+            exp = prepare(sc, _shown(scenario))
             tr, limits = simulate(exp), exp.plan.joint_limits
         except LegvsError as exc:
-            rows.append(f"| {stem} | {name} | undefined | - | - | - | - | {str(exc)[:90]} |")
+            # the whole message, with the scenario named as in the repository: a report
+            # must read the same on every machine
+            message = str(exc).replace("|", "\\|")
+            rows.append(f"| {stem} | {name} | undefined | - | - | - | - | {message} |")
             continue
         runs[name] = tr
         devs[f"{stem}/{name}"] = exponential_deviation(tr, sc.control.gain)

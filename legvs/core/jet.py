@@ -5,8 +5,8 @@ the value and ``J[..., 1 + j]`` its derivative along twist component ``j`` (so `
 is a row of the interaction matrix). Seeding the raw moments with ``(m, L_m)``
 (:func:`legvs.features.moment_jet.moment_jet`) and evaluating a feature's value formula on
 jets applies the chain rule ``L_s = (ds/dm) L_m`` exactly, with no finite differences: each
-elementary rule below is written once, and a feature needs only its value formula. This
-realizes DESIGN.md's "write ``L_m`` once, each feature's gradient once".
+elementary rule below is written once, and a feature needs only its value formula: ``L_m``
+is written once, and each feature's gradient once.
 
 Jets are closed under numpy's linear operations: ``a + b``, ``a - b``, ``-a`` and ``c * a``,
 ``a / c`` for a plain number ``c`` are jets (:func:`lincomb` fuses ``ca a + cb b`` into one

@@ -1,4 +1,4 @@
-"""A first run compiles only what pays (issue 23): the loops over a frame's pixels, not the
+"""A first run compiles only what pays: the loops over a frame's pixels, not the
 feature formulas nor the loops over a few points, and it says what it compiled and how long
 that took."""
 

@@ -64,7 +64,8 @@ def test_legendre_desired_structure_matches_eq30():
 
 
 def test_paper_set_is_not_depth_invariant():
-    # DESIGN.md: taken literally, L_r1's vz entry is of order -7e4 at the square's goal.
+    # taken literally (docs/paper-errata.md), L_r1's vz entry is of order -7e4 at the
+    # square's goal.
     _, fv = bound_at_goal("legendre-paper", SQUARE, "points")
     assert fv.L[3, 2] < -1e4
 

@@ -1,4 +1,4 @@
-"""The batched free-flying loop equals the single-run loop, run by run (issue 13)."""
+"""The batched free-flying loop equals the single-run loop, run by run."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Faults (issue 12): two writers, damaged tables, signals, hostile inputs, bounded resources.
+"""Faults: two writers, damaged tables, signals, hostile inputs, bounded resources.
 
 One test (or a few) per numbered item; each reproduces the fault on a small file or a
 short free-flying run and checks that nothing is lost or corrupted, and that bad input

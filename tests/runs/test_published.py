@@ -1,4 +1,4 @@
-"""The code behind published numbers (issue 12, item 16), on hand-made inputs.
+"""The code behind published numbers, on hand-made inputs.
 
 ``sweep.summarize`` and ``jobs.velocity_noise`` (the noise tables), the sweep's success
 thresholds, the verdict rules and the exponential deviation of
