@@ -19,12 +19,15 @@ Rerun viewer (``rerun FILE.rrd``).
 
 from __future__ import annotations
 
+import contextlib
+import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from legvs.errors import InputError
+from legvs.records.files import create_temporary
 
 #: The rerun-sdk release legvs writes with (``pyproject.toml``'s ``rerun`` extra).
 RERUN_VERSION = "0.47.0"
@@ -43,7 +46,8 @@ def _rerun() -> Any:
 
 
 class RerunLog:
-    """A Rerun recording written to ``path`` as it goes (see the module docstring).
+    """A Rerun recording written as it goes (see the module docstring), into a temporary
+    file beside ``path`` that :meth:`close` renames onto ``path``.
 
     Args:
         path: The ``.rrd`` file (replaced).
@@ -59,7 +63,11 @@ class RerunLog:
         self.path = Path(path)
         self.rec = rr.RecordingStream(name)
         try:
-            self.rec.save(str(self.path))
+            # rerun writes by name: into a file this call created (exclusively, not through
+            # a link), renamed onto ``path`` at close (a link there is replaced, not followed)
+            self._tmp, fd = create_temporary(self.path)
+            os.close(fd)
+            self.rec.save(str(self._tmp))
         except Exception as exc:  # rerun's own error for an unwritable file
             raise InputError(f"--rerun: {path}: expected a writable file, got {exc}") from None
         self._camera: tuple[float, ...] | None = None
@@ -71,6 +79,14 @@ class RerunLog:
             self.rec.flush()
             self.rec.disconnect()
             self.rec = None
+            try:
+                os.replace(self._tmp, self.path)
+            except OSError as exc:
+                with contextlib.suppress(OSError):
+                    self._tmp.unlink()
+                raise InputError(
+                    f"--rerun: {self.path}: expected a writable file, got {exc}"
+                ) from None
 
     def __enter__(self) -> RerunLog:
         return self

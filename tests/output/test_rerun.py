@@ -67,6 +67,18 @@ def test_a_runs_recording_holds_its_camera_poses(tmp_path, capsys):
     assert t.shape == (20, 3) and np.allclose(t, record["T_wc"][:, :3, 3], atol=1e-6)
 
 
+def test_a_recording_replaces_a_planted_link_instead_of_writing_through_it(tmp_path):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep")
+    out = tmp_path / "run.rrd"
+    out.symlink_to(victim)
+    with RerunLog(out) as log:
+        log.rr.log("/x", log.rr.Scalars([1.0]), recording=log.rec)
+    assert victim.read_text() == "keep"
+    assert not out.is_symlink() and out.stat().st_size > 0
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
 def test_the_arm_is_drawn_from_its_urdf(tmp_path):
     from legvs.robot.arm import Arm
     from legvs.robot.assets import robot_description
