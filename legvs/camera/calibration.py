@@ -55,7 +55,7 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.camera.intrinsics import Intrinsics
-from legvs.core.files import load_yaml, read_bytes
+from legvs.core.files import load_yaml, read_bytes, replacing
 from legvs.errors import InputError, quote, representable
 
 #: Iteration budget and convergence threshold (normalized units) of the undistortion.
@@ -691,7 +691,8 @@ def mujoco_camera(cal: Calibration, key: str = "camera.calibration") -> tuple[in
 
 
 def write_opencv(path: str | Path, cal: Calibration) -> None:
-    """Write ``cal`` as OpenCV ``FileStorage`` YAML or XML (by the file's extension).
+    """Write ``cal`` as OpenCV ``FileStorage`` YAML or XML (by the file's extension), into a
+    new file renamed onto ``path`` (a link at ``path`` is replaced, not written through).
 
     OpenCV's files have no binning, region or stream: the images' calibration
     (:meth:`Calibration.image_camera`) is written.
@@ -708,19 +709,21 @@ def write_opencv(path: str | Path, cal: Calibration) -> None:
             "distortion_model: expected a model an OpenCV file can hold (plumb_bob, "
             "rational_polynomial), got 'equidistant' (write a ROS camera_info instead)"
         )
-    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
-    fs.write("image_width", cal.width)
-    fs.write("image_height", cal.height)
-    fs.write("camera_matrix", np.array(cal.camera_matrix))
-    d = cal.distortion if len(cal.distortion) else np.zeros(5)  # OpenCV writes no empty matrix
-    fs.write("distortion_coefficients", np.array(d).reshape(-1, 1))
-    fs.release()
+    with replacing(path) as tmp:  # OpenCV writes by name: a file of ours, never a link
+        fs = cv2.FileStorage(str(tmp), cv2.FILE_STORAGE_WRITE)
+        fs.write("image_width", cal.width)
+        fs.write("image_height", cal.height)
+        fs.write("camera_matrix", np.array(cal.camera_matrix))
+        d = cal.distortion if len(cal.distortion) else np.zeros(5)  # no empty matrix in OpenCV
+        fs.write("distortion_coefficients", np.array(d).reshape(-1, 1))
+        fs.release()
 
 
 def write_ros(path: str | Path, cal: Calibration, name: str | None = None) -> None:
     """Write ``cal`` as ROS ``camera_info`` YAML, as ``camera_calibration`` writes it
     (:func:`camera_info`'s numbers; ``binning_x``, ``binning_y`` and ``roi`` only when they
-    are not the defaults). :func:`load_calibration` reads back the same calibration
+    are not the defaults), into a new file renamed onto ``path`` (a link at ``path`` is
+    replaced, not written through). :func:`load_calibration` reads back the same calibration
     (every field but :attr:`Calibration.stream`, which is not a file's)."""
     import yaml
 
@@ -740,4 +743,5 @@ def write_ros(path: str | Path, cal: Calibration, name: str | None = None) -> No
         data["binning_x"], data["binning_y"] = cal.binning
     if any(cal.roi) or cal.roi_rectify:
         data["roi"] = info["roi"]
-    Path(path).write_text(yaml.safe_dump(data, sort_keys=False))
+    with replacing(path) as tmp:  # created here, never through a link
+        tmp.write_text(yaml.safe_dump(data, sort_keys=False))

@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import itertools
 import os
 import re
+import secrets
 import stat
 import struct
 import sys
@@ -373,3 +375,78 @@ def file_path(value: str, source: str) -> Path:
 def yaml_value(text: str, what: str) -> Any:
     """One YAML value given on a command line (``--set key=VALUE``)."""
     return load_yaml(text, what)
+
+
+# Files created for writing, without following links (the writers of legvs.records and of
+# the lower stages, e.g. calibration files, share them).
+
+_counter = itertools.count()
+
+#: Flags of a file created for writing: a new regular file, never an existing name, never
+#: through a link.
+_CREATE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
+
+
+def temporary_path(path: Path) -> Path:
+    """A fresh temporary name beside ``path``, with its suffix (for :func:`os.replace`);
+    its random part makes it unguessable, so that no link can be planted there in advance."""
+    tag = f"{os.getpid()}-{next(_counter)}{secrets.token_hex(4)}"
+    return path.with_name(f".{path.stem}.tmp{tag}{path.suffix}")
+
+
+def create_temporary(path: Path) -> tuple[Path, int]:
+    """A temporary file beside ``path`` created exclusively (:data:`_CREATE`), and its
+    open descriptor (write-only).
+
+    Raises:
+        OSError: the folder cannot take it.
+    """
+    for _ in range(100):
+        tmp = temporary_path(path)
+        try:
+            return tmp, os.open(tmp, _CREATE, 0o644)
+        except FileExistsError:  # taken (or planted): another name
+            continue
+    raise FileExistsError(errno.EEXIST, "no free temporary name", str(path))
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """A temporary path that replaces ``path`` atomically when the block ends without error.
+
+    The yielded path names an empty regular file this call created (exclusively, without
+    following a link: :func:`create_temporary`), for a library that writes by name. Write
+    the whole file there; on success it is synced to disk and renamed to ``path``
+    (:func:`os.replace`, which replaces a link at ``path`` instead of following it); on any
+    exception (``KeyboardInterrupt`` included) it is removed and ``path`` is left as it was.
+
+    Raises:
+        InputError: the folder cannot be written (full disk, read-only, permissions).
+    """
+    final = Path(path)
+    tmp: Path | None = None
+    try:
+        tmp, fd = create_temporary(final)  # ours: a regular file, not a planted link
+        os.close(fd)
+        yield tmp
+        _fsync(tmp)
+        os.replace(tmp, final)
+        _fsync(final.parent)  # the rename itself survives a power cut
+    except OSError as exc:
+        raise InputError(f"{final}: expected a writable file, got {_reason(exc)}") from None
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or type(exc).__name__

@@ -32,22 +32,25 @@ import contextlib
 import errno
 import fcntl
 import io
-import itertools
 import json
 import math
 import os
-import secrets
 import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
+from legvs.core.files import (  # the link-safe primitives, below the stages that write
+    _fsync,
+    _reason,
+    create_temporary,
+)
+from legvs.core.files import replacing as replacing  # re-exported: the records' API
+from legvs.core.files import temporary_path as temporary_path
 from legvs.errors import InputError
 
 #: Name of the lock file inside an output folder.
 LOCK_NAME = ".legvs.lock"
-
-_counter = itertools.count()
 
 #: What each kind of record is recognized by: a folder holding one of these files holds
 #: that kind's record (``summary.json`` and ``summary.md`` are shared, so they mark none).
@@ -57,71 +60,6 @@ RECORD_KINDS: dict[str, tuple[str, ...]] = {
     "basin": ("basin.csv", "basin.json"),
     "compare": ("comparison.json", "comparison.md"),
 }
-
-#: Flags of a file created for writing: a new regular file, never an existing name, never
-#: through a link.
-_CREATE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
-
-
-def temporary_path(path: Path) -> Path:
-    """A fresh temporary name beside ``path``, with its suffix (for :func:`os.replace`);
-    its random part makes it unguessable, so that no link can be planted there in advance."""
-    tag = f"{os.getpid()}-{next(_counter)}{secrets.token_hex(4)}"
-    return path.with_name(f".{path.stem}.tmp{tag}{path.suffix}")
-
-
-def create_temporary(path: Path) -> tuple[Path, int]:
-    """A temporary file beside ``path`` created exclusively (:data:`_CREATE`), and its
-    open descriptor (write-only).
-
-    Raises:
-        OSError: the folder cannot take it.
-    """
-    for _ in range(100):
-        tmp = temporary_path(path)
-        try:
-            return tmp, os.open(tmp, _CREATE, 0o644)
-        except FileExistsError:  # taken (or planted): another name
-            continue
-    raise FileExistsError(errno.EEXIST, "no free temporary name", str(path))
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-@contextlib.contextmanager
-def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """A temporary path that replaces ``path`` atomically when the block ends without error.
-
-    The yielded path names an empty regular file this call created (exclusively, without
-    following a link: :func:`create_temporary`), for a library that writes by name. Write
-    the whole file there; on success it is synced to disk and renamed to ``path``
-    (:func:`os.replace`, which replaces a link at ``path`` instead of following it); on any
-    exception (``KeyboardInterrupt`` included) it is removed and ``path`` is left as it was.
-
-    Raises:
-        InputError: the folder cannot be written (full disk, read-only, permissions).
-    """
-    final = Path(path)
-    tmp: Path | None = None
-    try:
-        tmp, fd = create_temporary(final)  # ours: a regular file, not a planted link
-        os.close(fd)
-        yield tmp
-        _fsync(tmp)
-        os.replace(tmp, final)
-        _fsync(final.parent)  # the rename itself survives a power cut
-    except OSError as exc:
-        raise InputError(f"{final}: expected a writable file, got {_reason(exc)}") from None
-    finally:
-        if tmp is not None:
-            with contextlib.suppress(OSError):
-                tmp.unlink()
 
 
 @contextlib.contextmanager
@@ -238,10 +176,6 @@ def resumable_folder(parent: Path, text: str) -> Path:
     if old != new and "/" not in text and old.is_dir() and not new.exists():
         return old
     return new
-
-
-def _reason(exc: OSError) -> str:
-    return exc.strerror or type(exc).__name__
 
 
 def make_folder(directory: Path, what: str = "output folder") -> None:

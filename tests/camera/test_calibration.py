@@ -495,3 +495,18 @@ def test_opencv_files_hold_the_images_camera(tmp_path):
     assert back.plain and np.array_equal(back.camera_matrix, cal.image_camera().camera_matrix)
     with pytest.raises(InputError, match=r"distortion_model: .*'equidistant'"):
         write_opencv(tmp_path / "cv.yml", load_calibration(_write(tmp_path, ROS_FULL)))
+
+
+@pytest.mark.parametrize("name", ["ros.yaml", "cv.yml", "cv.xml"])
+def test_a_calibration_written_onto_a_planted_link_replaces_the_link(tmp_path, name):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep")
+    path = tmp_path / name
+    path.symlink_to(victim)
+    cal = Calibration(
+        np.array([[500.0, 0, 160], [0, 500.0, 120], [0, 0, 1]]), np.zeros(5), 320, 240
+    )
+    (write_ros if name.startswith("ros") else write_opencv)(path, cal)
+    assert victim.read_text() == "keep" and not path.is_symlink()
+    assert load_calibration(path).width == 320
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([name, "victim.txt"])

@@ -130,7 +130,9 @@ def test_a_planted_temporary_name_is_never_opened(tmp_path, monkeypatch):
     victim = tmp_path / "victim"
     victim.write_text("victim")
     names = iter([tmp_path / ".a.tmp-planted.txt", tmp_path / ".a.tmp-free.txt"])
-    monkeypatch.setattr(records, "temporary_path", lambda path: next(names))
+    from legvs.core import files as core_files
+
+    monkeypatch.setattr(core_files, "temporary_path", lambda path: next(names))
     (tmp_path / ".a.tmp-planted.txt").symlink_to(victim)
     records.write_text(tmp_path / "a.txt", "new")
     assert victim.read_text() == "victim" and (tmp_path / "a.txt").read_text() == "new"
