@@ -83,11 +83,5 @@ def add_parser(subparsers: Any) -> None:
     )
     p.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
     p.add_argument("--out", help="output directory (default runs/<scenario>-basin)")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY.PATH=VALUE",
-        help="override a scenario value (YAML syntax); repeatable",
-    )
+    opts.add_set_option(p)
     p.set_defaults(func=cmd_basin)

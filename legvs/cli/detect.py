@@ -239,12 +239,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--threshold",
         help="ink threshold 0..255 or otsu (default: the scenario's vision.threshold)",
     )
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY.PATH=VALUE",
-        help="override a scenario value (YAML syntax)",
-    )
+    opts.add_set_option(p)
     p.set_defaults(func=cmd_detect)
     return p

@@ -278,12 +278,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_features)
 
-    overrides = dict(
-        action="append",
-        default=[],
-        metavar="KEY.PATH=VALUE",
-        help="override a scenario value (YAML syntax), e.g. control.gain=0.3; repeatable",
-    )
     p = sub.add_parser(
         "run",
         help="run a scenario and record it",
@@ -305,7 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--backend", choices=sorted(BACKENDS), help="simulator (default: the scenario's)"
     )
     p.add_argument("--out", help="output directory (default: the scenario's output.directory)")
-    p.add_argument("--set", **overrides)
+    opts.add_set_option(p)
     p.add_argument(
         "--video",
         action="store_true",
@@ -335,7 +329,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"comma-separated feature specs (sets: {sets})",
     )
     p.add_argument("--out", help="output directory (default runs/<scenario>-compare-<time>/)")
-    p.add_argument("--set", **overrides)
+    opts.add_set_option(p)
     add_recordings(p)  # FILE-<set>.rrd, DIR-<set>: one per feature set
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_compare)
@@ -411,7 +405,7 @@ def build_parser() -> argparse.ArgumentParser:
         "every few seconds)"
     )  # fmt: skip
     p.add_argument("--out", help="output directory (default runs/<scenario>-sweep-<seed>)")
-    p.add_argument("--set", **overrides)
+    opts.add_set_option(p)
     p.set_defaults(func=cmd_sweep)
 
     from legvs.cli.basin import add_parser as add_basin
@@ -426,7 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=_Formatter,
     )
     p.add_argument("files", nargs="+", help="scenario YAML files")
-    p.add_argument("--set", **overrides)
+    opts.add_set_option(p)
     p.set_defaults(func=cmd_validate)
 
     from legvs.cli import detect  # legvs detect (images, videos, cameras)

@@ -100,3 +100,14 @@ def numbers(lo: float, hi: float, most: int = 1000) -> Callable[[str], list[floa
 
     parse.__name__ = "numbers"
     return parse
+
+
+def add_set_option(parser: argparse.ArgumentParser) -> None:
+    """``--set KEY.PATH=VALUE`` (repeatable): one scenario override, as every command reads it."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override a scenario value (YAML syntax), e.g. control.gain=0.3; repeatable",
+    )

@@ -142,12 +142,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--out", help="output directory (default runs/replay-<time>/)")
     add_recordings(p)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY.PATH=VALUE",
-        help="override a scenario value (YAML syntax)",
-    )
+    opts.add_set_option(p)
     p.set_defaults(func=cmd_replay)
     return p
