@@ -23,8 +23,9 @@ def cmd_bridge(args: argparse.Namespace) -> int:
     """``legvs bridge``: see the module docstring."""
     from legvs.camera.calibration import from_camera_info, load_calibration
     from legvs.cli.console import Progress, exit_code
+    from legvs.cli.recording import ServoRecordings
     from legvs.real.bridge import BridgeConfig, ZenohBridge, serve
-    from legvs.real.rosbag import BagRecorder, stream_of
+    from legvs.real.rosbag import stream_of
     from legvs.real.servo import Servo
 
     config = BridgeConfig(
@@ -50,15 +51,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
             stream = args.stream or stream_of(args.image_topic)  # image_rect*: P
             cal = from_camera_info(msg, args.info_topic, stream)
         servo = Servo.from_scenario(args.target, cal, args.set)
-        bag = BagRecorder(args.bag, storage=args.bag_storage) if args.bag else None
-        if bag is not None:
-            servo.attach(bag)
-        rerun = None
-        if args.rerun:
-            from legvs.output.rerun import RerunLog, RerunServoSink
-
-            rerun = RerunServoSink(RerunLog(args.rerun, "legvs bridge"))
-            servo.attach(rerun)
+        recordings = ServoRecordings(args, servo, "legvs bridge")
         bar = Progress("bridge", quiet=args.quiet, unit="frames")
         try:
             for k, _, status in serve(bridge, servo, args.frames, until):
@@ -68,10 +61,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
                     print(f"legvs bridge: skipped a frame: {reason}")
         finally:
             bar.done()
-            if bag is not None:
-                bag.close()
-            if rerun is not None:
-                rerun.close()
+            recordings.close()
     if args.out:
         servo.save(args.out)
     print(f"bridge     {servo.status}: {servo.message} ({bridge.sent} twists sent)")

@@ -55,6 +55,44 @@ class Recordings:
         return res
 
 
+class ServoRecordings:
+    """The ``--bag`` / ``--rerun`` outputs of a :class:`legvs.Servo` (``legvs replay``,
+    ``legvs bridge``): attached to the servo as its sinks, closed once by :meth:`close`.
+
+    The bag opens first, with ``frame_id`` (empty: the default), or, with ``frame_id``
+    None, when :meth:`open_bag` is first called (a replay names it from its first frame);
+    the Rerun recording opens at once."""
+
+    def __init__(
+        self, args: argparse.Namespace, servo: Any, name: str, frame_id: str | None = ""
+    ) -> None:
+        self._args, self._servo = args, servo
+        self.bag: Any = None
+        self.rerun: Any = None
+        if frame_id is not None:
+            self.open_bag(frame_id)
+        if getattr(args, "rerun", None):
+            from legvs.output.rerun import RerunLog, RerunServoSink
+
+            self.rerun = RerunServoSink(RerunLog(args.rerun, name))
+            servo.attach(self.rerun)
+
+    def open_bag(self, frame_id: str = "") -> None:
+        """Open and attach the ``--bag`` recorder, once (``frame_id`` empty: the default)."""
+        if self._args.bag and self.bag is None:
+            from legvs.real.rosbag import BagRecorder
+
+            self.bag = BagRecorder(self._args.bag, frame_id, self._args.bag_storage)
+            self._servo.attach(self.bag)
+
+    def close(self) -> None:
+        """Finish the bag and the recording (each once)."""
+        for sink in (self.bag, self.rerun):
+            if sink is not None:
+                sink.close()
+        self.bag = self.rerun = None
+
+
 def _with_suffix(path: str, suffix: str, ext: str) -> Path:
     """``path`` with ``-<suffix>`` before its extension ``ext`` (one file per feature set of
     ``legvs compare``); ``path`` itself without a suffix."""

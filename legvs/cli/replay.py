@@ -50,8 +50,9 @@ def stamped_frames(
 def cmd_replay(args: argparse.Namespace) -> int:
     """``legvs replay``: see the module docstring."""
     from legvs.cli.console import Progress
+    from legvs.cli.recording import ServoRecordings
     from legvs.real.frames import read_image
-    from legvs.real.rosbag import BagRecorder, input_calibration
+    from legvs.real.rosbag import input_calibration
     from legvs.real.servo import Servo
 
     if args.frames is not None and args.frames < 1:
@@ -68,22 +69,14 @@ def cmd_replay(args: argparse.Namespace) -> int:
                 f"{args.goal}: expected the target in the goal image, got: {exc}"
             ) from None
     out = Path(args.out) if args.out else Path("runs") / f"replay-{time.strftime('%Y%m%d-%H%M%S')}"
-    bag: BagRecorder | None = None
-    rerun = None
-    if args.rerun:
-        from legvs.output.rerun import RerunLog, RerunServoSink
-
-        rerun = RerunServoSink(RerunLog(args.rerun, "legvs replay"))
-        servo.attach(rerun)
+    recordings = ServoRecordings(args, servo, "legvs replay", frame_id=None)
     bar = Progress("replay", quiet=args.quiet, unit="frames")
     t0: int | None = None
     try:
         for k, (_, frame, stamp, frame_id) in enumerate(
             stamped_frames(args.inputs, args.image_topic, args.frames)
         ):
-            if args.bag and bag is None:
-                bag = BagRecorder(args.bag, frame_id, args.bag_storage)
-                servo.attach(bag)
+            recordings.open_bag(frame_id)  # the bag's frame id: the first frame's
             if stamp is None:
                 stamp = round(k * servo.config.dt * 1e9)
             t0 = stamp if t0 is None else t0
@@ -94,10 +87,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         raise
     finally:
         bar.done()
-        if bag is not None:
-            bag.close()
-        if rerun is not None:
-            rerun.close()
+        bag = recordings.bag
+        recordings.close()
         summary = servo.save(out)
     print_summary(summary, out)
     if bag is not None:
