@@ -31,7 +31,7 @@ import cv2
 
 import legvs
 from legvs.real.frames import read_image
-from legvs.runs import experiment
+from legvs.runs import build
 from legvs.vision.segment import area_resize
 
 HERE = Path(__file__).resolve().parent
@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     (out / "frames").mkdir(parents=True, exist_ok=True)
 
     # The stand-in robot and camera: the scenario's arm, rendering frames.
-    exp = experiment.prepare(legvs.load_scenario(args.scenario), args.scenario)
+    exp = build.prepare(legvs.load_scenario(args.scenario), args.scenario)
     robot = exp.plan.build(exp.features.moment_order())
 
     def photograph(name: str) -> Path:

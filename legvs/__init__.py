@@ -44,7 +44,8 @@ if TYPE_CHECKING:  # the same names, for type checkers and IDEs (imported lazily
     from legvs.real.rosbag import BagRecorder, bag_calibration, bag_frames
     from legvs.real.servo import Servo
     from legvs.robot.assets import robot_description
-    from legvs.runs.experiment import execute, prepare
+    from legvs.runs.build import prepare
+    from legvs.runs.execute import execute
     from legvs.scenario.spec import Scenario
     from legvs.scenario.spec import load as load_scenario
     from legvs.sim.base import BACKENDS, Backend
@@ -183,8 +184,8 @@ _EXPORTS: dict[str, str] = {
     # scenarios and experiments
     "Scenario": "legvs.scenario.spec",
     "load_scenario": "legvs.scenario.spec:load",
-    "prepare": "legvs.runs.experiment",
-    "execute": "legvs.runs.experiment",
+    "prepare": "legvs.runs.build",
+    "execute": "legvs.runs.execute",
     # real cameras
     "Servo": "legvs.real.servo",
     "Calibration": "legvs.camera.calibration",

@@ -246,7 +246,7 @@ def mujoco_region_rate(iterations: int, repeats: int, supersample: int = 2) -> d
     target tracked in a region of interest (``EyeInHand.observe``), and (``_full_frame``)
     every frame rendered in full."""
     from legvs.loop.runner import teach
-    from legvs.runs import experiment
+    from legvs.runs import build
     from legvs.scenario import spec as scenario
     from legvs.sim.gl import use_gl
 
@@ -255,7 +255,7 @@ def mujoco_region_rate(iterations: int, repeats: int, supersample: int = 2) -> d
     camera = dataclasses.replace(sc.camera, supersample=supersample)
     control = dataclasses.replace(sc.control, max_iterations=iterations, feature_tol=1e-300)
     sc = dataclasses.replace(sc, camera=camera, control=control)
-    exp = experiment.prepare(sc, "region.yaml")
+    exp = build.prepare(sc, "region.yaml")
     backend = exp.plan.build(exp.features.moment_order())
     goal = teach(backend, exp.features, exp.plan.goal)
     rates: dict[bool, list[float]] = {True: [], False: []}
@@ -289,7 +289,7 @@ def photo_rate(iterations: int, repeats: int) -> dict[str, float]:
     from photo_texture import write_photo  # scripts/ is on the path of python scripts/bench.py
 
     from legvs.loop.runner import teach
-    from legvs.runs import experiment
+    from legvs.runs import build
     from legvs.scenario import spec as scenario
 
     sc = scenario.load(ROOT / "scenarios" / "texture.yaml")
@@ -297,7 +297,7 @@ def photo_rate(iterations: int, repeats: int) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         target = dataclasses.replace(sc.target, image=str(write_photo(Path(tmp))))
         sc = dataclasses.replace(sc, backend="kinematic", target=target, control=control)
-        exp = experiment.prepare(sc, "texture.yaml")
+        exp = build.prepare(sc, "texture.yaml")
     backend = exp.plan.build(exp.features.moment_order())
     goal = teach(backend, exp.features, exp.plan.goal)
     rates = []
@@ -323,13 +323,13 @@ def scene_rate(name: str, key: str, iterations: int, repeats: int) -> dict[str, 
     """One textured-scene loop: its rate and its stages at the start pose."""
     from legvs.loop.runner import teach
     from legvs.moments.planar import plane_homography
-    from legvs.runs import experiment
+    from legvs.runs import build
     from legvs.scenario import spec as scenario
     from legvs.vision.config import VisionConfig
 
     sc = scenario.load(ROOT / "scenarios" / f"{name}.yaml")
     control = dataclasses.replace(sc.control, max_iterations=iterations, feature_tol=1e-300)
-    exp = experiment.prepare(dataclasses.replace(sc, control=control), f"{name}.yaml")
+    exp = build.prepare(dataclasses.replace(sc, control=control), f"{name}.yaml")
     backend = exp.plan.build(exp.features.moment_order())
     goal = teach(backend, exp.features, exp.plan.goal)
     rates = []

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from legvs.runs import experiment
+from legvs.runs import build, execute
 from legvs.scenario import spec
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,7 +35,7 @@ def main() -> int:
     base += ["noise.pixel_sigma=0", "noise.frame_sigma=0", "output.plots=false"]
     for backend, extra in (("mujoco", ["robot.mode=kinematic"]), ("kinematic", [])):
         sc = spec.load(args.scenario, [*base, f"backend={backend}", *extra])
-        tr = experiment.simulate(experiment.prepare(sc, args.scenario))
+        tr = execute.simulate(build.prepare(sc, args.scenario))
         print(f"{backend}: {tr.status}, {tr.iterations} iterations, "
               f"{tr.translation_error[-1] * 1e3:.2f} mm")  # fmt: skip
         steps = np.abs(np.diff(tr.s, axis=0))

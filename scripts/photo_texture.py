@@ -205,7 +205,7 @@ def runs(iterations: int, skip_arm: bool) -> None:
     import pinocchio as pin
 
     from legvs.loop.runner import run_loop, teach
-    from legvs.runs import experiment
+    from legvs.runs import build
     from legvs.scenario import spec as scenario
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -224,7 +224,7 @@ def runs(iterations: int, skip_arm: bool) -> None:
             sc = dataclasses.replace(base, backend=name)
             if name == "mujoco":
                 sc = dataclasses.replace(sc, control=arm_control)
-            exp = experiment.prepare(sc, "texture.yaml")
+            exp = build.prepare(sc, "texture.yaml")
             # the target the backend measures is exp.target itself: force the path on it
             shape = dataclasses.replace(exp.target.shape, method=method)
             object.__setattr__(exp.target, "shape", shape)

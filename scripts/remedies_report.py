@@ -30,7 +30,8 @@ from reproduce_paper import exponential_deviation, noise_scenario
 
 from legvs.core.stats import wilson_interval
 from legvs.runs import sweep
-from legvs.runs.experiment import prepare, simulate
+from legvs.runs.build import prepare
+from legvs.runs.execute import simulate
 from legvs.scenario.spec import from_mapping, load
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -36,7 +36,8 @@ from legvs.loop.runner import DEFAULT_INTRINSICS, desired_state
 from legvs.loop.trajectory import Trajectory
 from legvs.output.plots import plot_comparison, plot_run
 from legvs.runs import sweep
-from legvs.runs.experiment import prepare, simulate
+from legvs.runs.build import prepare
+from legvs.runs.execute import simulate
 from legvs.scenario.spec import from_mapping, load
 from legvs.sim.gl import use_gl
 from legvs.targets import TARGETS, PointsTarget

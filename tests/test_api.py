@@ -48,7 +48,7 @@ def test_imports_leave_matplotlib_numba_and_mujoco_settings_alone():
         "import os, matplotlib, numba; backend = matplotlib.get_backend(); "
         "rc = dict(matplotlib.rcParams); cache = numba.config.CACHE_DIR; "
         "import legvs.output.plots, legvs.moments, legvs.loop.runner, legvs.sim.kinematic, "
-        "legvs.runs.experiment, legvs.sim.arm; "
+        "legvs.runs.build, legvs.runs.execute, legvs.runs.record, legvs.sim.arm; "
         "print(matplotlib.get_backend() == backend, dict(matplotlib.rcParams) == rc, "
         "numba.config.CACHE_DIR == cache, 'MUJOCO_GL' in os.environ)"
     )

@@ -361,16 +361,16 @@ EDGES = {
 @settings(BOUNDED, max_examples=25)
 @given(st.lists(st.sampled_from(sorted(EDGES)), min_size=1, max_size=4, unique=True), st.data())
 def test_a_scenario_that_validates_also_runs(keys, data):
-    from legvs.runs import experiment
+    from legvs.runs import build, execute
     from legvs.scenario.spec import from_mapping
 
     sc_data = dict(_base(), control={"max_iterations": 4}, output={"plots": False})
     for key in keys:
         _assign(sc_data, key, data.draw(st.sampled_from(EDGES[key]), label=key))
     try:
-        exp = experiment.prepare(from_mapping(sc_data, "prop.yaml"), "prop.yaml")
+        exp = build.prepare(from_mapping(sc_data, "prop.yaml"), "prop.yaml")
     except LegvsError as exc:
         _one_line(exc)
         return
-    tr = experiment.simulate(exp)
+    tr = execute.simulate(exp)
     assert tr.status != "failed", (sc_data, tr.message)

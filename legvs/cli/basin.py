@@ -14,11 +14,11 @@ from legvs.runs.basin import MAX_GRID, MAX_RING_RUNS, MAX_RINGS, MAX_SCALE
 
 def cmd_basin(args: argparse.Namespace) -> int:
     """``legvs basin FILE``: exit 0 when the map is complete."""
-    from legvs.runs import experiment
+    from legvs.runs import build
     from legvs.scenario.spec import load
 
     sc = load(args.file, args.set)
-    experiment.prepare(sc, args.file)
+    build.prepare(sc, args.file)
     names = [n.strip() for n in args.features.split(",") if n.strip()]
     slices = tuple(s.strip() for s in args.slices.split(",") if s.strip())
     plan = basin.BasinPlan(slices, args.grid, args.rings, args.ring_runs, args.scale, args.seed)

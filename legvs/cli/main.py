@@ -42,7 +42,7 @@ from legvs.features.registry import FEATURE_SETS
 from legvs.records import signals
 
 if TYPE_CHECKING:
-    from legvs.runs import experiment
+    from legvs.runs import execute
     from legvs.scenario.spec import Scenario
     from legvs.sim.base import Backend
 
@@ -71,18 +71,16 @@ def _run_one(
     source: str,
     directory: Path | None,
     video: bool,
-    sinks: Sequence[Callable[[Backend], experiment.FrameSink]] = (),
+    sinks: Sequence[Callable[[Backend], execute.FrameSink]] = (),
     quiet: bool = False,
     label: str = "",
-) -> experiment.RunResult:
-    from legvs.runs import experiment
+) -> execute.RunResult:
+    from legvs.runs import build, execute
 
-    exp = experiment.prepare(sc, source)
+    exp = build.prepare(sc, source)
     bar = Progress(f"{label}{exp.name}/{exp.feature_spec}", quiet)
     try:
-        return experiment.execute(
-            exp, directory or experiment.default_directory(exp), bar, video, sinks
-        )
+        return execute.execute(exp, directory or execute.default_directory(exp), bar, video, sinks)
     finally:
         bar.done()
 
@@ -156,10 +154,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     from legvs.features.registry import parse_feature_spec
     from legvs.output.report import summary_markdown
-    from legvs.runs import experiment, sweep
+    from legvs.runs import build, sweep
 
     sc = _load(args.file, args.set)
-    experiment.prepare(sc, args.file)  # reject a bad scenario before any worker starts
+    build.prepare(sc, args.file)  # reject a bad scenario before any worker starts
     names = [n.strip() for n in args.features.split(",") if n.strip()]
     for n in names:
         parse_feature_spec(n)
@@ -226,13 +224,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     """``legvs validate FILE...``: exit 0 when every file is valid, else 2."""
-    from legvs.runs import experiment
+    from legvs.runs import build
 
     status = 0
     for path in args.files:
         try:
             sc = _load(path, args.set)
-            experiment.prepare(sc, path)
+            build.prepare(sc, path)
             print(f"{path}: ok ({sc.backend}, {sc.features.set})")
         except LegvsError as exc:
             print(f"legvs: {one_line(str(exc))}", file=sys.stderr)

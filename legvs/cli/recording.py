@@ -17,7 +17,7 @@ class Recordings:
     """The ``--bag`` / ``--rerun`` outputs of one ``legvs run``.
 
     Use as a context manager: :attr:`sinks` (frame sinks for
-    :func:`legvs.runs.experiment.execute`) while the run lasts, then :meth:`finish` with its
+    :func:`legvs.runs.execute.execute`) while the run lasts, then :meth:`finish` with its
     result; the files are closed however the run ends.
     """
 
@@ -49,7 +49,7 @@ class Recordings:
             close()
 
     def finish(self, res: Any) -> Any:
-        """Write the run's record ``res`` (a :class:`legvs.runs.experiment.RunResult`)."""
+        """Write the run's record ``res`` (a :class:`legvs.runs.execute.RunResult`)."""
         for finish in self._finish:
             finish(res)
         return res

@@ -214,7 +214,7 @@ def _link_meshes(arm: Any) -> list[tuple[str, str, tuple[int, Any]]]:
 
 
 class RerunFrameSink:
-    """A :class:`legvs.runs.experiment.FrameSink`: each iteration's frame, detections, goal
+    """A :class:`legvs.runs.execute.FrameSink`: each iteration's frame, detections, goal
     and arm (a rendering backend's), into a :class:`RerunLog`."""
 
     def __init__(self, log: RerunLog, backend: Any, dt: float) -> None:

@@ -78,5 +78,5 @@ class Viewer:
 
 
 def viewer_sink() -> Callable[[Backend], Viewer]:
-    """The factory :func:`legvs.runs.experiment.simulate` calls once the backend exists."""
+    """The factory :func:`legvs.runs.execute.simulate` calls once the backend exists."""
     return Viewer

@@ -503,7 +503,7 @@ def camera_info_message(types: dict[str, Any], cal: Calibration, header: Any) ->
 class FrameBagSink:
     """Writes a rendering backend's frames to a bag as a camera would publish them
     (:meth:`BagRecorder.write_frame`, the frame of iteration ``k`` stamped ``k dt``): a run's
-    bag then holds what a replay reads. A :class:`legvs.runs.experiment.FrameSink`."""
+    bag then holds what a replay reads. A :class:`legvs.runs.execute.FrameSink`."""
 
     def __init__(self, recorder: BagRecorder, backend: Any, dt: float) -> None:
         self.recorder, self.backend, self.dt = recorder, backend, dt

@@ -32,7 +32,7 @@ Frames: the twist ``v_c = (vx, vy, vz, wx, wy, wz)`` is the camera's velocity ex
 the camera's vision frame (x right, y down, z forward along the optical axis) [m/s, rad/s].
 
 The record of the run so far is a :class:`legvs.loop.trajectory.Trajectory` (the same record as
-``legvs run``), written by :meth:`Servo.save` with :func:`legvs.runs.experiment.write_outputs`.
+``legvs run``), written by :meth:`Servo.save` with :func:`legvs.runs.record.write_outputs`.
 Camera poses are unknown to the servo: they are recorded when the caller passes ``T_wc``
 (e.g. from the robot's forward kinematics), else NaN, and so are the pose errors.
 """
@@ -177,7 +177,7 @@ class Servo:
         Raises:
             InputError: a bad scenario or calibration file (named, with the key).
         """
-        from legvs.runs import experiment
+        from legvs.runs import build
         from legvs.scenario import spec
 
         sc = spec.load(path, list(overrides))
@@ -194,7 +194,7 @@ class Servo:
         if centroid is not None:
             vision = dataclasses.replace(vision, centroid=centroid)
         # The desired pose needs no robot: prepare it as a free-flying camera.
-        prep = experiment.prepare(dataclasses.replace(sc, backend="kinematic"), str(path))
+        prep = build.prepare(dataclasses.replace(sc, backend="kinematic"), str(path))
         goal = goal_at_pose(prep.features, prep.target, prep.T_oc_star, cal, str(path))
         return cls(sc, cal, vision, goal, prep.law, prep.config, prep.target, prep.T_oc_star)
 
@@ -411,7 +411,7 @@ class Servo:
         """Write the record like ``legvs run``: ``summary.json``, ``trajectory.npz``,
         ``trajectory.csv``, ``scenario.yaml`` and the plots. Returns the summary."""
         from legvs.features.registry import format_feature_spec
-        from legvs.runs.experiment import write_record
+        from legvs.runs.record import write_record
 
         sc = self.scenario
         return write_record(

@@ -191,7 +191,7 @@ def compare_paths(path: str, overrides: Sequence[str] = ()) -> PathComparison:
             whose ``L`` is not recorded, or runs that stop before their first iteration.
     """
     from legvs.loop.runner import RECORD_L_MAX
-    from legvs.runs import experiment
+    from legvs.runs import build, execute
     from legvs.scenario import spec
 
     common = [*overrides, "noise.pixel_sigma=0", "noise.frame_sigma=0", "output.plots=false"]
@@ -201,7 +201,7 @@ def compare_paths(path: str, overrides: Sequence[str] = ()) -> PathComparison:
     if sc_arm.start.joints is not None:
         raise InputError(f"{path}: start.joints: expected a start pose (start.translation, "
                          "start.rpy_deg) both simulators can take, got joint angles")  # fmt: skip
-    exp = experiment.prepare(spec.load(path, [*common, "backend=kinematic"]), path)
+    exp = build.prepare(spec.load(path, [*common, "backend=kinematic"]), path)
     if exp.target.fills_view:
         raise InputError(
             f"{path}: target.kind: expected points or a printed region, got a scene "
@@ -211,8 +211,8 @@ def compare_paths(path: str, overrides: Sequence[str] = ()) -> PathComparison:
         raise InputError(f"{path}: features: expected a set of at most {RECORD_L_MAX} "
                          "features (whose L the record keeps), got "
                          f"{len(exp.features.names())}")  # fmt: skip
-    arm = experiment.simulate(experiment.prepare(sc_arm, path))
-    free = experiment.simulate(exp)
+    arm = execute.simulate(build.prepare(sc_arm, path))
+    free = execute.simulate(exp)
     n = min(arm.iterations, free.iterations)
     if n < 1 or arm.feature_floor is None:
         raise InputError(

@@ -44,13 +44,13 @@ def draw_start(
     """A random start (translation [m], rpy [deg]) within the sweep ranges, target in view.
 
     The scenario is prepared once; each draw only checks its start (in view, and reachable
-    for the arm: :func:`legvs.runs.experiment.replan_start`). With ``check_frame``, a backend
+    for the arm: :func:`legvs.runs.build.replan_start`). With ``check_frame``, a backend
     that renders also renders each candidate's first frame and redraws it when the target
     is not found whole in it (a link of the arm in front of it, a dot cut by the border):
     the draws are the same, so the result is the same in every worker. ``exp``: the
     scenario already prepared (any start; only its goal, camera and arm are used).
     """
-    from legvs.runs.experiment import prepare, replan_start
+    from legvs.runs.build import prepare, replan_start
     from legvs.targets import offset_pose
 
     if exp is None:
@@ -179,7 +179,7 @@ def seen_start(job: Job, exp: Any) -> tuple[Job, Any]:
     target, the start is redrawn deterministically from the job's seed and ``exp`` replanned
     from it (no new preparation). A backend that renders nothing is returned as it is.
     """
-    from legvs.runs.experiment import replan_start
+    from legvs.runs.build import replan_start
     from legvs.targets import offset_pose
 
     if not job.redraw or not exp.plan.renders or _first_frame_sees_target(exp):
@@ -198,7 +198,8 @@ def run_job(job: Job) -> dict[str, Any]:
 
     The experiment is prepared once (:func:`seen_start` checks the start on it).
     """
-    from legvs.runs.experiment import prepare, simulate
+    from legvs.runs.build import prepare
+    from legvs.runs.execute import simulate
 
     row = job_row(job)
     try:

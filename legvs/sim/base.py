@@ -6,7 +6,7 @@ for backend-specific series; the goal is taught by :meth:`Backend.reset` to the 
 placement and an :meth:`observe` without noise.
 
 A :class:`BackendPlan` is everything needed to build one backend, resolved and checked
-once by :func:`legvs.runs.experiment.prepare` (for the arm: the inverse kinematics of the goal
+once by :func:`legvs.runs.build.prepare` (for the arm: the inverse kinematics of the goal
 and start poses). :data:`BACKENDS` maps a scenario's ``backend`` to the function that
 plans it; plans build their backend only when a run starts, so validating a scenario
 never loads a simulator it does not need.

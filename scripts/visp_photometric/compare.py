@@ -33,7 +33,8 @@ KLIMT = Path("/usr/share/visp-images-data/ViSP-images/Klimt/Klimt.pgm")
 
 def run_legvs(path: Path, start: np.ndarray) -> tuple[int, float, float, int]:
     """``(first iteration within 1 mm / 0.1 deg or -1, final mm, final deg, iterations)``."""
-    from legvs.runs.experiment import prepare, replan_start, simulate
+    from legvs.runs.build import prepare, replan_start
+    from legvs.runs.execute import simulate
     from legvs.scenario.spec import load
 
     exp = prepare(load(path), str(path))

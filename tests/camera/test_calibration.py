@@ -14,7 +14,7 @@ from legvs.camera.calibration import (
 )
 from legvs.camera.intrinsics import Intrinsics
 from legvs.errors import InputError
-from legvs.runs import experiment
+from legvs.runs import build
 from legvs.scenario import spec as scenario
 from legvs.scenario.camera import camera_geometry
 
@@ -222,7 +222,7 @@ def test_scenario_calibration_key(tmp_path):
     )
     sc = scenario.load(path)
     assert sc.camera.calibration == str((tmp_path / "cams" / "lens.yaml").resolve())
-    prep = experiment.prepare(sc, str(path))
+    prep = build.prepare(sc, str(path))
     assert (
         prep.plan.world.camera.intrinsics.px,
         prep.plan.world.camera.intrinsics.u0,

@@ -10,7 +10,8 @@ import pytest
 from legvs.camera.intrinsics import Intrinsics
 from legvs.control.visibility import FeatureIndex, VisibilityGuard
 from legvs.errors import InputError
-from legvs.runs.experiment import prepare, simulate
+from legvs.runs.build import prepare
+from legvs.runs.execute import simulate
 from legvs.runs.sweep import Job
 from legvs.runs.sweep_batch import eligible
 from legvs.scenario.spec import load

@@ -89,7 +89,7 @@ def test_a_gain_that_validates_also_runs(tmp_path, capsys):
     read; a gain of 1e-300 allocated a stagnation window of 1e302 iterations: capped by the
     budget. Both ends of what validates run (never status failed)."""
     from legvs.cli import main as cli
-    from legvs.runs import experiment
+    from legvs.runs import build, execute
     from legvs.scenario.spec import load
 
     path = tmp_path / "s.yaml"
@@ -101,8 +101,8 @@ def test_a_gain_that_validates_also_runs(tmp_path, capsys):
         assert cli.main(["validate", str(path), "--set", f"control.gain={gain}"]) == 2
         assert "a gain below 100 x camera.rate_hz = 3000 1/s" in capsys.readouterr().err
     for gain in ("2999", "1e-300", "5e-324", "{linf: 1e-300}", "{l0: 2999, linf: 1e-300}"):
-        exp = experiment.prepare(load(path, [f"control.gain={gain}"]), str(path))
-        assert experiment.simulate(exp).status != "failed", gain
+        exp = build.prepare(load(path, [f"control.gain={gain}"]), str(path))
+        assert execute.simulate(exp).status != "failed", gain
 
 
 def _request(**change: object) -> dict:

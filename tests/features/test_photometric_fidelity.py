@@ -40,7 +40,8 @@ def runs(tmp_path_factory):  # type: ignore[no-untyped-def]
     """ViSP's rows and legvs's trajectory, run to the reference's iterations plus 10 %."""
     import cv2
 
-    from legvs.runs.experiment import prepare, replan_start, simulate
+    from legvs.runs.build import prepare, replan_start
+    from legvs.runs.execute import simulate
     from legvs.scenario.spec import load
 
     ref = _reference()

@@ -16,7 +16,7 @@ from legvs.cli import main as cli
 from legvs.core.geometry import plane_parameters
 from legvs.errors import InputError
 from legvs.real.servo import Servo
-from legvs.runs import experiment
+from legvs.runs import build, execute
 from legvs.scenario import spec as scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -39,10 +39,10 @@ def recorded_run(tmp_path_factory):
         )
     )
     sc = scenario.load(path)
-    prep = experiment.prepare(sc, str(path))
+    prep = build.prepare(sc, str(path))
     saved: dict[str, object] = {"frames": []}
 
-    class SaveFrames:  # an experiment.FrameSink: the raw frames, as PNG (lossless)
+    class SaveFrames:  # an execute.FrameSink: the raw frames, as PNG (lossless)
         def __init__(self, sim) -> None:
             self.sim = sim
             T_wo = sim.target.T_wo
@@ -59,7 +59,7 @@ def recorded_run(tmp_path_factory):
         def close(self) -> None:
             pass
 
-    res = experiment.execute(prep, tmp / "run", video=True, sinks=[SaveFrames])
+    res = execute.execute(prep, tmp / "run", video=True, sinks=[SaveFrames])
     cv2.imwrite(str(tmp / "goal.png"), cv2.cvtColor(saved["goal"], cv2.COLOR_RGB2BGR))
     return path, prep, res.trajectory, saved, tmp
 
@@ -255,11 +255,11 @@ def test_servo_step_reproduces_the_rendered_run_of_every_shipped_scenario(name, 
     overrides = ["backend=mujoco", "control.max_iterations=8", "output.plots=false"]
     overrides += ["noise.pixel_sigma=0", "noise.frame_sigma=0"]
     sc = scenario.load(path, overrides)
-    prep = experiment.prepare(sc, str(path))
+    prep = build.prepare(sc, str(path))
     frames: list[tuple[np.ndarray, np.ndarray]] = []
     goal: dict[str, np.ndarray] = {}
 
-    class Frames:  # an experiment.FrameSink: every measured frame, rendered whole
+    class Frames:  # an execute.FrameSink: every measured frame, rendered whole
         def __init__(self, sim) -> None:
             self.sim = sim
             sim.reset(prep.plan.goal)  # the goal as the run teaches it
@@ -272,7 +272,7 @@ def test_servo_step_reproduces_the_rendered_run_of_every_shipped_scenario(name, 
         def close(self) -> None:
             pass
 
-    tr = experiment.simulate(prep, sinks=[Frames])
+    tr = execute.simulate(prep, sinks=[Frames])
     assert tr.iterations >= 2, tr.message
     cal = Calibration.from_intrinsics(prep.plan.world.camera.intrinsics)
     servo = Servo.from_scenario(path, calibration=cal, overrides=overrides)

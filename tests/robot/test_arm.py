@@ -109,11 +109,11 @@ def test_every_named_arm_reaches_er2_from_its_home(name):
     them with the default hand-eye transform, the camera then facing the target."""
     from pathlib import Path
 
-    from legvs.runs import experiment
+    from legvs.runs import build
     from legvs.scenario import spec
 
     er2 = str(Path(__file__).parents[2] / "scenarios" / "er2.yaml")
-    prep = experiment.prepare(spec.load(er2, [f"robot.name={name}"]), er2)
+    prep = build.prepare(spec.load(er2, [f"robot.name={name}"]), er2)
     from legvs.robot.arm import Arm
     from legvs.sim.models import HAND_EYE_DEFAULT
     from legvs.sim.scene import mount_pose

@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 from legvs.loop.runner import teach
-from legvs.runs import agreement, experiment
+from legvs.runs import agreement, build, execute
 from legvs.scenario import spec
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -64,7 +64,7 @@ def test_the_sensitivities_at_the_goal_are_the_linearized_law(interaction):
     must give ``G = (1 - lambda dt) I`` and ``B = -lambda dt L*^+``."""
     sc = spec.load(ROOT / "scenarios" / "sim_quad.yaml",
                    ["noise.pixel_sigma=0", f"control.interaction={interaction}"])  # fmt: skip
-    exp = experiment.prepare(sc)
+    exp = build.prepare(sc)
     backend = exp.plan.build(exp.features.moment_order())
     goal = teach(backend, exp.features, exp.plan.goal)
     lam, dt = exp.law.gain_at_goal, exp.config.dt
@@ -85,7 +85,7 @@ def test_the_linear_model_predicts_a_constant_measurement_error_along_a_path():
 
     sc = spec.load(ROOT / "scenarios" / "sim_quad.yaml",
                    ["noise.pixel_sigma=0", "control.max_iterations=60"])  # fmt: skip
-    exp = experiment.prepare(sc)
+    exp = build.prepare(sc)
     backend = exp.plan.build(exp.features.moment_order())
     goal = teach(backend, exp.features, exp.plan.goal)
     e = 2e-5 * np.array([1.0, -2.0, 1.5, 3.0, -1.0, 2.0])
@@ -149,8 +149,8 @@ def test_an_exact_camera_has_no_measurement_error():
     exact ones, so every term of the error the law sees is zero (to rounding)."""
     sc = spec.load(ROOT / "scenarios" / "sim_quad.yaml",
                    ["noise.pixel_sigma=0", "control.max_iterations=40"])  # fmt: skip
-    exp = experiment.prepare(sc)
-    tr = experiment.simulate(exp)
+    exp = build.prepare(sc)
+    tr = execute.simulate(exp)
     backend = exp.plan.build(exp.features.moment_order())
     goal = teach(backend, exp.features, exp.plan.goal)
     assert tr.iterations >= 40

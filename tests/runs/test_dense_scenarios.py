@@ -14,7 +14,7 @@ from legvs.cli import main as cli
 from legvs.moments.curves import fourier_star
 from legvs.moments.multipolygon import MultiPolygon
 from legvs.moments.raster import RasterTarget, load_grey
-from legvs.runs import experiment
+from legvs.runs import build, execute
 from legvs.scenario import spec as scenario
 from legvs.targets import RegionTarget, TextureTarget
 
@@ -29,7 +29,7 @@ def test_shipped_dense_scenarios_converge_free_flying(name, tmp_path):
         ROOT / "scenarios" / f"{name}.yaml",
         ["backend=kinematic", "output.plots=false", f"output.directory={tmp_path / 'o'}"],
     )
-    res = experiment.execute(experiment.prepare(sc, name), tmp_path / "o")
+    res = execute.execute(build.prepare(sc, name), tmp_path / "o")
     s = res.summary
     assert s["status"] == "converged", s["message"]
     assert s["final_translation_error_m"] < 1e-6 and s["final_rotation_error_deg"] < 1e-4
@@ -112,7 +112,7 @@ def test_image_paths_are_relative_to_the_scenario_file():
 
 @pytest.mark.parametrize("name", ["region", "texture"])
 def test_target_texel_sets_the_printed_texels(name):
-    from legvs.runs.experiment import prepare
+    from legvs.runs.build import prepare
 
     fine, coarse = (
         prepare(scenario.load(ROOT / "scenarios" / f"{name}.yaml", [f"target.texel={t}"])).target

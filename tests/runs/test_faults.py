@@ -47,9 +47,9 @@ def write_scenario(path: Path, data: dict) -> Path:
 def warm() -> None:
     """Compile (or load) the run's kernels here first: subprocesses then load them from the
     disk cache in about a second instead of compiling for 15 s or more."""
-    from legvs.runs import experiment
+    from legvs.runs import build, execute
 
-    experiment.simulate(experiment.prepare(from_mapping(TINY, "tiny")))
+    execute.simulate(build.prepare(from_mapping(TINY, "tiny")))
 
 
 def legvs(*args: str, **kw) -> subprocess.Popen:
@@ -244,7 +244,7 @@ def test_arm_start_hidden_in_its_first_frame_is_redrawn():
     seed = jobs.run_seed(555, 2)
     drawn = jobs.draw_start(sc, seed)
     job = jobs.Job(sc, 2, seed, "legendre", 0.0, *drawn)
-    from legvs.runs.experiment import prepare
+    from legvs.runs.build import prepare
 
     exp = prepare(jobs.job_scenario(job))
     assert not jobs._first_frame_sees_target(exp)
@@ -329,7 +329,7 @@ def test_sigterm_to_a_run_writes_an_interrupted_record(tmp_path, warm):
 
 def test_interrupt_in_start_up_or_plots_leaves_a_marked_record(tmp_path, monkeypatch, capsys):
     from legvs.output import plots
-    from legvs.runs import experiment
+    from legvs.runs import execute
 
     path = write_scenario(tmp_path / "tiny.yaml", merged(TINY, {"output": {"plots": True}}))
 
@@ -337,7 +337,7 @@ def test_interrupt_in_start_up_or_plots_leaves_a_marked_record(tmp_path, monkeyp
         raise KeyboardInterrupt
 
     with monkeypatch.context() as m:
-        m.setattr(experiment, "teach", interrupt)  # Ctrl-C while the goal is taught
+        m.setattr(execute, "teach", interrupt)  # Ctrl-C while the goal is taught
         assert cli.main(["run", str(path), "--out", str(tmp_path / "a")]) == 130
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["iterations"] == 0
@@ -403,13 +403,13 @@ def test_max_iterations_is_bounded_by_the_record_memory(tmp_path, capsys):
     # The stated memory per iteration is what a run's record takes (within 2x).
     import tracemalloc
 
-    from legvs.runs import experiment
+    from legvs.runs import build, execute
 
     sc = from_mapping(merged(LONG, {"control": {"max_iterations": 1000}}))
-    exp = experiment.prepare(sc)
-    experiment.simulate(exp)  # warm (compiled kernels, caches)
+    exp = build.prepare(sc)
+    execute.simulate(exp)  # warm (compiled kernels, caches)
     tracemalloc.start()
-    experiment.simulate(exp)
+    execute.simulate(exp)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     stated = RECORD_BYTES[0] + 4 * RECORD_BYTES[1]
@@ -550,50 +550,50 @@ def test_yaml_details_and_names_confined_to_runs(tmp_path, capsys, monkeypatch):
 def test_an_interrupt_that_compiled_code_turned_into_an_error_is_an_interrupt(monkeypatch):
     """Numba turns a KeyboardInterrupt landing in a kernel into a SystemError."""
     from legvs.records import signals
-    from legvs.runs import experiment
+    from legvs.runs import build, execute, record
 
     def loop(*args, **kw):
         with pytest.raises(KeyboardInterrupt):
             signals._raise_interrupt(signal.SIGTERM, None)  # what the handler does
-        return experiment.empty_trajectory("failed", "SystemError: ... with an exception set")
+        return record.empty_trajectory("failed", "SystemError: ... with an exception set")
 
     from legvs.loop import runner
 
-    exp = experiment.prepare(from_mapping(TINY, "tiny"))
+    exp = build.prepare(from_mapping(TINY, "tiny"))
     monkeypatch.setattr(runner, "run_loop", loop)
-    assert experiment.simulate(exp).status == "interrupted"
+    assert execute.simulate(exp).status == "interrupted"
     monkeypatch.setattr(
-        runner, "run_loop", lambda *a, **k: experiment.empty_trajectory("failed", "bug")
+        runner, "run_loop", lambda *a, **k: record.empty_trajectory("failed", "bug")
     )
-    assert experiment.simulate(exp).status == "failed"  # a real failure stays one
+    assert execute.simulate(exp).status == "failed"  # a real failure stays one
 
 
 def test_an_interrupt_turned_into_an_error_exits_130(tmp_path, capsys, monkeypatch):
     from legvs.records import signals
-    from legvs.runs import experiment
+    from legvs.runs import build
 
     def prepare(*args, **kw):
         with pytest.raises(KeyboardInterrupt):
             signals._raise_interrupt(signal.SIGINT, None)
         raise SystemError("returned a result with an exception set")
 
-    monkeypatch.setattr(experiment, "prepare", prepare)
+    monkeypatch.setattr(build, "prepare", prepare)
     path = write_scenario(tmp_path / "s.yaml", TINY)
     assert cli.main(["run", str(path), "--out", str(tmp_path / "o")]) == 130
     assert capsys.readouterr().err == "legvs: interrupted\n"
-    monkeypatch.setattr(experiment, "prepare", lambda *a, **k: 1 / 0)
+    monkeypatch.setattr(build, "prepare", lambda *a, **k: 1 / 0)
     with pytest.raises(ZeroDivisionError):  # a bug stays a bug
         cli.main(["run", str(path), "--out", str(tmp_path / "o")])
 
 
 def test_an_interrupted_compare_stops_and_writes_what_ran(tmp_path, monkeypatch):
-    from legvs.runs import experiment
+    from legvs.runs import execute
 
     def interrupt(*a, **k):
         raise KeyboardInterrupt
 
     path = write_scenario(tmp_path / "s.yaml", TINY)
-    monkeypatch.setattr(experiment, "teach", interrupt)
+    monkeypatch.setattr(execute, "teach", interrupt)
     assert cli.main(["compare", str(path), "--out", str(tmp_path / "c")]) == 130
     rows = json.loads((tmp_path / "c" / "comparison.json").read_text())
     assert [r["status"] for r in rows] == ["interrupted"]  # the second set did not start

@@ -18,7 +18,7 @@ import pytest
 from helpers import TINY
 
 from legvs.cli import main as cli
-from legvs.runs import experiment, jobs, sweep
+from legvs.runs import build, execute, jobs, record, sweep
 from legvs.scenario.spec import from_mapping
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -86,18 +86,18 @@ def test_diverged_and_pose_tolerance_statuses():
     sc = from_mapping({**TINY, "start": {"translation": [0.001, 0, 0]},
                        "control": {"gain": 70.0, "interaction": "desired",
                                    "max_iterations": 100}})  # fmt: skip
-    tr = experiment.simulate(experiment.prepare(sc))  # lambda dt > 2: e grows each step
+    tr = execute.simulate(build.prepare(sc))  # lambda dt > 2: e grows each step
     assert tr.status == "diverged" and tr.iterations < 100
     e = np.linalg.norm(tr.error, axis=1)
     assert e[-1] > 100 * e[0] and "grew" in tr.message
     control = {"gain": 2.0, "max_iterations": 100, "feature_tol": 1e-12}
     pose = {**control, "translation_tol": 1e-3, "rotation_tol": 0.1}
-    tr = experiment.simulate(experiment.prepare(from_mapping({**TINY, "control": pose})))
+    tr = execute.simulate(build.prepare(from_mapping({**TINY, "control": pose})))
     assert tr.status == "converged"
     assert tr.translation_error[-1] < 1e-3 and tr.rotation_error[-1] < 0.1
     assert tr.translation_error[-2] >= 1e-3 or tr.rotation_error[-2] >= 0.1  # the first such
     assert np.linalg.norm(tr.error[-1]) > 1e-12  # not by the feature tolerance
-    only = experiment.simulate(experiment.prepare(from_mapping({**TINY, "control": control})))
+    only = execute.simulate(build.prepare(from_mapping({**TINY, "control": control})))
     # the feature tolerance alone does not stop it: the budget ends, within the goal tolerance
     assert only.iterations == 100 and "100 iterations without converging" in only.message
     assert only.status == "converged" and "within the goal tolerance" in only.message
@@ -116,7 +116,7 @@ def test_exponential_deviation_of_hand_made_records():
     t = np.arange(50) * 0.1
     e0 = np.array([0.2, -0.1, 0.05])
     error = e0 * np.exp(-0.5 * t)[:, None]
-    tr = experiment.empty_trajectory("converged", "")
+    tr = record.empty_trajectory("converged", "")
     ideal = dataclasses.replace(tr, t=t, error=error)
     assert rp.exponential_deviation(ideal, 0.5) == pytest.approx(0.0, abs=1e-15)
     bumped = error.copy()

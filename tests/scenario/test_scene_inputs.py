@@ -68,7 +68,8 @@ def test_lighting_is_for_scenes(tmp_path, capsys):
 
 def test_a_textured_scene_converges_on_the_free_flying_camera(tmp_path):
     """A small start: the weighted-moment set servoes the warped frames to the goal."""
-    from legvs.runs.experiment import prepare, simulate
+    from legvs.runs.build import prepare
+    from legvs.runs.execute import simulate
     from legvs.scenario.spec import load
 
     path = scene_file(tmp_path, textured())

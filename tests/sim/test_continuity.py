@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from legvs.runs import experiment
+from legvs.runs import build, execute
 from legvs.scenario import spec
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -46,7 +46,7 @@ def test_dense_measurements_have_no_jump_along_the_path(name, start):
     overrides = [*start, "robot.mode=kinematic", "control.max_iterations=120"]
     overrides += ["output.plots=false"]
     overrides += ["noise.pixel_sigma=0", "noise.frame_sigma=0", "control.floor_factor=0"]
-    tr = experiment.simulate(experiment.prepare(spec.load(path, overrides), str(path)))
+    tr = execute.simulate(build.prepare(spec.load(path, overrides), str(path)))
     assert tr.iterations == 120, tr.message
     ratios = largest_step_ratios(tr.s)
     assert ratios.max() < MAX_RATIO, dict(zip(tr.names, ratios.round(1), strict=True))

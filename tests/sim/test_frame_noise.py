@@ -69,12 +69,12 @@ def test_zero_noise_is_the_identity_and_bad_sigma_is_refused():
 
 
 def test_free_flying_camera_applies_frame_noise_to_dense_targets_only(tmp_path):
-    from legvs.runs import experiment
+    from legvs.runs import build
     from legvs.scenario import spec as scenario
 
     root = "scenarios/region.yaml"
     sets = ["backend=kinematic", "noise.frame_sigma=2"]
-    exp = experiment.prepare(scenario.load(root, sets))
+    exp = build.prepare(scenario.load(root, sets))
     cam = exp.plan.build(6)
     cam.reset(exp.plan.goal)
     clean, noisy = cam.observe(noisy=False).moments.m, cam.observe().moments.m

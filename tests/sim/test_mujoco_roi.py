@@ -20,10 +20,10 @@ def pair():
     from legvs.sim.gl import use_gl
 
     use_gl()
-    from legvs.runs import experiment
+    from legvs.runs import build
     from legvs.scenario import spec as scenario
 
-    exp = experiment.prepare(scenario.load(ROOT / "scenarios" / "region.yaml"), "region.yaml")
+    exp = build.prepare(scenario.load(ROOT / "scenarios" / "region.yaml"), "region.yaml")
     order = exp.features.moment_order()
     tracked, full = exp.plan.build(order), exp.plan.build(order)
     tracked.roi, full.roi = True, False

@@ -21,7 +21,7 @@ from legvs import (
     simulate_kinematic,
 )
 from legvs.loop.runner import RunConfig
-from legvs.runs import experiment
+from legvs.runs import build, execute
 from legvs.scenario.spec import from_mapping
 
 START = {"translation": [0.04, -0.03, -0.1], "rpy_deg": [6.0, -4.0, 12.0]}
@@ -29,7 +29,7 @@ START = {"translation": [0.04, -0.03, -0.1], "rpy_deg": [6.0, -4.0, 12.0]}
 
 def test_the_api_and_the_command_line_give_the_same_free_flying_run():
     sc = from_mapping({"backend": "kinematic", "start": START}, "defaults")
-    cli = experiment.simulate(experiment.prepare(sc))
+    cli = execute.simulate(build.prepare(sc))
     target = PointsTarget(QUADRILATERAL)
     goal = desired_pose(target, 0.5)
     start = offset_pose(target, goal, START["translation"], START["rpy_deg"])
@@ -43,7 +43,7 @@ def test_the_api_and_the_command_line_give_the_same_free_flying_run():
 def test_the_api_and_the_command_line_give_the_same_arm_run():
     budget = {"max_iterations": 40}
     sc = from_mapping({"backend": "mujoco", "start": START, "control": budget}, "defaults")
-    cli = experiment.simulate(experiment.prepare(sc))
+    cli = execute.simulate(build.prepare(sc))
     target = PointsTarget(QUADRILATERAL)
     features = make_feature_set("legendre")
     sim = make_eye_in_hand(
