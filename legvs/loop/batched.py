@@ -138,8 +138,11 @@ def run_batch(
     stall: int,
     pose_tol: np.ndarray,
     goals: np.ndarray,
+    goal_tol: np.ndarray,
     dense: bool,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray
+]:
     """Servo ``B`` free-flying cameras from ``H0`` (``(B, 4, 4)``) until each stops.
 
     The loop of :func:`legvs.loop.runner.run_loop` with the rules of
@@ -156,6 +159,7 @@ def run_batch(
         stall: Iterations of the stagnation window (0: none).
         pose_tol: ``(2,)`` pose stopping rule [m], [deg], ``<= 0`` for none.
         goals: ``(G, 4, 4)`` equivalent goal poses.
+        goal_tol: ``(2,)`` the goal tolerance [m], [deg] (:func:`legvs.loop.status.classify`).
         dense: Whether ``m`` are region moments (False: this loop projects points), passed
             by the caller rather than written here: a constant would type as
             ``Literal[bool]`` and make numba compile every feature kernel a second time for
@@ -163,10 +167,12 @@ def run_batch(
             the set's workspace: :meth:`~legvs.features.base.FeatureSet.workspace`).
 
     Returns:
-        ``(code, iterations, error_norm, H_last, bad, v_hist, jitter)``: end code per run,
-        recorded iterations, last recorded ``|s - s*|``, last recorded pose ``(B, 4, 4)``,
-        ``(B, k)`` non-finite feature rows (degenerate ends), twists
-        ``(B, max_iterations, 6)``, the error's jitter over the last stagnation window.
+        ``(code, iterations, error_norm, H_last, bad, v_hist, jitter, entered)``: end code
+        per run, recorded iterations, last recorded ``|s - s*|``, last recorded pose
+        ``(B, 4, 4)``, ``(B, k)`` non-finite feature rows (degenerate ends), twists
+        ``(B, max_iterations, 6)``, the error's jitter over the last stagnation window, and
+        one past the last recorded iteration outside the goal tolerance (the run's
+        :meth:`~legvs.loop.trajectory.Trajectory.goal_iteration` where it ends inside).
     """
     B = H0.shape[0]
     k = s_star.shape[0]
@@ -175,6 +181,7 @@ def run_batch(
     iters = np.zeros(B, dtype=np.int64)
     enorm = np.full(B, np.nan)
     jitter = np.zeros(B)
+    entered = np.zeros(B, dtype=np.int64)
     H_last = np.zeros((B, 4, 4))
     bad = np.zeros((B, k), dtype=np.bool_)
     v_hist = np.zeros((B, max_iterations, 6))
@@ -256,10 +263,12 @@ def run_batch(
             _copy44(H, H_last[b])
             for j in range(6):
                 v_hist[b, it, j] = v[j]
+            _copy44(H, Hp[0])
+            et, er = goal_errors(Hp, goals)
+            if not (et[0] < goal_tol[0] and er[0] < goal_tol[1]):
+                entered[b] = it + 1
             at_goal = False
             if pose_tol[0] > 0 and below < settle:
-                _copy44(H, Hp[0])
-                et, er = goal_errors(Hp, goals)
                 at_goal = et[0] < pose_tol[0] and er[0] < pose_tol[1]
             end = verdict(ne, e0, below, settle, at_goal, divergence, stagnant)
             if end == CONVERGED:
@@ -274,7 +283,7 @@ def run_batch(
             for j in range(6):
                 nu[j] = v[j] * dt  # v dt, as legvs.core.geometry.integrate
             H, H_next = compose(H, exp6(nu, E), H_next), H
-    return code, iters, enorm, H_last, bad, v_hist, jitter
+    return code, iters, enorm, H_last, bad, v_hist, jitter, entered
 
 
 @dataclass(frozen=True)
@@ -290,6 +299,8 @@ class BatchRun:
             the nearest equivalent goal.
         T_wc: ``(4, 4)`` last recorded pose.
         v_c: ``(iterations, 6)`` twists [m/s, rad/s].
+        goal_iteration: :meth:`legvs.loop.trajectory.Trajectory.goal_iteration`;
+            goal_time_s: its time [s] (None where the run ends outside the goal tolerance).
     """
 
     status: str
@@ -300,6 +311,8 @@ class BatchRun:
     final_rotation_error_deg: float | None
     T_wc: np.ndarray
     v_c: np.ndarray
+    goal_iteration: int | None = None
+    goal_time_s: float | None = None
 
     def summary(self) -> dict[str, object]:
         """The keys of :meth:`legvs.loop.trajectory.Trajectory.summary` a batched run knows."""
@@ -310,6 +323,8 @@ class BatchRun:
             "final_feature_error": self.final_feature_error,
             "final_translation_error_m": self.final_translation_error_m,
             "final_rotation_error_deg": self.final_rotation_error_deg,
+            "goal_iteration": self.goal_iteration,
+            "goal_time_s": self.goal_time_s,
         }
 
 
@@ -381,6 +396,7 @@ def simulate_batch(
         [config.feature_tol, config.settle_iterations or 1, config.divergence, config.stall_change]
     )
     pose_tol = np.zeros(2) if config.pose_stop is None else np.array(config.pose_stop)
+    goal_tol = np.array(config.goal_tolerance, dtype=float)
     box = intr.view_box()
     starts = list(starts)
     stall = config.stall_iterations(law)
@@ -388,12 +404,12 @@ def simulate_batch(
         part = starts[lo : lo + chunk]
         H0 = np.ascontiguousarray([T.homogeneous for T in part])
         try:
-            code, iters, enorm, H_last, bad, v_hist, jitter = run_batch(
+            code, iters, enorm, H_last, bad, v_hist, jitter, entered = run_batch(
                 H0, target.points_3d, *box, fs.moment_order(), packed, float(fs.a_star),
                 float(fs.z_star), np.ascontiguousarray(s_star), np.ascontiguousarray(L_star),
                 angles, gain, INTERACTION_CODES[law.interaction], float(law.damping),
                 limits, float(config.dt), int(config.max_iterations), stops, stall, pose_tol,
-                goals, bool(target.dense),
+                goals, goal_tol, bool(target.dense),
             )  # fmt: skip
         except Exception:  # a feature kernel raised (e.g. DegenerateError): run them one by one
             for T0 in part:
@@ -413,7 +429,13 @@ def simulate_batch(
                 _STATUS[c], message, fe, match, tt, rr, config.goal_tolerance,
                 config.near_goal_tolerance,
             )  # fmt: skip
-            yield BatchRun(status, message, n, fe, tt, rr, H_last[b].copy(), v_hist[b, :n].copy())
+            # inside the goal tolerance at the end (classify's test): since ``entered``
+            reached = n > 0 and tt < config.goal_tolerance[0] and rr < config.goal_tolerance[1]
+            settled = int(entered[b]) if reached else None
+            yield BatchRun(
+                status, message, n, fe, tt, rr, H_last[b].copy(), v_hist[b, :n].copy(),
+                settled, None if settled is None else settled * float(config.dt),
+            )  # fmt: skip
 
 
 _STATUS = {
@@ -474,6 +496,8 @@ def _from_trajectory(tr: Trajectory) -> BatchRun:
         s["final_rotation_error_deg"],
         np.asarray(T),
         tr.v_c,
+        s["goal_iteration"],
+        s["goal_time_s"],
     )
 
 

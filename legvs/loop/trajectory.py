@@ -91,6 +91,26 @@ class Trajectory:
     def converged(self) -> bool:
         return self.status == "converged"
 
+    def goal_iteration(self) -> int | None:
+        """The iteration from which the camera stayed within the goal tolerance to the end.
+
+        The index ``i`` of the first record of the final run of records within the goal
+        tolerance (``translation_error < goal_tolerance[0]`` and ``rotation_error <
+        goal_tolerance[1]``, the test of :func:`legvs.loop.status.classify`): the
+        iterations the servo took to reach the goal *for good* (a run that passes through
+        the tolerance and leaves it again is not there yet); ``t[i]`` is that time [s].
+        None where the last pose is outside the tolerance, or the pose or the tolerance
+        is unknown (a real camera).
+        """
+        if self.goal_tolerance is None or not len(self.t):
+            return None
+        tol_t, tol_r = self.goal_tolerance
+        inside = (self.translation_error < tol_t) & (self.rotation_error < tol_r)
+        if not inside[-1]:
+            return None
+        outside = np.flatnonzero(~inside)
+        return int(outside[-1]) + 1 if len(outside) else 0
+
     def summary(self) -> dict[str, object]:
         """Scalar results, JSON-ready: a value that is unknown (no iteration, or a pose a
         real camera's record does not know) is None, never NaN."""
@@ -99,6 +119,7 @@ class Trajectory:
             return float(a[-1]) if len(a) and np.isfinite(a[-1]) else None
 
         cond = self.condition[np.isfinite(self.condition)]
+        settled = self.goal_iteration()
         goal = self.goal_tolerance or (None, None)
         near = self.near_goal_tolerance or (None, None)
         return {
@@ -119,6 +140,8 @@ class Trajectory:
             "goal_rotation_tol": goal[1],
             "near_goal_translation_tol": near[0],
             "near_goal_rotation_tol": near[1],
+            "goal_iteration": settled,
+            "goal_time_s": None if settled is None else float(self.t[settled]),
             "final_translation_error_m": last(self.translation_error),
             "final_rotation_error_deg": last(self.rotation_error),
             "min_condition_number": float(cond.min()) if len(cond) else None,

@@ -229,14 +229,26 @@ def _status_of(row: dict[str, Any]) -> str:
     return s if s in STATUS_COLORS else "other"
 
 
+def _goal_iterations(its: list[int]) -> dict[str, float | None]:
+    """Median and p95 of the iterations to the goal (None without a run that reached it)."""
+    if not its:
+        return {"median_goal_iteration": None, "p95_goal_iteration": None}
+    return {
+        "median_goal_iteration": float(np.median(its)),
+        "p95_goal_iteration": float(np.percentile(its, 95)),
+    }
+
+
 def summarize(
     rows: list[dict[str, Any]], all_cells: list[Cell], features: Sequence[str], plan: BasinPlan
 ) -> dict[str, Any]:
-    """Per set: status counts per slice (in-view cells), convergence rate per ring."""
+    """Per set: status counts per slice (in-view cells) with the iterations to the goal
+    (median / p95 over the cells that reached it), convergence rate per ring."""
     by = {(r["run"], r["features"]): r for r in rows}
     out: dict[str, Any] = {"plan": asdict(plan), "sets": {}}
     for f in features:
         slices: dict[str, dict[str, int]] = {}
+        reached: dict[str, list[int]] = {}  # per slice: the iterations to the goal for good
         rings: list[dict[str, Any]] = []
         for c in all_cells:
             row = by.get((c.run, f))
@@ -246,6 +258,8 @@ def summarize(
             if c.kind == "slice":
                 counts = slices.setdefault(c.name, {})
                 counts[st] = counts.get(st, 0) + 1
+                if row.get("goal_iteration") is not None:
+                    reached.setdefault(c.name, []).append(int(row["goal_iteration"]))
             else:
                 while len(rings) < c.i:
                     rings.append({"radius": (len(rings) + 1) / plan.rings, "statuses": {}})
@@ -261,7 +275,10 @@ def summarize(
             return {"convergence_rate": ok / n, "convergence_rate_95ci": ci, "in_view": n}
 
         out["sets"][f] = {
-            "slices": {k: {"statuses": v, **rate(v)} for k, v in slices.items()},
+            "slices": {
+                k: {"statuses": v, **rate(v), **_goal_iterations(reached.get(k, []))}
+                for k, v in slices.items()
+            },
             "rings": [{**g, **rate(g["statuses"])} for g in rings],
         }
     return out
@@ -277,13 +294,16 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         return f"{100 * g['convergence_rate']:.1f} % [{100 * lo:.0f}-{100 * hi:.0f}]"
 
     lines = [
-        "| features | slice | converged (in view) [95 % interval] | statuses |",
-        "|---|---|---|---|",
+        "| features | slice | converged (in view) [95 % interval] | "
+        "iterations to the goal (median / p95) | statuses |",
+        "|---|---|---|---|---|",
     ]
     for f, s in summary["sets"].items():
         for name, g in s["slices"].items():
             st = ", ".join(f"{k} {v}" for k, v in sorted(g["statuses"].items()))
-            lines.append(f"| {f} | {name} | {pct(g)} | {st} |")
+            med, p95 = g.get("median_goal_iteration"), g.get("p95_goal_iteration")
+            its = "-" if med is None or p95 is None else f"{med:.0f} / {p95:.0f}"
+            lines.append(f"| {f} | {name} | {pct(g)} | {its} | {st} |")
     sets = list(summary["sets"])
     if any(summary["sets"][f]["rings"] for f in sets):
         lines += ["", "| radius | " + " | ".join(sets) + " |", "|---|" + "---|" * len(sets)]

@@ -26,7 +26,7 @@ COLUMNS: tuple[str, ...] = (
     "run", "seed", "features", "noise_px", "tx_m", "ty_m", "tz_m", "roll_deg", "pitch_deg",
     "yaw_deg", "status", "converged", "iterations", "final_feature_error",
     "final_translation_error_m", "final_rotation_error_deg", "velocity_noise_linear_m_s",
-    "velocity_noise_angular_rad_s", "message",
+    "velocity_noise_angular_rad_s", "goal_iteration", "goal_time_s", "message",
 )  # fmt: skip
 #: A run's start: translation [m] and roll, pitch, yaw [deg] (the columns of a starts file;
 #: a ``sweep.csv`` has them).
@@ -210,6 +210,7 @@ def run_job(job: Job) -> dict[str, Any]:
         row.update(status="undefined", converged=False, iterations=0, message=str(exc))
         for c in COLUMNS[13:18]:
             row[c] = float("nan")
+        row.update(goal_iteration=None, goal_time_s=float("nan"))
         return row
     return result_row(job, tr.summary(), tr.v_c)
 
@@ -230,6 +231,8 @@ def result_row(job: Job, summary: Mapping[str, Any], v_c: np.ndarray) -> dict[st
         velocity_noise_linear_m_s=vl,
         velocity_noise_angular_rad_s=va,
         message=summary["message"],
+        goal_iteration=summary["goal_iteration"],
+        goal_time_s=summary["goal_time_s"],
     )
     return row
 

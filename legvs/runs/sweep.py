@@ -68,6 +68,8 @@ def _parse_row(raw: dict[str, str]) -> dict[str, Any]:
         row[c] = int(row[c])
     for c in (*COLUMNS[3:10], *COLUMNS[13:18]):
         row[c] = float(row[c]) if row[c] != "" else float("nan")
+    row["goal_iteration"] = int(row["goal_iteration"]) if row["goal_iteration"] else None
+    row["goal_time_s"] = float(row["goal_time_s"]) if row["goal_time_s"] else float("nan")
     if row["converged"] not in ("True", "False"):
         raise ValueError(f"converged: expected True or False, got {row['converged']!r}")
     row["converged"] = row["converged"] == "True"
@@ -396,7 +398,9 @@ def run_table(
 
 def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per (features, noise): runs, convergence rate with its 95 % Wilson interval
-    (:func:`legvs.core.stats.wilson_interval`), final-error percentiles, velocity noise."""
+    (:func:`legvs.core.stats.wilson_interval`), final-error percentiles, velocity noise, and
+    the iterations and simulated time [s] to reach the goal for good
+    (:meth:`legvs.loop.trajectory.Trajectory.goal_iteration`) over the runs that did."""
     groups: dict[tuple[str, float], list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault((r["features"], r["noise_px"]), []).append(r)
@@ -411,6 +415,11 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             a = a[np.isfinite(a)]
             return float(np.percentile(a, q)) if len(a) else None
 
+        # the iterations to reach the goal for good, over the runs that did
+        gi = np.array([r["goal_iteration"] for r in rs if r.get("goal_iteration") is not None],
+                      dtype=float)  # fmt: skip
+        gt = np.array([r["goal_time_s"] for r in rs if r.get("goal_iteration") is not None],
+                      dtype=float)  # fmt: skip
         statuses: dict[str, int] = {}
         for r in rs:
             statuses[r["status"]] = statuses.get(r["status"], 0) + 1
@@ -423,6 +432,8 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "median_rotation_error_deg": pct(er, 50), "p95_rotation_error_deg": pct(er, 95),
             "median_velocity_noise_linear_m_s": pct(vl, 50),
             "median_velocity_noise_angular_rad_s": pct(va, 50),
+            "median_goal_iteration": pct(gi, 50), "p95_goal_iteration": pct(gi, 95),
+            "median_goal_time_s": pct(gt, 50),
             "statuses": statuses,
         })  # fmt: skip
     return out

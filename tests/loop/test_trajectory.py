@@ -48,3 +48,23 @@ def test_save_npz_round_trip(tmp_path):
     tr.save_npz(str(tmp_path / "t.npz"))
     back = np.load(tmp_path / "t.npz")
     assert np.array_equal(back["error"], tr.error) and str(back["status"]) == "converged"
+
+
+def test_goal_iteration_is_where_the_pose_entered_the_tolerance_for_good():
+    import dataclasses
+
+    tr = record(8)
+    te = np.array([5e-3, 8e-4, 2e-3, 9e-4, 5e-4, 3e-4, 2e-4, 1e-4])  # in, out, in for good
+    tr = dataclasses.replace(
+        tr, translation_error=te, rotation_error=np.full(8, 0.01), goal_tolerance=(1e-3, 0.1)
+    )
+    s = tr.summary()
+    assert s["goal_iteration"] == 3 and s["goal_time_s"] == tr.t[3]
+    # a rotation outside the tolerance at the end: not at the goal, whatever the translation
+    rot = np.full(8, 0.01)
+    rot[-1] = 0.2
+    assert dataclasses.replace(tr, rotation_error=rot).goal_iteration() is None
+    # inside from the first record; unknown tolerance or pose
+    assert dataclasses.replace(tr, translation_error=np.full(8, 1e-4)).goal_iteration() == 0
+    assert dataclasses.replace(tr, goal_tolerance=None).summary()["goal_iteration"] is None
+    assert record(5, pose_known=False).summary()["goal_time_s"] is None
