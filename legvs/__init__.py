@@ -66,22 +66,64 @@ if TYPE_CHECKING:  # the same names, for type checkers and IDEs (imported lazily
         offset_pose,
     )
 
+if TYPE_CHECKING:  # the names studies and reports use
+    from legvs.camera.intrinsics import R_MUJOCO_VISION
+    from legvs.core.geometry import plane_parameters
+    from legvs.core.kernel import set_jit
+    from legvs.core.stats import rate_text, wilson_interval
+    from legvs.features.evaluate import conditioning
+    from legvs.features.registry import parse_feature_spec
+    from legvs.loop.runner import DEFAULT_INTRINSICS, RECORD_L_MAX, desired_state
+    from legvs.moments import central_moments
+    from legvs.moments.curves import curve_sums, ellipse, fourier_star, superellipse
+    from legvs.moments.multipolygon import MultiPolygon
+    from legvs.moments.planar import plane_homography, project_plane
+    from legvs.moments.raster import RasterTarget, load_grey
+    from legvs.output.report import summary_markdown as sweep_summary_markdown
+    from legvs.real.frames import frames, read_image
+    from legvs.runs.basin import BasinPlan, run_basin
+    from legvs.runs.build import replan_start
+    from legvs.runs.execute import simulate
+    from legvs.runs.jobs import draw_start, read_starts, run_seed
+    from legvs.runs.sweep import read_rows as read_sweep_rows
+    from legvs.runs.sweep import run_sweep
+    from legvs.runs.sweep import summarize as summarize_sweep
+    from legvs.scenario.spec import from_mapping as scenario_from_mapping
+    from legvs.scenario.spec import schema_markdown as scenario_schema_markdown
+    from legvs.sim.scene import target_scene
+    from legvs.targets import TARGETS, TextureTarget
+    from legvs.targets.printing import (
+        PlateTexture,
+        exact_texture_target,
+        rasterize,
+        textured_target,
+    )
+    from legvs.vision.config import VisionConfig
+    from legvs.vision.dense import DenseConfig, area_downsample, dense_moments, grey_levels
+    from legvs.vision.segment import detect_region
+
 #: The public names (a test checks them against the lazy table below).
 __all__ = [
     "BACKENDS",
+    "DEFAULT_INTRINSICS",
     "FEATURE_SETS",
     "QUADRILATERAL",
+    "RECORD_L_MAX",
+    "R_MUJOCO_VISION",
     "SQUARE",
+    "TARGETS",
     "TARGET_KINDS",
     "T_WO_DEFAULT",
     "AdaptiveGain",
     "Backend",
     "BagRecorder",
+    "BasinPlan",
     "BorderWeight",
     "BridgeConfig",
     "Calibration",
     "CameraModel",
     "DegenerateError",
+    "DenseConfig",
     "FeatureSet",
     "FeatureValue",
     "FreeFlyingCamera",
@@ -90,7 +132,10 @@ __all__ = [
     "Intrinsics",
     "LegvsError",
     "Moments",
+    "MultiPolygon",
+    "PlateTexture",
     "PointsTarget",
+    "RasterTarget",
     "RegionTarget",
     "RerunLog",
     "RerunServoSink",
@@ -103,34 +148,73 @@ __all__ = [
     "Target",
     "TargetLost",
     "TargetModel",
+    "TextureTarget",
     "Trajectory",
     "VisibilityGuard",
+    "VisionConfig",
     "ZenohBridge",
     "__version__",
+    "area_downsample",
     "bag_calibration",
     "bag_frames",
+    "central_moments",
+    "conditioning",
+    "curve_sums",
+    "dense_moments",
     "desired_pose",
+    "desired_state",
+    "detect_region",
+    "draw_start",
+    "ellipse",
+    "exact_texture_target",
     "execute",
+    "fourier_star",
+    "frames",
     "from_camera_info",
+    "grey_levels",
     "image_moments",
     "legendre_from_geometric",
     "load_calibration",
+    "load_grey",
     "load_scenario",
     "make_eye_in_hand",
     "make_feature_set",
     "make_target",
     "moment_interaction",
     "offset_pose",
+    "parse_feature_spec",
+    "plane_homography",
+    "plane_parameters",
     "points_moments",
     "polygon_moments",
     "prepare",
+    "project_plane",
+    "rasterize",
+    "rate_text",
+    "read_image",
+    "read_starts",
+    "read_sweep_rows",
+    "replan_start",
     "robot_description",
+    "run_basin",
     "run_loop",
+    "run_seed",
+    "run_sweep",
+    "scenario_from_mapping",
+    "scenario_schema_markdown",
+    "set_jit",
+    "simulate",
     "simulate_arm",
     "simulate_kinematic",
+    "summarize_sweep",
+    "superellipse",
+    "sweep_summary_markdown",
+    "target_scene",
     "teach",
+    "textured_target",
     "use_gl",
     "weighted_moments",
+    "wilson_interval",
 ]
 
 _EXPORTS: dict[str, str] = {
@@ -199,6 +283,55 @@ _EXPORTS: dict[str, str] = {
     "ZenohBridge": "legvs.real.bridge",
     "RerunLog": "legvs.output.rerun",
     "RerunServoSink": "legvs.output.rerun",
+    # studies and reports: sweeps, basins, rates, rendered probes, dense measurements
+    "TARGETS": "legvs.targets",
+    "TextureTarget": "legvs.targets",
+    "central_moments": "legvs.moments",
+    "MultiPolygon": "legvs.moments.multipolygon",
+    "RasterTarget": "legvs.moments.raster",
+    "load_grey": "legvs.moments.raster",
+    "curve_sums": "legvs.moments.curves",
+    "ellipse": "legvs.moments.curves",
+    "superellipse": "legvs.moments.curves",
+    "fourier_star": "legvs.moments.curves",
+    "plane_homography": "legvs.moments.planar",
+    "project_plane": "legvs.moments.planar",
+    "plane_parameters": "legvs.core.geometry",
+    "set_jit": "legvs.core.kernel",
+    "parse_feature_spec": "legvs.features.registry",
+    "conditioning": "legvs.features.evaluate",
+    "VisionConfig": "legvs.vision.config",
+    "detect_region": "legvs.vision.segment",
+    "DenseConfig": "legvs.vision.dense",
+    "dense_moments": "legvs.vision.dense",
+    "grey_levels": "legvs.vision.dense",
+    "area_downsample": "legvs.vision.dense",
+    "PlateTexture": "legvs.targets.printing",
+    "rasterize": "legvs.targets.printing",
+    "textured_target": "legvs.targets.printing",
+    "exact_texture_target": "legvs.targets.printing",
+    "DEFAULT_INTRINSICS": "legvs.loop.runner",
+    "RECORD_L_MAX": "legvs.loop.runner",
+    "desired_state": "legvs.loop.runner",
+    "R_MUJOCO_VISION": "legvs.camera.intrinsics",
+    "target_scene": "legvs.sim.scene",
+    "scenario_from_mapping": "legvs.scenario.spec:from_mapping",
+    "scenario_schema_markdown": "legvs.scenario.spec:schema_markdown",
+    "simulate": "legvs.runs.execute",
+    "replan_start": "legvs.runs.build",
+    "run_seed": "legvs.runs.jobs",
+    "draw_start": "legvs.runs.jobs",
+    "read_starts": "legvs.runs.jobs",
+    "run_sweep": "legvs.runs.sweep",
+    "read_sweep_rows": "legvs.runs.sweep:read_rows",
+    "summarize_sweep": "legvs.runs.sweep:summarize",
+    "sweep_summary_markdown": "legvs.output.report:summary_markdown",
+    "BasinPlan": "legvs.runs.basin",
+    "run_basin": "legvs.runs.basin",
+    "wilson_interval": "legvs.core.stats",
+    "rate_text": "legvs.core.stats",
+    "frames": "legvs.real.frames",
+    "read_image": "legvs.real.frames",
 }
 
 

@@ -9,7 +9,7 @@ side (the first run compiles what it needs once).
 ``kinematic_it_per_s``: the free-flying servo loop on the paper's four-point quadrilateral
 (projection, moments, ``legendre`` features with their exact interaction matrix, servo law,
 ``exp6`` integration, the per-iteration record and the batched pose errors and condition
-numbers at the end), median of ``--repeats`` runs of ``simulate_kinematic``. The issue's
+numbers at the end), median of ``--repeats`` runs of ``simulate_kinematic``. The
 target is >= 12,000 it/s on the 2-core CI machine. ``kinematic_*_us`` break one iteration
 down by stage (medians of many calls; kernels compiled beforehand).
 
@@ -18,7 +18,7 @@ down by stage (medians of many calls; kernels compiled beforehand).
 early stop) over ``--batched-workers`` processes (default 2) with ``--batched-runs`` runs
 each, wall clock including the processes' start and the goal binding; median of
 ``--repeats``. ``batched_geometric_it_per_s``: the same with the geometric set. The
-issue's target is >= 500,000 on 2 cores. ``batched_cpu_us``: CPU time per run-iteration
+target is >= 500,000 on 2 cores. ``batched_cpu_us``: CPU time per run-iteration
 of the batched ``legendre`` loop in this process (16 runs of 600), best of 10: unlike the
 wall-clock rates it hardly moves when other jobs share the cores. ``batched_pool_start_ms``,
 ``batched_worker_wall_ms``, ``batched_pool_end_ms``, ``batched_worker_cpu_us``: where the

@@ -20,9 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from legvs import Servo
-from legvs.errors import LegvsError
-from legvs.real.frames import frames, read_image
+from legvs import LegvsError, Servo, frames, read_image
 
 
 def main() -> int:

@@ -279,3 +279,25 @@ def test_the_flat_api_declares_every_lazy_name():
     extra = {"DegenerateError", "InputError", "LegvsError", "TargetLost", "__version__"}
     assert set(legvs.__all__) == set(legvs._EXPORTS) | extra
     assert len(legvs.__all__) == len(set(legvs.__all__))
+
+
+def test_every_public_function_and_class_has_a_docstring():
+    import inspect
+
+    for name in legvs.__all__:
+        if name == "make_eye_in_hand":  # imports MuJoCo; documented in legvs.sim.mujoco
+            continue
+        value = getattr(legvs, name)
+        if inspect.isfunction(value) or inspect.isclass(value):
+            doc = inspect.getdoc(value) or ""
+            assert doc.strip() and not doc.startswith(f"{value.__name__}("), name  # not a stub
+
+
+def test_the_names_studies_use_are_public():
+    """What the reports measure is reachable from ``from legvs import ...`` alone."""
+    for name in ("run_sweep", "summarize_sweep", "sweep_summary_markdown", "run_basin",
+                 "BasinPlan", "wilson_interval", "rate_text", "simulate", "target_scene",
+                 "scenario_from_mapping", "dense_moments", "parse_feature_spec"):  # fmt: skip
+        assert name in legvs.__all__ and callable(getattr(legvs, name)), name
+    assert legvs.rate_text(18, 20) == "90 % [70-97]"
+    assert legvs.scenario_from_mapping({"backend": "kinematic"}, "f").backend == "kinematic"

@@ -6,9 +6,8 @@ callee's IR afresh (it runs the callee's untyped passes), then deep-copies that 
 before it splices it in: once to mutate it and once to keep an unmutated copy, which the
 untyped inliner throws away. Each block is copied with its own memo, so every block
 drags a copy of the whole function scope (every variable of the callee and of everything
-already inlined into it) with it: the cost grows with blocks x variables at every site, and
-was a quarter of what compiling a legendre feature set took (numba issue 8989; numba-cuda
-PR 689 removes the same two copies).
+already inlined into it) with it: the cost grows with blocks x variables at every site, a
+large share of a feature set's compile (numba-cuda removes the same two copies).
 
 The IR built for one call site belongs to that call site alone, so nothing needs a copy:
 :class:`Compiler` is numba's compiler with its ``InlineInlinables`` pass replaced by

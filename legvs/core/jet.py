@@ -53,7 +53,7 @@ def workspace(jets: int, tables: int, pairs: int, n1: int, rows: int, k: int = 7
     :func:`reset` before each evaluation; whatever an evaluation returns lives in the
     workspace until then. A request beyond the room (or of another shape) raises
     ``IndexError``: no silent fallback (a new array on one branch and a workspace view on the
-    other would make every jet's reference count unprunable, measured slower).
+    other would make every jet's reference count unprunable).
     """
     return (
         np.empty((jets, k)),

@@ -152,7 +152,7 @@ JIT_MODES: tuple[str, ...] = ("auto", "eager", "python")
 HOT_SECONDS = 10.0
 
 #: Seconds a loop over data (``@kernel(loop=True)``) may spend running as Python, in one
-#: process, before it is compiled: about what compiling one costs (0.15-0.25 s measured).
+#: process, before it is compiled: about what compiling one costs.
 LOOP_SECONDS = 0.25
 
 #: Array elements (all array arguments together) above which a loop over data compiles at
@@ -167,8 +167,8 @@ SMALL_INPUT = 1024
 JIT_METERS: tuple[str, ...] = ("cpu", "calls")
 
 #: Seconds one call as Python counts under the ``calls`` meter: about what a loop over four
-#: points costs as Python (0.05-0.1 ms measured), so that :data:`LOOP_SECONDS` is 2,500
-#: calls and :data:`HOT_SECONDS` 100,000.
+#: points costs as Python, so that :data:`LOOP_SECONDS` is 2,500 calls and
+#: :data:`HOT_SECONDS` 100,000.
 CALL_SECONDS = 1e-4
 
 

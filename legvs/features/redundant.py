@@ -5,12 +5,13 @@ Six features of a four-point target do not determine the camera pose uniquely: f
 the ``legendre`` set's servo stops where ``s = s*`` exactly, 0.1-0.35 m from the goal (a
 *false equilibrium*, docs/statuses.md). There the two sums ``r1 = Lambda21 + Lambda03`` and
 ``r2 = Lambda12 + Lambda30`` agree with the goal while the moments themselves do not (at the
-issue's start: ``Lambda30`` 4.19 vs 4.17, ``Lambda12`` -0.362 vs -0.342, ``Lambda04`` 0.26
-vs 0.12): the image differs by up to 13 px. Adding the complementary combinations
-``r3 = Lambda12 - Lambda30`` and ``r4 = Lambda21 - Lambda03`` (and, with ``extra=3``,
-``r5 = Lambda20 - Lambda02``, the anisotropy in the target's own frame) makes ``s`` an
-(almost) injective function of the pose; the servo law solves the ``(k, 6)`` system by
-least squares (``L^+``), so with ``k > 6`` features the error cannot vanish at those poses.
+start of ``tests/features/test_redundant.py``: ``Lambda30`` 4.19 vs 4.17, ``Lambda12``
+-0.362 vs -0.342, ``Lambda04`` 0.26 vs 0.12): the image differs by up to 13 px. Adding the
+complementary combinations ``r3 = Lambda12 - Lambda30`` and ``r4 = Lambda21 - Lambda03``
+(and, with ``extra=3``, ``r5 = Lambda20 - Lambda02``, the anisotropy in the target's own
+frame) makes ``s`` an (almost) injective function of the pose; the servo law solves the
+``(k, 6)`` system by least squares (``L^+``), so with ``k > 6`` features the error cannot
+vanish at those poses.
 
 The extra features come from the same normalized Legendre moments ``Lambda_pq`` as
 ``r1, r2`` (translation, rotation and scale invariant, see :mod:`legvs.features.legendre`),

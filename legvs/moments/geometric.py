@@ -180,7 +180,7 @@ def _gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray]:
 def _powers(x: np.ndarray, order: int) -> np.ndarray:
     """``(N, order + 1)`` table of ``x^p``: ``np.vander(x, order + 1, increasing=True)``,
     the same products in the same order, one column at a time (``vander`` accumulates
-    along the short axis, five times slower for the tens of thousands of nodes of an image).
+    along the short axis, slow for the tens of thousands of nodes of an image).
     """
     V = np.empty((len(x), order + 1))
     V[:, 0] = 1.0

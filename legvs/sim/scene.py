@@ -16,6 +16,7 @@ Built with MuJoCo's model-editing API (:class:`mujoco.MjSpec`):
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -107,6 +108,27 @@ def _add_target(spec: mujoco.MjSpec, tm: TargetModel) -> None:
         conaffinity=0,
     )
     tm.target.add_to_scene(spec, body, h)
+
+
+def target_scene(
+    target: TargetModel,
+    add_target: Callable[[mujoco.MjSpec, TargetModel], None] | None = None,
+) -> mujoco.MjSpec:
+    """The scene without an arm: ``models/scene.xml`` (lights, floor, pedestal) and one target.
+
+    For rendering a target from any pose (a world camera added by the caller).
+
+    Args:
+        target: The target and its pose ``T_wo``.
+        add_target: Builds the target's body in the spec (default: the white plate on which
+            the target's kind draws itself, as in the eye-in-hand scene).
+
+    Returns:
+        The uncompiled :class:`mujoco.MjSpec`.
+    """
+    spec = mujoco.MjSpec.from_file(str(scene_file()))
+    (add_target or _add_target)(spec, target)
+    return spec
 
 
 def build_scene(

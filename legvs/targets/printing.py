@@ -262,8 +262,9 @@ def add_textured_plate(
 def textured_target(
     tex: PlateTexture, supersample: int = 1, resolution: tuple[int, int] = (640, 480)
 ) -> Callable[[mujoco.MjSpec, object], None]:
-    """A :class:`legvs.sim.probe.FreeCamera` ``add_target`` hook: the textured plate at the
-    target's pose (a printed :class:`legvs.targets.dense.DenseTarget` draws itself instead).
+    """An ``add_target`` hook of :func:`legvs.sim.scene.target_scene`: the textured plate at
+    the target's pose (a printed :class:`legvs.targets.dense.DenseTarget` draws itself
+    instead).
 
     It also raises the off-screen buffer to ``supersample`` times the camera's
     ``resolution`` (``(W, H)``) for supersampled rendering.

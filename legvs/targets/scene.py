@@ -37,8 +37,7 @@ if TYPE_CHECKING:
 DEFAULT_WEIGHT = BorderWeight()
 #: Largest texel of the printed level, in pixels at the goal, by default
 #: (:meth:`SceneTarget.for_camera`, ``target.texel_pixels``): a finer texture costs the arm's
-#: renderer more (a 1200 x 900 poster at 1 mm texels: 11 ms per 640x480 frame against
-#: 6.7 ms at 2 mm); a coarser one moves the measurement floor up (``docs/scenes.md``).
+#: renderer more; a coarser one moves the measurement floor up (``docs/scenes.md``).
 TEXEL_PIXELS = 1.5
 #: Grey-level spread [per unit grey] under the weight below which a frame shows no
 #: texture (the view left the poster: the plate's uniform white).

@@ -95,7 +95,7 @@ def grey_levels(rgb: npt.ArrayLike) -> np.ndarray:
     """``(H, W)`` float32 grey levels of an RGB (or grey) frame
     (:func:`legvs.vision.segment.grey_frame`).
 
-    ``cv2.cvtColor`` on the uint8 frame (5x faster than on float32): for the grey plate and
+    ``cv2.cvtColor`` on the uint8 frame (cheaper than on float32): for the grey plate and
     ink (``R = G = B``) the weights sum to 1, so the grey level is the channel value, exact.
     """
     return grey_frame(rgb).astype(np.float32)

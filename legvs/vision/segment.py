@@ -104,8 +104,8 @@ class Blob:
 def components(mask: np.ndarray, min_area_px: int) -> list[Blob]:
     """The 8-connected components not touching the border and of at least ``min_area_px``.
 
-    Components are found by their outer contours (``cv2.findContours``, about 15x faster
-    than ``connectedComponentsWithStats`` on a sparse 640x480 mask), each filled inside its
+    Components are found by their outer contours (``cv2.findContours``, cheaper than
+    ``connectedComponentsWithStats`` on a sparse mask), each filled inside its
     bounding box and intersected with the mask, so holes stay holes.
     """
     binary = mask.astype(np.uint8)

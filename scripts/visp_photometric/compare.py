@@ -7,8 +7,8 @@ Prints, from the example's start and from the random starts that
 ``make_fixture.py`` recorded ViSP from (``tests/data/visp_photometric.json``, ``klimt``):
 the iteration at which each run is first within 1 mm / 0.1 deg of the goal, its errors after
 the budget, and the rates with their 95 % Wilson intervals. legvs reads Klimt as ViSP maps
-it, resampled to square texels 3 times finer (``reference.square_texels``), so its bilinear
-reads match ViSP's to the rounding of the finer texels.
+it, resampled to square texels 3 times finer (``studies.visp_photometric.square_texels``),
+so its bilinear reads match ViSP's to the rounding of the finer texels.
 """
 
 from __future__ import annotations
@@ -21,32 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
+from studies import visp_photometric as ref
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-import reference as ref  # noqa: E402
-
-from legvs.core.stats import wilson_interval  # noqa: E402
-
 DATA = HERE.parents[1] / "tests" / "data"
 KLIMT = Path("/usr/share/visp-images-data/ViSP-images/Klimt/Klimt.pgm")
-
-
-def run_legvs(path: Path, start: np.ndarray) -> tuple[int, float, float, int]:
-    """``(first iteration within 1 mm / 0.1 deg or -1, final mm, final deg, iterations)``."""
-    from legvs.runs.build import prepare, replan_start
-    from legvs.runs.execute import simulate
-    from legvs.scenario.spec import load
-
-    exp = prepare(load(path), str(path))
-    tr = simulate(replan_start(exp, ref.start_pose(tuple(start[:3]), tuple(start[3:]))))
-    w = (tr.translation_error <= 1e-3) & (tr.rotation_error <= 0.1)
-    first = int(np.argmax(w)) + 1 if w.any() else -1
-    return first, float(tr.translation_error[-1] * 1e3), float(tr.rotation_error[-1]), len(tr.t)
-
-
-def rate(k: int, n: int) -> str:
-    lo, hi = wilson_interval(k, n)
-    return f"{k}/{n} ({100 * k / n:.0f} %, 95 % CI {100 * lo:.0f}-{100 * hi:.0f} %)"
 
 
 def main() -> None:
@@ -64,7 +43,7 @@ def main() -> None:
         path = ref.write_scene(Path(tmp), grey, args.max_iterations)
         visp_rows = np.array(fixture["rows"])
         mm, deg = ref.pose_errors(np.array(fixture["end"][2:5]), np.array(fixture["end"][5:8]))
-        first, fmm, fdeg, _ = run_legvs(path, np.concatenate([ref.START[0], ref.START[1]]))
+        first, fmm, fdeg, _ = ref.run_legvs(path, np.concatenate([ref.START[0], ref.START[1]]))
         print(f"example start: ViSP stops after {len(visp_rows)} iterations at {mm:.3f} mm / "
               f"{deg:.4f} deg; legvs within 1 mm / 0.1 deg at iteration {first}, after "
               f"{args.max_iterations}: {fmm:.4f} mm / {fdeg:.5f} deg")  # fmt: skip
@@ -72,7 +51,7 @@ def main() -> None:
         ok_v = ok_l = ok_native = 0
         for i, r in enumerate(runs):
             start = np.array(r[:6])
-            first, fmm, fdeg, _ = run_legvs(path, start)
+            first, fmm, fdeg, _ = ref.run_legvs(path, start)
             ok_l += first > 0
             ok_v += r[9] > 0
             ok_native += r[7] <= 1.0 and r[8] <= 0.1
@@ -81,8 +60,9 @@ def main() -> None:
                   flush=True)  # fmt: skip
         n = len(runs)
         print(
-            f"within 1 mm / 0.1 deg in <= {args.max_iterations} iterations: ViSP {rate(ok_v, n)}"
-            f" (ending so at its own stop: {rate(ok_native, n)}), legvs {rate(ok_l, n)}"
+            f"within 1 mm / 0.1 deg in <= {args.max_iterations} iterations: "
+            f"ViSP {ref.rate(ok_v, n)}"
+            f" (ending so at its own stop: {ref.rate(ok_native, n)}), legvs {ref.rate(ok_l, n)}"
         )
 
 

@@ -5,15 +5,16 @@ photometric visual servoing example, iteration by iteration.
     python scripts/visp_photometric/make_fixture.py [--starts 20] [--seed 33]
 
 Compiles ``visp_pvs.cpp`` (the loop of ViSP's example ``photometricVisualServoing``, without
-its display: ``reference.py`` states what it does) and runs it
+its display: ``studies/visp_photometric.py`` states what it does) and runs it
 
-1. on the test texture (``reference.texture()``, drawn here and written to
+1. on the test texture (``studies.visp_photometric.texture()``, drawn here and written to
    ``tests/data/visp_photometric_texture.png``) from the example's start, as the example
    stops (sum of squared grey-level errors <= 1e4);
 2. on ``Klimt/Klimt.pgm`` of ``visp-images-data``, the example itself, from its start;
-3. on Klimt from ``--starts`` random starts about the example's (``reference.random_starts``:
-   +-5 cm, +-5 deg per axis), as the example stops and, again, for 400 iterations without
-   the stop (where it first is within 1 mm / 0.1 deg of the goal).
+3. on Klimt from ``--starts`` random starts about the example's
+   (``studies.visp_photometric.random_starts``: +-5 cm, +-5 deg per axis), as the example
+   stops and, again, for 400 iterations without the stop (where it first is within 1 mm /
+   0.1 deg of the goal).
 
 Klimt.pgm is distributed under the GPL-2 (``/usr/share/doc/visp-images-data/copyright``) and
 legvs under the BSD-3-Clause licence, so neither the poster nor anything drawn from its
@@ -30,15 +31,14 @@ from __future__ import annotations
 import argparse
 import json
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from studies import visp_photometric as ref
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
-import reference as ref  # noqa: E402
 
 DATA = HERE.parents[1] / "tests" / "data"
 KLIMT = Path("/usr/share/visp-images-data/ViSP-images/Klimt/Klimt.pgm")

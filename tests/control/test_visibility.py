@@ -79,8 +79,8 @@ def test_bad_settings_name_their_keys():
 
 
 def _quad(extra: list[str]):
-    # a start of the box B (turned 80 deg about the optical axis, image near the
-    # border) from which the plain law loses the quadrilateral
+    # a start of box B of studies/basin_report.py (turned 80 deg about the optical axis,
+    # image near the border) from which the plain law loses the quadrilateral
     return load(
         ROOT / "scenarios" / "sim_quad.yaml",
         [

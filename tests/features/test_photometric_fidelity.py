@@ -5,14 +5,13 @@ run iteration by iteration on ``tests/data/visp_photometric_texture.png`` (rebui
 ``scripts/visp_photometric/make_fixture.py``; the example's own poster, Klimt, is GPL-2 and
 is not stored: the script also records ViSP on it, which ``scripts/visp_photometric/compare.py``
 compares legvs with where ``visp-images-data`` is installed). legvs runs the same scene
-(``scripts/visp_photometric/reference.py``): the free-flying camera, the same camera, texture,
+(``studies/visp_photometric.py``): the free-flying camera, the same camera, texture,
 start, features (7-tap gradient, 10-pixel border, every pixel, ``L`` at the goal) and law
 (Levenberg-Marquardt, gain 30 at 25 Hz, ``mu`` 0.01 then 1e-4 from the 90th iteration).
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -27,14 +26,6 @@ ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"
 
 
-def _reference():  # type: ignore[no-untyped-def]
-    path = ROOT / "scripts" / "visp_photometric" / "reference.py"
-    spec = importlib.util.spec_from_file_location("visp_reference", path)
-    module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
-    spec.loader.exec_module(module)  # type: ignore[union-attr]
-    return module
-
-
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):  # type: ignore[no-untyped-def]
     """ViSP's rows and legvs's trajectory, run to the reference's iterations plus 10 %."""
@@ -43,8 +34,8 @@ def runs(tmp_path_factory):  # type: ignore[no-untyped-def]
     from legvs.runs.build import prepare, replan_start
     from legvs.runs.execute import simulate
     from legvs.scenario.spec import load
+    from studies import visp_photometric as ref
 
-    ref = _reference()
     fixture = json.loads((DATA / "visp_photometric.json").read_text())["texture"]
     grey = cv2.imread(str(DATA / fixture["image"]), cv2.IMREAD_GRAYSCALE)
     rows = np.array(fixture["rows"])

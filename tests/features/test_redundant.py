@@ -36,7 +36,7 @@ def test_options_are_validated():
 
 
 def test_the_reported_false_equilibrium_start_reaches_the_goal(tmp_path):
-    """The issue's start: legendre stops at s = s* 345 mm away; the redundant set does not."""
+    """A start where legendre stops at s = s* 345 mm away; the redundant set does not."""
     args = [
         "run", "scenarios/sim_quad.yaml", "--features", "legendre-redundant",
         "--set", "noise.pixel_sigma=0", "--set", "control.max_iterations=1500",

@@ -108,7 +108,7 @@ def test_match_tolerance_is_the_floor_or_the_jitter_never_below_feature_tol():
 
 
 def test_the_reported_start_ends_as_a_false_equilibrium(tmp_path):
-    """The issue's start: legendre reaches s = s* 345 mm from the goal; exit status 1."""
+    """A start where legendre reaches s = s* 345 mm from the goal; exit status 1."""
     args = [
         "run",
         "scenarios/sim_quad.yaml",

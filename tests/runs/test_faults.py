@@ -46,7 +46,7 @@ def write_scenario(path: Path, data: dict) -> Path:
 @pytest.fixture(scope="module")
 def warm() -> None:
     """Compile (or load) the run's kernels here first: subprocesses then load them from the
-    disk cache in about a second instead of compiling for 15 s or more."""
+    disk cache instead of compiling them again."""
     from legvs.runs import build, execute
 
     execute.simulate(build.prepare(from_mapping(TINY, "tiny")))

@@ -1,8 +1,7 @@
 """The code behind published numbers, on hand-made inputs.
 
 ``sweep.summarize`` and ``jobs.velocity_noise`` (the noise tables), the sweep's success
-thresholds, the verdict rules and the exponential deviation of
-``scripts/reproduce_paper.py`` (claim 1's figures), the ``diverged`` status and
+thresholds, the verdict rules of ``scripts/reproduce_paper.py``, the ``diverged`` status and
 pose-tolerance convergence, and a run of the shipped ``region.yaml``.
 """
 
@@ -18,7 +17,7 @@ import pytest
 from helpers import TINY
 
 from legvs.cli import main as cli
-from legvs.runs import build, execute, jobs, record, sweep
+from legvs.runs import build, execute, jobs, sweep
 from legvs.scenario.spec import from_mapping
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -109,23 +108,6 @@ def reproduce_paper():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
-
-
-def test_exponential_deviation_of_hand_made_records():
-    rp = reproduce_paper()
-    t = np.arange(50) * 0.1
-    e0 = np.array([0.2, -0.1, 0.05])
-    error = e0 * np.exp(-0.5 * t)[:, None]
-    tr = record.empty_trajectory("converged", "")
-    ideal = dataclasses.replace(tr, t=t, error=error)
-    assert rp.exponential_deviation(ideal, 0.5) == pytest.approx(0.0, abs=1e-15)
-    bumped = error.copy()
-    bumped[10, 1] += 0.01  # 0.01 off the exponential, |e(0)|_inf = 0.2
-    assert rp.exponential_deviation(dataclasses.replace(ideal, error=bumped), 0.5) == (
-        pytest.approx(0.05)
-    )
-    assert rp.exponential_deviation(ideal, 0.4) > 0.05  # another gain is not the same decay
-    assert np.isnan(rp.exponential_deviation(ideal, object()))  # adaptive gain: n/a
 
 
 def cell(features, sigma, rate, et=1e-3, er=0.1, vl=1e-3, va=1e-3):

@@ -30,10 +30,9 @@ def test_every_shipped_scenario_validates():
 
 
 def test_docs_table_is_generated_from_the_schema():
-    out = subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / "scenario_docs.py"), "--check"], check=False
-    )
-    assert out.returncode == 0, "docs/scenarios.md is stale: run scripts/scenario_docs.py"
+    from studies import scenario_docs
+
+    assert scenario_docs.is_current(), "docs/scenarios.md is stale: run scripts/scenario_docs.py"
 
 
 def test_exponent_floats_read_as_numbers():

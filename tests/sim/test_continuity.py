@@ -24,8 +24,8 @@ CASES = [(name, []) for name in DENSE] + [("curve", CURVE_PXPY)]
 
 #: Largest step of a feature over the median of its ten neighbouring steps, on the first
 #: 120 iterations (far from the floor, where the steps are the motion's, not its jitter):
-#: a smooth path stays within a few times it; the jump once made by the region of interest
-#: was 250 times.
+#: a smooth path stays within a few times it; a jump of the measurement (a region of
+#: interest that cuts the target) is a hundred times and more.
 MAX_RATIO = 12.0
 
 

@@ -1,4 +1,4 @@
-"""Free-flying camera and closed-loop convergence (acceptance 3 of the core issue)."""
+"""Free-flying camera and closed-loop convergence."""
 
 from __future__ import annotations
 

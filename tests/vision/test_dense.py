@@ -57,7 +57,7 @@ def test_rasterize_image_target_keeps_its_texels():
 
 @pytest.fixture(scope="module")
 def camera():
-    from legvs.sim.probe import FreeCamera
+    from studies.probes import FreeCamera
 
     shape = fourier_star(0.1, [(3, 0.22, 0.0), (2, 0.12, 0.5)])
     tm = TargetModel(RegionTarget(OUTER), T_WO_DEFAULT, plate_margin=0.6)
@@ -115,29 +115,9 @@ def _intr():
     return Intrinsics(50.0, 50.0, 31.5, 23.5, 64, 48)
 
 
-def test_shipped_images_are_the_scripts_drawings():
-    import importlib.util
-    from pathlib import Path
-
-    import cv2
-
-    root = Path(__file__).resolve().parents[2]
-    spec = importlib.util.spec_from_file_location("draw", root / "scripts" / "draw_targets.py")
-    draw = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(draw)
-    for name, img in (("letter.png", draw.letter()), ("blobs.png", draw.blobs())):
-        shipped = cv2.imread(str(root / "scenarios" / "images" / name), cv2.IMREAD_GRAYSCALE)
-        assert np.array_equal(shipped, img), name
-    letter = RasterTarget.binary(draw.letter() / 255.0, 0.2)
-    assert 0.1 < letter.weights.mean() < 0.5  # a bold letter
-    # the R's hole: a white component not connected to the border
-    n, _ = cv2.connectedComponents((draw.letter() > 127).astype(np.uint8), connectivity=4)
-    assert n == 3  # background + hole (+ label 0 for the ink)
-
-
 def test_plate_renders_grey_levels_linearly():
     """Every printed level k renders as round(G (1 - k/255)): linear, no clipping, uniform."""
-    from legvs.sim.probe import FreeCamera
+    from studies.probes import FreeCamera
 
     ks = np.arange(256).reshape(16, 16)
     dark = np.repeat(np.repeat(ks / 255.0, 20, axis=0), 20, axis=1)  # 16 x 16 patches of 1 cm

@@ -3,7 +3,7 @@ free-flying camera's, derived from the measurement floor, and how far it does.
 
 Both run the same servo law; they differ by what is measured. The free-flying camera sees
 exact moments; the arm's rendered frames give the features with an error ``e_k`` whose size
-at the goal is the *feature floor* ``f`` (:func:`legvs.loop.runner.feature_floor`). In the
+at the goal is the *feature floor* ``f`` (``Trajectory.feature_floor``). In the
 goal-relative pose ``x = log6(T_wc*^-1 T_wc)`` (``(6,)``, [m] and [rad]) one iteration of
 the free-flying loop is a map ``x_{k+1} = Phi(x_k, s*)``: observe, ``v = -lambda L^+ (s -
 s*)``, integrate ``v`` over ``dt``. A measurement error ``e`` acts as a shift of the goal,
@@ -42,12 +42,19 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from legvs.control.law import ServoLaw
-from legvs.errors import InputError
-from legvs.loop.runner import teach
-from legvs.loop.step import Goal, ServoStep
-from legvs.loop.trajectory import Trajectory
-from legvs.sim.base import Backend
+from legvs import (
+    RECORD_L_MAX,
+    Backend,
+    Goal,
+    InputError,
+    ServoLaw,
+    ServoStep,
+    Trajectory,
+    load_scenario,
+    prepare,
+    simulate,
+    teach,
+)
 
 #: Finite-difference steps: of the pose [m, rad], of ``s*`` [feature units] and of the
 #: twist [m/s, rad/s].
@@ -190,18 +197,14 @@ def compare_paths(path: str, overrides: Sequence[str] = ()) -> PathComparison:
         InputError: another backend, a scene, a start given as joint angles, a feature set
             whose ``L`` is not recorded, or runs that stop before their first iteration.
     """
-    from legvs.loop.runner import RECORD_L_MAX
-    from legvs.runs import build, execute
-    from legvs.scenario import spec
-
     common = [*overrides, "noise.pixel_sigma=0", "noise.frame_sigma=0", "output.plots=false"]
-    sc_arm = spec.load(path, [*common, "robot.mode=kinematic"])
+    sc_arm = load_scenario(path, [*common, "robot.mode=kinematic"])
     if sc_arm.backend != "mujoco":
         raise InputError(f"{path}: backend: expected mujoco (the arm), got {sc_arm.backend!r}")
     if sc_arm.start.joints is not None:
         raise InputError(f"{path}: start.joints: expected a start pose (start.translation, "
                          "start.rpy_deg) both simulators can take, got joint angles")  # fmt: skip
-    exp = build.prepare(spec.load(path, [*common, "backend=kinematic"]), path)
+    exp = prepare(load_scenario(path, [*common, "backend=kinematic"]), path)
     if exp.target.fills_view:
         raise InputError(
             f"{path}: target.kind: expected points or a printed region, got a scene "
@@ -211,8 +214,8 @@ def compare_paths(path: str, overrides: Sequence[str] = ()) -> PathComparison:
         raise InputError(f"{path}: features: expected a set of at most {RECORD_L_MAX} "
                          "features (whose L the record keeps), got "
                          f"{len(exp.features.names())}")  # fmt: skip
-    arm = execute.simulate(build.prepare(sc_arm, path))
-    free = execute.simulate(exp)
+    arm = simulate(prepare(sc_arm, path))
+    free = simulate(exp)
     n = min(arm.iterations, free.iterations)
     if n < 1 or arm.feature_floor is None:
         raise InputError(
@@ -256,7 +259,7 @@ def measurement_error(
        cancels) [feature units];
     1. ``|v' - v|``: the arm's twist (its law on its measured ``s``, ``L``) against the
        twist the law gives on the exact measurement at the same pose
-       (:class:`~legvs.loop.step.ServoStep`: the same pseudo-inverse, damping, visibility
+       (:class:`legvs.ServoStep`: the same pseudo-inverse, damping, visibility
        guard and saturation) [m/s, rad/s, one Euclidean norm];
     2. ``|r|``: what the arm did not realise of its twist, ``r = log6(T_k^-1 T_{k+1}) / dt -
        v'_k`` (its joint velocities are held over ``dt``; 0 at the last iteration)

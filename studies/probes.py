@@ -1,22 +1,21 @@
 """A free camera in the MuJoCo scene (no arm): renders a target from any pose.
 
 For measuring what the rendered frames give (accuracy, continuity, cost) without the arm:
-``models/scene.xml`` (lights, floor, pedestal), one target built by a hook
-(:func:`legvs.targets.printing.textured_target`, or the default black geometry) and a world
-camera moved by setting its pose in the compiled model.
+``models/scene.xml`` (lights, floor, pedestal) with one target (:func:`legvs.target_scene`;
+built by a hook such as :func:`legvs.textured_target`, or the default plate on which the
+target's kind draws itself) and a world camera moved by setting its pose in the compiled
+model.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from legvs.camera.intrinsics import R_MUJOCO_VISION, Intrinsics
-from legvs.core.mj import mujoco
-from legvs.sim.models import TargetModel
-from legvs.sim.scene import _add_target, scene_file
+from legvs import R_MUJOCO_VISION, Intrinsics, TargetModel, target_scene
 
 
 class FreeCamera:
@@ -27,7 +26,7 @@ class FreeCamera:
         width, height: Resolution [pixel].
         fovy_deg: Vertical field of view [deg].
         supersamples: Factors ``k`` for which a ``kW x kH`` renderer is made.
-        add_target: Target builder (default: the black geometry of ``legvs.sim.scene``).
+        add_target: Target builder ``(spec, target)`` (default: :func:`legvs.target_scene`'s).
     """
 
     def __init__(
@@ -37,13 +36,14 @@ class FreeCamera:
         height: int = 480,
         fovy_deg: float = 75.0,
         supersamples: tuple[int, ...] = (1,),
-        add_target: Callable[[mujoco.MjSpec, TargetModel], None] | None = None,
+        add_target: Callable[[Any, TargetModel], None] | None = None,
     ) -> None:
-        spec = mujoco.MjSpec.from_file(str(scene_file()))
+        spec = target_scene(target, add_target)
+        import mujoco  # loaded by target_scene, with legvs's GL platform
+
         k = max(supersamples)
         spec.visual.global_.offwidth = max(spec.visual.global_.offwidth, k * width)
         spec.visual.global_.offheight = max(spec.visual.global_.offheight, k * height)
-        (add_target or _add_target)(spec, target)
         spec.worldbody.add_camera(name="free_camera", fovy=fovy_deg)
         self.target = target
         self.intrinsics = Intrinsics.from_fovy(width, height, fovy_deg)
@@ -56,6 +56,8 @@ class FreeCamera:
 
     def place(self, T_oc: pin.SE3) -> None:
         """Put the camera (vision frame) at ``T_oc`` in the target's frame."""
+        import mujoco
+
         T_wc = self.target.T_wo * T_oc
         q = pin.Quaternion(T_wc.rotation @ R_MUJOCO_VISION)
         self.model.cam_pos[self.camera_id] = T_wc.translation

@@ -13,8 +13,8 @@ ViSP maps the texture's pixel centres ``0 .. W - 1`` (``0 .. H - 1``) onto the r
 edges, so the same texels printed by legvs (texel centres at the rectangle's edges, square
 texels: ``(H - 1) / (W - 1) = 0.43 / 0.6``, e.g. 601 x 431 at 1 mm) make the same image. legvs
 prints the white plate beyond a poster, ViSP black: the legvs poster is padded with black
-texels. Used by ``make_fixture.py``, ``compare.py`` and
-``tests/features/test_photometric_fidelity.py``.
+texels. Used by ``scripts/visp_photometric/make_fixture.py``,
+``scripts/visp_photometric/compare.py`` and ``tests/features/test_photometric_fidelity.py``.
 """
 
 from __future__ import annotations
@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
+from legvs import load_scenario, prepare, replan_start, simulate, wilson_interval
 
 WIDTH, HEIGHT = 0.6, 0.43  # the textured rectangle [m]
 PX, PY, U0, V0, IMAGE_W, IMAGE_H = 870.0, 870.0, 160.0, 120.0, 320, 240
@@ -129,3 +131,20 @@ def random_starts(n: int, seed: int, dt: float = 0.05, dtu: float = 5.0) -> np.n
     base = np.concatenate([START[0], START[1]])
     box = np.array([dt] * 3 + [dtu] * 3)
     return base + rng.uniform(-1.0, 1.0, (n, 6)) * box
+
+
+def run_legvs(path: Path, start: np.ndarray) -> tuple[int, float, float, int]:
+    """legvs on the scenario ``path`` (:func:`write_scene`) from the start ``cMo``
+    ``(6,)`` (translation [m], theta-u [deg]): ``(first iteration within 1 mm / 0.1 deg or
+    -1, final mm, final deg, iterations)``."""
+    exp = prepare(load_scenario(path), str(path))
+    tr = simulate(replan_start(exp, start_pose(tuple(start[:3]), tuple(start[3:]))))
+    w = (tr.translation_error <= 1e-3) & (tr.rotation_error <= 0.1)
+    first = int(np.argmax(w)) + 1 if w.any() else -1
+    return first, float(tr.translation_error[-1] * 1e3), float(tr.rotation_error[-1]), len(tr.t)
+
+
+def rate(k: int, n: int) -> str:
+    """``"18/20 (90 %, 95 % CI 70-97 %)"``: ``k`` of ``n`` runs with its Wilson interval."""
+    lo, hi = wilson_interval(k, n)
+    return f"{k}/{n} ({100 * k / n:.0f} %, 95 % CI {100 * lo:.0f}-{100 * hi:.0f} %)"

@@ -10,8 +10,9 @@ import pinocchio as pin
 import pytest
 
 from legvs.loop.runner import teach
-from legvs.runs import agreement, build, execute
+from legvs.runs import build, execute
 from legvs.scenario import spec
+from studies import agreement
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -1,0 +1,184 @@
+"""The "Convergence domain" section of reports/RESULTS.md: basins of attraction per feature set.
+
+    python scripts/basin_report.py [--grid 21] [--rings 10] [--ring-runs 100] [--runs 200]
+                                   [--workers 2] [--quick] [--features A,B] [--set K=V] [--no-docs]
+
+For the quadrilateral and the square of four points and the printed pentagon of
+``scenarios/region.yaml`` (free-flying camera, exact moments, noise-free, start 0.1 m behind
+the goal, gain 0.5, L^ mean, |s - s*| < 1e-6, 1,500 iterations), and for
+``legendre`` (and ``legendre-redundant``, reports/false-equilibria.md) against both geometric
+sets:
+
+1. ``legvs basin`` over the slices tx:pitch, tz:yaw, roll:pitch of +-(0.2, 0.2, 0.3) m and
+   +-(30, 30, 90) deg, and rings of random starts up to that box (heat maps and rates);
+2. ``legvs sweep`` from ``--runs`` uniform random starts (seed 99) in two boxes,
+   +-(0.12, 0.12, 0.2) m x +-(20, 20, 40) deg and +-(0.2, 0.2, 0.3) m x +-(30, 30, 90) deg:
+   the share of runs that reach the goal pose (status ``converged``) and of false equilibria.
+
+Every number of the section is printed by this script in the same run. Results go to
+``reports/figures/basin-<target>-*.png``, ``reports/results-data/basin-<target>/`` and the section
+between ``<!-- basin:start -->`` and ``<!-- basin:end -->`` of reports/RESULTS.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import time
+from pathlib import Path
+
+from legvs import BasinPlan, Scenario, load_scenario, run_basin, run_sweep
+from studies.stats import percent, rate_with_interval, status_counts, statuses_text
+
+ROOT = Path(__file__).resolve().parents[1]  # the repository
+BOXES = {
+    "A": ((0.12, 0.12, 0.2), (20.0, 20.0, 40.0)),
+    "B": ((0.2, 0.2, 0.3), (30.0, 30.0, 90.0)),
+}
+START, END = "<!-- basin:start -->", "<!-- basin:end -->"
+
+
+#: The report's targets: scenario file and the overrides that make it free-flying.
+TARGET_FILES = {
+    "quadrilateral": ("sim_quad.yaml", []),
+    "square": ("sim_square.yaml", []),
+    # the printed non-convex pentagon of the arm scenario, with its exact moments
+    "pentagon": ("region.yaml", ["backend=kinematic"]),
+}
+
+
+def scenario(target: str, box: str, extra: list[str]) -> Scenario:
+    """The report's scenario of ``target`` with starts in ``box`` (``--set`` ``extra``)."""
+    tr, rr = BOXES[box]
+    name, base = TARGET_FILES[target]
+    return load_scenario(
+        ROOT / "scenarios" / name,
+        [
+            *base,
+            "noise.pixel_sigma=0",
+            "control.max_iterations=1500",
+            "control.translation_tol=null",
+            "control.rotation_tol=null",
+            "start.translation=[0.0, 0.0, -0.1]",
+            "start.rpy_deg=[0.0, 0.0, 0.0]",
+            f"sweep.translation_range={list(tr)}",
+            f"sweep.rotation_range_deg={list(rr)}",
+            "output.plots=false",
+            *extra,
+        ],
+    )
+
+
+def box_row(features: str, box: str, rows: list[dict]) -> str:
+    """One row of the box table: the share of ``rows`` that reach the goal pose (with its
+    interval), of false equilibria, and every status."""
+    tr, rr = BOXES[box]
+    st = status_counts(rows)
+    n = len(rows)
+    return (
+        f"| {features} | {box}: +-{tr} m, +-{rr} deg | {n} | "
+        f"{rate_with_interval(st.get('converged', 0), n)} | "
+        f"{percent(st.get('false_equilibrium', 0), n)} | {statuses_text(st)} |"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python scripts/basin_report.py``: run the maps and sweeps, write the section."""
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--grid", type=int, default=21)
+    ap.add_argument("--rings", type=int, default=10)
+    ap.add_argument("--ring-runs", type=int, default=100)
+    ap.add_argument("--runs", type=int, default=200)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--quick", action="store_true", help="grid 7, 3 rings of 10, 30 runs")
+    ap.add_argument("--out", default=str(ROOT / "runs" / "basin-report"))
+    ap.add_argument(
+        "--features", default="legendre,legendre-redundant,geometric,geometric:invariants=pxpy"
+    )
+    ap.add_argument("--set", action="append", default=[], help="scenario override")
+    ap.add_argument("--targets", default=",".join(TARGET_FILES), help="subset of the targets")
+    ap.add_argument("--no-docs", action="store_true", help="do not touch docs/")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.grid, args.rings, args.ring_runs, args.runs = 7, 3, 10, 30
+    feats = [f.strip() for f in args.features.split(",")]
+    out = Path(args.out)
+    t0 = time.perf_counter()
+    plan = BasinPlan(grid=args.grid, rings=args.rings, ring_runs=args.ring_runs)
+    md = [
+        START,
+        "## 5. Convergence domain (basins of attraction)",
+        "",
+        f"Generated by `python scripts/basin_report.py --grid {args.grid} --rings {args.rings} "
+        f"--ring-runs {args.ring_runs} --runs {args.runs}`"
+        + (f" `--set {' --set '.join(args.set)}`" if args.set else "")
+        + " in {elapsed} s on a 2-core CPU; every number below was printed by that run. "
+        "Free-flying camera, noise-free, start 0.1 m behind the goal, gain 0.5, `L^` mean, "
+        "stop at `|s - s*| < 1e-6` or 1,500 iterations. `converged` means the goal *pose* was "
+        "reached (1 mm / 0.1 deg, modulo the square's 4-fold symmetry); `false_equilibrium`: "
+        "`s = s*` at another pose (docs/statuses.md). Maps: `legvs basin` (docs/basin.md).",
+        "",
+    ]
+    for target in args.targets.split(","):
+        sc = scenario(target, "B", args.set)
+        d = out / f"basin-{target}"
+        rows = run_basin(sc, d, feats, plan, args.workers)
+        summary = (d / "summary.md").read_text()  # written by run_basin
+        print(f"{target}: {len(rows)} basin rows")
+        print(summary)
+        md += [
+            f"### {target}",
+            "",
+            "Slices of +-(0.2, 0.2, 0.3) m, +-(30, 30, 90) deg (the four other offsets 0), "
+            f"{args.grid} x {args.grid} cells; rate over the cells with the target in view. "
+            f"Rings: {args.ring_runs} random starts at each radius (1 = the faces of that box).",
+            "",
+            summary,
+        ]
+        box_lines = [
+            "| features | box | runs | reach the goal pose [95 % interval] | false equilibria "
+            "| statuses |",
+            "|---|---|---|---|---|---|",
+        ]
+        for box in BOXES:
+            sw = run_sweep(
+                scenario(target, box, args.set), out / f"sweep-{target}-{box}", args.runs,
+                feats, (0.0,), 99, args.workers,
+            )  # fmt: skip
+            for f in feats:
+                box_lines.append(box_row(f, box, [r for r in sw if r["features"] == f]))
+        print("\n".join(box_lines))
+        md += [
+            f"Uniform random starts (`legvs sweep --seed 99 --runs {args.runs}`) in two boxes:",
+            "",
+            *box_lines,
+            "",
+        ]
+        figs = [*sorted(d.glob("basin-*.png")), d / "rings.png"]
+        md.append(
+            "Figures: "
+            + ", ".join(f"`figures/basin-{target}-{p.name.removeprefix('basin-')}`" for p in figs)
+            + "."
+        )
+        md.append("")
+        if not args.no_docs:
+            for p in figs:
+                name = f"basin-{target}-{p.name.removeprefix('basin-')}"
+                shutil.copy(p, ROOT / "reports" / "figures" / name)
+            dd = ROOT / "reports" / "results-data" / f"basin-{target}"
+            dd.mkdir(parents=True, exist_ok=True)
+            for name in ("summary.md", "summary.json", "basin.json"):
+                shutil.copy(d / name, dd / name)
+    elapsed = time.perf_counter() - t0
+    text = "\n".join(md).replace("{elapsed}", f"{elapsed:.0f}") + "\n" + END
+    print(f"elapsed {elapsed:.0f} s")
+    if not args.no_docs:
+        doc = ROOT / "reports" / "RESULTS.md"
+        old = doc.read_text()
+        if START in old:
+            head, rest = old.split(START, 1)
+            tail = rest.split(END, 1)[1]
+            doc.write_text(head + text + tail)
+        else:
+            doc.write_text(old.rstrip("\n") + "\n\n" + text + "\n")
+    return 0
