@@ -35,7 +35,7 @@ its start, the target tracked in a region of interest; ``_full_frame_it_per_s`` 
 loop rendering every frame in full, interleaved with it (target >= 100 it/s).
 
 ``photo_kinematic_451x300_it_per_s``: ``scenarios/texture.yaml`` on the free-flying camera
-with a 451x300 photograph as ``target.image`` (``scripts/photo_texture.py``'s test photo,
+with a 451x300 photograph as ``target.image`` (``studies/photo_texture.py``'s test photo,
 about 257,000 jump edges, exact moments summed by grid lines), 150 iterations from its
 start, everything included (the arm on the same scenario: ``python scripts/photo_texture.py``).
 
@@ -45,6 +45,11 @@ weighted photometric moments) from its start, everything included: the free-flyi
 warping the poster through the plane's homography at 320x240, and the arm rendering it in
 MuJoCo at 640x480 (targets >= 300 and >= 100 it/s). ``scene_*_ms`` break one iteration down
 (render or warp, measure, features and law).
+
+The benchmark times legvs's stages one by one (the servo law's solve, the integration, the
+batched loop, the arm's backend), so it imports their modules, not only the public API
+(``tests/studies/test_public_api.py`` exempts it, and ``cluster_bench.py`` and
+``scaling_bench.py``, which time the sweep's table and cluster machinery).
 """
 
 from __future__ import annotations
@@ -286,11 +291,10 @@ def photo_rate(iterations: int, repeats: int) -> dict[str, float]:
     """The free-flying camera on a printed photograph (module docstring), median of runs."""
     import tempfile
 
-    from photo_texture import write_photo  # scripts/ is on the path of python scripts/bench.py
-
     from legvs.loop.runner import teach
     from legvs.runs import build
     from legvs.scenario import spec as scenario
+    from studies.photo_texture import write_photo
 
     sc = scenario.load(ROOT / "scenarios" / "texture.yaml")
     control = dataclasses.replace(sc.control, max_iterations=iterations, feature_tol=1e-300)
