@@ -79,6 +79,7 @@ if TYPE_CHECKING:  # the names studies and reports use
     from legvs.moments.multipolygon import MultiPolygon
     from legvs.moments.planar import plane_homography, project_plane
     from legvs.moments.raster import RasterTarget, load_grey
+    from legvs.output.plots import plot_comparison, plot_run
     from legvs.output.report import summary_markdown as sweep_summary_markdown
     from legvs.real.frames import frames, read_image
     from legvs.runs.basin import BasinPlan, run_basin
@@ -185,6 +186,8 @@ __all__ = [
     "parse_feature_spec",
     "plane_homography",
     "plane_parameters",
+    "plot_comparison",
+    "plot_run",
     "points_moments",
     "polygon_moments",
     "prepare",
@@ -326,6 +329,8 @@ _EXPORTS: dict[str, str] = {
     "read_sweep_rows": "legvs.runs.sweep:read_rows",
     "summarize_sweep": "legvs.runs.sweep:summarize",
     "sweep_summary_markdown": "legvs.output.report:summary_markdown",
+    "plot_run": "legvs.output.plots",
+    "plot_comparison": "legvs.output.plots",
     "BasinPlan": "legvs.runs.basin",
     "run_basin": "legvs.runs.basin",
     "wilson_interval": "legvs.core.stats",

@@ -62,6 +62,11 @@ def test_only_the_public_api_is_imported(path):
     assert offences(path) == []
 
 
+def test_a_pending_script_leaves_the_list_once_it_is_converted():
+    clean = [name for name in PENDING if not offences(ROOT / "scripts" / name)]
+    assert clean == [], f"{clean}: now on the public API, remove from PENDING"
+
+
 def test_the_check_catches_a_submodule_and_an_undeclared_name(tmp_path):
     bad = tmp_path / "study.py"
     bad.write_text(
