@@ -4,15 +4,18 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
 from legvs.cli import options as opts
 from legvs.cli.console import Progress
 from legvs.runs import basin
 from legvs.runs.basin import MAX_GRID, MAX_RING_RUNS, MAX_RINGS, MAX_SCALE
 
+NAME = "basin"
+#: The dispatch says what this command compiled (a servo command).
+COMPILES = True
 
-def cmd_basin(args: argparse.Namespace) -> int:
+
+def main(args: argparse.Namespace) -> int:
     """``legvs basin FILE``: exit 0 when the map is complete."""
     from legvs.runs import build
     from legvs.scenario.spec import load
@@ -41,11 +44,11 @@ def cmd_basin(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_parser(subparsers: Any) -> None:
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``legvs basin`` on the CLI's subparsers."""
 
     p = subparsers.add_parser(
-        "basin",
+        NAME,
         help="basins of attraction: status heat maps over 2-D slices and rings of starts",
         description="Map where each feature set reaches the goal pose (free-flying camera, "
         "noise-free): a GRID x GRID lattice over each slice of two start offsets "
@@ -84,4 +87,3 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster)")
     p.add_argument("--out", help="output directory (default runs/<scenario>-basin)")
     opts.add_set_option(p)
-    p.set_defaults(func=cmd_basin)

@@ -18,8 +18,12 @@ import time
 from legvs.cli import options as opts
 from legvs.errors import InputError
 
+NAME = "bridge"
+#: The dispatch says what this command compiled (a servo command).
+COMPILES = True
 
-def cmd_bridge(args: argparse.Namespace) -> int:
+
+def main(args: argparse.Namespace) -> int:
     """``legvs bridge``: see the module docstring."""
     from legvs.camera.calibration import from_camera_info, load_calibration
     from legvs.cli.console import Progress, exit_code
@@ -68,12 +72,12 @@ def cmd_bridge(args: argparse.Namespace) -> int:
     return exit_code(servo.status)
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``legvs bridge`` on the ``legvs`` command line."""
     from legvs.cli.recording import add_arguments as add_recordings
 
     p = subparsers.add_parser(
-        "bridge",
+        NAME,
         help="servo a ROS 2 robot live over Zenoh (rmw_zenoh): Image in, TwistStamped out",
         description="Subscribe to a camera's Image and CameraInfo through the robot's Zenoh "
         "router, step the scenario's servo on each frame and publish TwistStamped; zero twist "
@@ -101,5 +105,3 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     add_recordings(p)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     opts.add_set_option(p)
-    p.set_defaults(func=cmd_bridge)
-    return p

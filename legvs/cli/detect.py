@@ -43,6 +43,10 @@ MAX_FRAMES = 10**9
 #: The keys of a ``--json`` line, in order.
 JSON_KEYS = ("frame", "points_px", "xy", "names", "s", "L", "status")
 
+NAME = "detect"
+#: Not a servo command: the dispatch prints no compile notes.
+COMPILES = False
+
 
 def frame_record(servo: Any, index: int, rgb: np.ndarray, plane: np.ndarray | None) -> dict:
     """The JSON object of one frame (keys :data:`JSON_KEYS`)."""
@@ -116,7 +120,7 @@ def _parse_plane(args: argparse.Namespace) -> np.ndarray | None:
     return None
 
 
-def cmd_detect(args: argparse.Namespace) -> int:
+def main(args: argparse.Namespace) -> int:
     """``legvs detect``: see the module docstring."""
     from legvs.real.servo import Servo
     from legvs.vision.segment import VisionConfig
@@ -182,10 +186,10 @@ def _text(rec: dict, label: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``legvs detect`` on the ``legvs`` command line."""
     p = subparsers.add_parser(
-        "detect",
+        NAME,
         help="measure a scenario's target in images, videos or a camera",
         description="Segment the scenario's target in each frame and print the image points "
         "(pixels), their undistorted normalized coordinates, the features s and L. "
@@ -240,5 +244,3 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="ink threshold 0..255 or otsu (default: the scenario's vision.threshold)",
     )
     opts.add_set_option(p)
-    p.set_defaults(func=cmd_detect)
-    return p

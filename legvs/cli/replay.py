@@ -30,6 +30,10 @@ from legvs.cli import options as opts
 from legvs.cli.console import exit_code, print_summary
 from legvs.errors import InputError, TargetLost
 
+NAME = "replay"
+#: The dispatch says what this command compiled (a servo command).
+COMPILES = True
+
 
 def stamped_frames(
     inputs: list[str], topic: str | None, limit: int | None
@@ -47,7 +51,7 @@ def stamped_frames(
                 yield label, rgb, None, ""
 
 
-def cmd_replay(args: argparse.Namespace) -> int:
+def main(args: argparse.Namespace) -> int:
     """``legvs replay``: see the module docstring."""
     from legvs.cli.console import Progress
     from legvs.cli.recording import ServoRecordings
@@ -96,13 +100,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return exit_code(str(summary["status"]))
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``legvs replay`` on the ``legvs`` command line."""
     from legvs.cli.recording import add_arguments as add_recordings
     from legvs.cli.recording import add_bag_arguments
 
     p = subparsers.add_parser(
-        "replay",
+        NAME,
         help="recorded frames (a ROS 2 bag, images, videos) through the scenario's servo",
         description="Step the scenario's servo once per recorded frame and write its record "
         "(and, with --bag, the twists it sent as a ROS 2 bag). See docs/real-robot.md.",
@@ -134,5 +138,3 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     add_recordings(p)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     opts.add_set_option(p)
-    p.set_defaults(func=cmd_replay)
-    return p
