@@ -135,10 +135,16 @@ def _set(data: dict, path: str, value: object) -> None:
 
 
 def _field(path: str) -> dataclasses.Field:
+    """The schema field of a key of :func:`resolved` (a tagged union: its kind's member)."""
     cls: type = scenario.Scenario
     *parents, last = path.split(".")
     for k in parents:
-        cls = typing.get_type_hints(cls)[k]
+        f = {f.name: f for f in dataclasses.fields(cls)}[k]
+        if f.metadata.get("members"):
+            kind = dict(_leaves(resolved()))[f"{k}.{f.metadata['tag']}"]
+            cls = f.metadata["members"][kind]
+        else:
+            cls = typing.get_type_hints(cls)[k]
     return {f.name: f for f in dataclasses.fields(cls)}[last]
 
 

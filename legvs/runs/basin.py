@@ -173,7 +173,7 @@ def run_basin(
             another map.
     """
     from legvs.runs import sweep
-    from legvs.scenario.spec import from_mapping, to_mapping
+    from legvs.scenario.spec import from_mapping, recorded_mapping, to_mapping
 
     plan = plan or BasinPlan()
     if executor not in EXECUTORS:
@@ -203,7 +203,7 @@ def run_basin(
         if meta_path.exists():
             old = json.loads(meta_path.read_text())
             try:
-                same = from_mapping(old.get("scenario"), str(meta_path)) == sc
+                same = from_mapping(recorded_mapping(old.get("scenario")), str(meta_path)) == sc
             except InputError:
                 same = False
             if not same or old.get("plan") != json.loads(json.dumps(asdict(plan))):

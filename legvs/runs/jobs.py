@@ -394,7 +394,7 @@ def task_files(sc: Scenario) -> tuple[FileCopy, ...]:
 
     out = []
     for section, key in FILE_KEYS:
-        path = getattr(getattr(sc, section), key)
+        path = getattr(getattr(sc, section), key, None)  # a kind without the key: none
         if path is not None:
             try:
                 data = read_bytes(path, "file", limit=1 << 28)
@@ -493,7 +493,7 @@ def localized(job: Job, paths: dict[str, str]) -> Job:
     sc = job.scenario
     for section, key in FILE_KEYS:
         part = getattr(sc, section)
-        path = getattr(part, key)
+        path = getattr(part, key, None)
         if path is not None and paths.get(path, path) != path:
             sc = dataclasses.replace(
                 sc, **{section: dataclasses.replace(part, **{key: paths[path]})}

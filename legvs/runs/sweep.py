@@ -53,7 +53,7 @@ from legvs.runs.jobs import (
     task_context,
     task_files,
 )
-from legvs.scenario.spec import Scenario, from_mapping, to_mapping
+from legvs.scenario.spec import Scenario, from_mapping, recorded_mapping, to_mapping
 
 if TYPE_CHECKING:
     from legvs.runs.cluster import DaskOptions
@@ -315,7 +315,7 @@ def _run_locked(
     old = _read_meta(meta_path)
     if old is not None:
         try:  # through today's schema, so that a key added since (with its default) matches
-            same = from_mapping(_here(old, sc, files), str(meta_path)) == sc
+            same = from_mapping(recorded_mapping(_here(old, sc, files)), str(meta_path)) == sc
         except InputError:
             same = False
         if not same or old.get("seed") != seed:

@@ -1,10 +1,14 @@
 """A small schema engine: frozen dataclasses as schemas, parsed from YAML-like mappings.
 
 A schema is a tree of frozen dataclasses whose fields are declared with :func:`opt`
-(default, one-line doc, choices or a range check). :func:`parse_section` converts a
-mapping into it, checking keys, types, choices and ranges, and every error names the exact
-key path (``control.gain``, ``camera.resolution[1]``); :func:`schema_markdown` documents
-every key. Nothing here knows legvs: the scenario schema is :mod:`legvs.scenario.spec`.
+(default, one-line doc, choices or a range check) or :func:`tagged` (one of several
+dataclasses, chosen by the value of one of its keys: a tagged union). :func:`parse_section`
+converts a mapping into it, checking keys, types, choices and ranges, then calls a
+dataclass's own ``check(path)`` for its rules across keys; every error names the exact key
+path (``control.gain``, ``camera.resolution[1]``) and, in a union's member, the member
+(``for kind points``). :func:`schema_markdown` documents every key. Nothing here knows legvs:
+the scenario schema is :mod:`legvs.scenario.spec`, the fields are declared with
+:mod:`legvs.core.fields`.
 """
 
 from __future__ import annotations
@@ -12,41 +16,30 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
-from collections.abc import Callable, Mapping
-from dataclasses import field
+from collections.abc import Mapping
 from typing import Any
 
 import yaml
 
+from legvs.core.fields import non_negative, opt, positive, tagged
 from legvs.errors import InputError, finite_float, quote
+
+__all__ = [
+    "fail",
+    "non_negative",
+    "opt",
+    "parse_section",
+    "positive",
+    "quote",
+    "schema_markdown",
+    "tagged",
+    "to_plain",
+]
 
 #: Longest string a schema accepts [characters] and most items in one of its lists.
 MAX_STRING, MAX_ITEMS = 10_000, 10_000
 #: Integers a schema accepts: 64-bit, ``[-2^63, 2^63)`` (NumPy and every file format hold them).
 INT_RANGE = (-(2**63), 2**63)
-
-
-def opt(
-    default: Any,
-    doc: str,
-    *,
-    choices: tuple[str, ...] | None = None,
-    check: Callable[[Any], bool] | None = None,
-    expected: str = "",
-) -> Any:
-    """A schema field: default, one-line doc, and an optional choice list or range check."""
-    meta = {"doc": doc, "choices": choices, "check": check, "expected": expected}
-    if isinstance(default, Mapping | list) or dataclasses.is_dataclass(default):
-        return field(default_factory=lambda: default, metadata=meta)
-    return field(default=default, metadata=meta)
-
-
-def positive(v: float) -> bool:
-    return v > 0
-
-
-def non_negative(v: float) -> bool:
-    return v >= 0
 
 
 def _type_name(tp: Any) -> str:
@@ -130,8 +123,20 @@ def _convert(value: Any, tp: Any, path: str) -> Any:
     raise TypeError(f"unsupported schema type {tp!r}")  # a bug in the schema, not user input
 
 
-def parse_section(cls: type, data: Any, path: str = "") -> Any:
-    """Build the dataclass ``cls`` from a mapping, checking keys, types, choices, ranges."""
+def _one_of(choices: Any) -> str:
+    """``one of ['a', 'b']``, or the one choice itself."""
+    choices = list(choices)
+    return str(choices[0]) if len(choices) == 1 else f"one of {choices}"
+
+
+def parse_section(cls: type, data: Any, path: str = "", within: str = "") -> Any:
+    """Build the dataclass ``cls`` from a mapping, checking keys, types, choices, ranges,
+    then the dataclass's own ``check(path)`` (its rules across keys), if it has one.
+
+    Args:
+        within: Said after the expected value of an unknown key or a wrong choice (``for
+            kind points``: the member of a tagged union).
+    """
     where = path or "scenario"
     if data is None:
         data = {}
@@ -142,7 +147,7 @@ def parse_section(cls: type, data: Any, path: str = "") -> Any:
     if unknown:
         key = f"{path}.{unknown[0]}" if path else str(unknown[0])
         raise InputError(
-            f"{key}: expected one of {sorted(fields)}, got unknown key {quote(unknown[0])}"
+            f"{key}: expected one of {sorted(fields)}{within}, got unknown key {quote(unknown[0])}"
         )
     hints = typing.get_type_hints(cls)
     kwargs = {}
@@ -150,15 +155,35 @@ def parse_section(cls: type, data: Any, path: str = "") -> Any:
         if name not in data:
             continue
         key = f"{path}.{name}" if path else name
-        value = _convert(data[name], hints[name], key)
         meta = f.metadata
+        if meta.get("members"):
+            kwargs[name] = _parse_tagged(data[name], f, key)
+            continue
+        value = _convert(data[name], hints[name], key)
         if meta.get("choices") and value not in meta["choices"]:
-            raise fail(key, f"one of {list(meta['choices'])}", value)
+            raise fail(key, _one_of(meta["choices"]) + within, value)
         checkable = value is not None and not dataclasses.is_dataclass(value)
         if meta.get("check") and checkable and not meta["check"](value):
             raise fail(key, meta["expected"], data[name])
         kwargs[name] = value
-    return cls(**kwargs)
+    obj = cls(**kwargs)
+    check = getattr(obj, "check", None)
+    if callable(check):
+        check(where)
+    return obj
+
+
+def _parse_tagged(data: Any, f: dataclasses.Field, path: str) -> Any:
+    """The member of the tagged union field ``f`` that ``data[tag]`` names, parsed."""
+    tag, members = f.metadata["tag"], f.metadata["members"]
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise fail(path, "a mapping", data)
+    name = data.get(tag, getattr(f.default_factory(), tag))  # type: ignore[misc]
+    if not isinstance(name, str) or name not in members:
+        raise fail(f"{path}.{tag}", _one_of(members), name)
+    return parse_section(members[name], data, path, f" for {tag} {name}")
 
 
 def schema_markdown(root: type, leaves: tuple[type, ...] = ()) -> str:
@@ -170,23 +195,39 @@ def schema_markdown(root: type, leaves: tuple[type, ...] = ()) -> str:
     """
     lines = ["| key | type | default | meaning |", "|---|---|---|---|"]
 
-    def walk(cls: type, prefix: str) -> None:
+    def row(key: str, tp: Any, default: Any, meta: Mapping[str, Any]) -> None:
+        if dataclasses.is_dataclass(default):
+            default = dataclasses.asdict(default)  # type: ignore[arg-type]
+        doc = meta.get("doc", "")
+        if meta.get("choices"):
+            doc += " (" + " \\| ".join(f"`{c}`" for c in meta["choices"]) + ")"
+        shown = yaml.safe_dump(to_plain(default), default_flow_style=True).strip()
+        shown = shown.removesuffix("...").strip()
+        lines.append(f"| `{key}` | {_type_name(tp)} | `{shown}` | {doc} |")
+
+    def walk(cls: type, prefix: str, skip: str = "") -> None:
         hints = typing.get_type_hints(cls)
         for f in dataclasses.fields(cls):
             key = f"{prefix}{f.name}"
             tp = hints[f.name]
+            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            if f.name == skip:
+                continue
+            if f.metadata.get("members"):  # a tagged union: its tag, then each member's keys
+                tag, members = f.metadata["tag"], f.metadata["members"]
+                tag_field = {g.name: g for g in dataclasses.fields(type(default))}[tag]
+                meta = dict(tag_field.metadata, choices=tuple(members))
+                row(f"{key}.{tag}", str, getattr(default, tag), meta)
+                for name, member in members.items():
+                    summary = (member.__doc__ or "").strip().split("\n\n")[0]
+                    summary = " ".join(summary.split()).replace("``", "`")
+                    lines.append(f"| *{key}.{tag}: `{name}`* | | | {summary} |")
+                    walk(member, key + ".", skip=tag)
+                continue
             if dataclasses.is_dataclass(tp) and tp not in leaves:
                 walk(tp, key + ".")
                 continue
-            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
-            if dataclasses.is_dataclass(default):
-                default = dataclasses.asdict(default)  # type: ignore[arg-type]
-            doc = f.metadata.get("doc", "")
-            if f.metadata.get("choices"):
-                doc += " (" + " \\| ".join(f"`{c}`" for c in f.metadata["choices"]) + ")"
-            shown = yaml.safe_dump(to_plain(default), default_flow_style=True).strip()
-            shown = shown.removesuffix("...").strip()
-            lines.append(f"| `{key}` | {_type_name(tp)} | `{shown}` | {doc} |")
+            row(key, tp, default, f.metadata)
 
     walk(root, "")
     return "\n".join(lines) + "\n"

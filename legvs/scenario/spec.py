@@ -20,9 +20,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pinocchio as pin
-
 from legvs.camera.calibration import mujoco_camera
 from legvs.control.law import PSEUDO_INVERSES, ServoLaw
 from legvs.core.files import file_path, load_yaml_file, yaml_value
@@ -38,12 +35,14 @@ from legvs.scenario.schema import (
     parse_section,
     positive,
     quote,
+    tagged,
     to_plain,
 )
 from legvs.scenario.schema import schema_markdown as _schema_markdown
 from legvs.sim.base import BACKENDS
-from legvs.sim.models import HAND_EYE_DEFAULT, T_WO_DEFAULT, ArmDynamics, CameraModel
-from legvs.targets import TARGET_KINDS, TARGETS
+from legvs.sim.models import HAND_EYE_DEFAULT, ArmDynamics, CameraModel
+from legvs.targets import TARGET_KINDS
+from legvs.targets.spec import PoseSpec, TargetSpec
 from legvs.vision.config import VisionConfig
 
 # One set of defaults: every default that the runtime objects also have is read from them,
@@ -51,9 +50,6 @@ from legvs.vision.config import VisionConfig
 _RUN, _LAW, _DYN = RunConfig(), ServoLaw(), ArmDynamics()
 _CAM, _VISION = CameraModel, VisionConfig()
 
-#: Point-set shapes (dots or polygon vertices), then the dense-only shapes.
-POINT_SHAPES: tuple[str, ...] = (*TARGETS, "custom")
-SHAPES: tuple[str, ...] = (*POINT_SHAPES, "ellipse", "superellipse", "star", "image")
 
 #: Largest ``control.max_iterations``: a run keeps its whole record in memory.
 MAX_ITERATIONS = 1_000_000
@@ -62,31 +58,6 @@ MAX_ITERATIONS = 1_000_000
 RECORD_BYTES: tuple[int, int] = (2500, 32)
 #: Memory a run's record may take [bytes] (``control.max_iterations`` is checked against it).
 RECORD_BUDGET = 2 * 1024**3
-#: Largest length of a target, and of its coordinates on its plane [m] (as ``desired.depth``):
-#: a target of any size in view of the goal and its moments stay far within a float.
-MAX_LENGTH = 100.0
-
-
-def _length(v: float) -> bool:
-    return 0 < v <= MAX_LENGTH
-
-
-def _coordinates(v: tuple) -> bool:
-    """Every coordinate of the ``[[x, y], ...]`` ``v`` within :data:`MAX_LENGTH` (False for
-    a value of another shape)."""
-    try:
-        return all(abs(x) <= MAX_LENGTH for p in v for x in p)
-    except TypeError:
-        return False
-
-
-def _harmonics(v: tuple) -> bool:
-    """Orders in [1, 1000], amplitudes within 10, phases within 1e6 rad (False for a value of
-    another shape)."""
-    try:
-        return all(1 <= n <= 1000 and abs(a) <= 10 and abs(p) <= 1e6 for n, a, p in v)
-    except (TypeError, ValueError):
-        return False
 
 
 #: Largest ``gain x period`` (``control.gain`` or its ``l0`` over ``camera.rate_hz``): the
@@ -101,24 +72,6 @@ def _plain_name(v: str) -> bool:
     bad = ("/", "\\", "\0")
     printable = all(c.isprintable() for c in v)  # no newline, tab or other control character
     return len(v) <= 100 and printable and not any(c in v for c in bad) and not v.startswith(".")
-
-
-@dataclass(frozen=True)
-class PoseSpec:
-    """A pose: translation [m], then roll-pitch-yaw ``Rz(yaw) Ry(pitch) Rx(roll)`` [deg]."""
-
-    translation: tuple[float, float, float] = opt((0.0, 0.0, 0.0), "translation [m]")
-    rpy_deg: tuple[float, float, float] = opt((0.0, 0.0, 0.0), "roll, pitch, yaw [deg]")
-
-    @classmethod
-    def of(cls, T: pin.SE3) -> PoseSpec:
-        """The spec of a pose (rpy rounded to 1e-9 deg)."""
-        rpy = np.round(np.degrees(pin.rpy.matrixToRpy(T.rotation)), 9) + 0.0
-        return cls(tuple(float(x) for x in T.translation), tuple(float(x) for x in rpy))
-
-    def se3(self) -> pin.SE3:
-        R = pin.rpy.rpyToMatrix(*np.radians(self.rpy_deg))
-        return pin.SE3(R, np.array(self.translation, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -198,141 +151,6 @@ class CameraSpec:
         "OpenCV or ROS calibration file, relative to the scenario file (replaces resolution "
         "and fovy_deg; docs/real-robot.md)",
     )
-
-
-@dataclass(frozen=True)
-class ComponentSpec:
-    """One component of a region: an outer ring and its holes (vertices [m], any order)."""
-
-    outer: tuple[tuple[float, float], ...] = opt(
-        (),
-        "[[x, y], ...] outer boundary [m]",
-        check=_coordinates,
-        expected="coordinates within +-100 m",
-    )
-    holes: tuple[tuple[tuple[float, float], ...], ...] = opt(
-        (),
-        "[[[x, y], ...], ...] holes [m]",
-        check=lambda v: all(_coordinates(h) for h in v),
-        expected="coordinates within +-100 m",
-    )
-
-
-@dataclass(frozen=True)
-class WeightSpec:
-    """The border weight of a scene's photometric moments (docs/scenes.md)."""
-
-    band: float = opt(
-        0.75,
-        "width of the band over which the weight rises from 0 to 1, as a fraction of the "
-        "distance from the inset to the centre of the image's smaller side (1: a bump, no "
-        "flat interior)",
-        check=lambda v: 0 < v <= 1,
-        expected="a fraction in (0, 1]",
-    )
-    inset: float = opt(
-        2.0,
-        "pixels along the image border where the weight is 0 [pixel]",
-        check=lambda v: v >= 0,
-        expected="an inset >= 0 px",
-    )
-
-
-@dataclass(frozen=True)
-class TargetSpec:
-    """The planar target, on the plane z = 0 of its frame (z into the plate)."""
-
-    shape: str = opt(
-        "quadrilateral",
-        "the paper's point sets, custom points or components, a curve, or an image file",
-        choices=SHAPES,
-    )
-    kind: str = opt(
-        "points",
-        "dots (discrete moments), a printed region, a grey-level texture (photometric), or a "
-        "scene: an image printed as a poster that may overflow the view (weighted "
-        "photometric moments)",
-        choices=tuple(TARGET_KINDS),
-    )
-    points: tuple[tuple[float, float], ...] | None = opt(
-        None,
-        "[[x, y], ...] [m] when shape is custom (dot centres or polygon vertices)",
-        check=_coordinates,
-        expected="coordinates within +-100 m",
-    )
-    components: tuple[ComponentSpec, ...] | None = opt(
-        None,
-        "[{outer: [[x, y], ...], holes: [...]}, ...] [m]: polygons with holes (shape custom, "
-        "kind region)",
-    )
-    dots: str = opt(
-        "printed",
-        "how the arm's scene draws dots (kind points): printed on the plate's texture "
-        "(area-filtered edges, sub-pixel centroids) or as discs of geometry (point-sampled "
-        "edges, pixel-quantized centroids)",
-        choices=("printed", "geometry"),
-    )
-    dot_radius: float = opt(
-        0.02, "dot radius [m] (mujoco)", check=_length, expected="a radius in (0, 100] m"
-    )
-    semi_axes: tuple[float, float] = opt(
-        (0.12, 0.08),
-        "semi-axes [m] (shape ellipse, superellipse)",
-        check=lambda v: all(_length(x) for x in v),
-        expected="semi-axes in (0, 100] m",
-    )
-    exponent: int = opt(
-        4,
-        "|x/a|^n + |y/b|^n = 1 (shape superellipse)",
-        check=lambda v: 2 <= v <= 1000 and v % 2 == 0,
-        expected="an even integer in [2, 1000]",
-    )
-    radius: float = opt(
-        0.1, "mean radius [m] (shape star)", check=_length, expected="a radius in (0, 100] m"
-    )
-    harmonics: tuple[tuple[float, float, float], ...] = opt(
-        ((3.0, 0.22, 0.0), (2.0, 0.12, 0.5)),
-        "[[n, a, phase], ...]: r(t) = radius (1 + sum a cos(n t - phase)) (shape star)",
-        check=_harmonics,
-        expected="orders n in [1, 1000], amplitudes |a| <= 10, phases |phase| <= 1e6 rad",
-    )
-    image: str | None = opt(None, "PNG or JPEG file, relative to the scenario file (shape image)")
-    width: float = opt(
-        0.3,
-        "printed width of the image [m] (shape image)",
-        check=_length,
-        expected="a width in (0, 100] m",
-    )
-    weight: WeightSpec = opt(WeightSpec(), "border weight of the photometric moments (kind scene)")
-    texel_pixels: float = opt(
-        1.5,
-        "largest texel of the poster level both simulators read, in pixels at the goal "
-        "(kind scene): finer is more accurate, coarser renders faster on the arm",
-        check=lambda v: 0.25 <= v <= 8,
-        expected="a size in [0.25, 8] pixels",
-    )
-    threshold: float = opt(
-        0.5,
-        "grey level in (0, 1) below which the image is ink (shape image, kind region)",
-        check=lambda v: 0 < v < 1,
-        expected="a level in (0, 1)",
-    )
-    texel: float = opt(
-        2.5e-4,
-        "texel of the printed texture [m] (mujoco; dots, polygons and curves are printed by "
-        "exact coverage, images repeat their texels into blocks of at most this)",
-        check=lambda v: 1e-5 <= v <= 0.05,
-        expected="a texel in [1e-5, 0.05] m",
-    )
-    plate_margin: float | None = opt(
-        None,
-        "white plate around the target [m] (mujoco); null: sized to cover what the camera "
-        "sees from the goal and the start (at least 0.25 m). A dense target needs plate all "
-        "around it in view: a margin set smaller than its views need is refused",
-        check=lambda v: 0 <= v <= 2,
-        expected="a margin in [0, 2] m",
-    )
-    pose: PoseSpec = opt(PoseSpec.of(T_WO_DEFAULT), "target frame in the world (mujoco)")
 
 
 @dataclass(frozen=True)
@@ -622,7 +440,12 @@ class Scenario:
     backend: str = opt("mujoco", "simulator", choices=tuple(BACKENDS))
     robot: RobotSpec = opt(RobotSpec(), "the arm")
     camera: CameraSpec = opt(CameraSpec(), "the camera")
-    target: TargetSpec = opt(TargetSpec(), "the target")
+    target: TargetSpec = tagged(
+        TARGET_KINDS["points"].spec_type(),
+        "the target, on the plane z = 0 of its frame (z into the plate): the keys of its kind",
+        tag="kind",
+        members={kind: cls.spec_type for kind, cls in TARGET_KINDS.items()},
+    )
     desired: DesiredSpec = opt(DesiredSpec(), "the desired camera pose")
     start: StartSpec = opt(StartSpec(), "the start")
     features: FeaturesSpec = opt(FeaturesSpec(), "the features")
@@ -636,29 +459,9 @@ class Scenario:
 # -- parsing ------------------------------------------------------------------------------
 def _check_consistency(sc: Scenario) -> None:
     """Rules that involve several keys."""
-    t = sc.target
-    if t.kind == "points" and t.shape not in POINT_SHAPES:
-        raise fail("target.shape", f"one of {list(POINT_SHAPES)} for kind points", t.shape)
-    if t.kind in ("texture", "scene") and t.shape != "image":
-        raise fail("target.shape", f"image for kind {t.kind}", t.shape)
-    if t.shape == "image" and t.image is None:
-        raise fail("target.image", "an image file when target.shape is image", None)
-    if t.components is not None and (t.shape != "custom" or t.kind != "region"):
-        raise fail("target.components", "null unless shape is custom and kind region", "...")
-    if t.shape == "custom":
-        if t.points is None and t.components is None:
-            raise fail("target.points", "a list of [x, y] when target.shape is custom", None)
-        if t.points is not None and t.components is not None:
-            raise fail("target.points", "null when target.components is given", t.points)
-        n_min = TARGET_KINDS[t.kind].min_points
-        if t.points is not None and len(t.points) < n_min:
-            raise fail("target.points", f"at least {n_min} points for kind {t.kind}", t.points)
-    elif t.points is not None:
-        raise fail("target.points", "null unless target.shape is custom", t.points)
-    for i, (n, _, _) in enumerate(t.harmonics):
-        if n != int(n) or n < 1:
-            raise fail(f"target.harmonics[{i}][0]", "an integer order >= 1", n)
-    n_points = len(t.points) if t.points is not None else len(TARGETS.get(t.shape, ()))
+    t = sc.target  # its kind's own rules were checked as it was read (its spec's check)
+    given = t.given_points()
+    n_points = 0 if given is None else len(given)
     per_iteration = RECORD_BYTES[0] + RECORD_BYTES[1] * n_points
     if sc.control.max_iterations * per_iteration > RECORD_BUDGET:
         limit = RECORD_BUDGET // per_iteration
@@ -733,10 +536,28 @@ def from_mapping(data: Any, source: str = "<scenario>") -> Scenario:
         sc = dataclasses.replace(sc, name=Path(source).stem if source != "<scenario>" else "run")
     if sc.camera.calibration is not None:  # relative to the scenario file; read to check it
         sc = resolve_calibration(sc, source)
-    if sc.target.image is not None:  # relative to the scenario file
-        path = file_path(sc.target.image, source)
+    if getattr(sc.target, "image", None) is not None:  # relative to the scenario file
+        path = file_path(sc.target.image, source)  # type: ignore[attr-defined]
         sc = dataclasses.replace(sc, target=dataclasses.replace(sc.target, image=str(path)))
     return sc
+
+
+def recorded_mapping(data: Any) -> Any:
+    """A scenario mapping as a sweep's or a basin map's record holds it, for
+    :func:`from_mapping`: its ``target`` section without the keys that only other kinds
+    declare (a record of one flat section holds every kind's keys; a kind ignores the others'
+    keys). Anything else is returned as it is, for :func:`from_mapping` to refuse."""
+    if not isinstance(data, dict) or not isinstance(data.get("target"), dict):
+        return data
+    target = data["target"]
+    name = target.get("kind", "points")
+    kind = TARGET_KINDS.get(name) if isinstance(name, str) else None
+    if kind is None:
+        return data
+    own = {f.name for f in dataclasses.fields(kind.spec_type)}
+    others = {f.name for k in TARGET_KINDS.values() for f in dataclasses.fields(k.spec_type)}
+    kept = {k: v for k, v in target.items() if k in own or k not in others}
+    return {**data, "target": kept}
 
 
 def resolve_calibration(sc: Scenario, source: str) -> Scenario:

@@ -14,17 +14,11 @@ import pinocchio as pin
 from legvs.camera.intrinsics import Intrinsics
 from legvs.errors import expect
 from legvs.targets import Target
+from legvs.targets.spec import T_WO_DEFAULT as T_WO_DEFAULT  # the default target pose
 
-#: Default target pose: on a plate 2 cm above the floor, 0.45 m in front of the arm, its
-#: frame turned so that the desired camera (parallel, looking down) has the UR5's
-#: tool-down orientation: ``x_o = -y_w``, ``y_o = -x_w``, ``z_o = -z_w`` (into the plate).
 #: Arm simulation modes (``robot.mode``): ``dynamic`` (actuated physics) or ``kinematic``
 #: (``q`` integrated exactly).
 MODES: tuple[str, ...] = ("dynamic", "kinematic")
-
-T_WO_DEFAULT = pin.SE3(
-    np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]), np.array([0.45, 0.0, 0.02])
-)
 
 #: Default hand-eye transform: camera axes parallel to tool0's, 5 cm off the flange axis.
 HAND_EYE_DEFAULT = pin.SE3(np.eye(3), np.array([0.0, 0.05, 0.02]))

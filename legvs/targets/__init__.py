@@ -16,18 +16,8 @@ from legvs.targets.points import PointsTarget
 from legvs.targets.poses import desired_pose, offset_pose
 from legvs.targets.region import RegionTarget
 from legvs.targets.scene import SceneTarget
+from legvs.targets.spec import QUADRILATERAL, SQUARE, TARGETS, TargetSpec
 from legvs.targets.texture import TextureTarget
-
-#: Symmetric target of the paper's simulations: a square of side 0.2 m.
-SQUARE = np.array([[-0.1, 0.1], [0.1, 0.1], [0.1, -0.1], [-0.1, -0.1]])
-SQUARE.flags.writeable = False
-
-#: Non-symmetric quadrilateral (the text's second point is garbled; this reading is used).
-QUADRILATERAL = np.array([[-0.1, 0.1], [0.1, 0.0], [0.35, -0.45], [-0.01, -0.25]])
-QUADRILATERAL.flags.writeable = False
-
-#: The paper's point sets by name (scenario ``target.shape``).
-TARGETS: dict[str, np.ndarray] = {"square": SQUARE, "quadrilateral": QUADRILATERAL}
 
 #: Target kinds by name: the one place that lists them.
 TARGET_KINDS: dict[str, type[Target]] = {
@@ -68,6 +58,7 @@ __all__ = [
     "RegionTarget",
     "SceneTarget",
     "Target",
+    "TargetSpec",
     "TextureTarget",
     "desired_pose",
     "make_target",

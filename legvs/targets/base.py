@@ -9,8 +9,9 @@ camera looks at it from ``z < 0``. A kind knows everything the pipeline asks of 
 * how it is drawn in the MuJoCo scene (:meth:`~Target.add_to_scene`);
 * how it is measured in a frame (:meth:`~Target.measure`: segmentation, weights, ...).
 
-Adding a kind means one module in ``legvs/targets/`` with a subclass, and one line in
-:data:`legvs.targets.TARGET_KINDS` (``docs/architecture.md``).
+Adding a kind means one module in ``legvs/targets/`` with a subclass and its scenario keys
+(a :class:`~legvs.targets.spec.TargetSpec` subclass, :attr:`Target.spec_type`), and one line
+in :data:`legvs.targets.TARGET_KINDS` (``docs/architecture.md``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import numpy.typing as npt
 
 from legvs.errors import expect
 from legvs.moments.geometric import Moments
+from legvs.targets.spec import TargetSpec
 
 if TYPE_CHECKING:
     from legvs.camera.calibration import Calibration
@@ -47,6 +49,9 @@ class Target(ABC):
     kind: ClassVar[str]
     #: True when the kind gives dense (region) moments, False for discrete sums.
     dense: ClassVar[bool]
+    #: The kind's scenario keys: a :class:`~legvs.targets.spec.TargetSpec` subclass declared
+    #: next to it (the schema reads ``target`` as the spec of the kind it names).
+    spec_type: ClassVar[type[TargetSpec]]
     #: Fewest points the kind needs.
     min_points: ClassVar[int] = 1
     #: True for a kind that may overflow the view (a scene): the free-flying camera renders
@@ -76,12 +81,12 @@ class Target(ABC):
         return p
 
     @classmethod
-    def from_spec(cls, points: npt.ArrayLike, spec: Any) -> Target:
+    def from_spec(cls, points: npt.ArrayLike, spec: TargetSpec) -> Target:
         """The target from its points and a scenario's ``target`` section (its kind's keys).
 
         Args:
             points: ``(N, 2)`` points [m].
-            spec: :class:`legvs.scenario.spec.TargetSpec`.
+            spec: The kind's :attr:`spec_type`.
         """
         return cls(np.asarray(points, dtype=float))
 

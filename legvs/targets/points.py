@@ -9,15 +9,56 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
+from legvs.core.fields import opt
 from legvs.errors import expect
 from legvs.moments.geometric import Moments, points_moments
 from legvs.targets.base import Target
+from legvs.targets.spec import (
+    POINT_SHAPES,
+    PoseSpec,
+    TargetSpec,
+    kind_key,
+    length,
+    plate_margin_key,
+    points_key,
+    pose_key,
+    shape_key,
+    texel_key,
+)
 
 if TYPE_CHECKING:
     from legvs.camera.calibration import Calibration
     from legvs.camera.intrinsics import Intrinsics
     from legvs.targets.printing import PlateTexture
     from legvs.vision.segment import Detection, VisionConfig
+
+
+@dataclass(frozen=True)
+class PointsSpec(TargetSpec):
+    """Dots: discrete moments of their centres (``shape``: the paper's point sets or custom
+    ``points``)."""
+
+    shape: str = shape_key("quadrilateral", POINT_SHAPES)
+    kind: str = kind_key("points")
+    points: tuple[tuple[float, float], ...] | None = points_key("dot centres")
+    dots: str = opt(
+        "printed",
+        "how the arm's scene draws dots: printed on the plate's texture (area-filtered "
+        "edges, sub-pixel centroids) or as discs of geometry (point-sampled edges, "
+        "pixel-quantized centroids)",
+        choices=("printed", "geometry"),
+    )
+    dot_radius: float = opt(
+        0.02, "dot radius [m] (mujoco)", check=length, expected="a radius in (0, 100] m"
+    )
+    texel: float = texel_key()
+    plate_margin: float | None = plate_margin_key()
+    pose: PoseSpec = pose_key()
+
+    def check(self, path: str) -> None:
+        """Custom ``points`` exactly when ``shape`` is custom."""
+        super().check(path)
+        self.check_custom_points(path, PointsTarget.min_points)
 
 
 @dataclass(frozen=True)
@@ -36,6 +77,7 @@ class PointsTarget(Target):
 
     kind: ClassVar[str] = "points"
     dense: ClassVar[bool] = False
+    spec_type: ClassVar[type[TargetSpec]] = PointsSpec
 
     dot_radius: float = 0.02
     printed: bool = True
@@ -48,7 +90,7 @@ class PointsTarget(Target):
         )
 
     @classmethod
-    def from_spec(cls, points: npt.ArrayLike, spec: Any) -> PointsTarget:
+    def from_spec(cls, points: npt.ArrayLike, spec: PointsSpec) -> PointsTarget:
         """Dots of radius ``target.dot_radius``, drawn as ``target.dots``."""
         return cls(
             np.asarray(points, dtype=float), spec.dot_radius, spec.dots == "printed", spec.texel

@@ -21,12 +21,23 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
+from legvs.core.fields import opt
 from legvs.errors import InputError, TargetLost
 from legvs.moments.geometric import Moments
 from legvs.moments.photometric import BorderWeight, weighted_moments
 from legvs.moments.planar import fit_homography
 from legvs.targets.base import Target
 from legvs.targets.poster import Poster, warp
+from legvs.targets.spec import (
+    PoseSpec,
+    TargetSpec,
+    image_key,
+    kind_key,
+    plate_margin_key,
+    pose_key,
+    shape_key,
+    width_key,
+)
 
 if TYPE_CHECKING:
     from legvs.camera.calibration import Calibration
@@ -45,6 +56,47 @@ MIN_SPREAD = 1.0 / 255.0
 #: Steepest grey-level step [per unit grey, between neighbouring texels] below which an image
 #: has no texture to servo on (an 8-bit image's smallest step is 1/255).
 MIN_GRADIENT = 0.5 / 255.0
+
+
+@dataclass(frozen=True)
+class WeightSpec:
+    """The border weight of a scene's photometric moments (docs/scenes.md)."""
+
+    band: float = opt(
+        0.75,
+        "width of the band over which the weight rises from 0 to 1, as a fraction of the "
+        "distance from the inset to the centre of the image's smaller side (1: a bump, no "
+        "flat interior)",
+        check=lambda v: 0 < v <= 1,
+        expected="a fraction in (0, 1]",
+    )
+    inset: float = opt(
+        2.0,
+        "pixels along the image border where the weight is 0 [pixel]",
+        check=lambda v: v >= 0,
+        expected="an inset >= 0 px",
+    )
+
+
+@dataclass(frozen=True)
+class SceneSpec(TargetSpec):
+    """A scene: an image printed as a poster that may overflow the view, measured by
+    weighted photometric moments (``shape``: image)."""
+
+    shape: str = shape_key("image", ("image",))
+    kind: str = kind_key("scene")
+    image: str | None = image_key()
+    width: float = width_key()
+    weight: WeightSpec = opt(WeightSpec(), "border weight of the photometric moments")
+    texel_pixels: float = opt(
+        TEXEL_PIXELS,
+        "largest texel of the poster level both simulators read, in pixels at the goal: "
+        "finer is more accurate, coarser renders faster on the arm",
+        check=lambda v: 0.25 <= v <= 8,
+        expected="a size in [0.25, 8] pixels",
+    )
+    plate_margin: float | None = plate_margin_key()
+    pose: PoseSpec = pose_key()
 
 
 def check_texture(darkness: np.ndarray, what: str) -> None:
@@ -83,6 +135,7 @@ class SceneTarget(Target):
     dense: ClassVar[bool] = True
     fills_view: ClassVar[bool] = True
     min_points: ClassVar[int] = 4
+    spec_type: ClassVar[type[TargetSpec]] = SceneSpec
 
     poster: Poster | None = None
     weight: BorderWeight = DEFAULT_WEIGHT
@@ -97,13 +150,11 @@ class SceneTarget(Target):
         return cls(poster.corners, poster, weight or DEFAULT_WEIGHT)
 
     @classmethod
-    def from_spec(cls, points: Any, spec: Any) -> SceneTarget:
+    def from_spec(cls, points: Any, spec: SceneSpec) -> SceneTarget:
         """``target: {kind: scene, shape: image, image: FILE, width: W, weight: {...}}``."""
         from legvs.moments.raster import load_grey
         from legvs.targets.printing import printed
 
-        if spec.shape != "image":
-            raise InputError(f"target.shape: expected image for kind scene, got {spec.shape!r}")
         what = f"target.image ({spec.image})"
         darkness = printed(1.0 - load_grey(spec.image))
         check_texture(darkness, what)

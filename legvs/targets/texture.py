@@ -12,9 +12,33 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from legvs.errors import InputError
 from legvs.moments.raster import RasterTarget, load_grey
 from legvs.targets.dense import DenseTarget
+from legvs.targets.spec import (
+    PoseSpec,
+    TargetSpec,
+    image_key,
+    kind_key,
+    plate_margin_key,
+    pose_key,
+    shape_key,
+    texel_key,
+    width_key,
+)
+
+
+@dataclass(frozen=True)
+class TextureSpec(TargetSpec):
+    """A printed grey-level image: photometric moments, the ink's darkness as weights
+    (``shape``: image)."""
+
+    shape: str = shape_key("image", ("image",))
+    kind: str = kind_key("texture")
+    image: str | None = image_key()
+    width: float = width_key()
+    texel: float = texel_key()
+    plate_margin: float | None = plate_margin_key()
+    pose: PoseSpec = pose_key()
 
 
 @dataclass(frozen=True)
@@ -26,10 +50,9 @@ class TextureTarget(DenseTarget):
     """
 
     kind: ClassVar[str] = "texture"
+    spec_type: ClassVar[type[TargetSpec]] = TextureSpec
 
     @classmethod
-    def from_spec(cls, points: Any, spec: Any) -> TextureTarget:
+    def from_spec(cls, points: Any, spec: TextureSpec) -> TextureTarget:
         """``target: {shape: image, kind: texture, image: FILE, width: W}``."""
-        if spec.shape != "image":
-            raise InputError(f"target.shape: expected image for kind texture, got {spec.shape!r}")
         return cls.of(RasterTarget.texture(load_grey(spec.image), spec.width), spec.texel)

@@ -14,6 +14,7 @@ from legvs.scenario.schema import (
     parse_section,
     positive,
     schema_markdown,
+    tagged,
     to_plain,
 )
 
@@ -71,3 +72,69 @@ def test_yaml_refuses_duplicate_keys_and_alias_bombs():
 def test_the_markdown_table_lists_every_key():
     table = schema_markdown(Outer)
     assert "`size`" in table and "`inner.gain`" in table and "the gain" in table
+
+
+# -- a tagged union: the value of one key chooses the dataclass of the section ---------------
+@dataclass(frozen=True)
+class Dots:
+    """Dots."""
+
+    kind: str = opt("dots", "the kind")
+    radius: float = opt(0.1, "a radius", check=positive, expected="a positive radius")
+
+
+@dataclass(frozen=True)
+class Disc:
+    """A disc, with a rule across its keys."""
+
+    kind: str = opt("disc", "the kind")
+    inner: float = opt(0.0, "inner radius")
+    outer: float = opt(1.0, "outer radius")
+
+    def check(self, path: str) -> None:
+        if not self.inner < self.outer:
+            raise InputError(f"{path}.inner: expected below outer, got {self.inner}")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A root with a tagged union."""
+
+    thing: Dots | Disc = tagged(  # noqa: RUF009
+        Dots(), "the thing", tag="kind", members={"dots": Dots, "disc": Disc}
+    )
+
+
+def test_a_tagged_union_reads_the_member_its_tag_names():
+    assert parse_section(Scene, {}) == Scene(Dots())
+    assert parse_section(Scene, {"thing": {"radius": 2}}).thing == Dots("dots", 2.0)
+    assert parse_section(Scene, {"thing": {"kind": "disc", "outer": 3}}).thing == Disc(
+        "disc", 0.0, 3.0
+    )
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"thing": {"kind": "cube"}}, "thing.kind: expected one of ['dots', 'disc'], got 'cube'"),
+        ({"thing": {"kind": ["disc"]}}, "thing.kind: expected one of ['dots', 'disc'], got"),
+        (
+            {"thing": {"kind": "dots", "outer": 1}},
+            "thing.outer: expected one of ['kind', 'radius'] for kind dots, got unknown key",
+        ),
+        ({"thing": {"radius": -1}}, "thing.radius: expected a positive radius, got -1"),
+        ({"thing": {"kind": "disc", "inner": 2}}, "thing.inner: expected below outer, got 2"),
+        ({"thing": 3}, "thing: expected a mapping, got 3"),
+    ],
+)
+def test_a_tagged_union_names_the_key_the_member_and_its_keys(data, message):
+    with pytest.raises(InputError) as err:
+        parse_section(Scene, data)
+    assert str(err.value).startswith(message), str(err.value)
+
+
+def test_the_markdown_table_lists_each_members_keys():
+    table = schema_markdown(Scene)
+    assert "`thing.kind`" in table and "`dots` \\| `disc`" in table
+    assert table.index("*thing.kind: `dots`*") < table.index("`thing.radius`")
+    assert table.index("*thing.kind: `disc`*") < table.index("`thing.outer`")

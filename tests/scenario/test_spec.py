@@ -48,6 +48,15 @@ def test_resolved_scenario_round_trips():
     assert again == sc
 
 
+def test_a_target_section_holds_its_kinds_keys_only():
+    sc = scenario.load(ROOT / "scenarios" / "er2.yaml")
+    flat = scenario.to_mapping(sc)  # a record may hold every kind's keys at their defaults
+    flat["target"] |= {"weight": {"band": 0.75, "inset": 2.0}, "threshold": 0.5, "image": None}
+    with pytest.raises(InputError, match=r"target.weight: expected one of \[.*\] for kind points"):
+        scenario.from_mapping(flat)
+    assert scenario.from_mapping(scenario.recorded_mapping(flat)) == sc
+
+
 @pytest.mark.parametrize(
     ("content", "key", "fragment"),
     [
