@@ -72,7 +72,7 @@ from legvs.loop.status import classify, goal_errors, match_tolerance
 from legvs.loop.step import stagnated_message
 from legvs.moments.geometric import power_sums
 from legvs.sim.kinematic import FreeFlyingCamera, view
-from legvs.targets import Target, desired_pose
+from legvs.targets import Target, desired_pose, target_kind
 from legvs.targets.poses import equivalent_goals
 
 #: Runs per compiled call (bounds the twist history: chunk x max_iterations x 6 doubles).
@@ -331,11 +331,13 @@ class BatchRun:
 def batchable(
     backend: str, kind: str, pseudo_inverse: str, noise_px: float, visibility: bool
 ) -> bool:
-    """The one rule of what the batched loop runs: the free-flying camera (``kinematic``),
-    a point target, the damped pseudo-inverse, no image noise and no visibility guard."""
+    """The one rule of what the batched loop runs: the free-flying camera (``kinematic``,
+    which this loop is), a kind whose moments this loop takes (its projected points'
+    power sums: :attr:`~legvs.targets.base.Target.batched`), the damped pseudo-inverse, no
+    image noise and no visibility guard."""
     return (
         backend == "kinematic"
-        and kind == "points"
+        and target_kind(kind).batched
         and pseudo_inverse == "damped"
         and noise_px == 0.0
         and not visibility

@@ -471,10 +471,10 @@ def simulate_arm(
     Raises:
         UnreachableError: if the desired or start pose has no IK solution in the limits.
     """
-    from legvs.sim.arm import ArmSettings, plan
+    from legvs.sim.arm import ArmPlan, ArmSettings
     from legvs.sim.models import World
 
-    arm_plan = plan(
+    arm_plan = ArmPlan.resolve(
         World(sim.camera, sim.target), T_oc_star, start, ArmSettings(sim.arm.description)
     )
     goal = teach(sim, features, arm_plan.goal)

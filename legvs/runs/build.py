@@ -9,8 +9,10 @@ scenario.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,18 +22,16 @@ import pinocchio as pin
 
 from legvs.control.law import AdaptiveGain, ServoLaw
 from legvs.control.visibility import VisibilityGuard
-from legvs.core.geometry import project, transform_points
 from legvs.errors import InputError
 from legvs.features.base import FeatureSet
 from legvs.features.registry import format_feature_spec, make_feature_set
 from legvs.loop.runner import RunConfig
-from legvs.robot.assets import RobotDescription, robot_description
 from legvs.runs import preflight
 from legvs.scenario.camera import camera_geometry, camera_intrinsics
-from legvs.scenario.spec import Scenario
-from legvs.sim.base import BackendPlan, backend_planner
-from legvs.sim.models import ArmDynamics, CameraModel, NoiseModel, TargetModel, World
-from legvs.targets import TARGETS, Target, offset_pose, target_kind
+from legvs.scenario.spec import ControlSpec, Scenario
+from legvs.sim.base import BackendPlan, backend_plan
+from legvs.sim.models import CameraModel, NoiseModel, TargetModel, World
+from legvs.targets import Target, offset_pose, target_kind
 from legvs.targets.poses import desired_pose
 
 
@@ -83,59 +83,12 @@ class Experiment:
     outputs: Outputs
 
 
-def _robot(sc: Scenario) -> RobotDescription:
-    r = sc.robot
-    desc = robot_description(r.name)
-    if r.urdf is not None:  # any other example-robot-data arm: its own chain, gains by rule
-        desc = RobotDescription("custom", r.urdf, r.tool_frame or "", None, None)
-    if r.q_home is not None:
-        desc = dataclasses.replace(desc, q_home=r.q_home)
-    return desc
-
-
-def in_view(world: World, T_oc: pin.SE3) -> bool:
-    """True when the camera at ``T_oc`` (target frame) sees every point of the target (a
-    scene: when the image centre sees its poster)."""
-    target = world.target.target
-    if target.fills_view:
-        return preflight.sees_poster(target, world.camera.intrinsics, T_oc)
-    p = transform_points(T_oc.inverse(), target.points_3d)
-    return bool(np.all(p[:, 2] > 1e-3)) and world.camera.intrinsics.in_view(project(p))
-
-
-def _check_in_view(world: World, T_oc: pin.SE3, key: str, source: str) -> None:
-    target = world.target.target
-    if target.fills_view and key == "desired":  # a scene's goal image is all poster
-        try:
-            preflight.check_covers(target, world.camera.intrinsics, T_oc)
-        except InputError as exc:
-            raise InputError(f"{source}: {exc}") from None
-    elif not in_view(world, T_oc):
-        what = (
-            "whose image centre sees the poster"
-            if target.fills_view
-            else "with the whole target in view"
-        )
-        raise InputError(
-            f"{source}: {key}: expected a pose {what}, got camera at "
-            f"{np.round(T_oc.translation, 3).tolist()} m (target frame)"
-        )
-
-
-def _plan(
-    backend: str,
-    world: World,
-    T_oc_star: pin.SE3,
-    start: pin.SE3 | npt.ArrayLike,
-    settings: object,
-    source: str,
-) -> BackendPlan:
-    for key, T in (("desired", T_oc_star), ("start", start)):
-        if isinstance(T, pin.SE3):
-            _check_in_view(world, T, key, source)
+@contextlib.contextmanager
+def _naming(source: str) -> Iterator[None]:
+    """Input errors raised inside, prefixed with ``source`` (the scenario file)."""
     try:
-        return backend_planner(backend)(world, T_oc_star, start, settings)
-    except InputError as exc:  # unreachable pose, bad joints, unknown tool frame...
+        yield
+    except InputError as exc:
         raise type(exc)(f"{source}: {exc}") from None
 
 
@@ -145,17 +98,42 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     Raises:
         InputError: ``"<source>: key.path: ..."`` for an unreachable or out-of-view pose.
     """
-    t = sc.target
-    pts = t.points if t.shape == "custom" else TARGETS.get(t.shape)  # None: a curve or image
-    try:
-        target = target_kind(t.kind).from_spec(pts, t)
-    except InputError as exc:
-        raise InputError(f"{source}: {exc}") from None
-    c = sc.control
+    law, config = servo_law(sc.control), run_config(sc)
+    with _naming(source):
+        backend = backend_plan(sc.backend)
+        target = target_kind(sc.target.kind).from_spec(sc.target.given_points(), sc.target)
+        T_star, T_oc0 = _poses(sc, target)
+        camera = _camera(sc, backend, target)
+        target = target.for_camera(camera.intrinsics, sc.desired.depth)
+        margin = _plate_margin(sc.target.plate_margin, backend, target, camera, T_star, T_oc0)
+        n = sc.noise
+        world = World(
+            camera,
+            TargetModel(target, sc.target.pose.se3(), margin),
+            NoiseModel(n.pixel_sigma, n.frame_sigma, n.seed, n.lighting),
+        )
+        start = T_oc0 if T_oc0 is not None else np.array(sc.start.joints)
+        plan = _plan(backend, world, T_star, start, backend.settings_of(sc))
+        features = make_feature_set(sc.features.set, sc.features.options)
+        visibility = sc.control.visibility_margin
+        preflight.check_run(features, target, plan.renders, T_star, camera.intrinsics, visibility)
+    o = sc.output
+    outputs = Outputs(
+        Path(o.directory) if o.directory else None, o.plots, o.video, sc.camera.rate_hz
+    )
+    spec = format_feature_spec(sc.features.set, sc.features.options)
+    return Experiment(
+        sc, sc.name, sc.backend, spec, features, target, plan, law, config, T_star, T_oc0,
+        outputs,
+    )  # fmt: skip
+
+
+def servo_law(c: ControlSpec) -> ServoLaw:
+    """The servo law of a scenario's ``control`` section."""
     gain = (
         c.gain if isinstance(c.gain, float) else AdaptiveGain(c.gain.l0, c.gain.linf, c.gain.slope)
     )
-    law = ServoLaw(
+    return ServoLaw(
         gain,
         c.interaction,
         c.pseudo_inverse,
@@ -169,7 +147,12 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
             else VisibilityGuard(c.visibility_margin, c.visibility_backoff)
         ),
     )
-    config = RunConfig(
+
+
+def run_config(sc: Scenario) -> RunConfig:
+    """The loop settings of a scenario (``control``, at ``camera.rate_hz``)."""
+    c = sc.control
+    return RunConfig(
         1.0 / sc.camera.rate_hz,
         c.max_iterations,
         c.feature_tol,
@@ -184,6 +167,11 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
         c.stall_change,
         *c.near_goal_tol,
     )
+
+
+def _poses(sc: Scenario, target: Target) -> tuple[pin.SE3, pin.SE3 | None]:
+    """The desired camera pose and the start pose (None for a start in joint angles), in
+    the target frame."""
     try:  # the goal is placed from the target's centroid: its moments must exist
         T_star = offset_pose(
             target,
@@ -192,79 +180,61 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
             sc.desired.rpy_deg,
         )
     except InputError as exc:
-        raise InputError(f"{source}: target.points: {exc}") from None
-    T_oc0 = None
-    if sc.start.joints is None:
-        T_oc0 = offset_pose(target, T_star, sc.start.translation, sc.start.rpy_deg)
+        raise InputError(f"target.points: {exc}") from None
+    if sc.start.joints is not None:
+        return T_star, None
+    return T_star, offset_pose(target, T_star, sc.start.translation, sc.start.rpy_deg)
+
+
+def _camera(sc: Scenario, backend: type[BackendPlan], target: Target) -> CameraModel:
+    """The camera: a calibrated one's intrinsics, or the centred pinhole a rendering backend
+    draws; supersampled as the target's finest detail at the goal asks, unless set."""
     calibrated = camera_intrinsics(sc.camera) if sc.camera.calibration else None
-    if calibrated is None or sc.backend == "mujoco":  # MuJoCo renders centred pinholes only
+    if calibrated is None or backend.renders:  # a renderer draws centred pinholes only
         w, h, fovy = camera_geometry(sc.camera)
     else:
         w, h = calibrated.width, calibrated.height
         fovy = math.degrees(2.0 * math.atan(h / (2.0 * calibrated.py)))
     camera = CameraModel(w, h, fovy, sc.camera.hand_eye.se3(), calibrated)
-    view = camera.intrinsics
     supersample = sc.camera.supersample
     if supersample is None:  # from the target's finest detail at the goal
-        supersample = target.supersample(sc.desired.depth / view.py)
-    camera = dataclasses.replace(camera, supersample=supersample)
-    try:
-        target = target.for_camera(view, sc.desired.depth)
-    except InputError as exc:
-        raise InputError(f"{source}: {exc}") from None
-    margin = sc.target.plate_margin
-    if sc.backend == "mujoco":  # the plate covers what the camera sees, or is refused
+        supersample = target.supersample(sc.desired.depth / camera.intrinsics.py)
+    return dataclasses.replace(camera, supersample=supersample)
+
+
+def _plate_margin(
+    margin: float | None,
+    backend: type[BackendPlan],
+    target: Target,
+    camera: CameraModel,
+    T_star: pin.SE3,
+    T_oc0: pin.SE3 | None,
+) -> float:
+    """The plate margin [m]: for a rendering backend, ``margin`` (checked by the kind
+    against the goal view, which the goal is taught from) or, None, sized to cover the goal
+    and start views; otherwise ``margin`` or the default."""
+    if backend.renders:  # the plate covers what the camera sees, or is refused
+        view = camera.intrinsics
         if margin is None:
             poses = [T_star] if T_oc0 is None else [T_star, T_oc0]
-            needed = preflight.plate_margin_needed(target, view, poses)
-            margin = max(needed, TargetModel.plate_margin)
-        else:  # the goal image must not show the plate's edge (the goal is taught from it)
-            needed = preflight.plate_margin_needed(target, view, [T_star])
-            try:
-                if not target.fills_view:  # a scene's goal view is all poster
-                    preflight.check_plate(target, margin, needed)
-            except InputError as exc:
-                raise InputError(f"{source}: {exc}") from None
-    margin = TargetModel.plate_margin if margin is None else margin
-    world = World(
-        camera,
-        TargetModel(target, sc.target.pose.se3(), margin),
-        NoiseModel(sc.noise.pixel_sigma, sc.noise.frame_sigma, sc.noise.seed, sc.noise.lighting),
-    )
-    settings = None
-    if sc.backend == "mujoco":
-        from legvs.sim.arm import ArmSettings
+            return max(preflight.plate_margin_needed(target, view, poses), TargetModel.plate_margin)
+        target.check_plate(margin, preflight.plate_margin_needed(target, view, [T_star]))
+    return TargetModel.plate_margin if margin is None else margin
 
-        r = sc.robot
-        try:
-            settings = ArmSettings(
-                _robot(sc),
-                ArmDynamics(r.armature, r.damping, r.gravity_compensation, r.kv_scale, r.timestep),
-                r.mode,
-                sc.vision.threshold,
-                sc.vision.centroid,
-                sc.vision.roi,
-            )
-        except InputError as exc:
-            raise InputError(f"{source}: {exc}") from None
-    start = T_oc0 if T_oc0 is not None else np.array(sc.start.joints)
-    plan = _plan(sc.backend, world, T_star, start, settings, source)
-    features = make_feature_set(sc.features.set, sc.features.options)
-    try:  # what the run would fail on once started (legvs validate catches it too)
-        preflight.check_target(target, plan.renders)
-        preflight.check_goal(features, target, T_star)
-        preflight.check_visibility(c.visibility_margin, target, T_star, camera.intrinsics)
-    except InputError as exc:
-        raise InputError(f"{source}: {exc}") from None
-    o = sc.output
-    outputs = Outputs(
-        Path(o.directory) if o.directory else None, o.plots, o.video, sc.camera.rate_hz
-    )
-    spec = format_feature_spec(sc.features.set, sc.features.options)
-    return Experiment(
-        sc, sc.name, sc.backend, spec, features, target, plan, law, config, T_star, T_oc0,
-        outputs,
-    )  # fmt: skip
+
+def _plan(
+    backend: type[BackendPlan],
+    world: World,
+    T_oc_star: pin.SE3,
+    start: pin.SE3 | npt.ArrayLike,
+    settings: object,
+) -> BackendPlan:
+    """The backend's plan, once the target's kind has checked the goal and start views."""
+    view = world.camera.intrinsics
+    for key, T in (("desired", T_oc_star), ("start", start)):
+        if isinstance(T, pin.SE3):
+            world.target.target.check_view(view, T, key, goal=key == "desired")
+    return backend.resolve(world, T_oc_star, start, settings)
 
 
 def replan_start(exp: Experiment, T_oc0: pin.SE3) -> Experiment:
@@ -274,5 +244,6 @@ def replan_start(exp: Experiment, T_oc0: pin.SE3) -> Experiment:
         InputError: the start is out of view or unreachable.
     """
     p = exp.plan
-    plan = _plan(exp.backend, p.world, exp.T_oc_star, T_oc0, p.settings, "start")
+    with _naming("start"):
+        plan = _plan(type(p), p.world, exp.T_oc_star, T_oc0, p.settings)
     return dataclasses.replace(exp, plan=plan, T_oc0=T_oc0)

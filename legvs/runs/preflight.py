@@ -1,11 +1,14 @@
 """Checks a run would fail on, done before it moves (so ``legvs validate`` catches them).
 
-:func:`check_target` refuses targets that no feature can use: repeated dots, dots that
-overlap once drawn, polygons whose edges cross. :func:`check_goal` evaluates the feature
-set at the desired pose with the exact moments of the target (what the free-flying
-backend measures; a rendering backend measures them to within the pixel grid), so a set
-undefined at the goal (two dots, collinear dots, an isotropic square for ``alpha``) is
-refused with the key to change instead of failing once the run starts.
+:func:`check_run` asks the target kind to refuse what no run can use (its
+:meth:`~legvs.targets.base.Target.check`: repeated dots, dots that overlap once drawn,
+polygons whose edges cross), then :func:`check_goal` evaluates the feature set at the
+desired pose with the exact moments of the target (what the free-flying backend measures;
+a rendering backend measures them to within the pixel grid), so a set undefined at the goal
+(two dots, collinear dots, an isotropic square for ``alpha``) is refused with the key to
+change instead of failing once the run starts. The views of the goal and the start and the
+plate are checked by the kind too (:meth:`~legvs.targets.base.Target.check_view`,
+:meth:`~legvs.targets.base.Target.check_plate`), against :func:`plate_margin_needed`.
 """
 
 from __future__ import annotations
@@ -18,81 +21,30 @@ from legvs.core.geometry import plane_parameters, project, transform_points
 from legvs.errors import InputError, LegvsError
 from legvs.features.base import FeatureSet
 from legvs.targets import Target
+from legvs.targets.base import plane_view
 
 
-def _closest_pair(p: np.ndarray) -> tuple[int, int, float]:
-    """Indices and distance of the two closest rows of ``p`` (``(N, 2)``, N >= 2)."""
-    best = (0, 1, float("inf"))
-    for i in range(len(p) - 1):  # O(N^2) in rows of numpy: fine for the schema's 10^4
-        d = np.linalg.norm(p[i + 1 :] - p[i], axis=1)
-        j = int(np.argmin(d))
-        if d[j] < best[2]:
-            best = (i, i + 1 + j, float(d[j]))
-    return best
-
-
-def _crossing_edges(v: np.ndarray) -> tuple[int, int] | None:
-    """Two non-adjacent edges of the closed polygon ``v`` that intersect, or None."""
-    n = len(v)
-    a, b = v, np.roll(v, -1, axis=0)  # edge k: a[k] -> b[k]
-
-    def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
-        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
-                       - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))  # fmt: skip
-
-    for i in range(n):
-        j = np.arange(i + 2, n)
-        if i == 0:
-            j = j[j != n - 1]  # edge n-1 shares vertex 0 with edge 0
-        if not len(j):
-            continue
-        o1 = orient(a[i], b[i], a[j])
-        o2 = orient(a[i], b[i], b[j])
-        o3 = orient(a[j], b[j], a[i])
-        o4 = orient(a[j], b[j], b[i])
-        collinear = (o1 == 0) & (o2 == 0)  # then they meet only if their ranges overlap
-        lo_i, hi_i = np.minimum(a[i], b[i]), np.maximum(a[i], b[i])
-        lo_j, hi_j = np.minimum(a[j], b[j]), np.maximum(a[j], b[j])
-        overlap = np.all((lo_j <= hi_i) & (lo_i <= hi_j), axis=1)
-        hit = np.where(collinear, overlap, (o1 * o2 <= 0) & (o3 * o4 <= 0))
-        if np.any(hit):
-            return i, int(j[np.argmax(hit)])
-    return None
-
-
-def check_target(target: Target, renders: bool) -> None:
-    """Refuse a target no run can use.
+def check_run(
+    features: FeatureSet,
+    target: Target,
+    renders: bool,
+    T_oc_star: pin.SE3,
+    intrinsics: Intrinsics,
+    visibility_margin: float | None,
+) -> None:
+    """Everything a run of ``features`` on ``target`` would fail on once started.
 
     Args:
-        target: The target (object frame).
-        renders: Whether the backend draws it (then dots must not overlap).
+        renders: Whether the backend draws the target (:meth:`Target.check`).
+        T_oc_star: The desired camera pose (target frame).
+        visibility_margin: ``control.visibility_margin`` [pixel] or None.
 
     Raises:
-        InputError: ``target.points: ...`` (repeated points, crossing polygon edges) or
-            ``target.dot_radius: ...`` (dots overlapping once drawn).
+        InputError: naming the key (``target.points``, ``features.set``, ...).
     """
-    p = np.asarray(target.points, dtype=float)
-    if len(p) < 2:
-        return
-    i, j, d = _closest_pair(p)
-    if d < 1e-9:
-        raise InputError(
-            f"target.points: expected distinct points, got point {j} equal to point {i} "
-            f"({p[i].tolist()})"
-        )
-    radius = getattr(target, "dot_radius", None)
-    if renders and radius is not None and 2 * radius >= d:
-        raise InputError(
-            f"target.dot_radius: expected dots that do not overlap (a radius below half the "
-            f"closest distance, {d / 2:.4g} m, between points {i} and {j}), got {radius:g}"
-        )
-    if target.dense and len(p) >= 4:
-        edges = _crossing_edges(p)
-        if edges is not None:
-            raise InputError(
-                f"target.points: expected a simple polygon (edges that do not cross), got "
-                f"edges {edges[0]} and {edges[1]} crossing"
-            )
+    target.check(renders)
+    check_goal(features, target, T_oc_star)
+    check_visibility(visibility_margin, target, T_oc_star, intrinsics)
 
 
 def check_goal(features: FeatureSet, target: Target, T_oc_star: pin.SE3) -> None:
@@ -168,66 +120,3 @@ def plate_margin_needed(target: Target, intrinsics: Intrinsics, poses: list[pin.
         seen = view[:4]  # the image corners
         need = max(need, float(np.max(np.r_[lo - seen.min(axis=0), seen.max(axis=0) - hi])))
     return float(min(MAX_PLATE_MARGIN, max(0.0, need) + PLATE_SLACK))
-
-
-def plane_view(intrinsics: Intrinsics, T_oc: pin.SE3) -> np.ndarray | None:
-    """``(5, 2)`` points of the plane ``z = 0`` [m] that the image's four corners and its
-    centre see from ``T_oc`` (camera in the target frame); None when a ray misses it."""
-    w, h = intrinsics.width, intrinsics.height
-    uv = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5], [-0.5, h - 0.5],
-                   [intrinsics.u0, intrinsics.v0]])  # fmt: skip
-    rays = np.c_[intrinsics.to_normalized(uv), np.ones(5)] @ T_oc.rotation.T
-    o = T_oc.translation
-    if np.any(rays[:, 2] <= 1e-9) or o[2] >= 0:
-        return None
-    return o[:2] + rays[:, :2] * (-o[2] / rays[:, 2])[:, None]
-
-
-def sees_poster(target: Target, intrinsics: Intrinsics, T_oc: pin.SE3) -> bool:
-    """True when the image centre sees the poster of a scene from ``T_oc``."""
-    seen = plane_view(intrinsics, T_oc)
-    lo, hi = target.extent()
-    return seen is not None and bool(np.all((seen[4] > lo) & (seen[4] < hi)))
-
-
-def check_covers(target: Target, intrinsics: Intrinsics, T_oc_star: pin.SE3) -> None:
-    """A scene's poster must fill the camera's view at the goal (its goal image is all
-    poster, so what the weight sees at the goal is the scene, not the plate).
-
-    Raises:
-        InputError: ``target.width: expected a poster that covers the view at the goal ...``.
-    """
-    seen = plane_view(intrinsics, T_oc_star)
-    lo, hi = target.extent()
-    if seen is None:
-        raise InputError("desired: expected a goal that looks at the poster, got a view "
-                         "that reaches the horizon")  # fmt: skip
-    short = float(np.max(np.r_[lo - seen[:4].min(axis=0), seen[:4].max(axis=0) - hi]))
-    if short > 0:
-        size = hi - lo
-        raise InputError(
-            f"target.width: expected a poster that covers the camera's view at the goal (the "
-            f"view reaches {short:.3f} m beyond its edge), got a poster of "
-            f"{size[0]:.3f} x {size[1]:.3f} m"
-        )
-
-
-def check_plate(target: Target, margin: float, needed: float) -> None:
-    """A dense target needs the plate all around it in the goal view: its grey-level
-    measurement takes a dark edge inside the frame for ink, and the goal is taught from
-    that view. (Elsewhere a plate edge that reaches the image border is left out.)
-
-    Args:
-        target: The target.
-        margin: The plate margin set [m].
-        needed: :func:`plate_margin_needed` of the goal view [m].
-
-    Raises:
-        InputError: ``target.plate_margin`` below what the goal view needs.
-    """
-    if target.dense and margin < needed - 1e-9:
-        raise InputError(
-            f"target.plate_margin: expected at least {needed:.3f} m (the plate must fill the "
-            f"camera's view at the goal for a dense target), got {margin:g} (leave the key "
-            "out to size the plate to the goal and start views)"
-        )

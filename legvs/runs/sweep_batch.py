@@ -67,7 +67,7 @@ def run_unit(unit: Job | BatchJob) -> list[dict[str, Any]]:
 
 def run_batch_job(batch: BatchJob) -> list[dict[str, Any]]:
     """Rows of a batch, equal to :func:`legvs.runs.jobs.run_job` of each of its cells."""
-    from legvs.runs.build import in_view, prepare
+    from legvs.runs.build import prepare
 
     jobs = batch.jobs
     at_goal = replace(jobs[0], translation=(0.0, 0.0, 0.0), rpy_deg=(0.0, 0.0, 0.0))
@@ -80,7 +80,7 @@ def run_batch_job(batch: BatchJob) -> list[dict[str, Any]]:
         starts = {}
         for k, j in enumerate(jobs):
             T = offset_pose(prep.target, prep.T_oc_star, j.translation, j.rpy_deg)
-            if in_view(world, T):
+            if prep.target.in_view(world.camera.intrinsics, T):
                 starts[k] = T
         runs = simulate_batch(
             prep.features,

@@ -39,7 +39,7 @@ from legvs.scenario.schema import (
     to_plain,
 )
 from legvs.scenario.schema import schema_markdown as _schema_markdown
-from legvs.sim.base import BACKENDS
+from legvs.sim.base import BACKENDS, backend_plan
 from legvs.sim.models import HAND_EYE_DEFAULT, ArmDynamics, CameraModel
 from legvs.targets import TARGET_KINDS
 from legvs.targets.spec import PoseSpec, TargetSpec
@@ -491,23 +491,30 @@ def _check_consistency(sc: Scenario) -> None:
             "both set or both null",
             (sc.control.translation_tol, sc.control.rotation_tol),
         )
-    if sc.noise.frame_sigma > 0 and sc.backend == "kinematic" and t.kind == "points":
+    kind = TARGET_KINDS[t.kind]
+    if sc.noise.frame_sigma > 0 and not kind.dense and not backend_plan(sc.backend).renders:
         raise fail(
             "noise.frame_sigma",
-            "0 for a point target on the kinematic backend (frame noise is modelled for "
+            f"0 for a point target on the {sc.backend} backend (frame noise is modelled for "
             "dense targets there; use noise.pixel_sigma)",
             sc.noise.frame_sigma,
         )
-    if sc.noise.pixel_sigma > 0 and t.kind == "scene":
+    if sc.noise.pixel_sigma > 0 and kind.fills_view:
         raise fail(
             "noise.pixel_sigma",
-            "0 for a scene (it has no image points; noise.frame_sigma adds grey-level noise)",
+            f"0 for a {t.kind} (it has no image points; noise.frame_sigma adds grey-level noise)",
             sc.noise.pixel_sigma,
         )
-    if tuple(sc.noise.lighting) != (1.0, 0.0) and t.kind != "scene":
-        raise fail("noise.lighting", "[1, 0] unless target.kind is scene", sc.noise.lighting)
-    if sc.start.joints is not None and sc.backend != "mujoco":
-        raise fail("start.joints", "null for the kinematic backend (give a pose)", sc.start.joints)
+    if tuple(sc.noise.lighting) != (1.0, 0.0) and not kind.fills_view:
+        raise fail(
+            "noise.lighting",
+            "[1, 0] unless the target fills the view (target.kind scene)",
+            sc.noise.lighting,
+        )
+    if sc.start.joints is not None and not backend_plan(sc.backend).joint_starts:
+        raise fail(
+            "start.joints", f"null for the {sc.backend} backend (give a pose)", sc.start.joints
+        )
     if (sc.robot.urdf is None) != (sc.robot.tool_frame is None):
         raise fail(
             "robot.urdf/tool_frame", "both set or both null", (sc.robot.urdf, sc.robot.tool_frame)
@@ -562,8 +569,8 @@ def recorded_mapping(data: Any) -> Any:
 
 def resolve_calibration(sc: Scenario, source: str) -> Scenario:
     """``sc`` with ``camera.calibration`` made absolute (relative to ``source``'s folder),
-    after reading the file (and, for the ``mujoco`` backend, checking that MuJoCo can
-    render it: :func:`mujoco_camera`).
+    after reading the file (and, for a rendering backend, checking that MuJoCo can render
+    it: :func:`mujoco_camera`).
 
     Raises:
         InputError: ``"<source>: camera.calibration: <file>: <key>: ..."``.
@@ -571,7 +578,7 @@ def resolve_calibration(sc: Scenario, source: str) -> Scenario:
     path = file_path(sc.camera.calibration or "", source)
     try:
         cal = read_calibration(path)
-        if sc.backend == "mujoco":
+        if backend_plan(sc.backend).renders:  # a renderer draws a centred pinhole
             mujoco_camera(cal)
     except InputError as exc:
         raise InputError(f"{source}: camera.calibration: {exc}") from None

@@ -6,17 +6,18 @@ for backend-specific series; the goal is taught by :meth:`Backend.reset` to the 
 placement and an :meth:`observe` without noise.
 
 A :class:`BackendPlan` is everything needed to build one backend, resolved and checked
-once by :func:`legvs.runs.build.prepare` (for the arm: the inverse kinematics of the goal
-and start poses). :data:`BACKENDS` maps a scenario's ``backend`` to the function that
-plans it; plans build their backend only when a run starts, so validating a scenario
-never loads a simulator it does not need.
+once by :func:`legvs.runs.build.prepare`: its class reads the backend's own settings from
+the scenario (:meth:`BackendPlan.settings_of`) and resolves the goal and start placements
+(:meth:`BackendPlan.resolve`; for the arm: the inverse kinematics of both poses).
+:data:`BACKENDS` maps a scenario's ``backend`` to its plan class, imported on first use;
+plans build their backend only when a run starts, so validating a scenario never loads a
+simulator it does not need.
 """
 
 from __future__ import annotations
 
 import importlib
 from abc import ABC, abstractmethod
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -40,16 +41,14 @@ class Backend(ABC):
         last_frame: ``(H, W, 3)`` RGB frame of the latest :meth:`observe`, or None for a
             backend that renders nothing.
         goal_xy: Image points at the desired pose, set when the goal is taught (display).
-        goal_tolerance: ``(translation [m], rotation [deg])`` from the goal pose within which
-            a run stopped on its features is at the goal (:func:`legvs.loop.status.classify`):
-            what this backend's measurement can resolve.
+
+    Whether a run ended at the goal is decided for every backend alike, from the loop's
+    goal tolerance (:func:`legvs.loop.status.goal_tolerance`, ``control.goal_*_tol``).
     """
 
     intrinsics: Intrinsics
     last_frame: np.ndarray | None = None
     goal_xy: np.ndarray | None = None
-    #: A rendered, segmented frame resolves about 0.5 mm / 0.05 deg at the goal.
-    goal_tolerance: ClassVar[tuple[float, float]] = (5e-3, 0.5)
 
     @property
     @abstractmethod
@@ -106,29 +105,61 @@ class BackendPlan(ABC):
     world: World
     settings: Any
 
-    #: True when the backend renders frames (videos, viewer).
+    #: True when the backend renders frames of a drawn scene: a centred pinhole camera
+    #: (``camera.resolution``, ``camera.fovy_deg``) over a plate sized to the views
+    #: (``target.plate_margin``), videos and the viewer.
     renders: ClassVar[bool] = False
+    #: True when a run may start from joint angles (``start.joints``), not only a pose.
+    joint_starts: ClassVar[bool] = False
 
     @property
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray] | None:
         return None
+
+    @classmethod
+    def settings_of(cls, scenario: Any) -> Any:
+        """The backend's own settings, read from the scenario sections it uses (default:
+        none).
+
+        Args:
+            scenario: A :class:`legvs.scenario.spec.Scenario`.
+
+        Raises:
+            InputError: naming the key of a setting the backend refuses.
+        """
+        return None
+
+    @classmethod
+    @abstractmethod
+    def resolve(cls, world: World, T_oc_star: pin.SE3, start: Any, settings: Any) -> BackendPlan:
+        """The plan of a run: its goal and start placements, resolved and checked once.
+
+        Args:
+            world: Camera, target and noise.
+            T_oc_star: Desired camera pose in the target frame.
+            start: Start camera pose in the target frame, or joint angles [rad] for a
+                backend with :attr:`joint_starts`.
+            settings: :meth:`settings_of`'s.
+
+        Raises:
+            InputError: naming the key (``desired.pose``, ``start.joints``, ...).
+        """
 
     @abstractmethod
     def build(self, order: int) -> Backend:
         """A fresh backend producing moment tables of ``order``."""
 
 
-#: Backend name -> ``"module:function"`` that plans it (imported on first use), with the
-#: signature of :func:`legvs.sim.kinematic.plan`.
+#: Backend name -> ``"module:Class"`` of its :class:`BackendPlan` (imported on first use).
 BACKENDS: dict[str, str] = {
-    "kinematic": "legvs.sim.kinematic:plan",
-    "mujoco": "legvs.sim.arm:plan",
+    "kinematic": "legvs.sim.kinematic:KinematicPlan",
+    "mujoco": "legvs.sim.arm:ArmPlan",
 }
 
 
-def backend_planner(name: str) -> Callable[..., BackendPlan]:
-    """The planning function of backend ``name`` (imports its module)."""
+def backend_plan(name: str) -> type[BackendPlan]:
+    """The plan class of backend ``name`` (imports its module)."""
     if name not in BACKENDS:
         raise InputError(f"backend: expected one of {sorted(BACKENDS)}, got {name!r}")
-    module, func = BACKENDS[name].split(":")
-    return getattr(importlib.import_module(module), func)
+    module, cls = BACKENDS[name].split(":")
+    return getattr(importlib.import_module(module), cls)

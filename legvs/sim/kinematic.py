@@ -61,10 +61,6 @@ class FreeFlyingCamera(Backend):
         lighting: ``(gain, offset)`` of a scene's frames after the goal [grey levels].
     """
 
-    #: Exact geometry: ``|s - s*| < 1e-6`` leaves about 1e-7 m at the goal (up to about
-    #: 4e-5 m where ``L*`` is weakly conditioned), far below these.
-    goal_tolerance = (1e-3, 0.1)
-
     def __init__(
         self,
         target: Target,
@@ -156,6 +152,22 @@ class FreeFlyingCamera(Backend):
 class KinematicPlan(BackendPlan):
     """A free-flying camera: goal and start are camera poses in the target frame."""
 
+    @classmethod
+    def resolve(
+        cls, world: World, T_oc_star: pin.SE3, start: pin.SE3, settings: Any = None
+    ) -> KinematicPlan:
+        """Plan a free-flying run (nothing to resolve: the poses are the placements).
+
+        Args:
+            world: Camera, target and noise.
+            T_oc_star: Desired camera pose in the target frame.
+            start: Start camera pose in the target frame.
+            settings: None (the free-flying camera has no settings of its own).
+        """
+        if not isinstance(start, pin.SE3):
+            raise TypeError("the free-flying camera starts from a pose")  # checked by the schema
+        return cls(T_oc_star, start, world, settings)
+
     def build(self, order: int) -> FreeFlyingCamera:
         n = self.world.noise
         return FreeFlyingCamera(
@@ -168,17 +180,3 @@ class KinematicPlan(BackendPlan):
             n.frame_sigma,
             n.lighting,
         )
-
-
-def plan(world: World, T_oc_star: pin.SE3, start: pin.SE3, settings: Any = None) -> KinematicPlan:
-    """Plan a free-flying run (nothing to resolve: the poses are the placements).
-
-    Args:
-        world: Camera, target and noise.
-        T_oc_star: Desired camera pose in the target frame.
-        start: Start camera pose in the target frame.
-        settings: Unused (the arm's plan takes its robot settings here).
-    """
-    if not isinstance(start, pin.SE3):
-        raise TypeError("the free-flying camera starts from a pose")  # checked by the schema
-    return KinematicPlan(T_oc_star, start, world, settings)

@@ -25,11 +25,13 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from legvs.errors import expect
+from legvs.errors import InputError, expect
 from legvs.moments.geometric import Moments
 from legvs.targets.spec import TargetSpec
 
 if TYPE_CHECKING:
+    import pinocchio as pin
+
     from legvs.camera.calibration import Calibration
     from legvs.camera.intrinsics import Intrinsics
     from legvs.vision.segment import Detection, VisionConfig
@@ -58,6 +60,10 @@ class Target(ABC):
     #: and measures it (``render(xy)``, :meth:`measure`) instead of calling
     #: :meth:`moments`, and its points need not be in view.
     fills_view: ClassVar[bool] = False
+    #: True for a kind whose moments are the power sums of its projected points
+    #: (:func:`~legvs.moments.geometric.points_moments`): the batched free-flying loop
+    #: (:mod:`legvs.loop.batched`) computes those in its compiled loop.
+    batched: ClassVar[bool] = False
 
     points: np.ndarray
 
@@ -126,6 +132,63 @@ class Target(ABC):
         """
         return 1
 
+    # -- the checks before a run (legvs.runs.preflight calls them; legvs validate too) --
+    @functools.cached_property
+    def closest_pair(self) -> tuple[int, int, float]:
+        """Indices and distance [m] of the two closest :attr:`points` (``inf`` for one)."""
+        return closest_pair(self.points)
+
+    def check(self, renders: bool) -> None:
+        """Refuse a target no run can use: repeated points; a kind adds its own (dots that
+        overlap once drawn, polygon edges that cross).
+
+        Args:
+            renders: Whether the backend draws the target (a render shows what overlaps).
+
+        Raises:
+            InputError: naming the key, ``target.points: expected distinct points, ...``.
+        """
+        i, j, d = self.closest_pair
+        if d < 1e-9:
+            raise InputError(
+                f"target.points: expected distinct points, got point {j} equal to point {i} "
+                f"({self.points[i].tolist()})"
+            )
+
+    def in_view(self, intrinsics: Intrinsics, T_oc: pin.SE3) -> bool:
+        """True when the camera at ``T_oc`` (target frame) sees the target as its
+        measurement needs it; default: every point in front of the camera and in the image."""
+        from legvs.core.geometry import project, transform_points
+
+        p = transform_points(T_oc.inverse(), self.points_3d)
+        return bool(np.all(p[:, 2] > 1e-3)) and intrinsics.in_view(project(p))
+
+    def check_view(self, intrinsics: Intrinsics, T_oc: pin.SE3, key: str, goal: bool) -> None:
+        """Refuse a goal (``goal``) or start pose ``T_oc`` (target frame) the camera cannot
+        servo from: default, one that does not see the target (:meth:`in_view`).
+
+        Args:
+            key: The scenario key that placed the pose (``desired``, ``start``).
+
+        Raises:
+            InputError: ``<key>: expected a pose with the whole target in view, got ...``.
+        """
+        if not self.in_view(intrinsics, T_oc):
+            raise InputError(
+                f"{key}: expected a pose with the whole target in view, got camera at "
+                f"{np.round(T_oc.translation, 3).tolist()} m (target frame)"
+            )
+
+    def check_plate(self, margin: float, needed: float) -> None:  # noqa: B027 (optional)
+        """Refuse a plate margin set smaller than the goal view needs, for a kind whose
+        measurement would see the plate's edge (default: none would).
+
+        Args:
+            margin: The plate margin set [m] (``target.plate_margin``).
+            needed: The margin that covers the goal view [m]
+                (:func:`legvs.runs.preflight.plate_margin_needed`).
+        """
+
     @abstractmethod
     def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
         """Draw the target on the plate: geoms (and meshes, textures) of ``body``.
@@ -165,6 +228,33 @@ class Target(ABC):
         Raises:
             TargetLost: when the target is not found whole inside the frame.
         """
+
+
+def plane_view(intrinsics: Intrinsics, T_oc: pin.SE3) -> np.ndarray | None:
+    """``(5, 2)`` points of the target's plane ``z = 0`` [m] that the image's four corners
+    and its centre see from ``T_oc`` (camera in the target frame); None when a ray misses
+    it (the view reaches the horizon)."""
+    w, h = intrinsics.width, intrinsics.height
+    uv = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5], [-0.5, h - 0.5],
+                   [intrinsics.u0, intrinsics.v0]])  # fmt: skip
+    rays = np.c_[intrinsics.to_normalized(uv), np.ones(5)] @ T_oc.rotation.T
+    o = T_oc.translation
+    if np.any(rays[:, 2] <= 1e-9) or o[2] >= 0:
+        return None
+    return o[:2] + rays[:, :2] * (-o[2] / rays[:, 2])[:, None]
+
+
+def closest_pair(points: npt.ArrayLike) -> tuple[int, int, float]:
+    """Indices and distance of the two closest rows of ``points`` (``(N, 2)``; ``(0, 1,
+    inf)`` for fewer than two)."""
+    p = np.asarray(points, dtype=float)
+    best = (0, 1, float("inf"))
+    for i in range(len(p) - 1):  # O(N^2) in rows of numpy: fine for the schema's 10^4
+        d = np.linalg.norm(p[i + 1 :] - p[i], axis=1)
+        j = int(np.argmin(d))
+        if d[j] < best[2]:
+            best = (i, i + 1 + j, float(d[j]))
+    return best
 
 
 def symmetry_order(points: npt.ArrayLike, max_order: int = 8, tol: float = 1e-9) -> int:

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
+from legvs.errors import InputError
 from legvs.moments.curves import ClosedCurve
 from legvs.moments.geometric import Moments, edge_moments, polygon_moments, triangle_mask
 from legvs.moments.multipolygon import MultiPolygon
@@ -145,6 +146,37 @@ class DenseTarget(Target):
         t = self.texture
         return t.lo.copy(), t.lo + t.size
 
+    def check(self, renders: bool) -> None:
+        """Distinct anchors that, four or more, make a polygon whose edges do not cross.
+
+        Raises:
+            InputError: ``target.points: expected a simple polygon (edges that do not
+                cross), ...``.
+        """
+        super().check(renders)
+        if len(self.points) >= 4:
+            edges = crossing_edges(self.points)
+            if edges is not None:
+                raise InputError(
+                    f"target.points: expected a simple polygon (edges that do not cross), "
+                    f"got edges {edges[0]} and {edges[1]} crossing"
+                )
+
+    def check_plate(self, margin: float, needed: float) -> None:
+        """The plate all around the target in the goal view: the grey-level measurement
+        takes a dark edge inside the frame for ink, and the goal is taught from that view.
+        (Elsewhere a plate edge that reaches the image border is left out.)
+
+        Raises:
+            InputError: ``target.plate_margin`` below what the goal view needs.
+        """
+        if margin < needed - 1e-9:
+            raise InputError(
+                f"target.plate_margin: expected at least {needed:.3f} m (the plate must fill "
+                f"the camera's view at the goal for a dense target), got {margin:g} (leave "
+                "the key out to size the plate to the goal and start views)"
+            )
+
     def add_to_scene(self, spec: Any, body: Any, ink_half_thickness: float) -> None:
         """The texture on a quad at ``z_o = 0``; the plate takes the same emissive white."""
         from legvs.targets.printing import add_texture_quad
@@ -187,3 +219,34 @@ class DenseTarget(Target):
         mask[v0:v1, u0:u1] = True
         uv = intrinsics.to_pixels(xy) if lens is None else lens.distort_points(xy)
         return Detection(uv, xy, det.moments, mask)
+
+
+def crossing_edges(v: npt.ArrayLike) -> tuple[int, int] | None:
+    """Two non-adjacent edges of the closed polygon ``v`` (``(N, 2)``) that intersect, or
+    None."""
+    v = np.asarray(v, dtype=float)
+    n = len(v)
+    a, b = v, np.roll(v, -1, axis=0)  # edge k: a[k] -> b[k]
+
+    def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+                       - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))  # fmt: skip
+
+    for i in range(n):
+        j = np.arange(i + 2, n)
+        if i == 0:
+            j = j[j != n - 1]  # edge n-1 shares vertex 0 with edge 0
+        if not len(j):
+            continue
+        o1 = orient(a[i], b[i], a[j])
+        o2 = orient(a[i], b[i], b[j])
+        o3 = orient(a[j], b[j], a[i])
+        o4 = orient(a[j], b[j], b[i])
+        collinear = (o1 == 0) & (o2 == 0)  # then they meet only if their ranges overlap
+        lo_i, hi_i = np.minimum(a[i], b[i]), np.maximum(a[i], b[i])
+        lo_j, hi_j = np.minimum(a[j], b[j]), np.maximum(a[j], b[j])
+        overlap = np.all((lo_j <= hi_i) & (lo_i <= hi_j), axis=1)
+        hit = np.where(collinear, overlap, (o1 * o2 <= 0) & (o3 * o4 <= 0))
+        if np.any(hit):
+            return i, int(j[np.argmax(hit)])
+    return None

@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from legvs.core.fields import opt
-from legvs.errors import expect
+from legvs.errors import InputError, expect
 from legvs.moments.geometric import Moments, points_moments
 from legvs.targets.base import Target
 from legvs.targets.spec import (
@@ -77,6 +77,7 @@ class PointsTarget(Target):
 
     kind: ClassVar[str] = "points"
     dense: ClassVar[bool] = False
+    batched: ClassVar[bool] = True
     spec_type: ClassVar[type[TargetSpec]] = PointsSpec
 
     dot_radius: float = 0.02
@@ -95,6 +96,21 @@ class PointsTarget(Target):
         return cls(
             np.asarray(points, dtype=float), spec.dot_radius, spec.dots == "printed", spec.texel
         )
+
+    def check(self, renders: bool) -> None:
+        """Distinct dots that, drawn (``renders``), do not overlap.
+
+        Raises:
+            InputError: ``target.dot_radius: expected dots that do not overlap ...``.
+        """
+        super().check(renders)
+        i, j, d = self.closest_pair
+        if renders and 2 * self.dot_radius >= d:
+            raise InputError(
+                f"target.dot_radius: expected dots that do not overlap (a radius below half "
+                f"the closest distance, {d / 2:.4g} m, between points {i} and {j}), got "
+                f"{self.dot_radius:g}"
+            )
 
     def moments(self, xy: npt.ArrayLike, order: int) -> Moments:
         """Discrete moments of the dot centres seen at ``xy``."""

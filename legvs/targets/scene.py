@@ -26,7 +26,7 @@ from legvs.errors import InputError, TargetLost
 from legvs.moments.geometric import Moments
 from legvs.moments.photometric import BorderWeight, weighted_moments
 from legvs.moments.planar import fit_homography
-from legvs.targets.base import Target
+from legvs.targets.base import Target, plane_view
 from legvs.targets.poster import Poster, warp
 from legvs.targets.spec import (
     PoseSpec,
@@ -40,6 +40,8 @@ from legvs.targets.spec import (
 )
 
 if TYPE_CHECKING:
+    import pinocchio as pin
+
     from legvs.camera.calibration import Calibration
     from legvs.camera.intrinsics import Intrinsics
     from legvs.vision.segment import Detection, VisionConfig
@@ -184,6 +186,42 @@ class SceneTarget(Target):
     def symmetry_order(self) -> int:
         """1: an image has no symmetry its corners would show."""
         return 1
+
+    def in_view(self, intrinsics: Intrinsics, T_oc: pin.SE3) -> bool:
+        """True when the image centre sees the poster from ``T_oc`` (its corners need not
+        be in view)."""
+        seen = plane_view(intrinsics, T_oc)
+        lo, hi = self.extent()
+        return seen is not None and bool(np.all((seen[4] > lo) & (seen[4] < hi)))
+
+    def check_view(self, intrinsics: Intrinsics, T_oc: pin.SE3, key: str, goal: bool) -> None:
+        """A start whose image centre sees the poster; a goal whose view is all poster (so
+        what the weight sees at the goal is the scene, not the plate).
+
+        Raises:
+            InputError: ``target.width: expected a poster that covers the view at the goal
+                ...``, or ``<key>: expected a pose whose image centre sees the poster ...``.
+        """
+        if not goal:
+            if not self.in_view(intrinsics, T_oc):
+                raise InputError(
+                    f"{key}: expected a pose whose image centre sees the poster, got camera "
+                    f"at {np.round(T_oc.translation, 3).tolist()} m (target frame)"
+                )
+            return
+        seen = plane_view(intrinsics, T_oc)
+        lo, hi = self.extent()
+        if seen is None:
+            raise InputError(f"{key}: expected a goal that looks at the poster, got a view "
+                             "that reaches the horizon")  # fmt: skip
+        short = float(np.max(np.r_[lo - seen[:4].min(axis=0), seen[:4].max(axis=0) - hi]))
+        if short > 0:
+            size = hi - lo
+            raise InputError(
+                f"target.width: expected a poster that covers the camera's view at the goal "
+                f"(the view reaches {short:.3f} m beyond its edge), got a poster of "
+                f"{size[0]:.3f} x {size[1]:.3f} m"
+            )
 
     def render(self, H_xy: npt.ArrayLike) -> np.ndarray:
         """``(H, W)`` grey levels the bound camera sees through the plane-to-image homography

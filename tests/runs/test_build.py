@@ -21,9 +21,9 @@ def exp() -> build.Experiment:
 def test_prepare_places_goal_and_start_in_view(exp):
     assert (exp.name, exp.backend, exp.feature_spec) == ("tiny", "kinematic", "legendre")
     assert exp.T_oc0 is not None
-    world = exp.plan.world
-    assert build.in_view(world, exp.T_oc_star) and build.in_view(world, exp.T_oc0)
-    assert not build.in_view(world, exp.T_oc_star * pin.SE3(np.eye(3), np.array([1.0, 0, 0])))
+    view = exp.plan.world.camera.intrinsics
+    assert exp.target.in_view(view, exp.T_oc_star) and exp.target.in_view(view, exp.T_oc0)
+    assert not exp.target.in_view(view, exp.T_oc_star * pin.SE3(np.eye(3), np.array([1.0, 0, 0])))
 
 
 def test_replan_start_keeps_the_rest_and_refuses_a_start_out_of_view(exp):

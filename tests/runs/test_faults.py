@@ -487,17 +487,17 @@ def test_validate_refuses_what_the_run_would(tmp_path, capsys, overrides, key):
 
 
 def test_shipped_targets_pass_the_preflight():
-    from legvs.runs import preflight
     from legvs.targets import TARGETS, target_kind
+    from legvs.targets.dense import crossing_edges
 
     for pts in TARGETS.values():
         for kind in ("points", "region"):
             target = target_kind(kind)(np.asarray(pts, dtype=float))
-            preflight.check_target(target, renders=True)
+            target.check(renders=True)
     square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
-    assert preflight._crossing_edges(square) is None
-    assert preflight._crossing_edges(square[[0, 2, 1, 3]]) is not None  # a bow tie
-    assert preflight._crossing_edges(np.array([[0, 0], [2, 0], [1, 0], [1, 1]], float))
+    assert crossing_edges(square) is None
+    assert crossing_edges(square[[0, 2, 1, 3]]) is not None  # a bow tie
+    assert crossing_edges(np.array([[0, 0], [2, 0], [1, 0], [1, 1]], float))
 
 
 # -- planes behind the camera or at infinity --------------------------------------------
