@@ -101,7 +101,7 @@ def prepare(sc: Scenario, source: str = "<scenario>") -> Experiment:
     law, config = servo_law(sc.control), run_config(sc)
     with _naming(source):
         backend = backend_plan(sc.backend)
-        target = target_kind(sc.target.kind).from_spec(sc.target.given_points(), sc.target)
+        target = target_kind(sc.target.kind).from_spec(sc.target)
         T_star, T_oc0 = _poses(sc, target)
         camera = _camera(sc, backend, target)
         target = target.for_camera(camera.intrinsics, sc.desired.depth)

@@ -87,14 +87,11 @@ class Target(ABC):
         return p
 
     @classmethod
-    def from_spec(cls, points: npt.ArrayLike, spec: TargetSpec) -> Target:
-        """The target from its points and a scenario's ``target`` section (its kind's keys).
-
-        Args:
-            points: ``(N, 2)`` points [m].
-            spec: The kind's :attr:`spec_type`.
-        """
-        return cls(np.asarray(points, dtype=float))
+    def from_spec(cls, spec: TargetSpec) -> Target:
+        """The target a scenario's ``target`` section describes (its kind's keys, an
+        instance of :attr:`spec_type`); default: the points it gives
+        (:meth:`~legvs.targets.spec.TargetSpec.given_points`)."""
+        return cls(np.asarray(spec.given_points(), dtype=float))
 
     @abstractmethod
     def moments(self, xy: npt.ArrayLike, order: int) -> Moments:

@@ -91,11 +91,11 @@ class PointsTarget(Target):
         )
 
     @classmethod
-    def from_spec(cls, points: npt.ArrayLike, spec: PointsSpec) -> PointsTarget:
-        """Dots of radius ``target.dot_radius``, drawn as ``target.dots``."""
-        return cls(
-            np.asarray(points, dtype=float), spec.dot_radius, spec.dots == "printed", spec.texel
-        )
+    def from_spec(cls, spec: PointsSpec) -> PointsTarget:  # type: ignore[override]
+        """Dots at the points ``target`` gives, of radius ``target.dot_radius``, drawn as
+        ``target.dots``."""
+        points = np.asarray(spec.given_points(), dtype=float)
+        return cls(points, spec.dot_radius, spec.dots == "printed", spec.texel)
 
     def check(self, renders: bool) -> None:
         """Distinct dots that, drawn (``renders``), do not overlap.

@@ -149,9 +149,9 @@ class RegionTarget(DenseTarget):
         super().__post_init__()
 
     @classmethod
-    def from_spec(cls, points: Any, spec: RegionSpec) -> RegionTarget:
+    def from_spec(cls, spec: RegionSpec) -> RegionTarget:  # type: ignore[override]
         """The region of ``target.shape``: polygon points or components, a curve, an image."""
-        return cls.of(region_shape(points, spec), spec.texel)
+        return cls.of(region_shape(spec.given_points(), spec), spec.texel)
 
 
 def region_shape(points: Any, spec: RegionSpec) -> Shape:

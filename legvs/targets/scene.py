@@ -152,7 +152,7 @@ class SceneTarget(Target):
         return cls(poster.corners, poster, weight or DEFAULT_WEIGHT)
 
     @classmethod
-    def from_spec(cls, points: Any, spec: SceneSpec) -> SceneTarget:
+    def from_spec(cls, spec: SceneSpec) -> SceneTarget:  # type: ignore[override]
         """``target: {kind: scene, shape: image, image: FILE, width: W, weight: {...}}``."""
         from legvs.moments.raster import load_grey
         from legvs.targets.printing import printed

@@ -10,7 +10,7 @@ compiled pass over the grid's vertices, whatever the number of grey-level steps.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar
 
 from legvs.moments.raster import RasterTarget, load_grey
 from legvs.targets.dense import DenseTarget
@@ -53,6 +53,6 @@ class TextureTarget(DenseTarget):
     spec_type: ClassVar[type[TargetSpec]] = TextureSpec
 
     @classmethod
-    def from_spec(cls, points: Any, spec: TextureSpec) -> TextureTarget:
+    def from_spec(cls, spec: TextureSpec) -> TextureTarget:  # type: ignore[override]
         """``target: {shape: image, kind: texture, image: FILE, width: W}``."""
         return cls.of(RasterTarget.texture(load_grey(spec.image), spec.width), spec.texel)
