@@ -83,6 +83,9 @@ if TYPE_CHECKING:  # the names studies and reports use
     from legvs.output.report import summary_markdown as sweep_summary_markdown
     from legvs.real.frames import frames, read_image
     from legvs.runs.basin import BasinPlan, run_basin
+    from legvs.runs.basin import cells as basin_cells
+    from legvs.runs.basin import summarize as summarize_basin
+    from legvs.runs.basin import summary_markdown as basin_summary_markdown
     from legvs.runs.build import replan_start
     from legvs.runs.execute import simulate
     from legvs.runs.jobs import draw_start, read_starts, run_seed
@@ -158,6 +161,8 @@ __all__ = [
     "area_downsample",
     "bag_calibration",
     "bag_frames",
+    "basin_cells",
+    "basin_summary_markdown",
     "central_moments",
     "conditioning",
     "curve_sums",
@@ -209,6 +214,7 @@ __all__ = [
     "simulate",
     "simulate_arm",
     "simulate_kinematic",
+    "summarize_basin",
     "summarize_sweep",
     "superellipse",
     "sweep_summary_markdown",
@@ -333,6 +339,9 @@ _EXPORTS: dict[str, str] = {
     "plot_comparison": "legvs.output.plots",
     "BasinPlan": "legvs.runs.basin",
     "run_basin": "legvs.runs.basin",
+    "basin_cells": "legvs.runs.basin:cells",
+    "summarize_basin": "legvs.runs.basin:summarize",
+    "basin_summary_markdown": "legvs.runs.basin:summary_markdown",
     "wilson_interval": "legvs.core.stats",
     "rate_text": "legvs.core.stats",
     "frames": "legvs.real.frames",

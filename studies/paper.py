@@ -28,12 +28,14 @@ def exponential_deviation(tr: Trajectory, gain: Any) -> float:
 def noise_scenario(target: str, max_iterations: int) -> dict[str, Any]:
     """The scenario mapping of the noise sweeps (:func:`legvs.scenario_from_mapping`): the
     free-flying camera 0.1 m behind the goal of ``target`` (``"square"`` or
-    ``"quadrilateral"``), gain 0.5, no early stop, starts within +-(0.1, 0.1, 0.2) m and
-    +-(15, 10, 30) deg, success within 5 mm / 0.5 deg."""
+    ``"quadrilateral"``), gain 0.5, no early stop (a feature tolerance no run reaches, no
+    stagnation rule), starts within +-(0.1, 0.1, 0.2) m and +-(15, 10, 30) deg, success
+    within 5 mm / 0.5 deg."""
     return {
         "name": f"noise-{target}", "backend": "kinematic", "target": {"shape": target},
         "start": {"translation": [0.0, 0.0, -0.1]},
-        "control": {"gain": 0.5, "max_iterations": max_iterations, "feature_tol": 1e-12},
+        "control": {"gain": 0.5, "max_iterations": max_iterations, "feature_tol": 1e-12,
+                    "stall_window": None},
         "sweep": {"translation_range": [0.1, 0.1, 0.2], "rotation_range_deg": [15, 10, 30],
                   "success_translation_m": 0.005, "success_rotation_deg": 0.5},
     }  # fmt: skip

@@ -14,7 +14,8 @@ edges, so the same texels printed by legvs (texel centres at the rectangle's edg
 texels: ``(H - 1) / (W - 1) = 0.43 / 0.6``, e.g. 601 x 431 at 1 mm) make the same image. legvs
 prints the white plate beyond a poster, ViSP black: the legvs poster is padded with black
 texels. Used by ``scripts/visp_photometric/make_fixture.py``,
-``scripts/visp_photometric/compare.py`` and ``tests/features/test_photometric_fidelity.py``.
+``scripts/visp_photometric/compare.py``, ``scripts/visp_photometric/texture_rates.py`` and
+``tests/features/test_photometric_fidelity.py``.
 """
 
 from __future__ import annotations
@@ -133,15 +134,71 @@ def random_starts(n: int, seed: int, dt: float = 0.05, dtu: float = 5.0) -> np.n
     return base + rng.uniform(-1.0, 1.0, (n, 6)) * box
 
 
-def run_legvs(path: Path, start: np.ndarray) -> tuple[int, float, float, int]:
-    """legvs on the scenario ``path`` (:func:`write_scene`) from the start ``cMo``
-    ``(6,)`` (translation [m], theta-u [deg]): ``(first iteration within 1 mm / 0.1 deg or
-    -1, final mm, final deg, iterations)``."""
-    exp = prepare(load_scenario(path), str(path))
+def run_legvs(
+    path: Path, start: np.ndarray, overrides: tuple[str, ...] = ()
+) -> tuple[int, float, float, int]:
+    """legvs on the scenario ``path`` (:func:`write_scene`, with ``--set`` ``overrides``)
+    from the start ``cMo`` ``(6,)`` (translation [m], theta-u [deg]): ``(first iteration
+    within 1 mm / 0.1 deg or -1, final mm, final deg, iterations)``."""
+    exp = prepare(load_scenario(path, list(overrides)), str(path))
     tr = simulate(replan_start(exp, start_pose(tuple(start[:3]), tuple(start[3:]))))
     w = (tr.translation_error <= 1e-3) & (tr.rotation_error <= 0.1)
     first = int(np.argmax(w)) + 1 if w.any() else -1
     return first, float(tr.translation_error[-1] * 1e3), float(tr.rotation_error[-1]), len(tr.t)
+
+
+#: The loop of ViSP's example without its display (compiled by :func:`build_visp`).
+VISP_SOURCE = Path(__file__).resolve().parents[1] / "scripts" / "visp_photometric" / "visp_pvs.cpp"
+
+
+def build_visp(directory: Path) -> tuple[Path, str]:
+    """Compile :data:`VISP_SOURCE` against the installed ViSP into ``directory``: the
+    executable's path and ViSP's version (Debian: ``libvisp-dev``, ``g++``, ``pkg-config``)."""
+    import subprocess
+
+    flags = subprocess.run(["pkg-config", "--cflags", "--libs", "visp"], check=True,
+                           capture_output=True, text=True).stdout.split()  # fmt: skip
+    exe = directory / "visp_pvs"
+    subprocess.run(["g++", "-O2", "-o", str(exe), str(VISP_SOURCE), *flags], check=True)
+    version = subprocess.run(["pkg-config", "--modversion", "visp"], check=True,
+                             capture_output=True, text=True).stdout.strip()  # fmt: skip
+    return exe, version
+
+
+def run_visp(
+    exe: Path, texture: Path, starts: np.ndarray, niter: int, stop: float, directory: Path
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """ViSP's runs on ``texture`` from ``starts`` (``(n, 6)``: ``cMo`` translation [m],
+    theta-u [deg]), at most ``niter`` iterations, stopping at a cost ``<= stop``: per run
+    ``(rows (k, 8), end (8,))``, rows ``[iteration, cost, cMo t (3) [m], theta-u (3) [rad]]``
+    of the image each iteration saw, ``end`` the pose after the last step."""
+    import subprocess
+
+    lines = "".join(" ".join(f"{x:.12g}" for x in s) + "\n" for s in starts)
+    (directory / "starts.txt").write_text(lines)
+    out = directory / "out.txt"
+    cmd = [str(exe), str(texture), str(directory / "starts.txt"), str(out), str(niter),
+           f"{stop:g}"]  # fmt: skip
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    runs, rows = [], []
+    for line in out.read_text().splitlines():
+        f = line.split()
+        if f[0] == "it":
+            rows.append([float(x) for x in f[1:9]])
+        elif f[0] == "end":
+            runs.append((np.array(rows), np.array([float(x) for x in f[2:10]])))
+            rows = []
+    return runs
+
+
+def first_within(rows: np.ndarray, tol_mm: float = 1.0, tol_deg: float = 0.1) -> int:
+    """The iteration of ViSP's ``rows`` (:func:`run_visp`) first within ``tol_mm`` /
+    ``tol_deg`` of the goal (-1: none)."""
+    for r in rows:
+        mm, deg = pose_errors(r[2:5], r[5:8])
+        if mm <= tol_mm and deg <= tol_deg:
+            return int(r[0])
+    return -1
 
 
 def rate(k: int, n: int) -> str:

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import tempfile
 from pathlib import Path
 
@@ -51,19 +50,7 @@ def g(v: float) -> float:
 
 def run(exe: Path, texture: Path, starts: np.ndarray, niter: int, stop: float, d: Path) -> list:
     """ViSP's runs from ``starts``: per run ``(rows (n, 8), end (8,))``."""
-    (d / "starts.txt").write_text("".join(" ".join(f"{x:.12g}" for x in s) + "\n" for s in starts))
-    out = d / "out.txt"
-    cmd = [str(exe), str(texture), str(d / "starts.txt"), str(out), str(niter), f"{stop:g}"]
-    subprocess.run(cmd, check=True)
-    runs, rows = [], []
-    for line in out.read_text().splitlines():
-        f = line.split()
-        if f[0] == "it":
-            rows.append([float(x) for x in f[1:9]])
-        elif f[0] == "end":
-            runs.append((np.array(rows), np.array([float(x) for x in f[2:10]])))
-            rows = []
-    return runs
+    return ref.run_visp(exe, texture, starts, niter, stop, d)
 
 
 def errors(row: np.ndarray) -> tuple[float, float]:
@@ -87,13 +74,7 @@ def main() -> None:
     start = np.concatenate([ref.START[0], ref.START[1]])[None]
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
-        flags = subprocess.run(["pkg-config", "--cflags", "--libs", "visp"], check=True,
-                               capture_output=True, text=True).stdout.split()  # fmt: skip
-        exe = d / "visp_pvs"
-        subprocess.run(["g++", "-O2", "-o", str(exe), str(HERE / "visp_pvs.cpp"), *flags],
-                       check=True)  # fmt: skip
-        version = subprocess.run(["pkg-config", "--modversion", "visp"], check=True,
-                                 capture_output=True, text=True).stdout.strip()  # fmt: skip
+        exe, version = ref.build_visp(d)
         cv2.imwrite(str(d / "texture.pgm"), tex)
         ((rows, end),) = run(exe, d / "texture.pgm", start, 400, ref.STOP_COST, d)
         out: dict[str, object] = {

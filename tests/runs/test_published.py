@@ -1,14 +1,13 @@
 """The code behind published numbers, on hand-made inputs.
 
 ``sweep.summarize`` and ``jobs.velocity_noise`` (the noise tables), the sweep's success
-thresholds, the verdict rules of ``scripts/reproduce_paper.py``, the ``diverged`` status and
+thresholds, the verdict rules of ``studies/reproduce_paper.py``, the ``diverged`` status and
 pose-tolerance convergence, and a run of the shipped ``region.yaml``.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import json
 from pathlib import Path
 
@@ -103,11 +102,9 @@ def test_diverged_and_pose_tolerance_statuses():
 
 
 def reproduce_paper():
-    spec = importlib.util.spec_from_file_location("reproduce_paper", ROOT / "scripts" /
-                                                  "reproduce_paper.py")  # fmt: skip
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    from studies import reproduce_paper
+
+    return reproduce_paper
 
 
 def cell(features, sigma, rate, et=1e-3, er=0.1, vl=1e-3, va=1e-3):

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 #: Benchmarks of internals (the loops, the sweep's table and cluster): scripts/bench.py says why.
 BENCHMARKS = {"bench.py", "cluster_bench.py", "scaling_bench.py"}
 #: Report scripts still to be written over studies/ (their internal imports are allowed).
-PENDING = {"scene_report.py", "reproduce_paper.py"}
+PENDING: set[str] = set()
 
 
 def legvs_imports(path: Path) -> list[tuple[int, str, str | None]]:
