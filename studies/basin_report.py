@@ -15,7 +15,7 @@ sets:
    +-(0.12, 0.12, 0.2) m x +-(20, 20, 40) deg and +-(0.2, 0.2, 0.3) m x +-(30, 30, 90) deg:
    the share of runs that reach the goal pose (status ``converged``) and of false equilibria.
 
-Every number of the section is printed by this script in the same run. Results go to
+Every number of the section is printed by this study in the same run. Results go to
 ``reports/figures/basin-<target>-*.png``, ``reports/results-data/basin-<target>/`` and the section
 between ``<!-- basin:start -->`` and ``<!-- basin:end -->`` of reports/RESULTS.md.
 """

@@ -3,7 +3,7 @@
     python scripts/photo_texture.py [--iterations 300] [--skip-arm] [--skip-runs]
 
 A photograph's every grey-level step is a jump edge of its exact moments (about 263,000
-for the 451 x 300 test photo). This script measures, on that photo (``synthetic_photo``:
+for the 451 x 300 test photo). This study measures, on that photo (``synthetic_photo``:
 deterministic, photo-like: shaded objects with soft and sharp edges, an illumination
 gradient, film grain, 8-bit), what ``reports/dense-targets.md`` states:
 

@@ -1,9 +1,11 @@
 """Every file, test and module the docs cite exists: the links of docs/*.md and README.md,
 the repository paths they name (``tests/x.py::test_name`` included) and the dotted names
-of ``legvs.*`` and ``studies.*`` they quote."""
+of ``legvs.*`` and ``studies.*`` they quote; and those the docstrings (and ``#:`` comments) of
+``legvs/`` and ``studies/`` cite."""
 
 from __future__ import annotations
 
+import ast
 import re
 from pathlib import Path
 
@@ -20,6 +22,12 @@ PATH = re.compile(
     r"(?:::(\w+))?"
 )
 DOTTED = re.compile(r"`((?:legvs|studies)(?:\.\w+)+)(?:\(\))?`")
+#: A dotted name in a docstring or a ``#:`` comment: a Sphinx role (``:func:`~legvs.x.y```)
+#: or a literal.
+CITED = re.compile(
+    r":\w+:`~?((?:legvs|studies)(?:\.\w+)*)`|``((?:legvs|studies)(?:\.\w+)+)(?:\(\))?``"
+)
+SOURCES = sorted([*(ROOT / "legvs").rglob("*.py"), *(ROOT / "studies").rglob("*.py")])
 
 
 def links(doc: Path) -> list[str]:
@@ -42,6 +50,18 @@ def paths(doc: Path) -> list[tuple[str, str | None]]:
             continue
         out.append((m.group(1).rstrip("/."), m.group(2)))
     return out
+
+
+def cited(source: str) -> list[str]:
+    """The dotted ``legvs.*`` and ``studies.*`` names the docstrings of ``source`` cite, and
+    its documentation comments (``#:``)."""
+    texts = [
+        ast.get_docstring(node, clean=False) or ""
+        for node in ast.walk(ast.parse(source))
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+    ]
+    texts += [line for line in source.splitlines() if line.lstrip().startswith("#:")]
+    return [role or literal for text in texts for role, literal in CITED.findall(text)]
 
 
 def resolves(dotted: str) -> bool:
@@ -78,6 +98,16 @@ def test_every_quoted_module_and_name_exists(doc):
     assert [d for d in DOTTED.findall(doc.read_text()) if not resolves(d)] == []
 
 
+def test_every_name_a_docstring_cites_exists():
+    missing = [
+        f"{f.relative_to(ROOT)}: {d}"
+        for f in SOURCES
+        for d in cited(f.read_text())
+        if not resolves(d)
+    ]
+    assert missing == []
+
+
 def test_the_checks_catch_what_is_missing(tmp_path):
     doc = tmp_path / "x.md"
     doc.write_text(
@@ -90,3 +120,14 @@ def test_the_checks_catch_what_is_missing(tmp_path):
     assert paths(doc) == [("legvs/nothing.py", None), ("tests/test_api.py", "no_test")]
     assert resolves("legvs.runs.sweep.run_sweep") and resolves("studies.probes.FreeCamera")
     assert not resolves("legvs.runs.sweep.no_such_name") and not resolves("legvs.nothing.x")
+    source = (
+        '"""See :func:`~legvs.runs.sweep.run_sweep` and ``legvs.nothing.x()``."""\n'
+        'def f():\n    """:mod:`legvs`, not legvs.bare nor `legvs.single`."""\n'
+        "#: :data:`legvs.targets.TARGET_KINDS`\n# not ``legvs.comment``\n"
+    )
+    assert cited(source) == [
+        "legvs.runs.sweep.run_sweep",
+        "legvs.nothing.x",
+        "legvs",
+        "legvs.targets.TARGET_KINDS",
+    ]

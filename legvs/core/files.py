@@ -8,7 +8,7 @@ expanded.
   ``1e-6`` a number as in YAML 1.2) with at most :data:`MAX_NODES` values once aliases are
   expanded (a "billion laughs" is refused before it is built) and a bounded nesting depth.
 * :func:`image_size`: the pixel size an image file declares in its header (PNG, JPEG, BMP,
-  GIF, WebP, TIFF, PNM), read before decoding, so that :func:`read_image` refuses an image
+  GIF, WebP, TIFF, PNM), read before decoding, so that :func:`decode_image` refuses an image
   of more than :data:`MAX_IMAGE_PIXELS` pixels (a decompression bomb) before it takes memory.
 """
 

@@ -151,9 +151,9 @@ def run_batch(
     Args:
         packed: :func:`pack` of the bound feature set (numba compiles one loop per kernel,
             each with that kernel only).
-        gain: ``(4,)`` :func:`legvs.control.gain_parameters`.
-        interaction: :data:`legvs.control.INTERACTION_CODES` of ``L^``.
-        limits: ``(2,)`` :func:`legvs.control.limits_of`.
+        gain: ``(4,)`` :func:`legvs.control.rules.gain_parameters`.
+        interaction: :data:`legvs.control.rules.INTERACTION_CODES` of ``L^``.
+        limits: ``(2,)`` :func:`legvs.control.rules.limits_of`.
         stops: ``(4,)`` ``feature_tol``, ``settle`` iterations, ``divergence`` and
             ``stall_change``.
         stall: Iterations of the stagnation window (0: none).

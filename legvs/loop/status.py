@@ -68,7 +68,8 @@ def goal_errors(H: np.ndarray, goals: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
     Args:
         H: ``(n, 4, 4)`` homogeneous camera poses.
-        goals: ``(G, 4, 4)`` equivalent goal poses, G >= 1 (:func:`equivalent_goals`).
+        goals: ``(G, 4, 4)`` equivalent goal poses, G >= 1
+            (:func:`~legvs.targets.poses.equivalent_goals`).
 
     Returns:
         ``(n,)`` translation errors [m] and ``(n,)`` rotation errors [deg].

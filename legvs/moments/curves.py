@@ -160,7 +160,7 @@ class ClosedCurve:
         return self.samples(n)[0].copy()
 
     def check_simple(self, n: int = 512) -> None:
-        """Raise :class:`InputError` if the curve's ``n``-gon self-intersects."""
+        """Raise :class:`~legvs.errors.InputError` if the curve's ``n``-gon self-intersects."""
         MultiPolygon.from_rings(self.polygon(n), what=self.name)
 
 

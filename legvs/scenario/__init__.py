@@ -1,1 +1,2 @@
-"""Scenario files: the schema, the validated :class:`Scenario` and its camera."""
+"""Scenario files: the schema, the validated :class:`~legvs.scenario.spec.Scenario` and its
+camera."""
