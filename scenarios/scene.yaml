@@ -3,8 +3,9 @@
 # a texture, rendered 2x and area-averaged. Weighted photometric moments:
 # the border weight brings content entering or leaving the view to zero. The start is that of
 # the reference library's photometric example relative to its goal: 0.2 m farther along the
-# optical axis, turned 15, -5, 20 degrees. The set is Tchebichef moments of the weighted frame,
-# the set that reaches the goal most often on scenes (reports/RESULTS.md, "Textured scenes").
+# optical axis, turned 15, -5, 20 degrees. The set is Tchebichef moments of the weighted frame at
+# its operating gain (tuned on a separate seed), the set that reaches the goal most often on
+# scenes (reports/RESULTS.md, "Textured scenes").
 description: textured scene (poster 1.2 x 0.9 m), UR5 eye-in-hand, Tchebichef moments of the weighted frame
 backend: mujoco
 target:
@@ -18,5 +19,5 @@ start:
 features:
   set: tchebichef
 control:
-  gain: 0.5
+  gain: 8.0
   max_iterations: 1500
