@@ -2,8 +2,8 @@
 
     apt-get install -y libvisp-dev g++ pkg-config      # ViSP 3.5.0 on Debian
     python scripts/visp_photometric/texture_rates.py --image my_texture.png
-        [--starts 20] [--seed 33] [--iterations 400] [--sets photometric,tchebichef]
-        [--moment-gain 16]
+        [--starts 20] [--seed 33] [--iterations 400]
+        [--sets photometric,tchebichef@8,legendre-redundant@4] [--moment-gain 8]
 
 The texture (any grey or colour image OpenCV reads) is mapped onto the example's rectangle
 0.6 x 0.43 m as ViSP maps it (``studies/visp_photometric.py``): the camera, goal and law of
@@ -11,10 +11,11 @@ ViSP's ``photometricVisualServoing``, from the example's start and ``--starts`` 
 starts about it (+-5 cm, +-5 deg per axis, ``--seed``). ViSP runs its loop without its stop
 for ``--iterations``; each legvs set runs from the same starts for as many: ``photometric``
 as the reference runs it (the scenario ``studies.visp_photometric.write_scene`` writes), a
-moment set with the classic law (``L^`` mean, damped pseudo-inverse) at ``--moment-gain``
-[1/s] at the example's 25 Hz. Prints, for each, how many runs were within 1 mm / 0.1 deg of
-the goal (at any iteration within the budget and at its end) with the 95 % Wilson interval,
-and the median iteration at which they first were.
+moment set with the classic law (``L^`` mean, damped pseudo-inverse) at the gain written
+after its name (``set@gain`` [1/s]) or ``--moment-gain``, at the example's 25 Hz. Prints,
+for each, how many runs were within 1 mm / 0.1 deg of the goal (at any iteration within the
+budget and at its end) with the 95 % Wilson interval, and the median iteration at which they
+first were.
 """
 
 from __future__ import annotations
@@ -54,8 +55,8 @@ def main() -> int:
     ap.add_argument("--starts", type=int, default=20)
     ap.add_argument("--seed", type=int, default=33)
     ap.add_argument("--iterations", type=int, default=400)
-    ap.add_argument("--sets", default="photometric,tchebichef")
-    ap.add_argument("--moment-gain", type=float, default=16.0)
+    ap.add_argument("--sets", default="photometric,tchebichef@8,legendre-redundant@4")
+    ap.add_argument("--moment-gain", type=float, default=8.0)
     args = ap.parse_args()
     import cv2
 
@@ -77,10 +78,12 @@ def main() -> int:
                                            strict=True)) for _, end in runs]  # fmt: skip
         results[f"ViSP {version} direct servoing (its example's law)"] = (firsts, ends)
         path = ref.write_scene(d / "scene", ref.square_texels(grey), args.iterations)
-        for name in filter(None, args.sets.split(",")):
-            over = () if name == "photometric" else moment_law(name, args.moment_gain)
+        for item in filter(None, args.sets.split(",")):
+            name, _, g = item.partition("@")
+            gain = float(g) if g else args.moment_gain
+            over = () if name == "photometric" else moment_law(name, gain)
             label = ("legvs photometric (the reference's law)" if name == "photometric"
-                     else f"legvs {name} (L^ mean, gain {args.moment_gain:g})")  # fmt: skip
+                     else f"legvs {name} (L^ mean, gain {gain:g} at 25 Hz)")  # fmt: skip
             fs, es = [], []
             for s in starts:
                 first, mm, deg, _ = ref.run_legvs(path, s, over)
