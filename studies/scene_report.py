@@ -194,6 +194,26 @@ def row(label: str, law_label: str, rows: list[dict], rate_hz: float) -> str:
             f"{median_p95(deg)} | {statuses_text(status_counts(rows))} |")  # fmt: skip
 
 
+def verdict(by_set: dict[str, list]) -> str:
+    """The moment set that converged most often against ``photometric``, by the rule: more
+    starts when the two 95 % Wilson intervals do not overlap, else no difference shown."""
+    moments = [f for f in by_set if f != "photometric"]
+    best = max(moments, key=lambda f: sum(ok(r) for r in by_set[f]))
+    k, n = sum(ok(r) for r in by_set[best]), len(by_set[best])
+    kp, n_p = sum(ok(r) for r in by_set["photometric"]), len(by_set["photometric"])
+    lo, hi = wilson_interval(k, n)
+    lo_p, hi_p = wilson_interval(kp, n_p)
+    if lo > hi_p:
+        said = "more starts than"
+    elif lo_p > hi:
+        said = "fewer starts than"
+    else:
+        said = "no difference the intervals show from"
+    return (f"Verdict (the set that converged most often against direct servoing; a "
+            f"difference when the 95 % intervals do not overlap): `{best}` {_rate(k, n)}, "
+            f"`photometric` {_rate(kp, n_p)}: {said} `photometric`.")  # fmt: skip
+
+
 def tune(args: argparse.Namespace, out: Path) -> tuple[dict[str, float], list[str]]:
     """The gain of each moment set (module docstring) and the tuning table."""
     lines = ["| set | " + " | ".join(f"gain {g:g}" for g in TUNE_GAINS) + " | chosen |",
@@ -278,13 +298,16 @@ def main(argv: list[str] | None = None) -> int:
     if "ff" not in skip:
         for box, (tr, rr) in BOXES.items():
             lines = [HEAD, RULE]
+            by_set: dict[str, list] = {}
             for f in sets:
                 spec, extra, label, hz = law(f, gains)
                 rows = seeded(scenario("sim_scene.yaml", box, extra), out / f"ff-{box}-{f}",
                               args.runs, spec, seeds, args.workers)  # fmt: skip
                 lines.append(row(f, label, rows, hz))
+                by_set[f] = rows
             md += [f"### Free-flying camera (320x240), box {box}: +-{tr} m, +-{rr} deg", ""]
             md += [f"{n_ff} starts a set: {args.seeds} seeds x {args.runs}.", "", *lines, ""]
+            md += [verdict(by_set), ""]
             print("\n".join(lines), flush=True)
     if "arm" not in skip:
         tr, rr = BOXES["narrow"]
@@ -295,11 +318,13 @@ def main(argv: list[str] | None = None) -> int:
             "|---|---|---|---|---|",
         ]
         differences: list[str] = []
+        by_arm: dict[str, list] = {}
         for f in sets:
             spec, extra, label, hz = law(f, gains)
             arm = seeded(scenario("scene.yaml", "narrow", extra), out / f"arm-narrow-{f}",
                          args.arm_runs, spec, seeds, args.workers)  # fmt: skip
             lines.append(row(f, label, arm, hz))
+            by_arm[f] = arm
             # the same starts on the free-flying camera with the arm's camera (640x480)
             ff = seeded(scenario("sim_scene.yaml", "narrow", ["camera.resolution=[640, 480]",
                                                               *extra]),
@@ -320,7 +345,8 @@ def main(argv: list[str] | None = None) -> int:
         n_arm = args.arm_runs * args.seeds
         md += [f"### UR5 in MuJoCo (640x480), box narrow: +-{tr} m, +-{rr} deg", ""]
         md += [f"{n_arm} starts a set: {args.seeds} seeds x {args.arm_runs}; the gains tuned "
-               "on the free-flying camera.", "", *_thin(n_arm, "starts"), *lines, ""]  # fmt: skip
+               "on the free-flying camera.", "", *_thin(n_arm, "starts"), *lines, "",
+               verdict(by_arm), ""]  # fmt: skip
         md += [
             "The same starts on the free-flying camera with the arm's 640x480 camera (one "
             "truth from both simulators; the gap bounds the distance between the two final "

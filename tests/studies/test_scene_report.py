@@ -43,3 +43,18 @@ def test_a_row_counts_converged_runs_and_their_iterations_only():
     assert cells[5] == "20 / 29"  # median / p95 of 10 and 30 iterations
     assert cells[6] == "0.667 / 0.967"  # the same at 30 Hz [s]
     assert cells[-1] == "converged 2, near_goal 1, target_lost 1"
+
+
+def test_the_verdict_names_a_difference_only_where_the_intervals_do_not_overlap():
+    def rows(k, n):
+        return [run_row("converged", 0.5, 0.05, 10)] * k + [run_row("stalled", 50, 5, None)] * (
+            n - k
+        )
+
+    said = scene_report.verdict({"tchebichef": rows(100, 100), "legendre": rows(60, 100),
+                                 "photometric": rows(80, 100)})  # fmt: skip
+    assert "`tchebichef` 100/100" in said and said.endswith("more starts than `photometric`.")
+    said = scene_report.verdict({"tchebichef": rows(9, 10), "photometric": rows(8, 10)})
+    assert said.endswith("no difference the intervals show from `photometric`.")
+    said = scene_report.verdict({"legendre": rows(1, 50), "photometric": rows(40, 50)})
+    assert said.endswith("fewer starts than `photometric`.")
