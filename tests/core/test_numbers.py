@@ -78,7 +78,9 @@ def test_scenario_numbers_no_float_holds_are_one_line(tmp_path, capsys, assignme
     from legvs.cli import main as cli
 
     path = tmp_path / "s.yaml"
-    path.write_text("backend: kinematic\n")
+    # a curve's keys belong to the region kind (a key of another kind is refused by name)
+    region = assignment.split("=")[0] in ("target.exponent", "target.radius", "target.harmonics")
+    path.write_text("backend: kinematic\n" + ("target: {kind: region}\n" if region else ""))
     assert cli.main(["validate", str(path), "--set", assignment]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and words in err, err

@@ -43,7 +43,8 @@ def largest_step_ratios(s: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize(("name", "start"), CASES)
 def test_dense_measurements_have_no_jump_along_the_path(name, start):
     path = ROOT / "scenarios" / f"{name}.yaml"
-    overrides = [*start, "robot.mode=kinematic", "control.max_iterations=120"]
+    # a slow gain: 120 iterations of motion, none ending at the goal before the last
+    overrides = [*start, "robot.mode=kinematic", "control.max_iterations=120", "control.gain=0.5"]
     overrides += ["output.plots=false"]
     overrides += ["noise.pixel_sigma=0", "noise.frame_sigma=0", "control.floor_factor=0"]
     tr = execute.simulate(build.prepare(spec.load(path, overrides), str(path)))
