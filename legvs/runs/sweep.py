@@ -76,7 +76,29 @@ def _parse_row(raw: dict[str, str]) -> dict[str, Any]:
     return row
 
 
+#: The columns of a table written before rows carried the iterations to the goal: it is
+#: read with those unknown (None), and rewritten with :data:`COLUMNS` before rows are added.
+LEGACY_COLUMNS: tuple[str, ...] = tuple(
+    c for c in COLUMNS if c not in ("goal_iteration", "goal_time_s")
+)
+
+
+def _legacy(path: Path) -> bool:
+    """Whether the table at ``path`` has the header :data:`LEGACY_COLUMNS`."""
+    try:
+        with path.open(encoding="utf-8", newline="") as fh:
+            return fh.readline().rstrip("\r\n") == ",".join(LEGACY_COLUMNS)
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def _parse_legacy(raw: dict[str, str]) -> dict[str, Any]:
+    return _parse_row({**raw, "goal_iteration": "", "goal_time_s": ""})
+
+
 def _read(path: Path) -> TableRead:
+    if _legacy(path):
+        return read_table(path, LEGACY_COLUMNS, _parse_legacy, _key)
     return read_table(path, COLUMNS, _parse_row, _key)
 
 
@@ -379,7 +401,8 @@ def run_table(
 
         dask = dataclasses.replace(dask or DaskOptions(), scheduler=scheduler)
     found = _read(table)
-    if not found.clean or not table.exists():  # drop a torn last row and duplicates first
+    # drop a torn last row and duplicates first; an older table gets today's columns
+    if not found.clean or not table.exists() or _legacy(table):
         _write_rows(table, sorted(found.rows, key=_key))
     done = {_key(r) for r in found.rows}
     todo = list({j.key: j for j in jobs if j.key not in done}.values())

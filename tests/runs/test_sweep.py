@@ -95,6 +95,32 @@ def test_resume_runs_only_the_missing_rows(tmp_path, monkeypatch):
     assert len(calls) == 6 and len(rows) == 12
 
 
+def test_a_table_without_the_iterations_to_the_goal_resumes_with_today_s_columns(
+    tmp_path, monkeypatch
+):
+    sc = scenario()
+    full = tmp_path / "full"
+    sweep.run_sweep(sc, full, 2, ("legendre",), (0.0,), seed=1, workers=1)
+    with (full / "sweep.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "sweep.json").write_text((full / "sweep.json").read_text())
+    with (old / "sweep.csv").open("w", newline="") as fh:  # one row, the older columns
+        w = csv.DictWriter(fh, fieldnames=sweep.LEGACY_COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerow(rows[0])
+    (kept,) = sweep.read_rows(old / "sweep.csv")
+    assert kept["goal_iteration"] is None and kept["status"] == rows[0]["status"]
+    calls = count_cells(monkeypatch)
+    again = sweep.run_sweep(sc, old, 2, ("legendre",), (0.0,), seed=1, workers=1)
+    assert len(calls) == 1 and len(again) == 2  # the missing run only
+    header = table(old).splitlines()[0]
+    assert header == ",".join(jobs.COLUMNS)  # rewritten with today's columns
+    assert again[0]["goal_iteration"] is None  # unknown for the older row
+    assert table(old).splitlines()[2] == table(full).splitlines()[2]  # the new row in full
+
+
 def test_a_folder_resumes_from_another_checkout_with_the_same_image(tmp_path, monkeypatch):
     import shutil
 
