@@ -86,6 +86,14 @@ def _shown(path: Path) -> str:
         return str(path)
 
 
+#: The header of :func:`run_pair`'s rows (sections 1 and 2).
+RUN_TABLE = [
+    "| run | set | status | iterations | to the goal [it / s] | final translation [mm] "
+    "| final rotation [deg] | cond(L^) | dev |",
+    "|---|---|---|---|---|---|---|---|---|",
+]
+
+
 def run_pair(
     scenario: Path, sets: tuple[str, ...], figures: Path, stem: str, overrides: tuple[str, ...] = ()
 ) -> tuple[list[str], dict[str, float]]:
@@ -143,9 +151,7 @@ def section_simulations(figures: Path) -> tuple[list[str], dict[str, float]]:
         "the feature errors from the ideal decoupled exponential `e(0) exp(-0.5 t)`, relative "
         "to `|e(0)|` (0 = ideal).",
         "",
-        "| run | set | status | iterations | to the goal [it / s] | final translation [mm] "
-        "| final rotation [deg] | cond(L^) | dev |",
-        "|---|---|---|---|---|---|---|---|---|",
+        *RUN_TABLE,
     ]
     devs: dict[str, float] = {}
     # The last one without noise, for claim 1 (the shape of the decrease).
@@ -173,9 +179,7 @@ def section_arm(figures: Path) -> tuple[list[str], dict[str, float]]:
         "`scenarios/er1.yaml`, `scenarios/er2.yaml`: quadrilateral of four 2 cm dots, gain 0.5, "
         "L^ mean, OpenCV centroids, Pinocchio joint velocities, simulated arm dynamics.",
         "",
-        "| run | set | status | iterations | to the goal [it / s] | final translation [mm] "
-        "| final rotation [deg] | cond(L^) | dev |",
-        "|---|---|---|---|---|---|---|---|---|",
+        *RUN_TABLE,
     ]
     devs: dict[str, float] = {}
     for stem in ("er1", "er2"):

@@ -59,6 +59,7 @@ from legvs import (
     basin_cells,
     basin_summary_markdown,
     load_scenario,
+    rate_text,
     run_basin,
     run_sweep,
     summarize_basin,
@@ -169,8 +170,8 @@ def _thin(n: int, what: str) -> list[str]:
 
 
 def _rate(k: int, n: int) -> str:
-    lo, hi = wilson_interval(k, n) if n else (0.0, 0.0)
-    return f"{k}/{n}, {100 * k / n:.0f} % [{100 * lo:.0f}-{100 * hi:.0f}]" if n else "-"
+    """``"18/20, 90 % [70-97]"`` (``"-"`` for no run)."""
+    return f"{k}/{n}, {rate_text(k, n)}" if n else "-"
 
 
 HEAD = (

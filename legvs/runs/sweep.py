@@ -439,10 +439,9 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             return float(np.percentile(a, q)) if len(a) else None
 
         # the iterations to reach the goal for good, over the runs that did
-        gi = np.array([r["goal_iteration"] for r in rs if r.get("goal_iteration") is not None],
-                      dtype=float)  # fmt: skip
-        gt = np.array([r["goal_time_s"] for r in rs if r.get("goal_iteration") is not None],
-                      dtype=float)  # fmt: skip
+        reached = [r for r in rs if r.get("goal_iteration") is not None]
+        gi = np.array([r["goal_iteration"] for r in reached], dtype=float)
+        gt = np.array([r["goal_time_s"] for r in reached], dtype=float)
         statuses: dict[str, int] = {}
         for r in rs:
             statuses[r["status"]] = statuses.get(r["status"], 0) + 1

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from legvs import wilson_interval
+from legvs import rate_text
 from studies import visp_photometric as ref
 
 
@@ -43,10 +43,8 @@ def moment_law(name: str, gain: float) -> tuple[str, ...]:
 def line(label: str, firsts: list[int], ends: list[bool]) -> str:
     n = len(firsts)
     k = sum(f > 0 for f in firsts)
-    lo, hi = wilson_interval(k, n)
     med = f"{np.median([f for f in firsts if f > 0]):.0f}" if k else "-"
-    return (f"| {label} | {n} | {k}/{n}, {100 * k / n:.0f} % [{100 * lo:.0f}-{100 * hi:.0f}] | "
-            f"{sum(ends)}/{n} | {med} |")  # fmt: skip
+    return f"| {label} | {n} | {k}/{n}, {rate_text(k, n)} | {sum(ends)}/{n} | {med} |"
 
 
 def main() -> int:
